@@ -1,0 +1,215 @@
+// umbra sem: surface elevation masks at points, or in bulk over a DSM.
+#include <fmt/format.h>
+
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <sstream>
+
+#include "cli/commands.hpp"
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "raster/output_file.hpp"
+#include "raster/sem_bulk.hpp"
+#include "raster/sem_points.hpp"
+#include "raster/skyplot.hpp"
+
+namespace umbra::cli {
+namespace {
+
+struct SemOptions {
+  std::string dsm;
+  std::vector<std::string> points;
+  std::string points_file;
+  bool all = false;
+  std::string mask;
+  std::string output;
+  bool json = false;
+  double azimuth_step = 1.0;
+  double max_distance = std::numeric_limits<double>::infinity();
+  double observer_height = 0.0;
+  std::string method = "pyramid";
+  bool float_cube = false;
+  std::string svf, vsf, mean_mask, open_sky, skyplot;
+  double cutoff = 15.0;
+  std::string compress = "deflate";
+  std::int64_t tile = 256;
+};
+
+std::optional<std::filesystem::path> optional_path(const std::string& s) {
+  return s.empty() ? std::nullopt : std::optional<std::filesystem::path>(s);
+}
+
+std::filesystem::path skyplot_path(const std::string& base, const std::string& id, bool many) {
+  if (!many) return base;
+  std::filesystem::path p(base);
+  return p.parent_path() / (p.stem().string() + "_" + id + p.extension().string());
+}
+
+void run_point_mode(const SemOptions& o, const kernels::SemSettings& settings,
+                    kernels::Backend& backend) {
+  std::vector<raster::WorldPoint> points;
+  for (std::size_t i = 0; i < o.points.size(); ++i) {
+    raster::WorldPoint p = raster::parse_point(o.points[i]);
+    p.id = std::to_string(i);
+    points.push_back(p);
+  }
+  if (!o.points_file.empty())
+    for (auto& p : raster::read_points_csv(o.points_file)) points.push_back(std::move(p));
+  const auto dsm = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
+  if (dsm.band_count() != 1)
+    log::warn("{}: {} bands; using band 1", o.dsm, dsm.band_count());
+  const auto masks = raster::sem_at_points(dsm, points, settings, backend);
+
+  std::ostringstream text;
+  if (o.json) raster::write_masks_json(text, masks, settings, o.dsm);
+  else raster::write_masks_csv(text, masks, settings);
+  if (o.output.empty() || o.output == "-") {
+    std::cout << text.str();
+  } else {
+    raster::OutputFile file(o.output);
+    std::ofstream out(file.temp_path());
+    out << text.str();
+    out.close();
+    if (!out) fail("{}: write failed", o.output);
+    file.commit();
+    log::info("wrote {} ({} points x {} azimuths)", o.output, masks.size(),
+              settings.azimuth_count());
+  }
+  for (const auto& m : masks) {
+    std::uint64_t nodata = 0;
+    for (auto n : m.nodata_cells) nodata += n;
+    if (nodata > 0)
+      log::info("point {}: {} nodata cells crossed (they never block)", m.point.id, nodata);
+  }
+  if (!o.skyplot.empty())
+    for (const auto& m : masks) {
+      const auto path = skyplot_path(o.skyplot, m.point.id, masks.size() > 1);
+      raster::write_skyplot_png(
+          path, m.elevation_deg, settings.azimuth_step_deg,
+          {640, fmt::format("SEM at point {} ({:.1f}, {:.1f}), ground {:.1f} m", m.point.id,
+                            m.point.x, m.point.y, m.ground_m)});
+      log::info("wrote {}", path.string());
+    }
+}
+
+void run_bulk_mode(const SemOptions& o, const kernels::SemSettings& settings,
+                   kernels::Backend& backend) {
+  const auto dsm = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
+  if (dsm.band_count() != 1) log::warn("{}: {} bands; using band 1", o.dsm, dsm.band_count());
+  const raster::TargetMask targets =
+      o.all ? raster::TargetMask::all() : raster::TargetMask::open(o.mask, dsm.georef());
+  raster::BulkOutputs outputs;
+  outputs.cube = optional_path(o.output);
+  outputs.float_cube = o.float_cube;
+  outputs.svf = optional_path(o.svf);
+  outputs.vsf = optional_path(o.vsf);
+  outputs.mean_mask = optional_path(o.mean_mask);
+  outputs.open_sky = optional_path(o.open_sky);
+  outputs.open_sky_cutoff_deg = o.cutoff;
+  outputs.compression = raster::parse_compression(o.compress);
+  outputs.tile_size = o.tile;
+  const auto& g = dsm.georef();
+  log::info("bulk SEM of {} ({}x{} cells, {:g} m), targets: {}, {} azimuths, max distance {}, "
+            "backend {}",
+            o.dsm, g.width, g.height, g.transform.cell_width_m, targets.describe(),
+            settings.azimuth_count(),
+            std::isfinite(settings.max_distance_m) ? fmt::format("{:g} m", settings.max_distance_m)
+                                                   : std::string("to the DSM edge"),
+            backend.device_name());
+  const raster::BulkSummary s = raster::run_bulk_sem(dsm, targets, settings, outputs, backend);
+  log::info("{} target cells ({} on nodata, left as nodata), {:.3g} cell-azimuths in {:.2f} s "
+            "({:.3g} per second)",
+            s.targets, s.nodata_targets, static_cast<double>(s.cell_azimuths), s.seconds,
+            s.seconds > 0 ? static_cast<double>(s.cell_azimuths) / s.seconds : 0.0);
+  for (const auto& path : {outputs.cube, outputs.svf, outputs.vsf, outputs.mean_mask, outputs.open_sky})
+    if (path) log::info("wrote {}", path->string());
+}
+
+}  // namespace
+
+void add_sem_command(CLI::App& app, const GlobalOptions& global) {
+  auto options = std::make_shared<SemOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "sem",
+      "Surface elevation masks (seed 003): for each target cell and azimuth the highest "
+      "elevation angle at which the DSM blocks the sky.\n"
+      "Point mode:  umbra sem DSM.tif --point X,Y [--points P.csv] [-o MASK.csv | --json] "
+      "[--skyplot SKY.png]\n"
+      "Bulk mode:   umbra sem DSM.tif --all | --mask MASK [-o CUBE.tif] [--svf SVF.tif] ...");
+  SemOptions& o = *options;
+  cmd->add_option("dsm", o.dsm, "DSM raster (any single-band raster GDAL reads; projected CRS "
+                                "in metres, north-up)")
+      ->required();
+  auto* point = cmd->add_option("--point", o.points,
+                                "Target point X,Y in the DSM's CRS (repeatable)");
+  auto* points = cmd->add_option("--points", o.points_file,
+                                 "CSV of target points with columns x,y (and optionally id)");
+  auto* all = cmd->add_flag("--all", o.all, "Bulk: every DSM cell");
+  auto* mask = cmd->add_option("--mask", o.mask,
+                               "Bulk: cells of a mask raster on the DSM grid (non-zero = target) "
+                               "or of any OGR layer (polygons: cells whose centre is inside; "
+                               "lines: cells they touch)");
+  all->excludes(mask)->excludes(point)->excludes(points);
+  mask->excludes(point)->excludes(points);
+  cmd->add_option("-o,--output", o.output,
+                  "Point mode: CSV (point,x,y,azimuth_deg,elevation_deg,edge_reached; default "
+                  "stdout). Bulk: the SEM cube GeoTIFF (one band per azimuth)");
+  cmd->add_flag("--json", o.json, "Point mode: JSON instead of CSV (adds nodata_cells per azimuth)");
+  cmd->add_option("--azimuth-step", o.azimuth_step, "Azimuth step in degrees; must divide 360")
+      ->capture_default_str();
+  cmd->add_option("--max-distance", o.max_distance,
+                  "Horizontal search radius in metres (default: to the DSM edge). Bulk memory "
+                  "is bounded by the tile plus this halo");
+  cmd->add_option("--observer-height", o.observer_height,
+                  "Observer (antenna) height above the DSM surface in metres")
+      ->capture_default_str();
+  cmd->add_option("--method", o.method,
+                  "naive: march every checkpoint; pyramid: the same result, skipping what a "
+                  "max-height pyramid proves cannot raise the mask")
+      ->check(CLI::IsMember({"naive", "pyramid"}))
+      ->capture_default_str();
+  cmd->add_flag("--float", o.float_cube,
+                "Bulk: float32 degrees in the cube (default uint8, 0.5 deg steps rounded up, "
+                "negative angles as 0)");
+  cmd->add_option("--svf", o.svf, "Bulk: sky-view factor raster, 1 - mean sin^2(max(EL,0))");
+  cmd->add_option("--vsf", o.vsf, "Bulk: visible-sky fraction raster, 1 - mean sin(max(EL,0))");
+  cmd->add_option("--mean-mask", o.mean_mask, "Bulk: mean mask elevation raster (degrees)");
+  cmd->add_option("--open-sky", o.open_sky,
+                  "Bulk: share of azimuths whose mask is below --cutoff");
+  cmd->add_option("--cutoff", o.cutoff, "Cut-off elevation for --open-sky in degrees")
+      ->check(CLI::Range(-90.0, 90.0))
+      ->capture_default_str();
+  cmd->add_option("--skyplot", o.skyplot,
+                  "Point mode: skyplot PNG (one per point, suffixed _ID, when several)");
+  cmd->add_option("--compress", o.compress, "GeoTIFF compression: deflate or zstd")
+      ->check(CLI::IsMember({"deflate", "zstd"}))
+      ->capture_default_str();
+  cmd->add_option("--tile", o.tile, "Bulk: tile size in cells")->capture_default_str();
+  cmd->callback([options, &global] {
+    apply_global_options(global);
+    const SemOptions& opt = *options;
+    kernels::SemSettings settings;
+    settings.azimuth_step_deg = opt.azimuth_step;
+    settings.max_distance_m = opt.max_distance;
+    settings.observer_height_m = opt.observer_height;
+    settings.method = kernels::parse_sem_method(opt.method);
+    settings.validate();
+    const bool point_mode = !opt.points.empty() || !opt.points_file.empty();
+    const bool bulk_mode = opt.all || !opt.mask.empty();
+    if (point_mode == bulk_mode)
+      fail("sem: choose targets: --point/--points (point mode) or --all/--mask (bulk mode)");
+    if (point_mode && (opt.float_cube || !opt.svf.empty() || !opt.vsf.empty() || !opt.mean_mask.empty() ||
+                       !opt.open_sky.empty()))
+      fail("sem: --float, --svf, --vsf, --mean-mask and --open-sky are bulk-mode outputs; use "
+           "them with --all or --mask");
+    if (bulk_mode && (opt.json || !opt.skyplot.empty()))
+      fail("sem: --json and --skyplot are point-mode outputs; use them with --point or --points");
+    auto backend = kernels::make_backend(global.backend);
+    if (point_mode) run_point_mode(opt, settings, *backend);
+    else run_bulk_mode(opt, settings, *backend);
+  });
+}
+
+}  // namespace umbra::cli

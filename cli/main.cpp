@@ -1,0 +1,37 @@
+// umbra: GNSS signal blockage in cities as grid computation.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+
+#include "cli/commands.hpp"
+#include "core/error.hpp"
+
+int main(int argc, char** argv) {
+  using namespace umbra;
+  CLI::App app{
+      "umbra - GNSS signal blockage from city DSMs.\n"
+      "Conventions: metres, degrees, azimuth clockwise from grid north, elevation above the "
+      "horizontal;\nworld coordinates are in the DSM's projected CRS. See README.md and docs/."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "umbra 0.1.0");
+  cli::GlobalOptions global;
+  app.add_option("--threads", global.threads, "Worker threads for the CPU backend (0: all cores)")
+      ->check(CLI::Range(0, 1024));
+  app.add_option("--backend", global.backend, "Compute backend: cpu, or auto (best available)")
+      ->check(CLI::IsMember({"cpu", "vulkan", "auto"}));
+  app.add_flag("-q,--quiet", global.quiet, "No progress bar or informational messages");
+  cli::add_sem_command(app, global);
+  cli::add_convert_command(app, global);
+  cli::add_info_command(app, global);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const Error& e) {
+    std::fprintf(stderr, "umbra: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "umbra: unexpected error: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}

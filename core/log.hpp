@@ -1,0 +1,23 @@
+#pragma once
+// Messages for the user go to stderr so that stdout stays clean for CSV/JSON.
+#include <fmt/format.h>
+
+#include <cstdio>
+
+namespace umbra::log {
+
+void set_quiet(bool quiet);
+bool quiet();
+
+template <class... Args>
+void info(fmt::format_string<Args...> format, Args&&... args) {
+  if (quiet()) return;
+  fmt::print(stderr, "umbra: {}\n", fmt::format(format, std::forward<Args>(args)...));
+}
+
+template <class... Args>
+void warn(fmt::format_string<Args...> format, Args&&... args) {
+  fmt::print(stderr, "umbra: warning: {}\n", fmt::format(format, std::forward<Args>(args)...));
+}
+
+}  // namespace umbra::log

@@ -1,0 +1,2 @@
+add_library(umbra_gnss INTERFACE)
+target_link_libraries(umbra_gnss INTERFACE umbra_raster)

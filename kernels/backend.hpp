@@ -1,0 +1,43 @@
+#pragma once
+// The kernel interface every backend implements. The CPU backend is the reference; a GPU
+// backend must give the same answers (see tests/parity). Callers own the output buffers so that
+// batches reuse them.
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "core/grid_view.hpp"
+#include "kernels/sem_settings.hpp"
+
+namespace umbra::kernels {
+
+// Output of the SEM kernel for T targets and A azimuths, target-major (index t * A + a).
+struct SemOutput {
+  std::span<float> elevation_deg;       // mask elevation; -90 when the ray has no checkpoint;
+                                        // NaN when the target cell is nodata
+  std::span<std::uint8_t> edge_reached;  // 1: the DSM edge came before the max distance, so the
+                                        // mask is a lower bound of the true one
+  std::span<std::uint32_t> nodata_cells;  // optional (empty: not counted): nodata checkpoints
+                                          // within the max distance
+};
+
+class Backend {
+ public:
+  virtual ~Backend() = default;
+  virtual std::string name() const = 0;         // "cpu", "vulkan"
+  virtual std::string device_name() const = 0;  // what it runs on, for logs and benchmarks
+
+  // Surface elevation mask of every target cell of `grid` at every azimuth of `settings`.
+  virtual void sem(const HeightGrid& grid, std::span<const CellIndex> targets,
+                   const SemSettings& settings, const SemOutput& output) = 0;
+};
+
+std::unique_ptr<Backend> make_cpu_backend();
+
+// "cpu", or "auto" (the best available: cpu until the Vulkan backend is built); "vulkan" is
+// refused with one clear line while it is not built.
+std::unique_ptr<Backend> make_backend(std::string_view name);
+
+}  // namespace umbra::kernels

@@ -1,0 +1,49 @@
+#pragma once
+// Max-height mip pyramid: level L holds the maximum over 2^L x 2^L blocks of level 0 (the DSM),
+// nodata counting as -infinity. The top level is a single cell.
+#include <algorithm>
+#include <cstdint>
+#include <vector>
+
+#include "core/grid_view.hpp"
+
+namespace umbra::kernels {
+
+class MaxPyramid {
+ public:
+  explicit MaxPyramid(GridView<const float> heights);
+
+  int top_level() const { return static_cast<int>(levels_.size()); }  // levels 1..top stored
+  // Maximum height of the level-L block (row >> L, col >> L); L >= 1.
+  float block_max(int level, std::int64_t block_row, std::int64_t block_col) const {
+    const Level& l = levels_[level - 1];
+    return l.max[block_row * l.width + block_col];
+  }
+  // Upper bound of every height in cells rows [row0, row1] x cols [col0, col1]: the max of the
+  // (at most 2 x 2) level-L blocks covering them, for a box at most 2^L cells on each side.
+  float box_max(int level, std::int64_t row0, std::int64_t row1, std::int64_t col0,
+                std::int64_t col1) const {
+    const Level& l = levels_[level - 1];
+    const std::int64_t br0 = row0 >> level, br1 = row1 >> level;
+    const std::int64_t bc0 = col0 >> level, bc1 = col1 >> level;
+    float m = l.max[br0 * l.width + bc0];
+    if (bc1 != bc0) m = std::max(m, l.max[br0 * l.width + bc1]);
+    if (br1 != br0) {
+      m = std::max(m, l.max[br1 * l.width + bc0]);
+      if (bc1 != bc0) m = std::max(m, l.max[br1 * l.width + bc1]);
+    }
+    return m;
+  }
+  float global_max() const { return global_max_; }
+
+ private:
+  struct Level {
+    std::int64_t width = 0;
+    std::int64_t height = 0;
+    std::vector<float> max;
+  };
+  std::vector<Level> levels_;
+  float global_max_;
+};
+
+}  // namespace umbra::kernels

@@ -1,0 +1,43 @@
+#ifndef UMBRA_KERNELS_SEM_COMMON_H
+#define UMBRA_KERNELS_SEM_COMMON_H
+// Per-element SEM maths shared by every backend. Pure functions of plain numbers, kept in the
+// subset of C++ that also reads as GLSL-style C, so a shader can include the same formulas.
+//
+// The march visits checkpoint k (k = 1, 2, ...) of a ray at (major, minor) grid offsets
+// (k, round_half_away(k * slope)) (the paper's eq. 2: one checkpoint per row or column of the
+// major axis) and scores it by tan(EL) = (h - h0) / D (eqs. 3-5). Every distance, exact or a
+// bound, goes through umbra_inverse_distance() so that the pyramid bounds and the checkpoints are
+// rounded the same way: that is what makes early termination bit-identical to the naive march.
+
+#include <math.h>
+
+// Rounds half away from zero, so round(-x) == -round(x): a mirrored or 90°-rotated ray visits
+// the mirrored cells.
+inline double umbra_round_half_away(double x) {
+  return x < 0.0 ? -floor(-x + 0.5) : floor(x + 0.5);
+}
+
+// 1 / horizontal distance (1/m) from a target cell centre to a cell centre offset by
+// (d_col, d_row) cells, with cells cell_w_m wide and cell_h_m high (eq. 3 for square cells).
+// Monotone non-increasing in |d_col| and |d_row|.
+inline double umbra_inverse_distance(double d_col, double d_row, double cell_w_m,
+                                     double cell_h_m) {
+  const double dx = d_col * cell_w_m;
+  const double dy = d_row * cell_h_m;
+  return 1.0 / sqrt(dx * dx + dy * dy);
+}
+
+// tan(EL) of a checkpoint of height h seen from observer height h0 (eqs. 4-5 before the atan).
+inline double umbra_elevation_tangent(double h, double h0, double inverse_distance) {
+  return (h - h0) * inverse_distance;
+}
+
+// Upper bound of umbra_elevation_tangent() over cells with height <= h_max whose inverse
+// distances lie in [inv_far, inv_near]. Exact under floating-point rounding because every
+// operation used is monotone.
+inline double umbra_tangent_bound(double h_max, double h0, double inv_near, double inv_far) {
+  const double rise = h_max - h0;
+  return rise >= 0.0 ? rise * inv_near : rise * inv_far;
+}
+
+#endif

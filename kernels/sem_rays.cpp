@@ -1,0 +1,100 @@
+#include "kernels/sem_rays.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/angles.hpp"
+#include "kernels/sem_common.h"
+
+namespace umbra::kernels {
+
+void azimuth_east_north(double azimuth_deg, double& east, double& north) {
+  const double quadrant = std::floor(azimuth_deg / 90.0);
+  const double local = deg_to_rad(azimuth_deg - 90.0 * quadrant);
+  const double e0 = std::sin(local);
+  const double n0 = std::cos(local);
+  switch (static_cast<int>(quadrant) & 3) {
+    case 0: east = e0;  north = n0;  break;
+    case 1: east = n0;  north = -e0; break;
+    case 2: east = -e0; north = -n0; break;
+    default: east = -n0; north = e0; break;
+  }
+}
+
+RayTable::RayTable(const SemSettings& settings, const HeightGrid& grid)
+    : grid_width_(grid.heights.width), grid_height_(grid.heights.height) {
+  const int count = settings.azimuth_count();
+  stride_ = static_cast<std::size_t>(std::max(grid_width_, grid_height_)) + 1;
+  directions_.resize(count);
+  lengths_.resize(count);
+  d_row_.resize(stride_ * count);
+  d_col_.resize(stride_ * count);
+  offset_.resize(stride_ * count);
+  inverse_distance_.resize(stride_ * count);
+
+  for (int a = 0; a < count; ++a) {
+    double east = 0, north = 0;
+    azimuth_east_north(settings.azimuth_deg(a), east, north);
+    // Grid axes: columns grow east, rows grow south; per-cell steps scaled by the cell size.
+    const double step_col = east / grid.cell_width_m;
+    const double step_row = -north / grid.cell_height_m;
+    RayDirection dir;
+    dir.major_is_col = std::fabs(step_col) >= std::fabs(step_row);
+    const double major = dir.major_is_col ? step_col : step_row;
+    const double minor = dir.major_is_col ? step_row : step_col;
+    dir.major_sign = major >= 0 ? 1 : -1;
+    const double slope = minor / std::fabs(major);
+    const std::int64_t extent = dir.major_is_col ? grid_width_ : grid_height_;
+
+    int length = 0;
+    for (std::int64_t k = 1; k <= extent; ++k) {
+      const auto major_off = static_cast<std::int32_t>(dir.major_sign * k);
+      const auto minor_off =
+          static_cast<std::int32_t>(umbra_round_half_away(static_cast<double>(k) * slope));
+      const std::int32_t dc = dir.major_is_col ? major_off : minor_off;
+      const std::int32_t dr = dir.major_is_col ? minor_off : major_off;
+      const double inv = umbra_inverse_distance(dc, dr, grid.cell_width_m, grid.cell_height_m);
+      if (1.0 / inv > settings.max_distance_m) break;
+      const std::size_t i = start(a) + static_cast<std::size_t>(k);
+      d_row_[i] = dr;
+      d_col_[i] = dc;
+      offset_[i] = dr * grid.heights.row_stride + dc;
+      inverse_distance_[i] = inv;
+      length = static_cast<int>(k);
+    }
+    if (length > 0) {
+      const std::int32_t last_minor =
+          dir.major_is_col ? d_row_[start(a) + length] : d_col_[start(a) + length];
+      dir.minor_sign = last_minor > 0 ? 1 : (last_minor < 0 ? -1 : 0);
+    }
+    directions_[a] = dir;
+    lengths_[a] = length;
+  }
+}
+
+int RayTable::first_outside(int azimuth, CellIndex target) const {
+  const RayDirection& dir = directions_[azimuth];
+  const int length = lengths_[azimuth];
+  // Along the major axis the checkpoint index equals the offset.
+  const std::int64_t major_pos = dir.major_is_col ? target.col : target.row;
+  const std::int64_t major_extent = dir.major_is_col ? grid_width_ : grid_height_;
+  const std::int64_t major_steps = dir.major_sign > 0 ? major_extent - major_pos : major_pos + 1;
+  int limit = static_cast<int>(std::min<std::int64_t>(major_steps, length + 1));
+  if (dir.minor_sign == 0) return limit;
+  // The minor offset is monotone in k: binary search for the first k that leaves the grid.
+  const std::int32_t* minor = dir.major_is_col ? d_row(azimuth) : d_col(azimuth);
+  const std::int64_t minor_pos = dir.major_is_col ? target.row : target.col;
+  const std::int64_t minor_extent = dir.major_is_col ? grid_height_ : grid_width_;
+  auto outside = [&](int k) {
+    const std::int64_t p = minor_pos + minor[k];
+    return p < 0 || p >= minor_extent;
+  };
+  int lo = 1, hi = limit;  // answer in [lo, hi]; hi means "none before limit"
+  while (lo < hi) {
+    const int mid = lo + (hi - lo) / 2;
+    if (outside(mid)) hi = mid; else lo = mid + 1;
+  }
+  return lo;
+}
+
+}  // namespace umbra::kernels

@@ -1,0 +1,38 @@
+#pragma once
+// Inputs and settings of the SEM kernel, shared by every backend.
+#include <cstdint>
+#include <limits>
+#include <string_view>
+
+#include "core/grid_view.hpp"
+
+namespace umbra::kernels {
+
+enum class SemMethod {
+  naive,    // march every checkpoint to the edge or the max distance (the paper's algorithm)
+  pyramid,  // same checkpoints, skipping blocks a max-height pyramid proves cannot raise the mask
+};
+
+SemMethod parse_sem_method(std::string_view name);
+std::string_view to_string(SemMethod method);
+
+struct SemSettings {
+  double azimuth_step_deg = 1.0;  // must divide 360
+  double max_distance_m = std::numeric_limits<double>::infinity();
+  double observer_height_m = 0.0;  // added to the DSM height of the target cell
+  SemMethod method = SemMethod::pyramid;
+
+  int azimuth_count() const;
+  double azimuth_deg(int index) const { return index * azimuth_step_deg; }
+  // Throws umbra::Error naming the flag when a value is absurd.
+  void validate() const;
+};
+
+// Heights in metres, NaN where the DSM has nodata (nodata never blocks).
+struct HeightGrid {
+  GridView<const float> heights;
+  double cell_width_m = 1.0;
+  double cell_height_m = 1.0;
+};
+
+}  // namespace umbra::kernels

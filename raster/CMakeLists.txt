@@ -1,0 +1,15 @@
+add_library(umbra_raster
+  output_file.cpp
+  gdal_io.cpp
+  points.cpp
+  sem_products.cpp
+  sem_points.cpp
+  target_mask.cpp
+  sem_bulk.cpp
+  sem_cube.cpp
+  skyplot.cpp
+  png_render.cpp)
+target_link_libraries(umbra_raster
+  PUBLIC umbra_kernels GDAL::GDAL
+  PRIVATE umbra_options opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
+target_include_directories(umbra_raster PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -1,0 +1,332 @@
+#include "raster/gdal_io.hpp"
+
+#include <cpl_conv.h>
+#include <cpl_error.h>
+#include <gdal_priv.h>
+#include <gdal_utils.h>
+#include <ogr_spatialref.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <vector>
+
+#include "core/error.hpp"
+#include "core/log.hpp"
+
+namespace umbra::raster {
+namespace {
+
+std::string last_gdal_message() {
+  const char* message = CPLGetLastErrorMsg();
+  return (message != nullptr && *message != '\0') ? message : "no further detail from GDAL";
+}
+
+// GDAL options are NULL-terminated string lists; this keeps them alive and freed.
+class StringList {
+ public:
+  ~StringList() { CSLDestroy(list_); }
+  void set(const char* key, const std::string& value) {
+    list_ = CSLSetNameValue(list_, key, value.c_str());
+  }
+  void add(const std::string& item) { list_ = CSLAddString(list_, item.c_str()); }
+  char** get() { return list_; }
+
+ private:
+  char** list_ = nullptr;
+};
+
+std::string utm_suggestion(double lon, double lat) {
+  if (!std::isfinite(lon) || !std::isfinite(lat) || std::fabs(lat) > 84.0) return "EPSG:<a projected CRS in metres>";
+  const int zone = static_cast<int>(std::floor((lon + 180.0) / 6.0)) + 1;
+  return fmt::format("EPSG:{}", (lat >= 0 ? 32600 : 32700) + std::clamp(zone, 1, 60));
+}
+
+}  // namespace
+
+void ensure_gdal_registered() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    GDALAllRegister();
+    CPLSetErrorHandler(CPLQuietErrorHandler);  // GDAL's messages are folded into ours
+  });
+}
+
+void check_metric_north_up(const std::filesystem::path& path, const double gt[6],
+                           const std::string& crs_wkt) {
+  const std::string name = path.string();
+  if (gt[2] != 0.0 || gt[4] != 0.0)
+    fail("{}: rotated geotransform (terms {}, {}); umbra needs a north-up grid: gdalwarp {} "
+         "north_up.tif",
+         name, gt[2], gt[4], name);
+  if (gt[1] <= 0.0 || gt[5] >= 0.0)
+    fail("{}: geotransform cell size ({}, {}) is not north-up (x growing east, y falling "
+         "south); fix it with gdalwarp {} north_up.tif",
+         name, gt[1], gt[5], name);
+  if (crs_wkt.empty()) {
+    log::warn("{}: no CRS; assuming cell sizes and heights are in metres", name);
+    return;
+  }
+  OGRSpatialReference srs;
+  if (srs.importFromWkt(crs_wkt.c_str()) != OGRERR_NONE)
+    fail("{}: the CRS could not be parsed ({})", name, last_gdal_message());
+  if (srs.IsGeographic()) {
+    const double lon = gt[0] + gt[1] * 0.5, lat = gt[3] + gt[5] * 0.5;
+    fail("{}: geographic CRS (cell size in degrees); reproject to a projected CRS in metres, "
+         "e.g. gdalwarp -t_srs {} -r bilinear {} projected.tif",
+         name, utm_suggestion(lon, lat), name);
+  }
+  const char* unit = nullptr;
+  const double metres_per_unit = srs.GetLinearUnits(&unit);
+  if (std::fabs(metres_per_unit - 1.0) > 1e-9)
+    fail("{}: linear unit is '{}' ({} m); umbra works in metres: gdalwarp -t_srs <CRS in "
+         "metres> {} metric.tif (and convert heights to metres)",
+         name, unit != nullptr ? unit : "?", metres_per_unit, name);
+}
+
+RasterSource RasterSource::open(const std::filesystem::path& path, GridCheck check) {
+  ensure_gdal_registered();
+  const std::string name = path.string();
+  if (!std::filesystem::exists(path)) fail("{}: no such file", name);
+  CPLErrorReset();
+  auto* dataset = static_cast<GDALDataset*>(
+      GDALOpenEx(name.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr));
+  if (dataset == nullptr)
+    fail("{}: not a raster GDAL can read ({})", name, last_gdal_message());
+  RasterSource source;
+  source.path_ = path;
+  source.dataset_ = dataset;
+  if (dataset->GetRasterCount() < 1) fail("{}: the file holds no raster band", name);
+  double gt[6] = {0, 1, 0, 0, 0, -1};
+  const bool has_transform = dataset->GetGeoTransform(gt) == CE_None;
+  const char* wkt = dataset->GetProjectionRef();
+  source.georef_.crs_wkt = wkt != nullptr ? wkt : "";
+  source.georef_.width = dataset->GetRasterXSize();
+  source.georef_.height = dataset->GetRasterYSize();
+  if (check == GridCheck::metric_north_up) {
+    if (!has_transform)
+      fail("{}: no geotransform: umbra needs a georeferenced north-up grid (assign one with "
+           "gdal_translate -a_ullr ... -a_srs ...)",
+           name);
+    check_metric_north_up(path, gt, source.georef_.crs_wkt);
+  } else if (gt[2] != 0.0 || gt[4] != 0.0 || gt[1] <= 0.0 || gt[5] >= 0.0) {
+    fail("{}: rotated or flipped geotransform; umbra needs a north-up grid: gdalwarp {} "
+         "north_up.tif",
+         name, name);
+  }
+  source.georef_.transform = {gt[0], gt[1], gt[3], -gt[5]};
+  return source;
+}
+
+RasterSource::~RasterSource() {
+  if (dataset_ != nullptr) GDALClose(dataset_);
+}
+RasterSource::RasterSource(RasterSource&& other) noexcept
+    : path_(std::move(other.path_)), dataset_(other.dataset_), georef_(std::move(other.georef_)) {
+  other.dataset_ = nullptr;
+}
+RasterSource& RasterSource::operator=(RasterSource&& other) noexcept {
+  std::swap(path_, other.path_);
+  std::swap(dataset_, other.dataset_);
+  std::swap(georef_, other.georef_);
+  return *this;
+}
+
+int RasterSource::band_count() const { return dataset_->GetRasterCount(); }
+
+std::optional<double> RasterSource::nodata(int band) const {
+  int has = 0;
+  const double value = dataset_->GetRasterBand(band)->GetNoDataValue(&has);
+  return has != 0 ? std::optional<double>(value) : std::nullopt;
+}
+
+std::string RasterSource::data_type_name(int band) const {
+  return GDALGetDataTypeName(dataset_->GetRasterBand(band)->GetRasterDataType());
+}
+
+std::map<std::string, std::string> RasterSource::metadata() const {
+  std::map<std::string, std::string> result;
+  char** list = dataset_->GetMetadata();
+  for (int i = 0; list != nullptr && list[i] != nullptr; ++i) {
+    char* key = nullptr;
+    const char* value = CPLParseNameValue(list[i], &key);
+    if (key != nullptr && value != nullptr) result[key] = value;
+    CPLFree(key);
+  }
+  return result;
+}
+
+std::string RasterSource::band_description(int band) const {
+  return dataset_->GetRasterBand(band)->GetDescription();
+}
+
+Raster<float> RasterSource::read_window(std::int64_t row, std::int64_t col, std::int64_t width,
+                                        std::int64_t height, int band) const {
+  if (band < 1 || band > band_count())
+    fail("{}: band {} requested, the file has {}", path_.string(), band, band_count());
+  Georef georef{width, height, georef_.transform.window(row, col), georef_.crs_wkt};
+  const std::optional<double> nodata_value = nodata(band);
+  Raster<float> out(georef, nodata_value, 0.0f);
+  CPLErrorReset();
+  if (dataset_->GetRasterBand(band)->RasterIO(
+          GF_Read, static_cast<int>(col), static_cast<int>(row), static_cast<int>(width),
+          static_cast<int>(height), out.data.data(), static_cast<int>(width),
+          static_cast<int>(height), GDT_Float32, 0, 0, nullptr) != CE_None)
+    fail("{}: read failed in band {} at rows {}..{} ({}); the file may be truncated",
+         path_.string(), band, row, row + height - 1, last_gdal_message());
+  if (nodata_value) {
+    // Compare in float: that is how the nodata value reads back from a float band.
+    const float nd = static_cast<float>(*nodata_value);
+    for (float& h : out.data)
+      if (h == nd) h = std::numeric_limits<float>::quiet_NaN();
+  }
+  out.nodata = std::numeric_limits<float>::quiet_NaN();
+  return out;
+}
+
+std::vector<float> RasterSource::read_window_all_bands(std::int64_t row, std::int64_t col,
+                                                       std::int64_t width,
+                                                       std::int64_t height) const {
+  const int bands = band_count();
+  std::vector<float> out(static_cast<std::size_t>(width * height * bands));
+  CPLErrorReset();
+  if (dataset_->RasterIO(GF_Read, static_cast<int>(col), static_cast<int>(row),
+                         static_cast<int>(width), static_cast<int>(height), out.data(),
+                         static_cast<int>(width), static_cast<int>(height), GDT_Float32, bands,
+                         nullptr, static_cast<GSpacing>(sizeof(float)) * bands,
+                         static_cast<GSpacing>(sizeof(float)) * bands * width,
+                         sizeof(float), nullptr) != CE_None)
+    fail("{}: read failed at rows {}..{} ({}); the file may be truncated", path_.string(), row,
+         row + height - 1, last_gdal_message());
+  return out;
+}
+
+std::pair<double, double> RasterSource::min_max(int band) const {
+  double range[2] = {0, 0};
+  CPLErrorReset();
+  if (GDALComputeRasterMinMax(dataset_->GetRasterBand(band), FALSE, range) != CE_None ||
+      CPLGetLastErrorType() == CE_Failure || std::isnan(range[0]))
+    fail("{}: band {} has no valid cell (every cell is nodata or unreadable: {})",
+         path_.string(), band, last_gdal_message());
+  return {range[0], range[1]};
+}
+
+Compression parse_compression(const std::string& name) {
+  if (name == "deflate") return Compression::deflate;
+  if (name == "zstd") return Compression::zstd;
+  fail("--compress '{}' is unknown (expected deflate or zstd)", name);
+}
+
+GeoTiffWriter::GeoTiffWriter(const std::filesystem::path& path, const Georef& georef, int bands,
+                             PixelType type, std::optional<double> nodata,
+                             Compression compression)
+    : file_(path), bands_(bands), type_(type) {
+  ensure_gdal_registered();
+  GDALDriver* driver = GetGDALDriverManager()->GetDriverByName("GTiff");
+  StringList options;
+  options.set("TILED", "YES");
+  options.set("BLOCKXSIZE", "256");
+  options.set("BLOCKYSIZE", "256");
+  options.set("INTERLEAVE", bands > 1 ? "PIXEL" : "BAND");
+  options.set("COMPRESS", compression == Compression::zstd ? "ZSTD" : "DEFLATE");
+  options.set("PREDICTOR", type == PixelType::float32 ? "3" : "2");
+  options.set("BIGTIFF", "IF_SAFER");
+  CPLErrorReset();
+  dataset_ = driver->Create(file_.temp_path().c_str(), static_cast<int>(georef.width),
+                            static_cast<int>(georef.height), bands,
+                            type == PixelType::uint8 ? GDT_Byte : GDT_Float32, options.get());
+  if (dataset_ == nullptr)
+    fail("{}: cannot create GeoTIFF ({})", path.string(), last_gdal_message());
+  double gt[6];
+  georef.transform.to_gdal(gt);
+  dataset_->SetGeoTransform(gt);
+  if (!georef.crs_wkt.empty()) dataset_->SetProjection(georef.crs_wkt.c_str());
+  if (nodata)
+    for (int b = 1; b <= bands; ++b) dataset_->GetRasterBand(b)->SetNoDataValue(*nodata);
+}
+
+GeoTiffWriter::~GeoTiffWriter() {
+  if (dataset_ != nullptr) GDALClose(dataset_);
+}
+
+void GeoTiffWriter::set_metadata(const std::string& key, const std::string& value) {
+  dataset_->SetMetadataItem(key.c_str(), value.c_str());
+}
+
+void GeoTiffWriter::set_band_description(int band, const std::string& text) {
+  dataset_->GetRasterBand(band)->SetDescription(text.c_str());
+}
+
+void GeoTiffWriter::write_window(std::int64_t row, std::int64_t col, std::int64_t width,
+                                 std::int64_t height, const void* pixels) {
+  const GDALDataType gdal_type = type_ == PixelType::uint8 ? GDT_Byte : GDT_Float32;
+  const GSpacing size = type_ == PixelType::uint8 ? 1 : 4;
+  CPLErrorReset();
+  if (dataset_->RasterIO(GF_Write, static_cast<int>(col), static_cast<int>(row),
+                         static_cast<int>(width), static_cast<int>(height),
+                         const_cast<void*>(pixels), static_cast<int>(width),
+                         static_cast<int>(height), gdal_type, bands_, nullptr, size * bands_,
+                         size * bands_ * width, size, nullptr) != CE_None)
+    fail("{}: write failed at rows {}..{} ({}); is the disk full?", file_.target().string(), row,
+         row + height - 1, last_gdal_message());
+}
+
+void GeoTiffWriter::commit() {
+  CPLErrorReset();
+  GDALClose(dataset_);  // flushes; GDAL 3.6 reports failure only through the error state
+  dataset_ = nullptr;
+  if (CPLGetLastErrorType() == CE_Failure)
+    fail("{}: finishing the GeoTIFF failed ({})", file_.target().string(), last_gdal_message());
+  file_.commit();
+}
+
+void write_geotiff(const std::filesystem::path& path, const Raster<float>& raster,
+                   Compression compression) {
+  std::optional<double> nodata = raster.nodata;
+  std::vector<float> pixels = raster.data;
+  if (nodata && std::isnan(*nodata)) {
+    // NaN nodata confuses some readers; store a conventional value instead.
+    constexpr float kNodata = -9999.0f;
+    for (float& v : pixels)
+      if (std::isnan(v)) v = kNodata;
+    nodata = kNodata;
+  }
+  GeoTiffWriter writer(path, raster.georef, 1, PixelType::float32, nodata, compression);
+  writer.write_window(0, 0, raster.width(), raster.height(), pixels.data());
+  writer.commit();
+}
+
+void translate_to_geotiff(const std::filesystem::path& input, const std::filesystem::path& output,
+                          bool cog, Compression compression) {
+  ensure_gdal_registered();
+  RasterSource source = RasterSource::open(input, GridCheck::any);
+  OutputFile file(output);
+  StringList args;
+  args.add("-of");
+  args.add(cog ? "COG" : "GTiff");
+  args.add("-co");
+  args.add(std::string("COMPRESS=") + (compression == Compression::zstd ? "ZSTD" : "DEFLATE"));
+  if (!cog) {
+    for (const char* option : {"TILED=YES", "BIGTIFF=IF_SAFER"}) {
+      args.add("-co");
+      args.add(option);
+    }
+  }
+  GDALTranslateOptions* options = GDALTranslateOptionsNew(args.get(), nullptr);
+  CPLErrorReset();
+  auto* src = static_cast<GDALDatasetH>(
+      GDALOpenEx(input.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr));
+  int usage_error = 0;
+  GDALDatasetH out = GDALTranslate(file.temp_path().c_str(), src, options, &usage_error);
+  GDALTranslateOptionsFree(options);
+  GDALClose(src);
+  if (out == nullptr)
+    fail("{}: conversion to {} failed ({})", output.string(), cog ? "COG" : "GeoTIFF",
+         last_gdal_message());
+  GDALClose(out);
+  if (CPLGetLastErrorType() == CE_Failure) fail("{}: writing failed ({})", output.string(), last_gdal_message());
+  file.commit();
+}
+
+}  // namespace umbra::raster

@@ -1,0 +1,47 @@
+#pragma once
+// Bulk SEM: every target cell of a DSM, processed in tiles with a halo of the max distance so
+// that memory is bounded by the tile size (plus the halo), whatever the DSM size.
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+
+#include "kernels/backend.hpp"
+#include "raster/gdal_io.hpp"
+#include "raster/target_mask.hpp"
+
+namespace umbra::raster {
+
+struct BulkOutputs {
+  std::optional<std::filesystem::path> cube;  // A-band SEM cube
+  bool float_cube = false;                    // float32 degrees instead of uint8 0.5° steps
+  std::optional<std::filesystem::path> svf;
+  std::optional<std::filesystem::path> vsf;
+  std::optional<std::filesystem::path> mean_mask;
+  std::optional<std::filesystem::path> open_sky;
+  double open_sky_cutoff_deg = 15.0;
+  Compression compression = Compression::deflate;
+  std::int64_t tile_size = 256;  // cells; a multiple of the 256-cell GeoTIFF block keeps writes whole
+};
+
+struct BulkSummary {
+  std::uint64_t targets = 0;         // cells computed
+  std::uint64_t nodata_targets = 0;  // target cells on DSM nodata (written as nodata)
+  std::uint64_t cell_azimuths = 0;
+  std::uint64_t tiles = 0;
+  double seconds = 0.0;  // kernel time only
+};
+
+BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
+                         const kernels::SemSettings& settings, const BulkOutputs& outputs,
+                         kernels::Backend& backend);
+
+// Metadata keys of the cube (also read back by `umbra info` and `umbra convert`).
+inline constexpr const char* kMetaAzimuthStep = "UMBRA_SEM_AZIMUTH_STEP_DEG";
+inline constexpr const char* kMetaEncoding = "UMBRA_SEM_ENCODING";
+inline constexpr const char* kMetaMaxDistance = "UMBRA_SEM_MAX_DISTANCE_M";
+inline constexpr const char* kMetaObserverHeight = "UMBRA_SEM_OBSERVER_HEIGHT_M";
+inline constexpr const char* kMetaMethod = "UMBRA_SEM_METHOD";
+inline constexpr const char* kEncodingUint8 = "uint8: ceil(elevation / 0.5 deg), negative as 0, 255 nodata";
+inline constexpr const char* kEncodingFloat = "float32: elevation in degrees, -9999 nodata";
+
+}  // namespace umbra::raster

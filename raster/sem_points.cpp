@@ -1,0 +1,122 @@
+#include "raster/sem_points.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "core/error.hpp"
+
+namespace umbra::raster {
+
+namespace {
+// Cells of halo needed so that every checkpoint within the max distance is in the window.
+std::int64_t halo_cells(const GeoTransform& t, double max_distance_m, std::int64_t whole) {
+  if (!std::isfinite(max_distance_m)) return whole;
+  const double cells = std::ceil(max_distance_m / std::min(t.cell_width_m, t.cell_height_m));
+  return std::min<std::int64_t>(whole, static_cast<std::int64_t>(cells) + 1);
+}
+}  // namespace
+
+std::vector<PointMask> sem_at_points(const RasterSource& dsm, std::span<const WorldPoint> points,
+                                     const kernels::SemSettings& settings,
+                                     kernels::Backend& backend) {
+  settings.validate();
+  const Georef& g = dsm.georef();
+  std::vector<PointMask> masks;
+  std::int64_t r0 = g.height, r1 = -1, c0 = g.width, c1 = -1;
+  for (const WorldPoint& p : points) {
+    const CellIndex cell = g.transform.cell_at(p.x, p.y);
+    if (cell.row < 0 || cell.col < 0 || cell.row >= g.height || cell.col >= g.width)
+      fail("{}: point {} ({}, {}) lies outside the DSM (x {} .. {}, y {} .. {})",
+           dsm.path().string(), p.id, p.x, p.y, g.transform.origin_x,
+           g.transform.origin_x + g.width * g.transform.cell_width_m,
+           g.transform.origin_y - g.height * g.transform.cell_height_m, g.transform.origin_y);
+    masks.push_back({p, cell, 0.0, {}, {}, {}});
+    r0 = std::min(r0, cell.row); r1 = std::max(r1, cell.row);
+    c0 = std::min(c0, cell.col); c1 = std::max(c1, cell.col);
+  }
+  const std::int64_t halo = halo_cells(g.transform, settings.max_distance_m,
+                                       std::max(g.width, g.height));
+  const std::int64_t wr0 = std::max<std::int64_t>(0, r0 - halo);
+  const std::int64_t wc0 = std::max<std::int64_t>(0, c0 - halo);
+  const std::int64_t wr1 = std::min(g.height - 1, r1 + halo);
+  const std::int64_t wc1 = std::min(g.width - 1, c1 + halo);
+  const Raster<float> window = dsm.read_window(wr0, wc0, wc1 - wc0 + 1, wr1 - wr0 + 1);
+
+  std::vector<CellIndex> targets;
+  for (PointMask& m : masks) {
+    const CellIndex local{m.cell.row - wr0, m.cell.col - wc0};
+    m.ground_m = window.at(local.row, local.col);
+    if (std::isnan(m.ground_m))
+      fail("{}: point {} ({}, {}) falls on a nodata cell (row {}, col {})", dsm.path().string(),
+           m.point.id, m.point.x, m.point.y, m.cell.row, m.cell.col);
+    targets.push_back(local);
+  }
+
+  const int azimuths = settings.azimuth_count();
+  const std::size_t n = targets.size() * static_cast<std::size_t>(azimuths);
+  std::vector<float> elevation(n);
+  std::vector<std::uint8_t> edge(n);
+  std::vector<std::uint32_t> nodata(n);
+  const kernels::HeightGrid grid{window.view(), g.transform.cell_width_m,
+                                 g.transform.cell_height_m};
+  backend.sem(grid, targets, settings, {elevation, edge, nodata});
+  for (std::size_t i = 0; i < masks.size(); ++i) {
+    const auto first = static_cast<std::ptrdiff_t>(i * azimuths);
+    const auto last = first + azimuths;
+    masks[i].elevation_deg.assign(elevation.begin() + first, elevation.begin() + last);
+    masks[i].edge_reached.assign(edge.begin() + first, edge.begin() + last);
+    masks[i].nodata_cells.assign(nodata.begin() + first, nodata.begin() + last);
+  }
+  return masks;
+}
+
+void write_masks_csv(std::ostream& out, std::span<const PointMask> masks,
+                     const kernels::SemSettings& settings) {
+  out << "point,x,y,azimuth_deg,elevation_deg,edge_reached\n";
+  for (const PointMask& m : masks)
+    for (std::size_t a = 0; a < m.elevation_deg.size(); ++a)
+      out << fmt::format("{},{:.3f},{:.3f},{:g},{:.4f},{}\n", m.point.id, m.point.x, m.point.y,
+                         settings.azimuth_deg(static_cast<int>(a)), m.elevation_deg[a],
+                         m.edge_reached[a] != 0 ? 1 : 0);
+}
+
+void write_masks_json(std::ostream& out, std::span<const PointMask> masks,
+                      const kernels::SemSettings& settings, const std::string& dsm_name) {
+  nlohmann::json doc;
+  doc["dsm"] = dsm_name;
+  doc["azimuth_step_deg"] = settings.azimuth_step_deg;
+  doc["max_distance_m"] = std::isfinite(settings.max_distance_m)
+                              ? nlohmann::json(settings.max_distance_m)
+                              : nlohmann::json(nullptr);
+  doc["observer_height_m"] = settings.observer_height_m;
+  doc["method"] = std::string(kernels::to_string(settings.method));
+  nlohmann::json list = nlohmann::json::array();
+  for (const PointMask& m : masks) {
+    nlohmann::json p;
+    p["point"] = m.point.id;
+    p["x"] = m.point.x;
+    p["y"] = m.point.y;
+    p["row"] = m.cell.row;
+    p["col"] = m.cell.col;
+    p["ground_m"] = m.ground_m;
+    std::vector<double> azimuth, elevation;
+    std::vector<bool> edge;
+    for (std::size_t a = 0; a < m.elevation_deg.size(); ++a) {
+      azimuth.push_back(settings.azimuth_deg(static_cast<int>(a)));
+      elevation.push_back(std::round(m.elevation_deg[a] * 1e4) / 1e4);
+      edge.push_back(m.edge_reached[a] != 0);
+    }
+    p["azimuth_deg"] = azimuth;
+    p["elevation_deg"] = elevation;
+    p["edge_reached"] = edge;
+    p["nodata_cells"] = m.nodata_cells;
+    list.push_back(std::move(p));
+  }
+  doc["points"] = std::move(list);
+  out << doc.dump(1) << "\n";
+}
+
+}  // namespace umbra::raster

@@ -1,0 +1,2 @@
+add_library(umbra_voxel INTERFACE)
+target_link_libraries(umbra_voxel INTERFACE umbra_gnss octomap)
