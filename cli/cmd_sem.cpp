@@ -111,6 +111,7 @@ void run_bulk_mode(const SemOptions& o, const kernels::SemSettings& settings,
   outputs.compression = raster::parse_compression(o.compress);
   outputs.tile_size = o.tile;
   const auto& g = dsm.georef();
+  dsm.min_max();  // a DSM with no valid cell, or an unreadable one, is refused before any output
   log::info("bulk SEM of {} ({}x{} cells, {:g} m), targets: {}, {} azimuths, max distance {}, "
             "backend {}",
             o.dsm, g.width, g.height, g.transform.cell_width_m, targets.describe(),

@@ -23,15 +23,40 @@ struct SemOutput {
                                           // within the max distance
 };
 
+// A grid made ready for SEM queries by one backend (ray tables, max pyramid; on a GPU the
+// uploaded heights). The grid's heights must outlive it and stay unchanged.
+class SemPlan {
+ public:
+  virtual ~SemPlan() = default;
+  const HeightGrid& grid() const { return grid_; }
+  const SemSettings& settings() const { return settings_; }
+
+ protected:
+  SemPlan(const HeightGrid& grid, const SemSettings& settings) : grid_(grid), settings_(settings) {}
+
+ private:
+  HeightGrid grid_;
+  SemSettings settings_;
+};
+
 class Backend {
  public:
   virtual ~Backend() = default;
   virtual std::string name() const = 0;         // "cpu", "vulkan"
   virtual std::string device_name() const = 0;  // what it runs on, for logs and benchmarks
 
-  // Surface elevation mask of every target cell of `grid` at every azimuth of `settings`.
-  virtual void sem(const HeightGrid& grid, std::span<const CellIndex> targets,
-                   const SemSettings& settings, const SemOutput& output) = 0;
+  // Validates the settings (throws umbra::Error naming the flag) and prepares the grid.
+  virtual std::unique_ptr<SemPlan> prepare_sem(const HeightGrid& grid,
+                                               const SemSettings& settings) = 0;
+  // Surface elevation mask of every target cell (grid coordinates) at every azimuth.
+  virtual void sem(const SemPlan& plan, std::span<const CellIndex> targets,
+                   const SemOutput& output) = 0;
+
+  // prepare_sem + sem, for a single batch.
+  void sem(const HeightGrid& grid, std::span<const CellIndex> targets, const SemSettings& settings,
+           const SemOutput& output) {
+    sem(*prepare_sem(grid, settings), targets, output);
+  }
 };
 
 std::unique_ptr<Backend> make_cpu_backend();

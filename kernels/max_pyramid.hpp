@@ -3,6 +3,7 @@
 // nodata counting as -infinity. The top level is a single cell.
 #include <algorithm>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "core/grid_view.hpp"
@@ -20,17 +21,15 @@ class MaxPyramid {
     return l.max[block_row * l.width + block_col];
   }
   // Upper bound of every height in cells rows [row0, row1] x cols [col0, col1]: the max of the
-  // (at most 2 x 2) level-L blocks covering them, for a box at most 2^L cells on each side.
+  // level-L blocks covering them (2 x 2 of them for a box at most 2^L cells on each side).
   float box_max(int level, std::int64_t row0, std::int64_t row1, std::int64_t col0,
                 std::int64_t col1) const {
     const Level& l = levels_[level - 1];
-    const std::int64_t br0 = row0 >> level, br1 = row1 >> level;
     const std::int64_t bc0 = col0 >> level, bc1 = col1 >> level;
-    float m = l.max[br0 * l.width + bc0];
-    if (bc1 != bc0) m = std::max(m, l.max[br0 * l.width + bc1]);
-    if (br1 != br0) {
-      m = std::max(m, l.max[br1 * l.width + bc0]);
-      if (bc1 != bc0) m = std::max(m, l.max[br1 * l.width + bc1]);
+    float m = -std::numeric_limits<float>::infinity();
+    for (std::int64_t br = row0 >> level; br <= (row1 >> level); ++br) {
+      const float* line = &l.max[br * l.width];
+      for (std::int64_t bc = bc0; bc <= bc1; ++bc) m = std::max(m, line[bc]);
     }
     return m;
   }

@@ -205,10 +205,14 @@ std::vector<float> RasterSource::read_window_all_bands(std::int64_t row, std::in
 std::pair<double, double> RasterSource::min_max(int band) const {
   double range[2] = {0, 0};
   CPLErrorReset();
-  if (GDALComputeRasterMinMax(dataset_->GetRasterBand(band), FALSE, range) != CE_None ||
-      CPLGetLastErrorType() == CE_Failure || std::isnan(range[0]))
-    fail("{}: band {} has no valid cell (every cell is nodata or unreadable: {})",
-         path_.string(), band, last_gdal_message());
+  const CPLErr status = GDALComputeRasterMinMax(dataset_->GetRasterBand(band), FALSE, range);
+  const std::string message = CPLGetLastErrorType() == CE_Failure ? last_gdal_message() : "";
+  if (status != CE_None || !message.empty() || std::isnan(range[0])) {
+    if (message.empty() || message.find("no valid pixels") != std::string::npos)
+      fail("{}: band {} has no valid cell (every cell is nodata)", path_.string(), band);
+    fail("{}: band {} could not be read ({}); the file may be truncated or damaged",
+         path_.string(), band, message);
+  }
   return {range[0], range[1]};
 }
 

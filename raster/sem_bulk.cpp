@@ -82,7 +82,11 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
   const std::int64_t tiles_y = (g.height + tile - 1) / tile;
   const bool whole_window = halo >= whole;
   std::optional<Raster<float>> whole_dsm;
-  if (whole_window) whole_dsm = dsm.read_all();
+  std::unique_ptr<kernels::SemPlan> whole_plan;
+  if (whole_window) {
+    whole_dsm = dsm.read_all();
+    whole_plan = backend.prepare_sem({whole_dsm->view(), t.cell_width_m, t.cell_height_m}, settings);
+  }
 
   std::vector<CellIndex> cells;         // tile cells in tile coordinates
   std::vector<CellIndex> window_cells;  // the same in window coordinates
@@ -120,9 +124,12 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
       elevation.resize(n);
       edge.resize(n);
       const auto start = std::chrono::steady_clock::now();
-      if (!cells.empty())
-        backend.sem({window.view(), t.cell_width_m, t.cell_height_m}, window_cells, settings,
-                    {elevation, edge, {}});
+      if (!cells.empty()) {
+        std::unique_ptr<kernels::SemPlan> tile_plan;
+        if (!whole_window)
+          tile_plan = backend.prepare_sem({window.view(), t.cell_width_m, t.cell_height_m}, settings);
+        backend.sem(whole_window ? *whole_plan : *tile_plan, window_cells, {elevation, edge, {}});
+      }
       summary.seconds +=
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       summary.targets += cells.size();

@@ -1,1 +1,19 @@
+add_library(umbra_test_support STATIC test_support.cpp)
+target_link_libraries(umbra_test_support PUBLIC umbra_raster GDAL::GDAL)
+target_compile_definitions(umbra_test_support PUBLIC
+  UMBRA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" UMBRA_BINARY="$<TARGET_FILE:umbra>")
 
+include(GoogleTest)
+# One executable per area; ctest labels: unit, golden, cli.
+function(umbra_test name label)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE umbra_test_support umbra_options GTest::gtest_main
+                                        nlohmann_json::nlohmann_json)
+  add_dependencies(${name} umbra)
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+umbra_test(test_sem_analytic unit)
+umbra_test(test_sem_reference unit)
+umbra_test(test_sem_bulk golden)
+umbra_test(test_cli cli)

@@ -5,7 +5,9 @@
 #include <tbb/task_arena.h>
 
 #include <cmath>
+#include <limits>
 #include <optional>
+#include <vector>
 
 #include "core/angles.hpp"
 #include "core/error.hpp"
@@ -16,6 +18,37 @@
 namespace umbra::kernels {
 namespace {
 
+// A run of kGroupLanes targets side by side in one row (bulk mode lists targets row by row),
+// or a single target.
+struct WorkItem {
+  std::size_t first;
+  int lanes;
+};
+
+std::vector<WorkItem> plan_work(std::span<const CellIndex> targets) {
+  std::vector<WorkItem> items;
+  std::size_t i = 0;
+  while (i < targets.size()) {
+    bool run = i + cpu::kGroupLanes <= targets.size();
+    for (int j = 1; run && j < cpu::kGroupLanes; ++j)
+      run = targets[i + j] == CellIndex{targets[i].row, targets[i].col + j};
+    const int lanes = run ? cpu::kGroupLanes : 1;
+    items.push_back({i, lanes});
+    i += static_cast<std::size_t>(lanes);
+  }
+  return items;
+}
+
+class CpuPlan final : public SemPlan {
+ public:
+  CpuPlan(const HeightGrid& grid, const SemSettings& settings)
+      : SemPlan(grid, settings), rays(settings, grid) {
+    if (settings.method == SemMethod::pyramid) pyramid.emplace(grid.heights);
+  }
+  RayTable rays;
+  std::optional<MaxPyramid> pyramid;
+};
+
 class CpuBackend final : public Backend {
  public:
   std::string name() const override { return "cpu"; }
@@ -23,9 +56,19 @@ class CpuBackend final : public Backend {
     return fmt::format("CPU, {} threads (TBB)", tbb::this_task_arena::max_concurrency());
   }
 
-  void sem(const HeightGrid& grid, std::span<const CellIndex> targets,
-           const SemSettings& settings, const SemOutput& output) override {
+  std::unique_ptr<SemPlan> prepare_sem(const HeightGrid& grid,
+                                       const SemSettings& settings) override {
     settings.validate();
+    return std::make_unique<CpuPlan>(grid, settings);
+  }
+
+  using Backend::sem;
+  void sem(const SemPlan& base_plan, std::span<const CellIndex> targets,
+           const SemOutput& output) override {
+    const auto& plan = dynamic_cast<const CpuPlan&>(base_plan);
+    const HeightGrid& grid = plan.grid();
+    const SemSettings& settings = plan.settings();
+    const RayTable& rays = plan.rays;
     const int azimuths = settings.azimuth_count();
     const std::size_t expected = targets.size() * static_cast<std::size_t>(azimuths);
     if (output.elevation_deg.size() != expected || output.edge_reached.size() != expected ||
@@ -37,29 +80,47 @@ class CpuBackend final : public Backend {
         fail("internal: SEM target ({}, {}) lies outside the {}x{} grid", t.row, t.col,
              grid.heights.width, grid.heights.height);
 
-    const RayTable rays(settings, grid);
-    std::optional<MaxPyramid> pyramid;
-    if (settings.method == SemMethod::pyramid) pyramid.emplace(grid.heights);
+    const MaxPyramid* pyramid_ptr = plan.pyramid ? &*plan.pyramid : nullptr;
+    const std::vector<WorkItem> items = plan_work(targets);
 
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, targets.size(), 16),
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, items.size(), 4),
                       [&](const tbb::blocked_range<std::size_t>& range) {
-      for (std::size_t i = range.begin(); i != range.end(); ++i) {
-        const CellIndex t = targets[i];
-        const float ground = grid.heights(t.row, t.col);
-        const double h0 = static_cast<double>(ground) + settings.observer_height_m;
+      for (std::size_t item = range.begin(); item != range.end(); ++item) {
+        const std::size_t first = items[item].first;
+        const int lanes = items[item].lanes;
+        double h0[cpu::kGroupLanes];
+        bool nodata[cpu::kGroupLanes];
+        for (int j = 0; j < lanes; ++j) {
+          const CellIndex t = targets[first + j];
+          const float ground = grid.heights(t.row, t.col);
+          nodata[j] = std::isnan(ground);
+          h0[j] = nodata[j] ? std::numeric_limits<double>::infinity()
+                            : static_cast<double>(ground) + settings.observer_height_m;
+        }
         for (int a = 0; a < azimuths; ++a) {
-          const std::size_t o = i * static_cast<std::size_t>(azimuths) + a;
-          const int end = rays.first_outside(a, t);
-          output.edge_reached[o] = end <= rays.length(a) ? 1 : 0;
-          if (!output.nodata_cells.empty())
-            output.nodata_cells[o] = cpu::count_nodata(rays, a, grid, t, end);
-          if (std::isnan(ground)) {
-            output.elevation_deg[o] = std::numeric_limits<float>::quiet_NaN();
-            continue;
+          int end[cpu::kGroupLanes];
+          double best[cpu::kGroupLanes];
+          for (int j = 0; j < lanes; ++j) {
+            end[j] = rays.first_outside(a, targets[first + j]);
+            best[j] = -std::numeric_limits<double>::infinity();
           }
-          const double best = pyramid ? cpu::march_pyramid(rays, a, grid, *pyramid, t, h0, end)
-                                      : cpu::march_naive(rays, a, grid, t, h0, end);
-          output.elevation_deg[o] = static_cast<float>(rad_to_deg(std::atan(best)));
+          if (lanes == cpu::kGroupLanes) {
+            cpu::march_group(rays, a, grid, pyramid_ptr, targets[first], h0, end, best);
+          } else {
+            best[0] = pyramid_ptr != nullptr
+                          ? cpu::march_pyramid(rays, a, grid, *pyramid_ptr, targets[first], h0[0],
+                                               1, end[0], best[0])
+                          : cpu::march_naive(rays, a, grid, targets[first], h0[0], 1, end[0],
+                                             best[0]);
+          }
+          for (int j = 0; j < lanes; ++j) {
+            const std::size_t o = (first + j) * static_cast<std::size_t>(azimuths) + a;
+            output.edge_reached[o] = end[j] <= rays.length(a) ? 1 : 0;
+            output.elevation_deg[o] = nodata[j] ? std::numeric_limits<float>::quiet_NaN()
+                                                : static_cast<float>(rad_to_deg(std::atan(best[j])));
+            if (!output.nodata_cells.empty())
+              output.nodata_cells[o] = cpu::count_nodata(rays, a, grid, targets[first + j], end[j]);
+          }
         }
       }
     });

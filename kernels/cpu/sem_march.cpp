@@ -10,8 +10,6 @@
 namespace umbra::kernels::cpu {
 namespace {
 
-constexpr double kNoMask = -std::numeric_limits<double>::infinity();
-
 // Rays are bounded in chunks of 2^L consecutive checkpoints, L from kFirstLevel up: a chunk
 // spans at most 2^L cells on each axis, so at most 2 x 2 pyramid blocks of level L cover it.
 constexpr int kFirstLevel = 3;
@@ -19,12 +17,11 @@ constexpr int kFirstLevel = 3;
 }  // namespace
 
 double march_naive(const RayTable& rays, int azimuth, const HeightGrid& grid, CellIndex target,
-                   double h0, int end) {
+                   double h0, int begin, int end, double best) {
   const std::int64_t* offset = rays.offset(azimuth);
   const double* inverse_distance = rays.inverse_distance(azimuth);
   const float* base = &grid.heights(target.row, target.col);
-  double best = kNoMask;
-  for (int k = 1; k < end; ++k) {
+  for (int k = begin; k < end; ++k) {
     const double tangent = umbra_elevation_tangent(base[offset[k]], h0, inverse_distance[k]);
     if (tangent > best) best = tangent;  // NaN (nodata) never compares greater
   }
@@ -32,7 +29,8 @@ double march_naive(const RayTable& rays, int azimuth, const HeightGrid& grid, Ce
 }
 
 double march_pyramid(const RayTable& rays, int azimuth, const HeightGrid& grid,
-                     const MaxPyramid& pyramid, CellIndex target, double h0, int end) {
+                     const MaxPyramid& pyramid, CellIndex target, double h0, int begin, int end,
+                     double best) {
   const std::int64_t* offset = rays.offset(azimuth);
   const double* inverse_distance = rays.inverse_distance(azimuth);
   const std::int32_t* d_row = rays.d_row(azimuth);
@@ -41,9 +39,8 @@ double march_pyramid(const RayTable& rays, int azimuth, const HeightGrid& grid,
   const int top = pyramid.top_level();
   const int first_level = std::min(kFirstLevel, top);
   const double global_max = pyramid.global_max();
-  double best = kNoMask;
   int level = first_level;
-  int k = 1;
+  int k = begin;
   while (k < end) {
     // Nothing ahead can beat the running maximum: the ray stops.
     if (umbra_tangent_bound(global_max, h0, inverse_distance[k], inverse_distance[end - 1]) <=

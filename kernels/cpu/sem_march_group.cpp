@@ -1,0 +1,95 @@
+// Eight neighbouring targets of one row marched together. For a given azimuth every target's
+// checkpoints are the same offsets, so the eight heights of one step are contiguous in memory
+// and the loop vectorises. Each lane computes exactly the scalar march's tangents, so the
+// result is bit-identical to march_naive / march_pyramid.
+#include <algorithm>
+#include <cmath>
+
+#include "kernels/cpu/sem_march.hpp"
+#include "kernels/sem_common.h"
+
+namespace umbra::kernels::cpu {
+namespace {
+
+constexpr int kLanes = kGroupLanes;
+constexpr int kFirstLevel = 3;  // as in the scalar march: chunks of 8, 16, 32, ... checkpoints
+
+// Compiled for AVX2 and for the baseline; the loader picks the one the CPU runs.
+__attribute__((target_clones("avx2", "default")))
+void march_span(const float* base, const std::int64_t* offset, const double* inverse_distance,
+                int begin, int end, const double* h0, double* best) {
+  for (int k = begin; k < end; ++k) {
+    const float* h = base + offset[k];
+    const double inv = inverse_distance[k];
+    for (int j = 0; j < kLanes; ++j) {
+      const double tangent = (static_cast<double>(h[j]) - h0[j]) * inv;  // umbra_elevation_tangent
+      best[j] = tangent > best[j] ? tangent : best[j];
+    }
+  }
+}
+
+double lowest(const double* values) { return *std::min_element(values, values + kLanes); }
+
+}  // namespace
+
+void march_group(const RayTable& rays, int azimuth, const HeightGrid& grid,
+                 const MaxPyramid* pyramid, CellIndex first, const double (&h0)[kGroupLanes],
+                 const int (&end)[kGroupLanes], double (&best)[kGroupLanes]) {
+  const int common_end = *std::min_element(end, end + kLanes);
+  const std::int64_t* offset = rays.offset(azimuth);
+  const double* inverse_distance = rays.inverse_distance(azimuth);
+  const float* base = &grid.heights(first.row, first.col);
+
+  if (pyramid == nullptr) {
+    march_span(base, offset, inverse_distance, 1, common_end, h0, best);
+  } else {
+    const std::int32_t* d_row = rays.d_row(azimuth);
+    const std::int32_t* d_col = rays.d_col(azimuth);
+    const int top = pyramid->top_level();
+    const int first_level = std::min(kFirstLevel, top);
+    const float global_max = pyramid->global_max();
+    // One bound for all lanes: the lowest observer and the lowest running maximum. The bound
+    // falls as h0 rises, so it holds for every lane when it holds for these.
+    const double h0_low = lowest(h0);
+    double best_low = lowest(best);
+    int level = first_level;
+    int k = 1;
+    while (k < common_end) {
+      if (umbra_tangent_bound(global_max, h0_low, inverse_distance[k],
+                              inverse_distance[common_end - 1]) <= best_low)
+        break;
+      const int last = std::min(k + (1 << level), common_end) - 1;
+      if (level > 0) {
+        const float chunk_max = pyramid->box_max(
+            level, first.row + std::min(d_row[k], d_row[last]),
+            first.row + std::max(d_row[k], d_row[last]),
+            first.col + std::min(d_col[k], d_col[last]),
+            first.col + kLanes - 1 + std::max(d_col[k], d_col[last]));
+        if (umbra_tangent_bound(chunk_max, h0_low, inverse_distance[k], inverse_distance[last]) <=
+            best_low) {
+          k = last + 1;
+          level = std::min(level + 1, top);
+          continue;
+        }
+        if (level > first_level) {
+          --level;
+          continue;
+        }
+      }
+      march_span(base, offset, inverse_distance, k, last + 1, h0, best);
+      best_low = lowest(best);
+      k = last + 1;
+    }
+  }
+  // Lanes whose rays run on past the shortest one finish alone.
+  for (int j = 0; j < kLanes; ++j) {
+    if (end[j] <= common_end) continue;
+    const CellIndex target{first.row, first.col + j};
+    best[j] = pyramid != nullptr
+                  ? march_pyramid(rays, azimuth, grid, *pyramid, target, h0[j], common_end, end[j],
+                                  best[j])
+                  : march_naive(rays, azimuth, grid, target, h0[j], common_end, end[j], best[j]);
+  }
+}
+
+}  // namespace umbra::kernels::cpu

@@ -1,0 +1,202 @@
+// The umbra command line: outputs, and bad input answered with one clear line and a non-zero
+// exit, never a damaged output.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "raster/gdal_io.hpp"
+#include "tests/test_support.hpp"
+
+namespace umbra {
+namespace {
+
+const std::string kDsm = (test::data_dir() / "gothenburg/DSM_KRbig.tif").string();
+const std::string kPoint = "147830,6398690";
+
+int line_count(const std::string& text) {
+  int lines = 0;
+  for (char c : text) lines += c == '\n' ? 1 : 0;
+  return lines;
+}
+
+// One line on stderr, starting "umbra: error:", containing `needle`, exit code 1.
+void expect_clear_error(const std::string& args, const std::string& needle) {
+  const auto r = test::run_umbra(args);
+  EXPECT_EQ(r.exit_code, 1) << args << "\n" << r.err;
+  EXPECT_EQ(line_count(r.err), 1) << args << "\n" << r.err;
+  EXPECT_EQ(r.err.rfind("umbra: error: ", 0), 0u) << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << "expected '" << needle << "' in: " << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+}
+
+TEST(Cli, PointCsvHasTheDocumentedHeaderAndOneRowPerAzimuth) {
+  const auto r = test::run_umbra("sem " + kDsm + " --point " + kPoint + " --azimuth-step 2");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::istringstream in(r.out);
+  std::string header;
+  std::getline(in, header);
+  EXPECT_EQ(header, "point,x,y,azimuth_deg,elevation_deg,edge_reached");
+  EXPECT_EQ(line_count(r.out), 1 + 180);
+}
+
+TEST(Cli, PointsFileAndJson) {
+  test::TempDir dir;
+  std::ofstream(dir / "p.csv") << "id,x,y,comment\nnorth,147830,6398690,a\nsouth,147760.2,6398600.7,b\n";
+  const auto r = test::run_umbra("sem " + kDsm + " --points " + (dir / "p.csv").string() +
+                                 " --json --azimuth-step 90 --max-distance 50");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto doc = nlohmann::json::parse(r.out);
+  ASSERT_EQ(doc["points"].size(), 2u);
+  EXPECT_EQ(doc["points"][0]["point"], "north");
+  EXPECT_EQ(doc["points"][1]["elevation_deg"].size(), 4u);
+  EXPECT_EQ(doc["max_distance_m"], 50.0);
+}
+
+TEST(Cli, BulkWritesCubeAndDerivedRasters) {
+  test::TempDir dir;
+  const auto r = test::run_umbra("-q sem " + kDsm + " --all -o " + (dir / "cube.tif").string() +
+                                 " --svf " + (dir / "svf.tif").string() + " --azimuth-step 30 " +
+                                 "--max-distance 60 --open-sky " + (dir / "open.tif").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto info = test::run_umbra("info --json " + (dir / "cube.tif").string());
+  ASSERT_EQ(info.exit_code, 0) << info.err;
+  const auto doc = nlohmann::json::parse(info.out);
+  EXPECT_EQ(doc["bands"], 12);
+  EXPECT_EQ(doc["sem_cube"]["azimuth_step_deg"], 30.0);
+  EXPECT_EQ(doc["sem_cube"]["max_distance_m"], 60.0);
+  EXPECT_EQ(doc["crs"], "SWEREF99 12 00 (EPSG:3007)");
+  const auto svf = raster::RasterSource::open(dir / "svf.tif", raster::GridCheck::any);
+  const auto [lo, hi] = svf.min_max();
+  EXPECT_GE(lo, 0.0);
+  EXPECT_LE(hi, 1.0);
+  // No temporary files left behind.
+  int files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path())) {
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+    ++files;
+  }
+  EXPECT_EQ(files, 3);
+}
+
+TEST(Cli, ConvertsCubeBandsPngsAndCsv) {
+  test::TempDir dir;
+  const auto cube = (dir / "cube.tif").string();
+  ASSERT_EQ(test::run_umbra("-q sem " + kDsm + " --all -o " + cube + " --azimuth-step 45").exit_code, 0);
+  EXPECT_EQ(test::run_umbra("convert " + cube + " " + (dir / "az90.tif").string() + " --azimuth 90").exit_code, 0);
+  EXPECT_EQ(test::run_umbra("convert " + cube + " " + (dir / "az90.png").string() + " --azimuth 90").exit_code, 0);
+  EXPECT_EQ(test::run_umbra("convert " + kDsm + " " + (dir / "dsm_cog.tif").string() + " --cog").exit_code, 0);
+  const auto csv = test::run_umbra("convert " + cube + " - --point " + kPoint);
+  ASSERT_EQ(csv.exit_code, 0) << csv.err;
+  EXPECT_EQ(line_count(csv.out), 1 + 8);
+  const auto band = raster::RasterSource::open(dir / "az90.tif", raster::GridCheck::any);
+  EXPECT_EQ(band.georef().width, 234);
+  EXPECT_TRUE(std::filesystem::file_size(dir / "az90.png") > 1000);
+  expect_clear_error("convert " + cube + " " + (dir / "x.tif").string() + " --azimuth 10",
+                     "azimuth 10 deg is not in the cube");
+}
+
+TEST(Cli, SkyplotPng) {
+  test::TempDir dir;
+  const auto r = test::run_umbra("-q sem " + kDsm + " --point " + kPoint + " --skyplot " +
+                                 (dir / "sky.png").string() + " -o " + (dir / "m.csv").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_GT(std::filesystem::file_size(dir / "sky.png"), 5000u);
+}
+
+TEST(CliBadInput, MissingFile) { expect_clear_error("sem /nonexistent.tif --point 1,2", "/nonexistent.tif: no such file"); }
+
+TEST(CliBadInput, NotARaster) {
+  test::TempDir dir;
+  std::ofstream(dir / "junk.tif") << "this is not a GeoTIFF";
+  expect_clear_error("sem " + (dir / "junk.tif").string() + " --point 1,2", "not a raster GDAL can read");
+}
+
+TEST(CliBadInput, TruncatedRaster) {
+  test::TempDir dir;
+  const auto bytes = std::filesystem::file_size(test::data_dir() / "athens/DSM.tif");
+  std::ifstream in(test::data_dir() / "athens/DSM.tif", std::ios::binary);
+  std::string data(bytes / 2, '\0');
+  in.read(data.data(), static_cast<std::streamsize>(data.size()));
+  std::ofstream(dir / "cut.tif", std::ios::binary) << data;
+  const auto r = test::run_umbra("sem " + (dir / "cut.tif").string() + " --all --svf " +
+                                 (dir / "svf.tif").string());
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(line_count(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("cut.tif"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "svf.tif"));
+}
+
+TEST(CliBadInput, RotatedGeotransform) {
+  test::TempDir dir;
+  const auto dsm = test::flat_dsm(20, 20, 1.0f);
+  const double gt[6] = {150000, 1, 0.2, 6400000, 0.2, -1};
+  test::write_test_geotiff(dir / "rot.tif", dsm, gt, test::metric_crs_wkt());
+  expect_clear_error("sem " + (dir / "rot.tif").string() + " --point 150005,6399995",
+                     "gdalwarp");
+}
+
+TEST(CliBadInput, GeographicCrs) {
+  test::TempDir dir;
+  const auto dsm = test::flat_dsm(20, 20, 1.0f);
+  const double gt[6] = {11.96, 0.0001, 0, 57.70, 0, -0.0001};
+  OGRSpatialReference wgs84;
+  wgs84.importFromEPSG(4326);
+  char* wkt = nullptr;
+  wgs84.exportToWkt(&wkt);
+  test::write_test_geotiff(dir / "geo.tif", dsm, gt, wkt);
+  CPLFree(wkt);
+  expect_clear_error("sem " + (dir / "geo.tif").string() + " --point 11.961,57.699",
+                     "gdalwarp -t_srs EPSG:32632");
+}
+
+TEST(CliBadInput, AllNodata) {
+  test::TempDir dir;
+  auto dsm = test::flat_dsm(20, 20, -9999.0f);
+  dsm.nodata = -9999.0;
+  test::write_test_geotiff(dir / "empty.tif", dsm);
+  expect_clear_error("sem " + (dir / "empty.tif").string() + " --all --svf " +
+                         (dir / "svf.tif").string(),
+                     "no valid cell");
+  EXPECT_FALSE(std::filesystem::exists(dir / "svf.tif"));
+  expect_clear_error("sem " + (dir / "empty.tif").string() + " --point 150005,6399995",
+                     "nodata cell");
+}
+
+TEST(CliBadInput, PointOutsideTheRaster) {
+  expect_clear_error("sem " + kDsm + " --point 0,0", "lies outside the DSM");
+}
+
+TEST(CliBadInput, StepThatDoesNotDivide360) {
+  expect_clear_error("sem " + kDsm + " --point " + kPoint + " --azimuth-step 7", "does not divide 360");
+}
+
+TEST(CliBadInput, NegativeMaxDistance) {
+  expect_clear_error("sem " + kDsm + " --point " + kPoint + " --max-distance -5", "--max-distance -5");
+}
+
+TEST(CliBadInput, BadPointsFileNamesTheLine) {
+  test::TempDir dir;
+  std::ofstream(dir / "p.csv") << "x,y\n147830,6398690\n147830,abc\n";
+  expect_clear_error("sem " + kDsm + " --points " + (dir / "p.csv").string(), "p.csv:3:");
+}
+
+TEST(CliBadInput, ConflictingModes) {
+  expect_clear_error("sem " + kDsm + " --point " + kPoint + " --svf x.tif", "bulk-mode outputs");
+}
+
+TEST(CliBadInput, FailedRunKeepsThePreviousOutput) {
+  test::TempDir dir;
+  const auto out = dir / "m.csv";
+  std::ofstream(out) << "previous\n";
+  expect_clear_error("sem " + kDsm + " --point 0,0 -o " + out.string(), "outside");
+  std::ifstream in(out);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "previous");
+}
+
+}  // namespace
+}  // namespace umbra

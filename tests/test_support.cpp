@@ -1,0 +1,89 @@
+#include "tests/test_support.hpp"
+
+#include <ogr_spatialref.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+namespace umbra::test {
+
+TempDir::TempDir() {
+  static std::atomic<int> counter{0};
+  path_ = std::filesystem::temp_directory_path() /
+          ("umbra_test_" + std::to_string(getpid()) + "_" + std::to_string(counter++));
+  std::filesystem::remove_all(path_);
+  std::filesystem::create_directories(path_);
+}
+
+TempDir::~TempDir() {
+  std::error_code ignored;
+  std::filesystem::remove_all(path_, ignored);
+}
+
+std::string metric_crs_wkt() {
+  OGRSpatialReference srs;
+  srs.importFromEPSG(3007);
+  char* wkt = nullptr;
+  srs.exportToWkt(&wkt);
+  std::string text = wkt;
+  CPLFree(wkt);
+  return text;
+}
+
+raster::Raster<float> flat_dsm(std::int64_t width, std::int64_t height, float height_m,
+                               double cell_m) {
+  raster::Georef g{width, height, {150000.0, cell_m, 6400000.0, cell_m}, metric_crs_wkt()};
+  return raster::Raster<float>(g, std::nullopt, height_m);
+}
+
+void write_test_geotiff(const std::filesystem::path& path, const raster::Raster<float>& r,
+                        const double gt_in[6], const std::string& crs_wkt,
+                        std::optional<double> nodata) {
+  raster::ensure_gdal_registered();
+  GDALDriver* driver = GetGDALDriverManager()->GetDriverByName("GTiff");
+  GDALDataset* ds = driver->Create(path.c_str(), static_cast<int>(r.width()),
+                                   static_cast<int>(r.height()), 1, GDT_Float32, nullptr);
+  double gt[6];
+  std::copy(gt_in, gt_in + 6, gt);
+  ds->SetGeoTransform(gt);
+  if (!crs_wkt.empty()) ds->SetProjection(crs_wkt.c_str());
+  if (nodata) ds->GetRasterBand(1)->SetNoDataValue(*nodata);
+  std::vector<float> pixels = r.data;
+  if (ds->GetRasterBand(1)->RasterIO(GF_Write, 0, 0, static_cast<int>(r.width()),
+                                     static_cast<int>(r.height()), pixels.data(),
+                                     static_cast<int>(r.width()), static_cast<int>(r.height()),
+                                     GDT_Float32, 0, 0, nullptr) != CE_None)
+    throw std::runtime_error("test raster write failed");
+  GDALClose(ds);
+}
+
+void write_test_geotiff(const std::filesystem::path& path, const raster::Raster<float>& r) {
+  double gt[6];
+  r.georef.transform.to_gdal(gt);
+  write_test_geotiff(path, r, gt, r.georef.crs_wkt, r.nodata);
+}
+
+RunResult run_umbra(const std::string& arguments) {
+  TempDir dir;
+  const auto out = dir / "stdout", err = dir / "stderr";
+  const std::string command = umbra_binary().string() + " " + arguments + " >" + out.string() +
+                              " 2>" + err.string() + " </dev/null";
+  const int status = std::system(command.c_str());
+  RunResult result;
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  auto slurp = [](const std::filesystem::path& p) {
+    std::ifstream in(p);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  };
+  result.out = slurp(out);
+  result.err = slurp(err);
+  return result;
+}
+
+}  // namespace umbra::test

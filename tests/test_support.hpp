@@ -1,0 +1,49 @@
+#pragma once
+// Helpers shared by the tests: synthetic DSMs and temporary files.
+#include <gdal_priv.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "raster/gdal_io.hpp"
+#include "raster/raster.hpp"
+
+namespace umbra::test {
+
+inline std::filesystem::path source_dir() { return UMBRA_SOURCE_DIR; }
+inline std::filesystem::path data_dir() { return source_dir() / "data"; }
+inline std::filesystem::path umbra_binary() { return UMBRA_BINARY; }
+
+// A fresh empty folder per test, removed at the end.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// EPSG:3007 (SWEREF99 12 00), the bundled Gothenburg DSM's CRS.
+std::string metric_crs_wkt();
+raster::Raster<float> flat_dsm(std::int64_t width, std::int64_t height, float height_m,
+                               double cell_m = 1.0);
+// Writes a raster as a GeoTIFF with the given raw GDAL geotransform and CRS.
+void write_test_geotiff(const std::filesystem::path& path, const raster::Raster<float>& r,
+                        const double gdal_transform[6], const std::string& crs_wkt,
+                        std::optional<double> nodata = std::nullopt);
+void write_test_geotiff(const std::filesystem::path& path, const raster::Raster<float>& r);
+
+// Runs the umbra binary; returns the exit code and fills stdout/stderr.
+struct RunResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+RunResult run_umbra(const std::string& arguments);
+
+}  // namespace umbra::test
