@@ -1,1 +1,10 @@
+add_executable(sem_bench sem_bench.cpp)
+target_link_libraries(sem_bench PRIVATE umbra_raster benchmark::benchmark TBB::tbb umbra_options)
+target_compile_definitions(sem_bench PRIVATE UMBRA_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 
+# Helpers of the r.horizon comparison (bench/rhorizon_compare.sh).
+add_executable(pick_street_points pick_street_points.cpp)
+target_link_libraries(pick_street_points PRIVATE umbra_raster CLI11::CLI11 umbra_options)
+add_executable(compare_horizons compare_horizons.cpp)
+target_link_libraries(compare_horizons PRIVATE umbra_raster CLI11::CLI11
+                                               nlohmann_json::nlohmann_json umbra_options)

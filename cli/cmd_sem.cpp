@@ -124,6 +124,8 @@ void run_bulk_mode(const SemOptions& o, const kernels::SemSettings& settings,
             "({:.3g} per second)",
             s.targets, s.nodata_targets, static_cast<double>(s.cell_azimuths), s.seconds,
             s.seconds > 0 ? static_cast<double>(s.cell_azimuths) / s.seconds : 0.0);
+  log::info("time: kernel {:.2f} s, quantisation and derived rasters {:.2f} s, GeoTIFF writing "
+            "{:.2f} s", s.seconds, s.products_seconds, s.write_seconds);
   for (const auto& path : {outputs.cube, outputs.svf, outputs.vsf, outputs.mean_mask, outputs.open_sky})
     if (path) log::info("wrote {}", path->string());
 }
@@ -157,7 +159,7 @@ void add_sem_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("-o,--output", o.output,
                   "Point mode: CSV (point,x,y,azimuth_deg,elevation_deg,edge_reached; default "
                   "stdout). Bulk: the SEM cube GeoTIFF (one band per azimuth)");
-  cmd->add_flag("--json", o.json, "Point mode: JSON instead of CSV (adds nodata_cells per azimuth)");
+  cmd->add_flag("--json", o.json, "Point mode: JSON instead of CSV (adds per azimuth nodata_cells and horizon_distance_m, the distance of the checkpoint that sets the mask)");
   cmd->add_option("--azimuth-step", o.azimuth_step, "Azimuth step in degrees; must divide 360")
       ->capture_default_str();
   cmd->add_option("--max-distance", o.max_distance,

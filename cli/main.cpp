@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
       "Conventions: metres, degrees, azimuth clockwise from grid north, elevation above the "
       "horizontal;\nworld coordinates are in the DSM's projected CRS. See README.md and docs/."};
   app.require_subcommand(1);
+  app.fallthrough();  // global flags may follow the subcommand
   app.set_version_flag("--version", "umbra 0.1.0");
   cli::GlobalOptions global;
   app.add_option("--threads", global.threads, "Worker threads for the CPU backend (0: all cores)")

@@ -21,6 +21,8 @@ struct SemOutput {
                                         // mask is a lower bound of the true one
   std::span<std::uint32_t> nodata_cells;  // optional (empty: not counted): nodata checkpoints
                                           // within the max distance
+  std::span<float> horizon_distance_m;    // optional: distance of the checkpoint that sets the
+                                          // mask (NaN when the ray has none)
 };
 
 // A grid made ready for SEM queries by one backend (ray tables, max pyramid; on a GPU the

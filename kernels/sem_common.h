@@ -17,27 +17,30 @@ inline double umbra_round_half_away(double x) {
   return x < 0.0 ? -floor(-x + 0.5) : floor(x + 0.5);
 }
 
+// Tangents are float32: the DSM is float32, a float tangent resolves far finer than any DSM
+// (relative 6e-8), eight of them fill one AVX2 register, and GPUs compute in float.
+
 // 1 / horizontal distance (1/m) from a target cell centre to a cell centre offset by
-// (d_col, d_row) cells, with cells cell_w_m wide and cell_h_m high (eq. 3 for square cells).
-// Monotone non-increasing in |d_col| and |d_row|.
-inline double umbra_inverse_distance(double d_col, double d_row, double cell_w_m,
-                                     double cell_h_m) {
+// (d_col, d_row) cells, with cells cell_w_m wide and cell_h_m high (eq. 3 for square cells),
+// computed in double and rounded once to float. Monotone non-increasing in |d_col| and |d_row|.
+inline float umbra_inverse_distance(double d_col, double d_row, double cell_w_m,
+                                    double cell_h_m) {
   const double dx = d_col * cell_w_m;
   const double dy = d_row * cell_h_m;
-  return 1.0 / sqrt(dx * dx + dy * dy);
+  return (float)(1.0 / sqrt(dx * dx + dy * dy));
 }
 
 // tan(EL) of a checkpoint of height h seen from observer height h0 (eqs. 4-5 before the atan).
-inline double umbra_elevation_tangent(double h, double h0, double inverse_distance) {
+inline float umbra_elevation_tangent(float h, float h0, float inverse_distance) {
   return (h - h0) * inverse_distance;
 }
 
 // Upper bound of umbra_elevation_tangent() over cells with height <= h_max whose inverse
 // distances lie in [inv_far, inv_near]. Exact under floating-point rounding because every
 // operation used is monotone.
-inline double umbra_tangent_bound(double h_max, double h0, double inv_near, double inv_far) {
-  const double rise = h_max - h0;
-  return rise >= 0.0 ? rise * inv_near : rise * inv_far;
+inline float umbra_tangent_bound(float h_max, float h0, float inv_near, float inv_far) {
+  const float rise = h_max - h0;
+  return rise >= 0.0f ? rise * inv_near : rise * inv_far;
 }
 
 #endif

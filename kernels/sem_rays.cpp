@@ -53,8 +53,9 @@ RayTable::RayTable(const SemSettings& settings, const HeightGrid& grid)
           static_cast<std::int32_t>(umbra_round_half_away(static_cast<double>(k) * slope));
       const std::int32_t dc = dir.major_is_col ? major_off : minor_off;
       const std::int32_t dr = dir.major_is_col ? minor_off : major_off;
-      const double inv = umbra_inverse_distance(dc, dr, grid.cell_width_m, grid.cell_height_m);
-      if (1.0 / inv > settings.max_distance_m) break;
+      const double dx = dc * grid.cell_width_m, dy = dr * grid.cell_height_m;
+      if (std::sqrt(dx * dx + dy * dy) > settings.max_distance_m) break;
+      const float inv = umbra_inverse_distance(dc, dr, grid.cell_width_m, grid.cell_height_m);
       const std::size_t i = start(a) + static_cast<std::size_t>(k);
       d_row_[i] = dr;
       d_col_[i] = dc;
@@ -72,29 +73,48 @@ RayTable::RayTable(const SemSettings& settings, const HeightGrid& grid)
   }
 }
 
+int RayTable::first_minor_outside(int azimuth, std::int64_t minor_pos, int limit) const {
+  const RayDirection& dir = directions_[azimuth];
+  if (dir.minor_sign == 0) return limit;
+  // The minor offset is monotone in k: binary search for the first k that leaves the grid.
+  const std::int32_t* minor = dir.major_is_col ? d_row(azimuth) : d_col(azimuth);
+  const std::int64_t minor_extent = dir.major_is_col ? grid_height_ : grid_width_;
+  int lo = 1, hi = limit;  // answer in [lo, hi]; hi means "none before limit"
+  while (lo < hi) {
+    const int mid = lo + (hi - lo) / 2;
+    const std::int64_t p = minor_pos + minor[mid];
+    if (p < 0 || p >= minor_extent) hi = mid; else lo = mid + 1;
+  }
+  return lo;
+}
+
 int RayTable::first_outside(int azimuth, CellIndex target) const {
   const RayDirection& dir = directions_[azimuth];
-  const int length = lengths_[azimuth];
   // Along the major axis the checkpoint index equals the offset.
   const std::int64_t major_pos = dir.major_is_col ? target.col : target.row;
   const std::int64_t major_extent = dir.major_is_col ? grid_width_ : grid_height_;
   const std::int64_t major_steps = dir.major_sign > 0 ? major_extent - major_pos : major_pos + 1;
-  int limit = static_cast<int>(std::min<std::int64_t>(major_steps, length + 1));
-  if (dir.minor_sign == 0) return limit;
-  // The minor offset is monotone in k: binary search for the first k that leaves the grid.
-  const std::int32_t* minor = dir.major_is_col ? d_row(azimuth) : d_col(azimuth);
-  const std::int64_t minor_pos = dir.major_is_col ? target.row : target.col;
-  const std::int64_t minor_extent = dir.major_is_col ? grid_height_ : grid_width_;
-  auto outside = [&](int k) {
-    const std::int64_t p = minor_pos + minor[k];
-    return p < 0 || p >= minor_extent;
-  };
-  int lo = 1, hi = limit;  // answer in [lo, hi]; hi means "none before limit"
-  while (lo < hi) {
-    const int mid = lo + (hi - lo) / 2;
-    if (outside(mid)) hi = mid; else lo = mid + 1;
+  const int limit = static_cast<int>(std::min<std::int64_t>(major_steps, lengths_[azimuth] + 1));
+  return first_minor_outside(azimuth, dir.major_is_col ? target.row : target.col, limit);
+}
+
+void RayTable::first_outside_row(int azimuth, CellIndex first, int lanes, int* end) const {
+  const RayDirection& dir = directions_[azimuth];
+  if (!dir.major_is_col) {
+    for (int j = 0; j < lanes; ++j) end[j] = first_outside(azimuth, {first.row, first.col + j});
+    return;
   }
-  return lo;
+  // Columns are the major axis: each lane has its own column limit, the row test is shared.
+  const int length_limit = lengths_[azimuth] + 1;
+  int widest = 0;
+  for (int j = 0; j < lanes; ++j) {
+    const std::int64_t col = first.col + j;
+    const std::int64_t steps = dir.major_sign > 0 ? grid_width_ - col : col + 1;
+    end[j] = static_cast<int>(std::min<std::int64_t>(steps, length_limit));
+    widest = std::max(widest, end[j]);
+  }
+  const int minor_end = first_minor_outside(azimuth, first.row, widest);
+  for (int j = 0; j < lanes; ++j) end[j] = std::min(end[j], minor_end);
 }
 
 }  // namespace umbra::kernels

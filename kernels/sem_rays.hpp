@@ -26,14 +26,18 @@ class RayTable {
   const std::int32_t* d_row(int azimuth) const { return &d_row_[start(azimuth)]; }
   const std::int32_t* d_col(int azimuth) const { return &d_col_[start(azimuth)]; }
   const std::int64_t* offset(int azimuth) const { return &offset_[start(azimuth)]; }
-  const double* inverse_distance(int azimuth) const { return &inverse_distance_[start(azimuth)]; }
+  const float* inverse_distance(int azimuth) const { return &inverse_distance_[start(azimuth)]; }
 
   // First checkpoint index k >= 1 of the ray from `target` that falls outside the grid, or
   // length + 1 if every checkpoint within the max distance is inside. The DSM edge was reached
   // before the max distance exactly when the result is <= length.
   int first_outside(int azimuth, CellIndex target) const;
+  // The same for `lanes` targets side by side in one row starting at `first`, into end[]; the
+  // shared axis is searched once.
+  void first_outside_row(int azimuth, CellIndex first, int lanes, int* end) const;
 
  private:
+  int first_minor_outside(int azimuth, std::int64_t minor_pos, int limit) const;
   std::size_t start(int azimuth) const { return static_cast<std::size_t>(azimuth) * stride_; }
 
   std::int64_t grid_width_;
@@ -44,7 +48,7 @@ class RayTable {
   std::vector<std::int32_t> d_row_;
   std::vector<std::int32_t> d_col_;
   std::vector<std::int64_t> offset_;
-  std::vector<double> inverse_distance_;
+  std::vector<float> inverse_distance_;
 };
 
 // Unit direction of an azimuth in grid axes (east, north), reduced by quadrant so that

@@ -1,5 +1,7 @@
 #include "raster/sem_bulk.hpp"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -17,6 +19,8 @@ namespace {
 std::string number_text(double value) {
   return std::isfinite(value) ? fmt::format("{:g}", value) : "inf";
 }
+
+constexpr std::size_t kBatchTargets = 8192;
 
 struct DerivedWriter {
   std::unique_ptr<GeoTiffWriter> writer;
@@ -120,58 +124,75 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
           cells.push_back({r, c});
           window_cells.push_back({row + r - wr0, col + c - wc0});
         }
-      const std::size_t n = cells.size() * static_cast<std::size_t>(azimuths);
-      elevation.resize(n);
-      edge.resize(n);
-      const auto start = std::chrono::steady_clock::now();
-      if (!cells.empty()) {
-        std::unique_ptr<kernels::SemPlan> tile_plan;
-        if (!whole_window)
-          tile_plan = backend.prepare_sem({window.view(), t.cell_width_m, t.cell_height_m}, settings);
-        backend.sem(whole_window ? *whole_plan : *tile_plan, window_cells, {elevation, edge, {}});
-      }
-      summary.seconds +=
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      summary.targets += cells.size();
-      summary.nodata_targets += nodata_targets;
-      summary.cell_azimuths += n;
-      ++summary.tiles;
-
       const std::size_t tile_cells = static_cast<std::size_t>(w * h);
+      const bool partial = cells.size() != tile_cells;  // then non-targets are nodata
       if (cube) {
-        if (outputs.float_cube) cube_f32.assign(tile_cells * azimuths, kFloatNodata);
-        else cube_u8.assign(tile_cells * azimuths, kCubeNodata);
+        if (outputs.float_cube) cube_f32.resize(tile_cells * azimuths);
+        else cube_u8.resize(tile_cells * azimuths);
+        if (partial && outputs.float_cube) std::fill(cube_f32.begin(), cube_f32.end(), kFloatNodata);
+        if (partial && !outputs.float_cube) std::fill(cube_u8.begin(), cube_u8.end(), kCubeNodata);
       }
       for (DerivedWriter* d : {&svf, &vsf, &mean, &open})
         if (d->writer) d->tile.assign(tile_cells, kFloatNodata);
-      for (std::size_t i = 0; i < cells.size(); ++i) {
-        const std::size_t pixel = static_cast<std::size_t>(cells[i].row * w + cells[i].col);
-        const std::span<const float> mask(&elevation[i * azimuths], azimuths);
-        if (cube) {
-          if (outputs.float_cube)
+      std::unique_ptr<kernels::SemPlan> tile_plan;
+      if (!whole_window && !cells.empty())
+        tile_plan = backend.prepare_sem({window.view(), t.cell_width_m, t.cell_height_m}, settings);
+      const kernels::SemPlan* plan = whole_window ? whole_plan.get() : tile_plan.get();
+
+      // Batches keep the float masks small and in cache; they end on a multiple of 8 so that
+      // the backend's row groups stay whole.
+      for (std::size_t first = 0; first < cells.size(); first += kBatchTargets) {
+        const std::size_t count = std::min(kBatchTargets, cells.size() - first);
+        const std::size_t n = count * static_cast<std::size_t>(azimuths);
+        elevation.resize(n);
+        edge.resize(n);
+        const auto start = std::chrono::steady_clock::now();
+        backend.sem(*plan, std::span<const CellIndex>(window_cells).subspan(first, count),
+                    {std::span<float>(elevation.data(), n), std::span<std::uint8_t>(edge.data(), n),
+                     {}, {}});
+        const auto products_start = std::chrono::steady_clock::now();
+        summary.seconds += std::chrono::duration<double>(products_start - start).count();
+        tbb::parallel_for(std::size_t{0}, count, [&](std::size_t i) {
+          const CellIndex cell = cells[first + i];
+          const std::size_t pixel = static_cast<std::size_t>(cell.row * w + cell.col);
+          const std::span<const float> mask(&elevation[i * azimuths], azimuths);
+          if (cube && outputs.float_cube)
             std::copy(mask.begin(), mask.end(), &cube_f32[pixel * azimuths]);
-          else
+          else if (cube)
             for (int a = 0; a < azimuths; ++a) cube_u8[pixel * azimuths + a] = quantise_mask(mask[a]);
-        }
-        if (svf.writer) svf.tile[pixel] = static_cast<float>(sky_view_factor(mask));
-        if (vsf.writer) vsf.tile[pixel] = static_cast<float>(visible_sky_fraction(mask));
-        if (mean.writer) mean.tile[pixel] = static_cast<float>(mean_mask(mask));
-        if (open.writer)
-          open.tile[pixel] = static_cast<float>(open_sky_share(mask, outputs.open_sky_cutoff_deg));
+          if (svf.writer) svf.tile[pixel] = static_cast<float>(sky_view_factor(mask));
+          if (vsf.writer) vsf.tile[pixel] = static_cast<float>(visible_sky_fraction(mask));
+          if (mean.writer) mean.tile[pixel] = static_cast<float>(mean_mask(mask));
+          if (open.writer)
+            open.tile[pixel] = static_cast<float>(open_sky_share(mask, outputs.open_sky_cutoff_deg));
+        });
+        summary.products_seconds +=
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - products_start).count();
       }
+      summary.targets += cells.size();
+      summary.nodata_targets += nodata_targets;
+      summary.cell_azimuths += cells.size() * static_cast<std::size_t>(azimuths);
+      ++summary.tiles;
+
+      const auto write_start = std::chrono::steady_clock::now();
       if (cube)
         cube->write_window(row, col, w, h,
                            outputs.float_cube ? static_cast<const void*>(cube_f32.data())
                                               : static_cast<const void*>(cube_u8.data()));
       for (DerivedWriter* d : {&svf, &vsf, &mean, &open})
         if (d->writer) d->writer->write_window(row, col, w, h, d->tile.data());
+      summary.write_seconds +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
       progress.advance(tile_cells);
     }
   }
   progress.finish();
+  const auto commit_start = std::chrono::steady_clock::now();
   if (cube) cube->commit();
   for (DerivedWriter* d : {&svf, &vsf, &mean, &open})
     if (d->writer) d->writer->commit();
+  summary.write_seconds +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - commit_start).count();
   return summary;
 }
 

@@ -28,7 +28,9 @@ struct BulkSummary {
   std::uint64_t nodata_targets = 0;  // target cells on DSM nodata (written as nodata)
   std::uint64_t cell_azimuths = 0;
   std::uint64_t tiles = 0;
-  double seconds = 0.0;  // kernel time only
+  double seconds = 0.0;          // kernel time
+  double products_seconds = 0.0;  // quantisation and derived rasters
+  double write_seconds = 0.0;     // GeoTIFF encoding and writing
 };
 
 BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,

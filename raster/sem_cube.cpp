@@ -74,7 +74,7 @@ std::vector<PointMask> cube_masks_at(const RasterSource& cube, const SemCubeInfo
     if (!geometry.heights.contains(cell.row, cell.col))
       fail("{}: point {} ({}, {}) lies outside the cube", cube.path().string(), p.id, p.x, p.y);
     const std::vector<float> raw = cube.read_window_all_bands(cell.row, cell.col, 1, 1);
-    PointMask m{p, cell, std::numeric_limits<double>::quiet_NaN(), {}, {}, {}};
+    PointMask m{p, cell, std::numeric_limits<double>::quiet_NaN(), {}, {}, {}, {}};
     for (int a = 0; a < azimuths; ++a) {
       m.elevation_deg.push_back(decode(raw[a], info.is_float));
       m.edge_reached.push_back(rays.first_outside(a, cell) <= rays.length(a) ? 1 : 0);

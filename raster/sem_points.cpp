@@ -33,7 +33,7 @@ std::vector<PointMask> sem_at_points(const RasterSource& dsm, std::span<const Wo
            dsm.path().string(), p.id, p.x, p.y, g.transform.origin_x,
            g.transform.origin_x + g.width * g.transform.cell_width_m,
            g.transform.origin_y - g.height * g.transform.cell_height_m, g.transform.origin_y);
-    masks.push_back({p, cell, 0.0, {}, {}, {}});
+    masks.push_back({p, cell, 0.0, {}, {}, {}, {}});
     r0 = std::min(r0, cell.row); r1 = std::max(r1, cell.row);
     c0 = std::min(c0, cell.col); c1 = std::max(c1, cell.col);
   }
@@ -60,15 +60,17 @@ std::vector<PointMask> sem_at_points(const RasterSource& dsm, std::span<const Wo
   std::vector<float> elevation(n);
   std::vector<std::uint8_t> edge(n);
   std::vector<std::uint32_t> nodata(n);
+  std::vector<float> distance(n);
   const kernels::HeightGrid grid{window.view(), g.transform.cell_width_m,
                                  g.transform.cell_height_m};
-  backend.sem(grid, targets, settings, {elevation, edge, nodata});
+  backend.sem(grid, targets, settings, {elevation, edge, nodata, distance});
   for (std::size_t i = 0; i < masks.size(); ++i) {
     const auto first = static_cast<std::ptrdiff_t>(i * azimuths);
     const auto last = first + azimuths;
     masks[i].elevation_deg.assign(elevation.begin() + first, elevation.begin() + last);
     masks[i].edge_reached.assign(edge.begin() + first, edge.begin() + last);
     masks[i].nodata_cells.assign(nodata.begin() + first, nodata.begin() + last);
+    masks[i].horizon_distance_m.assign(distance.begin() + first, distance.begin() + last);
   }
   return masks;
 }
@@ -113,6 +115,10 @@ void write_masks_json(std::ostream& out, std::span<const PointMask> masks,
     p["elevation_deg"] = elevation;
     p["edge_reached"] = edge;
     p["nodata_cells"] = m.nodata_cells;
+    std::vector<nlohmann::json> distance;
+    for (float d : m.horizon_distance_m)
+      distance.push_back(std::isnan(d) ? nlohmann::json(nullptr) : nlohmann::json(std::round(d * 1e3) / 1e3));
+    p["horizon_distance_m"] = distance;
     list.push_back(std::move(p));
   }
   doc["points"] = std::move(list);

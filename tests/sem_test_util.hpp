@@ -20,7 +20,7 @@ inline SemRun run_sem(const raster::Raster<float>& dsm, const std::vector<CellIn
   SemRun run{std::vector<float>(n), std::vector<std::uint8_t>(n),
              std::vector<std::uint32_t>(count_nodata ? n : 0)};
   backend.sem({dsm.view(), dsm.georef.transform.cell_width_m, dsm.georef.transform.cell_height_m},
-              targets, settings, {run.elevation_deg, run.edge_reached, run.nodata_cells});
+              targets, settings, {run.elevation_deg, run.edge_reached, run.nodata_cells, {}});
   return run;
 }
 

@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -72,7 +73,8 @@ class CpuBackend final : public Backend {
     const int azimuths = settings.azimuth_count();
     const std::size_t expected = targets.size() * static_cast<std::size_t>(azimuths);
     if (output.elevation_deg.size() != expected || output.edge_reached.size() != expected ||
-        (!output.nodata_cells.empty() && output.nodata_cells.size() != expected))
+        (!output.nodata_cells.empty() && output.nodata_cells.size() != expected) ||
+        (!output.horizon_distance_m.empty() && output.horizon_distance_m.size() != expected))
       fail("internal: SEM output buffers hold {} values, {} needed", output.elevation_deg.size(),
            expected);
     for (const CellIndex& t : targets)
@@ -88,22 +90,20 @@ class CpuBackend final : public Backend {
       for (std::size_t item = range.begin(); item != range.end(); ++item) {
         const std::size_t first = items[item].first;
         const int lanes = items[item].lanes;
-        double h0[cpu::kGroupLanes];
+        float h0[cpu::kGroupLanes];
         bool nodata[cpu::kGroupLanes];
         for (int j = 0; j < lanes; ++j) {
           const CellIndex t = targets[first + j];
           const float ground = grid.heights(t.row, t.col);
           nodata[j] = std::isnan(ground);
-          h0[j] = nodata[j] ? std::numeric_limits<double>::infinity()
-                            : static_cast<double>(ground) + settings.observer_height_m;
+          h0[j] = nodata[j] ? std::numeric_limits<float>::infinity()
+                            : static_cast<float>(ground + settings.observer_height_m);
         }
         for (int a = 0; a < azimuths; ++a) {
           int end[cpu::kGroupLanes];
-          double best[cpu::kGroupLanes];
-          for (int j = 0; j < lanes; ++j) {
-            end[j] = rays.first_outside(a, targets[first + j]);
-            best[j] = -std::numeric_limits<double>::infinity();
-          }
+          float best[cpu::kGroupLanes];
+          rays.first_outside_row(a, targets[first], lanes, end);
+          std::fill(best, best + lanes, -std::numeric_limits<float>::infinity());
           if (lanes == cpu::kGroupLanes) {
             cpu::march_group(rays, a, grid, pyramid_ptr, targets[first], h0, end, best);
           } else {
@@ -120,6 +120,11 @@ class CpuBackend final : public Backend {
                                                 : static_cast<float>(rad_to_deg(std::atan(best[j])));
             if (!output.nodata_cells.empty())
               output.nodata_cells[o] = cpu::count_nodata(rays, a, grid, targets[first + j], end[j]);
+            if (!output.horizon_distance_m.empty()) {
+              const int k = nodata[j] ? 0 : cpu::argmax_checkpoint(rays, a, grid, targets[first + j], h0[j], end[j]);
+              output.horizon_distance_m[o] = k > 0 ? static_cast<float>(1.0 / rays.inverse_distance(a)[k])
+                                                   : std::numeric_limits<float>::quiet_NaN();
+            }
           }
         }
       }

@@ -16,29 +16,29 @@ constexpr int kFirstLevel = 3;
 
 }  // namespace
 
-double march_naive(const RayTable& rays, int azimuth, const HeightGrid& grid, CellIndex target,
-                   double h0, int begin, int end, double best) {
+float march_naive(const RayTable& rays, int azimuth, const HeightGrid& grid, CellIndex target,
+                  float h0, int begin, int end, float best) {
   const std::int64_t* offset = rays.offset(azimuth);
-  const double* inverse_distance = rays.inverse_distance(azimuth);
+  const float* inverse_distance = rays.inverse_distance(azimuth);
   const float* base = &grid.heights(target.row, target.col);
   for (int k = begin; k < end; ++k) {
-    const double tangent = umbra_elevation_tangent(base[offset[k]], h0, inverse_distance[k]);
+    const float tangent = umbra_elevation_tangent(base[offset[k]], h0, inverse_distance[k]);
     if (tangent > best) best = tangent;  // NaN (nodata) never compares greater
   }
   return best;
 }
 
-double march_pyramid(const RayTable& rays, int azimuth, const HeightGrid& grid,
-                     const MaxPyramid& pyramid, CellIndex target, double h0, int begin, int end,
-                     double best) {
+float march_pyramid(const RayTable& rays, int azimuth, const HeightGrid& grid,
+                    const MaxPyramid& pyramid, CellIndex target, float h0, int begin, int end,
+                    float best) {
   const std::int64_t* offset = rays.offset(azimuth);
-  const double* inverse_distance = rays.inverse_distance(azimuth);
+  const float* inverse_distance = rays.inverse_distance(azimuth);
   const std::int32_t* d_row = rays.d_row(azimuth);
   const std::int32_t* d_col = rays.d_col(azimuth);
   const float* base = &grid.heights(target.row, target.col);
   const int top = pyramid.top_level();
   const int first_level = std::min(kFirstLevel, top);
-  const double global_max = pyramid.global_max();
+  const float global_max = pyramid.global_max();
   int level = first_level;
   int k = begin;
   while (k < end) {
@@ -64,11 +64,28 @@ double march_pyramid(const RayTable& rays, int azimuth, const HeightGrid& grid,
       }
     }
     for (; k <= last; ++k) {
-      const double tangent = umbra_elevation_tangent(base[offset[k]], h0, inverse_distance[k]);
+      const float tangent = umbra_elevation_tangent(base[offset[k]], h0, inverse_distance[k]);
       if (tangent > best) best = tangent;
     }
   }
   return best;
+}
+
+int argmax_checkpoint(const RayTable& rays, int azimuth, const HeightGrid& grid, CellIndex target,
+                      float h0, int end) {
+  const std::int64_t* offset = rays.offset(azimuth);
+  const float* inverse_distance = rays.inverse_distance(azimuth);
+  const float* base = &grid.heights(target.row, target.col);
+  float best = -std::numeric_limits<float>::infinity();
+  int best_k = 0;
+  for (int k = 1; k < end; ++k) {
+    const float tangent = umbra_elevation_tangent(base[offset[k]], h0, inverse_distance[k]);
+    if (tangent > best) {
+      best = tangent;
+      best_k = k;
+    }
+  }
+  return best_k;
 }
 
 std::uint32_t count_nodata(const RayTable& rays, int azimuth, const HeightGrid& grid,

@@ -7,14 +7,14 @@ namespace umbra::kernels::cpu {
 
 // Largest tan(EL) over checkpoints begin .. end-1 of azimuth `azimuth` from `target`, observer
 // at height h0, starting from `best` (-infinity: no mask yet). Nodata (NaN) never wins.
-double march_naive(const RayTable& rays, int azimuth, const HeightGrid& grid, CellIndex target,
-                   double h0, int begin, int end, double best);
+float march_naive(const RayTable& rays, int azimuth, const HeightGrid& grid, CellIndex target,
+                  float h0, int begin, int end, float best);
 
 // The same value, bit for bit, skipping chunks of checkpoints whose pyramid bound cannot beat
 // the running maximum, and stopping once nothing ahead can.
-double march_pyramid(const RayTable& rays, int azimuth, const HeightGrid& grid,
-                     const MaxPyramid& pyramid, CellIndex target, double h0, int begin, int end,
-                     double best);
+float march_pyramid(const RayTable& rays, int azimuth, const HeightGrid& grid,
+                    const MaxPyramid& pyramid, CellIndex target, float h0, int begin, int end,
+                    float best);
 
 // Eight targets side by side in one row march together: their checkpoints are the same
 // offsets, so each step loads eight contiguous heights (SIMD). Results equal the scalar
@@ -23,8 +23,12 @@ double march_pyramid(const RayTable& rays, int azimuth, const HeightGrid& grid,
 // group back (use it for nodata targets). best[] starts at -infinity.
 inline constexpr int kGroupLanes = 8;
 void march_group(const RayTable& rays, int azimuth, const HeightGrid& grid,
-                 const MaxPyramid* pyramid, CellIndex first, const double (&h0)[kGroupLanes],
-                 const int (&end)[kGroupLanes], double (&best)[kGroupLanes]);
+                 const MaxPyramid* pyramid, CellIndex first, const float (&h0)[kGroupLanes],
+                 const int (&end)[kGroupLanes], float (&best)[kGroupLanes]);
+
+// Index of the checkpoint among 1 .. end-1 with the largest tangent (the first on ties), or 0.
+int argmax_checkpoint(const RayTable& rays, int azimuth, const HeightGrid& grid, CellIndex target,
+                      float h0, int end);
 
 // Number of nodata checkpoints among 1 .. end-1.
 std::uint32_t count_nodata(const RayTable& rays, int azimuth, const HeightGrid& grid,

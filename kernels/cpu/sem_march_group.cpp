@@ -16,28 +16,28 @@ constexpr int kFirstLevel = 3;  // as in the scalar march: chunks of 8, 16, 32, 
 
 // Compiled for AVX2 and for the baseline; the loader picks the one the CPU runs.
 __attribute__((target_clones("avx2", "default")))
-void march_span(const float* base, const std::int64_t* offset, const double* inverse_distance,
-                int begin, int end, const double* h0, double* best) {
+void march_span(const float* base, const std::int64_t* offset, const float* inverse_distance,
+                int begin, int end, const float* h0, float* best) {
   for (int k = begin; k < end; ++k) {
     const float* h = base + offset[k];
-    const double inv = inverse_distance[k];
+    const float inv = inverse_distance[k];
     for (int j = 0; j < kLanes; ++j) {
-      const double tangent = (static_cast<double>(h[j]) - h0[j]) * inv;  // umbra_elevation_tangent
+      const float tangent = (h[j] - h0[j]) * inv;  // umbra_elevation_tangent, vectorised
       best[j] = tangent > best[j] ? tangent : best[j];
     }
   }
 }
 
-double lowest(const double* values) { return *std::min_element(values, values + kLanes); }
+float lowest(const float* values) { return *std::min_element(values, values + kLanes); }
 
 }  // namespace
 
 void march_group(const RayTable& rays, int azimuth, const HeightGrid& grid,
-                 const MaxPyramid* pyramid, CellIndex first, const double (&h0)[kGroupLanes],
-                 const int (&end)[kGroupLanes], double (&best)[kGroupLanes]) {
+                 const MaxPyramid* pyramid, CellIndex first, const float (&h0)[kGroupLanes],
+                 const int (&end)[kGroupLanes], float (&best)[kGroupLanes]) {
   const int common_end = *std::min_element(end, end + kLanes);
   const std::int64_t* offset = rays.offset(azimuth);
-  const double* inverse_distance = rays.inverse_distance(azimuth);
+  const float* inverse_distance = rays.inverse_distance(azimuth);
   const float* base = &grid.heights(first.row, first.col);
 
   if (pyramid == nullptr) {
@@ -50,8 +50,8 @@ void march_group(const RayTable& rays, int azimuth, const HeightGrid& grid,
     const float global_max = pyramid->global_max();
     // One bound for all lanes: the lowest observer and the lowest running maximum. The bound
     // falls as h0 rises, so it holds for every lane when it holds for these.
-    const double h0_low = lowest(h0);
-    double best_low = lowest(best);
+    const float h0_low = lowest(h0);
+    float best_low = lowest(best);
     int level = first_level;
     int k = 1;
     while (k < common_end) {
