@@ -8,3 +8,5 @@ target_link_libraries(pick_street_points PRIVATE umbra_raster CLI11::CLI11 umbra
 add_executable(compare_horizons compare_horizons.cpp)
 target_link_libraries(compare_horizons PRIVATE umbra_raster CLI11::CLI11
                                                nlohmann_json::nlohmann_json umbra_options)
+add_executable(sweep_vs_march sweep_vs_march.cpp)
+target_link_libraries(sweep_vs_march PRIVATE umbra_raster umbra_options)

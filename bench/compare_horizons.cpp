@@ -1,13 +1,13 @@
-// Compares umbra's point-mode masks with GRASS r.horizon's, and both with a fine-sampled
+// Compares umbra's point-mode masks with GRASS r.horizon's, and both with a brute-force
 // reference of our own, to show where and why they differ.
 //
-// The reference treats the DSM as what a raster literally is, flat-topped cells (prisms), and
-// walks the ray from the target cell's centre in steps of 1/20 cell, taking the height of the
-// cell each sample falls in (the target cell excluded) at the sample's true distance. It is the
-// horizon of the prism model without any per-row/column checkpoint discretisation: umbra's
-// checkpoints (one per row or column, eq. 2) and r.horizon's samples (one per cell size along
-// the ray) are both approximations of it, and they differ most where the masking obstacle is
-// within a few cells.
+// The reference takes every cell the azimuth's ray crosses (its supercover, found by walking
+// the line from the target's centre in steps of 1/50 cell), each at its cell-centre distance,
+// and keeps max atan(dh / D). umbra's checkpoints (one per row or column, eq. 2) are a subset
+// of these cells, and so are r.horizon's samples (one per cell size along the ray, from the
+// cell it starts in): each method's mask is <= the reference, and each misses the cells the
+// other one samples. The misses matter most where the masking obstacle is a few cells away:
+// a wall one cell off the line is steep, and one method sees it while the other does not.
 //
 // r.horizon files hold "azimuth,horizon_height" with the azimuth counter-clockwise from east
 // (GRASS convention) and heights in degrees (-d); they are converted to compass azimuths here,
@@ -29,23 +29,35 @@
 namespace {
 using namespace umbra;
 
-double prism_reference_deg(const raster::Raster<float>& dsm, CellIndex t, double azimuth_deg,
-                           double max_distance_m) {
+struct Reference {
+  double elevation_deg;
+  double distance_m;  // of the cell that sets it
+};
+
+Reference supercover_reference(const raster::Raster<float>& dsm, CellIndex t, double azimuth_deg,
+                               double max_distance_m) {
   const double sx = dsm.georef.transform.cell_width_m, sy = dsm.georef.transform.cell_height_m;
   const double e = std::sin(deg_to_rad(azimuth_deg)), n = std::cos(deg_to_rad(azimuth_deg));
   const double h0 = dsm.at(t.row, t.col);
-  const double step_m = std::min(sx, sy) / 20.0;
-  double best = -INFINITY;
-  for (double d = step_m; d <= max_distance_m; d += step_m) {
-    const double col = t.col + 0.5 + d * e / sx, row = t.row + 0.5 - d * n / sy;
-    const auto r = static_cast<std::int64_t>(std::floor(row));
-    const auto c = static_cast<std::int64_t>(std::floor(col));
+  const double step_m = std::min(sx, sy) / 50.0;
+  double best = -INFINITY, best_d = NAN;
+  std::int64_t last_r = t.row, last_c = t.col;
+  for (double d = step_m;; d += step_m) {
+    const auto r = static_cast<std::int64_t>(std::floor(t.row + 0.5 - d * n / sy));
+    const auto c = static_cast<std::int64_t>(std::floor(t.col + 0.5 + d * e / sx));
     if (r < 0 || c < 0 || r >= dsm.height() || c >= dsm.width()) break;
-    if (r == t.row && c == t.col) continue;
+    if (r == last_r && c == last_c) continue;
+    last_r = r;
+    last_c = c;
+    const double centre = std::hypot((c - t.col) * sx, (r - t.row) * sy);
+    if (centre > max_distance_m) break;
     const float h = dsm.at(r, c);
-    if (!std::isnan(h)) best = std::max(best, (h - h0) / d);
+    if (!std::isnan(h) && (h - h0) / centre > best) {
+      best = (h - h0) / centre;
+      best_d = centre;
+    }
   }
-  return rad_to_deg(std::atan(best));
+  return {rad_to_deg(std::atan(best)), best_d};
 }
 
 double quantile(std::vector<double> v, double q) {
@@ -93,9 +105,11 @@ int main(int argc, char** argv) {
         doc["max_distance_m"].is_null() ? 1e12 : doc["max_distance_m"].get<double>();
     const double cell = source.georef().transform.cell_width_m;
     std::ofstream out(out_csv);
-    out << "point,azimuth_deg,umbra_deg,rhorizon_deg,reference_deg,umbra_horizon_distance_m,"
+    out << "point,azimuth_deg,umbra_deg,rhorizon_deg,reference_deg,reference_distance_m,"
            "abs_diff_deg\n";
     std::vector<double> all, umbra_ref, grass_ref;
+    struct Row { double diff; std::string id; double az, u, g, ref, dist; };
+    std::vector<Row> diff_rows;
     struct Bin { const char* name; double lo, hi; std::vector<double> diffs, umbra_ref, grass_ref; };
     std::vector<Bin> bins = {{"< 2 cells", 0, 2, {}, {}, {}}, {"2-5 cells", 2, 5, {}, {}, {}},
                              {"5-20 cells", 5, 20, {}, {}, {}}, {">= 20 cells", 20, 1e12, {}, {}, {}}};
@@ -108,8 +122,11 @@ int main(int argc, char** argv) {
         const auto it = grass.find(std::round(az * 1e6) / 1e6);
         if (it == grass.end()) fail("r.horizon output for {} lacks azimuth {}", id, az);
         const double u = p["elevation_deg"][a], g = it->second;
-        const double ref = prism_reference_deg(dsm, cell_index, az, max_distance);
-        const double dist = p["horizon_distance_m"][a].is_null() ? 1e12 : p["horizon_distance_m"][a].get<double>();
+        const Reference reference = supercover_reference(dsm, cell_index, az, max_distance);
+        const double ref = reference.elevation_deg;
+        const double dist = std::isnan(reference.distance_m) ? 1e12 : reference.distance_m;
+        if (diff_rows.size() < 1000000)
+          diff_rows.push_back({std::fabs(u - g), id, az, u, g, ref, dist});
         const double diff = std::fabs(u - g);
         out << fmt::format("{},{:g},{:.4f},{:.4f},{:.4f},{:.3f},{:.4f}\n", id, az, u, g, ref, dist, diff);
         all.push_back(diff);
@@ -126,11 +143,11 @@ int main(int argc, char** argv) {
     fmt::print("points: {}, point-azimuths: {}\n", doc["points"].size(), all.size());
     fmt::print("|umbra - r.horizon|: median {:.3f} deg, p90 {:.3f} deg, p99 {:.3f} deg, max {:.2f} deg\n",
                quantile(all, 0.5), quantile(all, 0.9), quantile(all, 0.99), quantile(all, 1.0));
-    fmt::print("against the fine-sampled prism reference: umbra median {:.3f} / p90 {:.3f} deg, "
+    fmt::print("below the supercover reference: umbra median {:.3f} / p90 {:.3f} deg, "
                "r.horizon median {:.3f} / p90 {:.3f} deg\n",
                quantile(umbra_ref, 0.5), quantile(umbra_ref, 0.9), quantile(grass_ref, 0.5),
                quantile(grass_ref, 0.9));
-    fmt::print("by distance of the masking checkpoint (umbra):\n");
+    fmt::print("by distance of the cell that sets the reference mask:\n");
     fmt::print("  {:<12} {:>6} {:>8} {:>8} {:>9} {:>10} {:>10}\n", "distance", "share", "median",
                "p90", "> 1.5 deg", "umbra-ref", "grass-ref");
     for (const auto& b : bins) {
@@ -140,6 +157,13 @@ int main(int argc, char** argv) {
                  quantile(b.diffs, 0.5), quantile(b.diffs, 0.9),
                  b.diffs.empty() ? 0.0 : 100.0 * static_cast<double>(over) / static_cast<double>(b.diffs.size()),
                  quantile(b.umbra_ref, 0.5), quantile(b.grass_ref, 0.5));
+    }
+    std::sort(diff_rows.begin(), diff_rows.end(), [](const Row& a, const Row& b) { return a.diff > b.diff; });
+    fmt::print("largest differences (point, azimuth: umbra / r.horizon / reference, reference distance):\n");
+    for (std::size_t i = 0; i < std::min<std::size_t>(8, diff_rows.size()); ++i) {
+      const Row& r = diff_rows[i];
+      fmt::print("  {} {:>5g} deg: {:7.2f} / {:7.2f} / {:7.2f} deg at {:.2f} m\n", r.id, r.az, r.u, r.g,
+                 r.ref, r.dist);
     }
   } catch (const std::exception& e) {
     fmt::print(stderr, "error: {}\n", e.what());

@@ -9,10 +9,11 @@
 #  2. Bulk: the whole raster, same step and max distance, wall-clock of both tools:
 #     Gothenburg at 360 azimuths, Bilbao (1359 x 1359 @ 2.5 m) at 8 azimuths.
 #
-# Usage: bench/rhorizon_compare.sh [build-dir]      (results in bench/results/)
+# Usage: bench/rhorizon_compare.sh [build-dir] [points|bulk|all]   (results in bench/results/)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
+part=${2:-all}
 results=bench/results
 mkdir -p "$results"
 if ! command -v grass >/dev/null; then
@@ -30,6 +31,7 @@ dsm=data/gothenburg/DSM_KRbig.tif
 diag() { gdalinfo "$1" | awk -F'[(,)]' '/^Size is/{split($0,s," "); w=s[3]; h=s[4]} /^Pixel Size/{p=$2} END{printf "%.1f", sqrt(w*w+h*h)*p*1.0001}' | sed 's/ //g'; }
 size_of() { gdalinfo "$1" | awk '/^Size is/{gsub(",","",$3); print $3*$4}'; }
 
+if [ "$part" != bulk ]; then
 echo "== point mode: $dsm"
 "$build/bench/pick_street_points" "$dsm" data/gothenburg/DEM_KRbig.tif data/gothenburg/buildings.shp \
   -o "$work/points.csv" --every 12
@@ -48,6 +50,8 @@ INNER
 grass --tmp-location "$dsm" --exec bash "$work/points.sh" >/dev/null 2>&1
 "$build/bench/compare_horizons" --dsm "$dsm" --umbra "$work/umbra_points.json" --rhorizon "$work/rh" \
   --out "$results/gothenburg_points_diff.csv" | tee "$results/gothenburg_points.txt"
+fi
+[ "$part" = points ] && exit 0
 
 bulk() {  # dsm step label
   local dsm=$1 step=$2 label=$3 maxd cells

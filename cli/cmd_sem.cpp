@@ -170,8 +170,10 @@ void add_sem_command(CLI::App& app, const GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--method", o.method,
                   "naive: march every checkpoint; pyramid: the same result, skipping what a "
-                  "max-height pyramid proves cannot raise the mask")
-      ->check(CLI::IsMember({"naive", "pyramid"}))
+                  "max-height pyramid proves cannot raise the mask; sweep: convex-hull sweep "
+                  "(Dozier 1981), O(1) per cell and azimuth, slightly different sampling, to the "
+                  "DSM edge only (docs/sem.md)")
+      ->check(CLI::IsMember({"naive", "pyramid", "sweep"}))
       ->capture_default_str();
   cmd->add_flag("--float", o.float_cube,
                 "Bulk: float32 degrees in the cube (default uint8, 0.5 deg steps rounded up, "

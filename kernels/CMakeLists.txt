@@ -4,5 +4,6 @@ add_library(umbra_kernels
   max_pyramid.cpp
   cpu/sem_march.cpp
   cpu/sem_march_group.cpp
+  cpu/sem_sweep.cpp
   cpu/cpu_backend.cpp)
 target_link_libraries(umbra_kernels PUBLIC umbra_core TBB::tbb PRIVATE umbra_options)

@@ -9,11 +9,17 @@ namespace umbra::kernels {
 SemMethod parse_sem_method(std::string_view name) {
   if (name == "naive") return SemMethod::naive;
   if (name == "pyramid") return SemMethod::pyramid;
-  fail("unknown SEM method '{}' (expected naive or pyramid)", name);
+  if (name == "sweep") return SemMethod::sweep;
+  fail("unknown SEM method '{}' (expected naive, pyramid or sweep)", name);
 }
 
 std::string_view to_string(SemMethod method) {
-  return method == SemMethod::naive ? "naive" : "pyramid";
+  switch (method) {
+    case SemMethod::naive: return "naive";
+    case SemMethod::pyramid: return "pyramid";
+    case SemMethod::sweep: return "sweep";
+  }
+  return "?";
 }
 
 int SemSettings::azimuth_count() const {
@@ -30,6 +36,13 @@ void SemSettings::validate() const {
     fail("--max-distance {} must be a positive number of metres", max_distance_m);
   if (!std::isfinite(observer_height_m) || std::fabs(observer_height_m) > 10000.0)
     fail("--observer-height {} is not a plausible height in metres", observer_height_m);
+  if (method == SemMethod::sweep && std::isfinite(max_distance_m))
+    fail("--method sweep computes horizons to the DSM edge; drop --max-distance {} or use "
+         "--method pyramid",
+         max_distance_m);
+  if (method == SemMethod::sweep && observer_height_m < 0.0)
+    fail("--method sweep needs --observer-height >= 0 (got {}); use --method pyramid",
+         observer_height_m);
 }
 
 }  // namespace umbra::kernels

@@ -11,6 +11,8 @@ namespace umbra::kernels {
 enum class SemMethod {
   naive,    // march every checkpoint to the edge or the max distance (the paper's algorithm)
   pyramid,  // same checkpoints, skipping blocks a max-height pyramid proves cannot raise the mask
+  sweep,    // convex-hull sweep along parallel lines (Dozier 1981): amortised O(1) per cell and
+            // azimuth, its own (slightly different) sampling; to the DSM edge only
 };
 
 SemMethod parse_sem_method(std::string_view name);

@@ -15,6 +15,7 @@
 #include "core/log.hpp"
 #include "kernels/backend.hpp"
 #include "kernels/cpu/sem_march.hpp"
+#include "kernels/cpu/sem_sweep.hpp"
 
 namespace umbra::kernels {
 namespace {
@@ -45,9 +46,32 @@ class CpuPlan final : public SemPlan {
   CpuPlan(const HeightGrid& grid, const SemSettings& settings)
       : SemPlan(grid, settings), rays(settings, grid) {
     if (settings.method == SemMethod::pyramid) pyramid.emplace(grid.heights);
+    if (settings.method == SemMethod::sweep) sweep_all_azimuths();
   }
   RayTable rays;
   std::optional<MaxPyramid> pyramid;
+  // --method sweep: tan(mask) of every cell, azimuth-major (a * cells + row * width + col).
+  std::vector<float> swept;
+
+ private:
+  void sweep_all_azimuths() {
+    const SemSettings& s = settings();
+    const std::size_t cells = static_cast<std::size_t>(grid().heights.cell_count());
+    const std::size_t count = static_cast<std::size_t>(s.azimuth_count());
+    constexpr double kMaxBytes = 8.0 * (1ull << 30);
+    if (static_cast<double>(cells * count) * sizeof(float) > kMaxBytes)
+      fail("--method sweep holds every cell's mask in memory ({:.1f} GiB here, at most 8); use "
+           "--method pyramid with --max-distance for tiles of bounded memory",
+           static_cast<double>(cells * count) * sizeof(float) / (1ull << 30));
+    if (grid().heights.row_stride != grid().heights.width)
+      fail("internal: --method sweep needs a contiguous grid");
+    swept.resize(cells * count);
+    tbb::parallel_for(std::size_t{0}, count, [&](std::size_t a) {
+      std::vector<float> tangent;
+      cpu::sweep_azimuth(grid(), s.azimuth_deg(static_cast<int>(a)), s.observer_height_m, tangent);
+      std::copy(tangent.begin(), tangent.end(), swept.begin() + static_cast<std::ptrdiff_t>(a * cells));
+    });
+  }
 };
 
 class CpuBackend final : public Backend {
@@ -104,7 +128,13 @@ class CpuBackend final : public Backend {
           float best[cpu::kGroupLanes];
           rays.first_outside_row(a, targets[first], lanes, end);
           std::fill(best, best + lanes, -std::numeric_limits<float>::infinity());
-          if (lanes == cpu::kGroupLanes) {
+          if (!plan.swept.empty()) {
+            const std::size_t cells = static_cast<std::size_t>(grid.heights.cell_count());
+            for (int j = 0; j < lanes; ++j) {
+              const CellIndex t = targets[first + j];
+              best[j] = plan.swept[a * cells + static_cast<std::size_t>(t.row * grid.heights.width + t.col)];
+            }
+          } else if (lanes == cpu::kGroupLanes) {
             cpu::march_group(rays, a, grid, pyramid_ptr, targets[first], h0, end, best);
           } else {
             best[0] = pyramid_ptr != nullptr
