@@ -34,7 +34,7 @@ struct SemOptions {
   std::string svf, vsf, mean_mask, open_sky, skyplot;
   double cutoff = 15.0;
   std::string compress = "deflate";
-  std::int64_t tile = 256;
+  std::int64_t tile = 128;
 };
 
 std::optional<std::filesystem::path> optional_path(const std::string& s) {
@@ -124,8 +124,8 @@ void run_bulk_mode(const SemOptions& o, const kernels::SemSettings& settings,
             "({:.3g} per second)",
             s.targets, s.nodata_targets, static_cast<double>(s.cell_azimuths), s.seconds,
             s.seconds > 0 ? static_cast<double>(s.cell_azimuths) / s.seconds : 0.0);
-  log::info("time: kernel {:.2f} s, quantisation and derived rasters {:.2f} s, GeoTIFF writing "
-            "{:.2f} s", s.seconds, s.products_seconds, s.write_seconds);
+  log::info("time: kernel {:.2f} s, quantisation and derived rasters {:.2f} s, waiting for "
+            "GeoTIFF writes {:.2f} s", s.seconds, s.products_seconds, s.write_seconds);
   for (const auto& path : {outputs.cube, outputs.svf, outputs.vsf, outputs.mean_mask, outputs.open_sky})
     if (path) log::info("wrote {}", path->string());
 }

@@ -6,6 +6,7 @@ add_library(umbra_raster
   sem_points.cpp
   target_mask.cpp
   sem_bulk.cpp
+  bulk_writers.cpp
   sem_cube.cpp
   skyplot.cpp
   png_render.cpp)

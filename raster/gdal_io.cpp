@@ -50,6 +50,9 @@ void ensure_gdal_registered() {
   std::call_once(once, [] {
     GDALAllRegister();
     CPLSetErrorHandler(CPLQuietErrorHandler);  // GDAL's messages are folded into ours
+    // GDAL's default block cache is 5 % of RAM and keeps written blocks: bound it so that bulk
+    // runs stay bounded by their tile size, unless the user chose a size.
+    if (CPLGetConfigOption("GDAL_CACHEMAX", nullptr) == nullptr) GDALSetCacheMax64(64ll << 20);
   });
 }
 

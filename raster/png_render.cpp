@@ -54,19 +54,27 @@ void write_colour_png(const std::filesystem::path& path, const Raster<float>& ra
       grey.at<std::uint8_t>(r, c) = std::isnan(v) ? 0 : static_cast<std::uint8_t>(std::lround(u * 255));
     }
   cv::Mat bgr = colourise(grey, code);
+  // Small rasters are enlarged (whole cells, nearest neighbour) to at least ~500 pixels.
+  const int zoom = std::max(1, 500 / std::max(w, h));
+  if (zoom > 1) {
+    cv::resize(bgr, bgr, cv::Size(), zoom, zoom, cv::INTER_NEAREST);
+    cv::resize(valid, valid, cv::Size(), zoom, zoom, cv::INTER_NEAREST);
+  }
+  const int map_w = bgr.cols, map_h = bgr.rows;
 
   // Canvas: the map, then a legend column with a colour bar and its range.
   const int legend_w = 110, bar_w = 20, margin = 10;
-  const int canvas_h = std::max(h, 200);
-  cv::Mat canvas(canvas_h, w + legend_w, CV_8UC4, cv::Scalar(255, 255, 255, 255));
+  const int canvas_h = std::max(map_h, 200);
+  cv::Mat canvas(canvas_h, map_w + legend_w, CV_8UC4, cv::Scalar(255, 255, 255, 255));
   cv::Mat map_bgra;
   cv::cvtColor(bgr, map_bgra, cv::COLOR_BGR2BGRA);
   std::vector<cv::Mat> channels;
   cv::split(map_bgra, channels);
   channels[3] = valid;
   cv::merge(channels, map_bgra);
-  map_bgra.copyTo(canvas(cv::Rect(0, 0, w, h)));
-  if (canvas_h > h) canvas(cv::Rect(0, h, w, canvas_h - h)).setTo(cv::Scalar(0, 0, 0, 0));
+  map_bgra.copyTo(canvas(cv::Rect(0, 0, map_w, map_h)));
+  if (canvas_h > map_h)
+    canvas(cv::Rect(0, map_h, map_w, canvas_h - map_h)).setTo(cv::Scalar(0, 0, 0, 0));
 
   const int bar_top = 30, bar_h = canvas_h - 2 * bar_top;
   cv::Mat ramp(bar_h, 1, CV_8UC1);
@@ -75,17 +83,17 @@ void write_colour_png(const std::filesystem::path& path, const Raster<float>& ra
   cv::Mat ramp_bgr = colourise(ramp, code), ramp_bgra;
   cv::resize(ramp_bgr, ramp_bgr, cv::Size(bar_w, bar_h), 0, 0, cv::INTER_NEAREST);
   cv::cvtColor(ramp_bgr, ramp_bgra, cv::COLOR_BGR2BGRA);
-  ramp_bgra.copyTo(canvas(cv::Rect(w + margin, bar_top, bar_w, bar_h)));
+  ramp_bgra.copyTo(canvas(cv::Rect(map_w + margin, bar_top, bar_w, bar_h)));
   const cv::Scalar ink(30, 30, 30, 255);
   auto label = [&](const std::string& text, int y) {
-    cv::putText(canvas, text, cv::Point(w + margin + bar_w + 5, y), cv::FONT_HERSHEY_SIMPLEX, 0.4,
+    cv::putText(canvas, text, cv::Point(map_w + margin + bar_w + 5, y), cv::FONT_HERSHEY_SIMPLEX, 0.4,
                 ink, 1, cv::LINE_AA);
   };
   label(fmt::format("{:.4g}", hi), bar_top + 5);
   label(fmt::format("{:.4g}", (lo + hi) / 2), bar_top + bar_h / 2 + 4);
   label(fmt::format("{:.4g}", lo), bar_top + bar_h);
   if (!scale.label.empty())
-    cv::putText(canvas, scale.label, cv::Point(w + 4, 18), cv::FONT_HERSHEY_SIMPLEX, 0.38, ink, 1,
+    cv::putText(canvas, scale.label, cv::Point(map_w + 4, 18), cv::FONT_HERSHEY_SIMPLEX, 0.38, ink, 1,
                 cv::LINE_AA);
 
   OutputFile file(path);

@@ -5,27 +5,56 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <limits>
 #include <memory>
 #include <vector>
 
 #include "core/error.hpp"
 #include "core/progress.hpp"
+#include "raster/bulk_writers.hpp"
 #include "raster/sem_products.hpp"
 
 namespace umbra::raster {
 namespace {
 
-std::string number_text(double value) {
-  return std::isfinite(value) ? fmt::format("{:g}", value) : "inf";
-}
-
+// Batches keep the float masks small and in cache; a multiple of 8 keeps the backend's row
+// groups whole.
 constexpr std::size_t kBatchTargets = 8192;
 
-struct DerivedWriter {
-  std::unique_ptr<GeoTiffWriter> writer;
-  std::vector<float> tile;
-};
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// Fills one target's outputs from its mask.
+void fill_outputs(TileBuffers& tile, std::size_t pixel, std::span<const float> mask,
+                  const BulkWriters& writers, bool float_cube, double cutoff_deg) {
+  const std::size_t azimuths = mask.size();
+  if (writers.has_cube() && float_cube)
+    std::copy(mask.begin(), mask.end(), &tile.cube_f32[pixel * azimuths]);
+  else if (writers.has_cube())
+    for (std::size_t a = 0; a < azimuths; ++a) tile.cube_u8[pixel * azimuths + a] = quantise_mask(mask[a]);
+  if (writers.has_derived(kSvf)) tile.derived[kSvf][pixel] = static_cast<float>(sky_view_factor(mask));
+  if (writers.has_derived(kVsf))
+    tile.derived[kVsf][pixel] = static_cast<float>(visible_sky_fraction(mask));
+  if (writers.has_derived(kMeanMask))
+    tile.derived[kMeanMask][pixel] = static_cast<float>(mean_mask(mask));
+  if (writers.has_derived(kOpenSky))
+    tile.derived[kOpenSky][pixel] = static_cast<float>(open_sky_share(mask, cutoff_deg));
+}
+
+// Sizes a recycled tile's buffers; nodata where a cell is not a target (`partial`).
+void prepare_tile(TileBuffers& tile, const BulkWriters& writers, bool float_cube, int azimuths,
+                  bool partial) {
+  const auto cells = static_cast<std::size_t>(tile.width * tile.height);
+  if (writers.has_cube() && float_cube) {
+    tile.cube_f32.resize(cells * azimuths);
+    if (partial) std::fill(tile.cube_f32.begin(), tile.cube_f32.end(), kFloatNodata);
+  } else if (writers.has_cube()) {
+    tile.cube_u8.resize(cells * azimuths);
+    if (partial) std::fill(tile.cube_u8.begin(), tile.cube_u8.end(), kCubeNodata);
+  }
+  for (int i = 0; i < 4; ++i)
+    if (writers.has_derived(i)) tile.derived[i].assign(cells, kFloatNodata);
+}
 
 }  // namespace
 
@@ -47,39 +76,8 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
           : whole;
   dsm.min_max();  // refuses a DSM that is nodata everywhere before any output is created
 
-  std::unique_ptr<GeoTiffWriter> cube;
-  if (outputs.cube) {
-    cube = std::make_unique<GeoTiffWriter>(
-        *outputs.cube, g, azimuths, outputs.float_cube ? PixelType::float32 : PixelType::uint8,
-        outputs.float_cube ? static_cast<double>(kFloatNodata) : kCubeNodata,
-        outputs.compression);
-    cube->set_metadata(kMetaAzimuthStep, fmt::format("{:g}", settings.azimuth_step_deg));
-    cube->set_metadata(kMetaEncoding, outputs.float_cube ? kEncodingFloat : kEncodingUint8);
-    cube->set_metadata(kMetaMaxDistance, number_text(settings.max_distance_m));
-    cube->set_metadata(kMetaObserverHeight, fmt::format("{:g}", settings.observer_height_m));
-    cube->set_metadata(kMetaMethod, std::string(kernels::to_string(settings.method)));
-    for (int a = 0; a < azimuths; ++a)
-      cube->set_band_description(a + 1, fmt::format("azimuth {:g} deg", settings.azimuth_deg(a)));
-  }
-  DerivedWriter svf, vsf, mean, open;
-  auto make = [&](DerivedWriter& w, const std::optional<std::filesystem::path>& path,
-                  const std::string& description) {
-    if (!path) return;
-    w.writer = std::make_unique<GeoTiffWriter>(*path, g, 1, PixelType::float32,
-                                               static_cast<double>(kFloatNodata),
-                                               outputs.compression);
-    w.writer->set_band_description(1, description);
-    w.writer->set_metadata(kMetaAzimuthStep, fmt::format("{:g}", settings.azimuth_step_deg));
-    w.writer->set_metadata(kMetaMaxDistance, number_text(settings.max_distance_m));
-    w.writer->set_metadata(kMetaObserverHeight, fmt::format("{:g}", settings.observer_height_m));
-  };
-  make(svf, outputs.svf, "sky-view factor 1 - mean sin^2(max(EL,0))");
-  make(vsf, outputs.vsf, "visible-sky fraction 1 - mean sin(max(EL,0))");
-  make(mean, outputs.mean_mask, "mean elevation mask (deg)");
-  make(open, outputs.open_sky,
-       fmt::format("share of azimuths with mask below {:g} deg", outputs.open_sky_cutoff_deg));
-  if (!cube && !svf.writer && !vsf.writer && !mean.writer && !open.writer)
-    fail("bulk SEM has no output: give -o CUBE.tif and/or --svf, --vsf, --mean-mask, --open-sky");
+  BulkWriters writers(g, settings, outputs);
+  AsyncTileWriter async(writers);
 
   const std::int64_t tile = outputs.tile_size;
   const std::int64_t tiles_x = (g.width + tile - 1) / tile;
@@ -96,8 +94,6 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
   std::vector<CellIndex> window_cells;  // the same in window coordinates
   std::vector<float> elevation;
   std::vector<std::uint8_t> edge;
-  std::vector<std::uint8_t> cube_u8;
-  std::vector<float> cube_f32;
   BulkSummary summary;
   Progress progress("sem", static_cast<std::uint64_t>(g.width * g.height));
 
@@ -116,31 +112,28 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
       const std::vector<std::uint8_t> selected = targets.read(row, col, w, h);
       cells.clear();
       window_cells.clear();
-      std::uint64_t nodata_targets = 0;
       for (std::int64_t r = 0; r < h; ++r)
         for (std::int64_t c = 0; c < w; ++c) {
           if (selected[r * w + c] == 0) continue;
-          if (std::isnan(window.at(row + r - wr0, col + c - wc0))) { ++nodata_targets; continue; }
+          if (std::isnan(window.at(row + r - wr0, col + c - wc0))) {
+            ++summary.nodata_targets;
+            continue;
+          }
           cells.push_back({r, c});
           window_cells.push_back({row + r - wr0, col + c - wc0});
         }
-      const std::size_t tile_cells = static_cast<std::size_t>(w * h);
-      const bool partial = cells.size() != tile_cells;  // then non-targets are nodata
-      if (cube) {
-        if (outputs.float_cube) cube_f32.resize(tile_cells * azimuths);
-        else cube_u8.resize(tile_cells * azimuths);
-        if (partial && outputs.float_cube) std::fill(cube_f32.begin(), cube_f32.end(), kFloatNodata);
-        if (partial && !outputs.float_cube) std::fill(cube_u8.begin(), cube_u8.end(), kCubeNodata);
-      }
-      for (DerivedWriter* d : {&svf, &vsf, &mean, &open})
-        if (d->writer) d->tile.assign(tile_cells, kFloatNodata);
+      TileBuffers buffers = async.acquire();
+      buffers.row = row;
+      buffers.col = col;
+      buffers.width = w;
+      buffers.height = h;
+      prepare_tile(buffers, writers, outputs.float_cube, azimuths,
+                   cells.size() != static_cast<std::size_t>(w * h));
       std::unique_ptr<kernels::SemPlan> tile_plan;
       if (!whole_window && !cells.empty())
         tile_plan = backend.prepare_sem({window.view(), t.cell_width_m, t.cell_height_m}, settings);
       const kernels::SemPlan* plan = whole_window ? whole_plan.get() : tile_plan.get();
 
-      // Batches keep the float masks small and in cache; they end on a multiple of 8 so that
-      // the backend's row groups stay whole.
       for (std::size_t first = 0; first < cells.size(); first += kBatchTargets) {
         const std::size_t count = std::min(kBatchTargets, cells.size() - first);
         const std::size_t n = count * static_cast<std::size_t>(azimuths);
@@ -150,49 +143,30 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
         backend.sem(*plan, std::span<const CellIndex>(window_cells).subspan(first, count),
                     {std::span<float>(elevation.data(), n), std::span<std::uint8_t>(edge.data(), n),
                      {}, {}});
+        summary.seconds += seconds_since(start);
         const auto products_start = std::chrono::steady_clock::now();
-        summary.seconds += std::chrono::duration<double>(products_start - start).count();
         tbb::parallel_for(std::size_t{0}, count, [&](std::size_t i) {
           const CellIndex cell = cells[first + i];
-          const std::size_t pixel = static_cast<std::size_t>(cell.row * w + cell.col);
-          const std::span<const float> mask(&elevation[i * azimuths], azimuths);
-          if (cube && outputs.float_cube)
-            std::copy(mask.begin(), mask.end(), &cube_f32[pixel * azimuths]);
-          else if (cube)
-            for (int a = 0; a < azimuths; ++a) cube_u8[pixel * azimuths + a] = quantise_mask(mask[a]);
-          if (svf.writer) svf.tile[pixel] = static_cast<float>(sky_view_factor(mask));
-          if (vsf.writer) vsf.tile[pixel] = static_cast<float>(visible_sky_fraction(mask));
-          if (mean.writer) mean.tile[pixel] = static_cast<float>(mean_mask(mask));
-          if (open.writer)
-            open.tile[pixel] = static_cast<float>(open_sky_share(mask, outputs.open_sky_cutoff_deg));
+          fill_outputs(buffers, static_cast<std::size_t>(cell.row * w + cell.col),
+                       std::span<const float>(&elevation[i * azimuths], azimuths), writers,
+                       outputs.float_cube, outputs.open_sky_cutoff_deg);
         });
-        summary.products_seconds +=
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - products_start).count();
+        summary.products_seconds += seconds_since(products_start);
       }
       summary.targets += cells.size();
-      summary.nodata_targets += nodata_targets;
       summary.cell_azimuths += cells.size() * static_cast<std::size_t>(azimuths);
       ++summary.tiles;
-
-      const auto write_start = std::chrono::steady_clock::now();
-      if (cube)
-        cube->write_window(row, col, w, h,
-                           outputs.float_cube ? static_cast<const void*>(cube_f32.data())
-                                              : static_cast<const void*>(cube_u8.data()));
-      for (DerivedWriter* d : {&svf, &vsf, &mean, &open})
-        if (d->writer) d->writer->write_window(row, col, w, h, d->tile.data());
-      summary.write_seconds +=
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
-      progress.advance(tile_cells);
+      const auto submit_start = std::chrono::steady_clock::now();
+      async.submit(std::move(buffers));
+      summary.write_seconds += seconds_since(submit_start);
+      progress.advance(static_cast<std::uint64_t>(w * h));
     }
   }
   progress.finish();
-  const auto commit_start = std::chrono::steady_clock::now();
-  if (cube) cube->commit();
-  for (DerivedWriter* d : {&svf, &vsf, &mean, &open})
-    if (d->writer) d->writer->commit();
-  summary.write_seconds +=
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - commit_start).count();
+  const auto finish_start = std::chrono::steady_clock::now();
+  async.finish();
+  writers.commit();
+  summary.write_seconds += seconds_since(finish_start);
   return summary;
 }
 

@@ -20,7 +20,8 @@ struct BulkOutputs {
   std::optional<std::filesystem::path> open_sky;
   double open_sky_cutoff_deg = 15.0;
   Compression compression = Compression::deflate;
-  std::int64_t tile_size = 256;  // cells; a multiple of the 256-cell GeoTIFF block keeps writes whole
+  std::int64_t tile_size = 128;  // cells; a multiple of the cube's 128-cell GeoTIFF block keeps
+                                 // writes whole
 };
 
 struct BulkSummary {
@@ -30,7 +31,7 @@ struct BulkSummary {
   std::uint64_t tiles = 0;
   double seconds = 0.0;          // kernel time
   double products_seconds = 0.0;  // quantisation and derived rasters
-  double write_seconds = 0.0;     // GeoTIFF encoding and writing
+  double write_seconds = 0.0;     // waiting for GeoTIFF writes (they run beside the kernel)
 };
 
 BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
