@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 #include "core/angles.hpp"
 #include "kernels/sem_common.h"
@@ -44,6 +45,7 @@ RayTable::RayTable(const SemSettings& settings, const HeightGrid& grid)
     const double minor = dir.major_is_col ? step_row : step_col;
     dir.major_sign = major >= 0 ? 1 : -1;
     const double slope = minor / std::fabs(major);
+    dir.minor_slope = std::fabs(slope);
     const std::int64_t extent = dir.major_is_col ? grid_width_ : grid_height_;
 
     int length = 0;
@@ -75,17 +77,19 @@ RayTable::RayTable(const SemSettings& settings, const HeightGrid& grid)
 
 int RayTable::first_minor_outside(int azimuth, std::int64_t minor_pos, int limit) const {
   const RayDirection& dir = directions_[azimuth];
-  if (dir.minor_sign == 0) return limit;
-  // The minor offset is monotone in k: binary search for the first k that leaves the grid.
+  if (dir.minor_sign == 0 || limit <= 1) return limit;
+  // The ray leaves through the minor side at the first k with |minor offset| >= threshold.
+  // |offset(k)| = round(k * slope), so k is about (threshold - 0.5) / slope: estimate it, then
+  // settle it on the table itself (the estimate can be off by one in floating point).
   const std::int32_t* minor = dir.major_is_col ? d_row(azimuth) : d_col(azimuth);
   const std::int64_t minor_extent = dir.major_is_col ? grid_height_ : grid_width_;
-  int lo = 1, hi = limit;  // answer in [lo, hi]; hi means "none before limit"
-  while (lo < hi) {
-    const int mid = lo + (hi - lo) / 2;
-    const std::int64_t p = minor_pos + minor[mid];
-    if (p < 0 || p >= minor_extent) hi = mid; else lo = mid + 1;
-  }
-  return lo;
+  const std::int64_t threshold = dir.minor_sign > 0 ? minor_extent - minor_pos : minor_pos + 1;
+  auto reached = [&](int k) { return std::abs(static_cast<std::int64_t>(minor[k])) >= threshold; };
+  const double estimate = std::ceil((static_cast<double>(threshold) - 0.5) / dir.minor_slope);
+  int k = estimate >= limit ? limit - 1 : std::max(1, static_cast<int>(estimate));
+  while (k > 1 && reached(k - 1)) --k;
+  while (k < limit && !reached(k)) ++k;
+  return k;
 }
 
 int RayTable::first_outside(int azimuth, CellIndex target) const {

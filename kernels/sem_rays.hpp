@@ -13,6 +13,7 @@ struct RayDirection {
   bool major_is_col = true;  // one checkpoint per column (else per row)
   int major_sign = 1;        // +1: towards larger column/row index
   int minor_sign = 0;        // direction the minor offset moves in (0: it never moves)
+  double minor_slope = 0.0;  // |minor offset| per checkpoint before rounding
 };
 
 class RayTable {

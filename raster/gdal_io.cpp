@@ -233,9 +233,10 @@ GeoTiffWriter::GeoTiffWriter(const std::filesystem::path& path, const Georef& ge
   GDALDriver* driver = GetGDALDriverManager()->GetDriverByName("GTiff");
   StringList options;
   // A multi-band cube is pixel-interleaved (a cell's whole mask is one read) in 128 x 128 blocks
-  // of every band, compressed fast and on all cores: measured on the 360-band demo cube, DEFLATE
-  // level 1 writes 3x faster than level 6 for 15 % more bytes, and no predictor is smaller than
-  // horizontal differencing across interleaved bands.
+  // of every band, compressed fast: measured on the 360-band demo cube, DEFLATE level 1 writes
+  // 3x faster than level 6 for 15 % more bytes, and no predictor is smaller than horizontal
+  // differencing across interleaved bands. Bulk SEM encodes on its writer thread beside the
+  // kernel, so GDAL's own compression threads would only compete for the same cores.
   const bool cube = bands > 1;
   options.set("TILED", "YES");
   options.set("BLOCKXSIZE", cube ? "128" : "256");
@@ -247,7 +248,6 @@ GeoTiffWriter::GeoTiffWriter(const std::filesystem::path& path, const Georef& ge
   } else {
     options.set("PREDICTOR", type == PixelType::float32 ? "3" : "2");
   }
-  options.set("NUM_THREADS", "ALL_CPUS");
   options.set("BIGTIFF", "IF_SAFER");
   CPLErrorReset();
   dataset_ = driver->Create(file_.temp_path().c_str(), static_cast<int>(georef.width),
@@ -285,6 +285,10 @@ void GeoTiffWriter::write_window(std::int64_t row, std::int64_t col, std::int64_
                          const_cast<void*>(pixels), static_cast<int>(width),
                          static_cast<int>(height), gdal_type, bands_, nullptr, size * bands_,
                          size * bands_ * width, size, nullptr) != CE_None)
+    fail("{}: write failed at rows {}..{} ({}); is the disk full?", file_.target().string(), row,
+         row + height - 1, last_gdal_message());
+  dataset_->FlushCache(false);  // encode now, beside the kernel, not all at the end
+  if (CPLGetLastErrorType() == CE_Failure)
     fail("{}: write failed at rows {}..{} ({}); is the disk full?", file_.target().string(), row,
          row + height - 1, last_gdal_message());
 }

@@ -14,24 +14,38 @@ namespace {
 constexpr int kLanes = kGroupLanes;
 constexpr int kFirstLevel = 3;  // as in the scalar march: chunks of 8, 16, 32, ... checkpoints
 
-// Compiled for AVX2 and for the baseline; the loader picks the one the CPU runs.
-__attribute__((target_clones("avx2", "default")))
-void march_span(const float* base, const std::int64_t* offset, const float* inverse_distance,
-                int begin, int end, const float* h0, float* best) {
+// The vector helpers are inlined into each target clone, so no vector crosses an ABI boundary.
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+// Eight lanes as one GCC/Clang vector (one AVX2 register, two SSE registers on the baseline).
+typedef float Lanes __attribute__((vector_size(kLanes * sizeof(float))));
+
+__attribute__((always_inline)) inline Lanes load_lanes(const float* p) {
+  Lanes v;
+  __builtin_memcpy(&v, p, sizeof v);
+  return v;
+}
+
+__attribute__((always_inline)) inline void march_span(const float* base,
+                                                      const std::int64_t* offset,
+                                                      const float* inverse_distance, int begin,
+                                                      int end, const float* h0, float* best) {
+  const Lanes observer = load_lanes(h0);
+  Lanes running = load_lanes(best);
   for (int k = begin; k < end; ++k) {
-    const float* h = base + offset[k];
-    const float inv = inverse_distance[k];
-    for (int j = 0; j < kLanes; ++j) {
-      const float tangent = (h[j] - h0[j]) * inv;  // umbra_elevation_tangent, vectorised
-      best[j] = tangent > best[j] ? tangent : best[j];
-    }
+    // umbra_elevation_tangent on eight lanes: the same two IEEE operations per lane.
+    const Lanes tangent = (load_lanes(base + offset[k]) - observer) * inverse_distance[k];
+    running = tangent > running ? tangent : running;  // NaN (nodata) never wins
   }
+  __builtin_memcpy(best, &running, sizeof running);
 }
 
 float lowest(const float* values) { return *std::min_element(values, values + kLanes); }
 
 }  // namespace
 
+// Compiled for AVX2 and for the baseline; the loader picks the one the CPU runs.
+__attribute__((target_clones("avx2", "default")))
 void march_group(const RayTable& rays, int azimuth, const HeightGrid& grid,
                  const MaxPyramid* pyramid, CellIndex first, const float (&h0)[kGroupLanes],
                  const int (&end)[kGroupLanes], float (&best)[kGroupLanes]) {
