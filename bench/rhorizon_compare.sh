@@ -69,17 +69,29 @@ INNER
   grass --tmp-location "$dsm" --exec bash "$work/bulk.sh" >/dev/null 2>&1
   local rh umbra_s
   rh=$(awk '{printf "%.2f", $2-$1}' "$work/rh_time")
-  local t0 t1
-  t0=$(date +%s.%N)
-  "$umbra" -q sem "$dsm" --all --azimuth-step "$step" --max-distance "$maxd" -o "$work/cube.tif"
-  t1=$(date +%s.%N)
-  umbra_s=$(echo "$t0 $t1" | awk '{printf "%.2f", $2-$1}')
+  # umbra: median wall-clock of 3 runs, default method and --method sweep.
+  umbra_time() {
+    for _ in 1 2 3; do
+      local t0 t1
+      t0=$(date +%s.%N)
+      "$umbra" -q sem "$dsm" --all --azimuth-step "$step" "$@" -o "$work/cube.tif"
+      t1=$(date +%s.%N)
+      echo "$t0 $t1" | awk '{printf "%.3f\n", $2-$1}'
+    done | sort -n | sed -n 2p
+  }
+  umbra_s=$(umbra_time --max-distance "$maxd")
+  local sweep_s
+  sweep_s=$(umbra_time --method sweep)
   local azimuths
   azimuths=$(awk -v s="$step" 'BEGIN{printf "%d", 360/s}')
-  echo "$label | $cells cells x $azimuths azimuths | r.horizon $rh s ($(awk -v c="$cells" -v a="$azimuths" -v t="$rh" 'BEGIN{printf "%.2f", c*a/t/1e6}') M/s, 1 thread) | umbra $umbra_s s ($(awk -v c="$cells" -v a="$azimuths" -v t="$umbra_s" 'BEGIN{printf "%.2f", c*a/t/1e6}') M/s, 2 threads, cube written) | ratio $(awk -v a="$rh" -v b="$umbra_s" 'BEGIN{printf "%.1f", a/b}')x"
+  rate() { awk -v c="$cells" -v a="$azimuths" -v t="$1" 'BEGIN{printf "%.2f", c*a/t/1e6}'; }
+  ratio() { awk -v a="$rh" -v b="$1" 'BEGIN{printf "%.1f", a/b}'; }
+  echo "| $label | $cells x $azimuths | $rh s ($(rate "$rh") M/s) | $umbra_s s ($(rate "$umbra_s") M/s) | **$(ratio "$umbra_s")x** | $sweep_s s | $(ratio "$sweep_s")x |"
 }
 echo "== bulk (wall-clock, whole raster, max distance = DSM diagonal)"
 {
+  echo "| DSM | cells x azimuths | r.horizon (1 thread) | umbra pyramid (default) | ratio | umbra --method sweep | ratio |"
+  echo "|---|---|---|---|---|---|---|"
   bulk data/gothenburg/DSM_KRbig.tif 1 "Gothenburg 1 m"
   bulk data/bilbao/BDSM.tif 45 "Bilbao 2.5 m"
 } | tee "$results/bulk.txt"

@@ -46,6 +46,7 @@ void BM_Sem(benchmark::State& state, int dataset, Variant variant) {
   kernels::SemSettings s;
   s.azimuth_step_deg = kDatasets[dataset].step_deg;
   s.method = variant == Variant::pyramid ? kernels::SemMethod::pyramid : kernels::SemMethod::naive;
+  s.pyramid_min_ray = 0;  // the pyramid itself, even where the default would march in full
   const kernels::HeightGrid grid{l.dsm.view(), l.dsm.georef.transform.cell_width_m,
                                  l.dsm.georef.transform.cell_height_m};
   const std::size_t n = l.targets.size() * static_cast<std::size_t>(s.azimuth_count());

@@ -23,6 +23,10 @@ struct SemSettings {
   double max_distance_m = std::numeric_limits<double>::infinity();
   double observer_height_m = 0.0;  // added to the DSM height of the target cell
   SemMethod method = SemMethod::pyramid;
+  // With `pyramid`, grids whose longest ray is shorter than this many checkpoints are marched
+  // in full: bounding chunks pays only on long rays (docs/sem.md). Same values either way; the
+  // tests set 0 to force the pyramid everywhere.
+  int pyramid_min_ray = 512;
 
   int azimuth_count() const;
   double azimuth_deg(int index) const { return index * azimuth_step_deg; }

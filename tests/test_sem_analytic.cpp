@@ -23,6 +23,7 @@ class SemAnalytic : public ::testing::TestWithParam<SemMethod> {
     SemSettings s;
     s.azimuth_step_deg = step;
     s.method = GetParam();
+    s.pyramid_min_ray = 0;  // test the pyramid on these small grids too
     return s;
   }
   std::unique_ptr<kernels::Backend> backend = kernels::make_cpu_backend();

@@ -58,6 +58,7 @@ void expect_matches_brute_force(const raster::Raster<float>& dsm, double step, d
   std::vector<CellIndex> targets;
   for (int i = 0; i < 12; ++i)
     targets.push_back({(i * 37 + 11) % dsm.height(), (i * 53 + 7) % dsm.width()});
+  s.pyramid_min_ray = 0;
   for (SemMethod method : {SemMethod::naive, SemMethod::pyramid}) {
     s.method = method;
     const auto run = test::run_sem(dsm, targets, s, *backend);
@@ -93,6 +94,7 @@ void expect_pyramid_identical(const raster::Raster<float>& dsm, double step, dou
   s.method = SemMethod::naive;
   const auto naive = test::run_sem(dsm, targets, s, *backend, false);
   s.method = SemMethod::pyramid;
+  s.pyramid_min_ray = 0;  // the pyramid on every grid, however short its rays
   const auto pyramid = test::run_sem(dsm, targets, s, *backend, false);
   ASSERT_EQ(naive.elevation_deg.size(), pyramid.elevation_deg.size());
   // Bit-identical, NaN (nodata targets) included.

@@ -13,6 +13,7 @@ namespace {
 // Rays are bounded in chunks of 2^L consecutive checkpoints, L from kFirstLevel up: a chunk
 // spans at most 2^L cells on each axis, so at most 2 x 2 pyramid blocks of level L cover it.
 constexpr int kFirstLevel = 3;
+constexpr int kMaxBackoff = 8;
 
 }  // namespace
 
@@ -41,6 +42,7 @@ float march_pyramid(const RayTable& rays, int azimuth, const HeightGrid& grid,
   const float global_max = pyramid.global_max();
   int level = first_level;
   int k = begin;
+  int backoff = 1;  // as in march_group: march further after each failed bound
   while (k < end) {
     // Nothing ahead can beat the running maximum: the ray stops.
     if (umbra_tangent_bound(global_max, h0, inverse_distance[k], inverse_distance[end - 1]) <=
@@ -56,6 +58,7 @@ float march_pyramid(const RayTable& rays, int azimuth, const HeightGrid& grid,
       if (umbra_tangent_bound(chunk_max, h0, inverse_distance[k], inverse_distance[last]) <= best) {
         k = last + 1;
         level = std::min(level + 1, top);
+        backoff = 1;
         continue;
       }
       if (level > first_level) {
@@ -63,10 +66,12 @@ float march_pyramid(const RayTable& rays, int azimuth, const HeightGrid& grid,
         continue;
       }
     }
-    for (; k <= last; ++k) {
+    const int stop = std::min(k + (backoff << level), end);
+    for (; k < stop; ++k) {
       const float tangent = umbra_elevation_tangent(base[offset[k]], h0, inverse_distance[k]);
       if (tangent > best) best = tangent;
     }
+    backoff = std::min(2 * backoff, kMaxBackoff);
   }
   return best;
 }

@@ -13,6 +13,8 @@ namespace {
 
 constexpr int kLanes = kGroupLanes;
 constexpr int kFirstLevel = 3;  // as in the scalar march: chunks of 8, 16, 32, ... checkpoints
+constexpr int kMaxBackoff = 8;
+constexpr int kShortRest = 32;
 
 // The vector helpers are inlined into each target clone, so no vector crosses an ABI boundary.
 #pragma GCC diagnostic ignored "-Wpsabi"
@@ -68,6 +70,10 @@ void march_group(const RayTable& rays, int azimuth, const HeightGrid& grid,
     float best_low = lowest(best);
     int level = first_level;
     int k = 1;
+    // Where the bound keeps failing (near the target, among buildings) checking costs more
+    // than marching: after each failure at the finest level, march twice as far before the
+    // next check (up to kMaxBackoff chunks); a skip resets it.
+    int backoff = 1;
     while (k < common_end) {
       if (umbra_tangent_bound(global_max, h0_low, inverse_distance[k],
                               inverse_distance[common_end - 1]) <= best_low)
@@ -83,6 +89,7 @@ void march_group(const RayTable& rays, int azimuth, const HeightGrid& grid,
             best_low) {
           k = last + 1;
           level = std::min(level + 1, top);
+          backoff = 1;
           continue;
         }
         if (level > first_level) {
@@ -90,16 +97,19 @@ void march_group(const RayTable& rays, int azimuth, const HeightGrid& grid,
           continue;
         }
       }
-      march_span(base, offset, inverse_distance, k, last + 1, h0, best);
+      const int stop = std::min(k + (backoff << level), common_end);
+      march_span(base, offset, inverse_distance, k, stop, h0, best);
       best_low = lowest(best);
-      k = last + 1;
+      k = stop;
+      backoff = std::min(2 * backoff, kMaxBackoff);
     }
   }
-  // Lanes whose rays run on past the shortest one finish alone.
+  // Lanes whose rays run on past the shortest one finish alone; a short rest is marched
+  // outright, bounding it would cost more.
   for (int j = 0; j < kLanes; ++j) {
     if (end[j] <= common_end) continue;
     const CellIndex target{first.row, first.col + j};
-    best[j] = pyramid != nullptr
+    best[j] = pyramid != nullptr && end[j] - common_end > kShortRest
                   ? march_pyramid(rays, azimuth, grid, *pyramid, target, h0[j], common_end, end[j],
                                   best[j])
                   : march_naive(rays, azimuth, grid, target, h0[j], common_end, end[j], best[j]);
