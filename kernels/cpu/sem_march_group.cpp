@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "kernels/cpu/pyramid_walk.hpp"
 #include "kernels/cpu/sem_march.hpp"
 #include "kernels/sem_common.h"
 
@@ -12,9 +13,7 @@ namespace umbra::kernels::cpu {
 namespace {
 
 constexpr int kLanes = kGroupLanes;
-constexpr int kFirstLevel = 3;  // as in the scalar march: chunks of 8, 16, 32, ... checkpoints
-constexpr int kMaxBackoff = 8;
-constexpr int kShortRest = 32;
+constexpr int kShortRest = 32;  // checkpoints; a lane's rest shorter than this is marched outright
 
 // The vector helpers are inlined into each target clone, so no vector crosses an ABI boundary.
 #pragma GCC diagnostic ignored "-Wpsabi"
@@ -46,8 +45,9 @@ float lowest(const float* values) { return *std::min_element(values, values + kL
 
 }  // namespace
 
-// Compiled for AVX2 and for the baseline; the loader picks the one the CPU runs.
-__attribute__((target_clones("avx2", "default")))
+// Compiled for AVX2 and for the baseline; the loader picks the one the CPU runs. `flatten`
+// inlines the walk and its lambdas into each clone, so they run with the clone's instructions.
+__attribute__((target_clones("avx2", "default"), flatten))
 void march_group(const RayTable& rays, int azimuth, const HeightGrid& grid,
                  const MaxPyramid* pyramid, CellIndex first, const float (&h0)[kGroupLanes],
                  const int (&end)[kGroupLanes], float (&best)[kGroupLanes]) {
@@ -56,53 +56,17 @@ void march_group(const RayTable& rays, int azimuth, const HeightGrid& grid,
   const float* inverse_distance = rays.inverse_distance(azimuth);
   const float* base = &grid.heights(first.row, first.col);
 
-  if (pyramid == nullptr) {
+  if (pyramid == nullptr || pyramid->top_level() == 0) {
     march_span(base, offset, inverse_distance, 1, common_end, h0, best);
   } else {
-    const std::int32_t* d_row = rays.d_row(azimuth);
-    const std::int32_t* d_col = rays.d_col(azimuth);
-    const int top = pyramid->top_level();
-    const int first_level = std::min(kFirstLevel, top);
-    const float global_max = pyramid->global_max();
-    // One bound for all lanes: the lowest observer and the lowest running maximum. The bound
-    // falls as h0 rises, so it holds for every lane when it holds for these.
-    const float h0_low = lowest(h0);
     float best_low = lowest(best);
-    int level = first_level;
-    int k = 1;
-    // Where the bound keeps failing (near the target, among buildings) checking costs more
-    // than marching: after each failure at the finest level, march twice as far before the
-    // next check (up to kMaxBackoff chunks); a skip resets it.
-    int backoff = 1;
-    while (k < common_end) {
-      if (umbra_tangent_bound(global_max, h0_low, inverse_distance[k],
-                              inverse_distance[common_end - 1]) <= best_low)
-        break;
-      const int last = std::min(k + (1 << level), common_end) - 1;
-      if (level > 0) {
-        const float chunk_max = pyramid->box_max(
-            level, first.row + std::min(d_row[k], d_row[last]),
-            first.row + std::max(d_row[k], d_row[last]),
-            first.col + std::min(d_col[k], d_col[last]),
-            first.col + kLanes - 1 + std::max(d_col[k], d_col[last]));
-        if (umbra_tangent_bound(chunk_max, h0_low, inverse_distance[k], inverse_distance[last]) <=
-            best_low) {
-          k = last + 1;
-          level = std::min(level + 1, top);
-          backoff = 1;
-          continue;
-        }
-        if (level > first_level) {
-          --level;
-          continue;
-        }
-      }
-      const int stop = std::min(k + (backoff << level), common_end);
-      march_span(base, offset, inverse_distance, k, stop, h0, best);
-      best_low = lowest(best);
-      k = stop;
-      backoff = std::min(2 * backoff, kMaxBackoff);
-    }
+    pyramid_walk(
+        rays, azimuth, *pyramid, first, kLanes, lowest(h0), 1, common_end,
+        [&](int k0, int k1) {
+          march_span(base, offset, inverse_distance, k0, k1, h0, best);
+          best_low = lowest(best);
+        },
+        [&] { return best_low; });
   }
   // Lanes whose rays run on past the shortest one finish alone; a short rest is marched
   // outright, bounding it would cost more.
