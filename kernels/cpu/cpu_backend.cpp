@@ -52,7 +52,7 @@ class CpuPlan final : public SemPlan {
   RayTable rays;
   std::optional<MaxPyramid> pyramid;
   // --method sweep: tan(mask) of every cell, azimuth-major (a * cells + row * width + col).
-  std::vector<float> swept;
+  std::unique_ptr<float[]> swept;
 
  private:
   // Bounding chunks of a ray pays only when rays are long: on shorter ones the vectorised march
@@ -76,11 +76,10 @@ class CpuPlan final : public SemPlan {
            static_cast<double>(cells * count) * sizeof(float) / (1ull << 30));
     if (grid().heights.row_stride != grid().heights.width)
       fail("internal: --method sweep needs a contiguous grid");
-    swept.resize(cells * count);
+    swept.reset(new float[cells * count]);  // every value is written by the sweep
     tbb::parallel_for(std::size_t{0}, count, [&](std::size_t a) {
-      std::vector<float> tangent;
-      cpu::sweep_azimuth(grid(), s.azimuth_deg(static_cast<int>(a)), s.observer_height_m, tangent);
-      std::copy(tangent.begin(), tangent.end(), swept.begin() + static_cast<std::ptrdiff_t>(a * cells));
+      cpu::sweep_azimuth(grid(), s.azimuth_deg(static_cast<int>(a)), s.observer_height_m,
+                         swept.get() + a * cells);
     });
   }
 };
@@ -139,7 +138,7 @@ class CpuBackend final : public Backend {
           float best[cpu::kGroupLanes];
           rays.first_outside_row(a, targets[first], lanes, end);
           std::fill(best, best + lanes, -std::numeric_limits<float>::infinity());
-          if (!plan.swept.empty()) {
+          if (plan.swept) {
             const std::size_t cells = static_cast<std::size_t>(grid.heights.cell_count());
             for (int j = 0; j < lanes; ++j) {
               const CellIndex t = targets[first + j];

@@ -63,34 +63,34 @@ std::vector<CellIndex> sweep_line_ahead(const HeightGrid& grid, double azimuth_d
 }
 
 void sweep_azimuth(const HeightGrid& grid, double azimuth_deg, double observer_height_m,
-                   std::vector<float>& tangent_out) {
+                   float* tangent_out) {
   const LineGeometry g = geometry(grid, azimuth_deg);
   const std::int64_t width = grid.heights.width, height = grid.heights.height;
   const std::int64_t major_extent = g.major_is_col ? width : height;
   const std::int64_t minor_extent = g.major_is_col ? height : width;
-  tangent_out.assign(static_cast<std::size_t>(width * height),
-                     -std::numeric_limits<float>::infinity());
+  // The line's minor offset depends on the major coordinate only: one table for all lines.
+  std::vector<std::int64_t> offset_at(static_cast<std::size_t>(major_extent));
+  for (std::int64_t m = 0; m < major_extent; ++m) offset_at[m] = line_offset(g, m);
   // Every cell lies on exactly one line: intercept = n - offset(m). Intercepts span the minor
   // extent widened by the largest offset.
   std::int64_t lo = std::numeric_limits<std::int64_t>::max(), hi = std::numeric_limits<std::int64_t>::min();
   for (std::int64_t m : {std::int64_t{0}, major_extent - 1}) {
-    lo = std::min(lo, -line_offset(g, m));
-    hi = std::max(hi, minor_extent - 1 - line_offset(g, m));
+    lo = std::min(lo, -offset_at[m]);
+    hi = std::max(hi, minor_extent - 1 - offset_at[m]);
   }
   std::vector<double> hull_s, hull_h;  // upper hull of the cells passed, nearest last
   const std::int64_t far_end = g.sign > 0 ? major_extent - 1 : 0;
   // Walking back from the far end, n(m) is monotone: find where the line enters the grid by
   // binary search, walk until it leaves.
+  auto offset_of_step = [&](std::int64_t step) { return offset_at[far_end - g.sign * step]; };
+  const bool grows = offset_of_step(major_extent - 1) >= offset_of_step(0);  // walking back
   auto inside = [&](std::int64_t b, std::int64_t step) {
-    const std::int64_t n = b + line_offset(g, far_end - g.sign * step);
+    const std::int64_t n = b + offset_of_step(step);
     return n >= 0 && n < minor_extent;
   };
   auto before_grid = [&](std::int64_t b, std::int64_t step) {  // not yet entered at this step
-    const std::int64_t n = b + line_offset(g, far_end - g.sign * step);
-    const std::int64_t n_far = b + line_offset(g, far_end);
-    const std::int64_t n_near = b + line_offset(g, far_end - g.sign * (major_extent - 1));
-    if (n_near >= n_far) return n < 0;  // n grows as we walk back
-    return n >= minor_extent;
+    const std::int64_t n = b + offset_of_step(step);
+    return grows ? n < 0 : n >= minor_extent;
   };
   for (std::int64_t b = lo; b <= hi; ++b) {
     hull_s.clear();
@@ -102,7 +102,7 @@ void sweep_azimuth(const HeightGrid& grid, double azimuth_deg, double observer_h
     }
     for (std::int64_t step = first; step < major_extent && inside(b, step); ++step) {
       const std::int64_t m = far_end - g.sign * step;
-      const std::int64_t n = b + line_offset(g, m);
+      const std::int64_t n = b + offset_at[m];
       const std::int64_t row = g.major_is_col ? n : m, col = g.major_is_col ? m : n;
       const float h = grid.heights(row, col);
       float& out = tangent_out[row * width + col];
@@ -118,6 +118,7 @@ void sweep_azimuth(const HeightGrid& grid, double azimuth_deg, double observer_h
         hull_s.pop_back();
         hull_h.pop_back();
       }
+      out = -std::numeric_limits<float>::infinity();
       if (!hull_s.empty()) {
         // A raised observer sees its tangent at or beyond the ground point's: walk outwards.
         const double z = static_cast<double>(h) + observer_height_m;

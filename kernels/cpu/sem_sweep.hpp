@@ -16,10 +16,11 @@
 
 namespace umbra::kernels::cpu {
 
-// tan(mask) of every cell at `azimuth_deg` (row-major, -infinity when nothing lies ahead, NaN
-// on nodata cells), observer at DSM + observer_height_m (>= 0), to the DSM edge.
+// tan(mask) of every cell at `azimuth_deg` into tangent_out[row * width + col] (-infinity when
+// nothing lies ahead, NaN on nodata cells), observer at DSM + observer_height_m (>= 0), to the
+// DSM edge. Every cell is written exactly once.
 void sweep_azimuth(const HeightGrid& grid, double azimuth_deg, double observer_height_m,
-                   std::vector<float>& tangent_out);
+                   float* tangent_out);
 
 // The cells of the sweep line through `target` that lie ahead of it, as (row, col), nearest
 // first: the sampling sweep_azimuth() uses, for brute-force references.
