@@ -3,7 +3,9 @@ find_package(fmt REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(GDAL REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+# OpenCV draws (imgproc); PNGs are written through GDAL, which keeps imgcodecs and its ~26
+# extra shared libraries out of every umbra process start.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 find_package(octomap REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)

@@ -12,5 +12,5 @@ add_library(umbra_raster
   png_render.cpp)
 target_link_libraries(umbra_raster
   PUBLIC umbra_kernels GDAL::GDAL
-  PRIVATE umbra_options opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
+  PRIVATE umbra_options opencv_core opencv_imgproc nlohmann_json::nlohmann_json)
 target_include_directories(umbra_raster PRIVATE ${OpenCV_INCLUDE_DIRS})

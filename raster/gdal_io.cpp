@@ -318,6 +318,31 @@ void write_geotiff(const std::filesystem::path& path, const Raster<float>& raste
   writer.commit();
 }
 
+void write_png(const std::filesystem::path& path, int width, int height, int channels,
+               const std::uint8_t* pixels) {
+  ensure_gdal_registered();
+  if (channels != 3 && channels != 4) fail("internal: PNG needs 3 or 4 channels, not {}", channels);
+  GDALDriver* mem = GetGDALDriverManager()->GetDriverByName("MEM");
+  GDALDriver* png = GetGDALDriverManager()->GetDriverByName("PNG");
+  GDALDataset* image = mem->Create("", width, height, channels, GDT_Byte, nullptr);
+  const GSpacing pixel = channels, line = static_cast<GSpacing>(channels) * width;
+  if (image->RasterIO(GF_Write, 0, 0, width, height, const_cast<std::uint8_t*>(pixels), width,
+                      height, GDT_Byte, channels, nullptr, pixel, line, 1, nullptr) != CE_None) {
+    GDALClose(image);
+    fail("{}: could not build the PNG image ({})", path.string(), last_gdal_message());
+  }
+  OutputFile file(path);
+  CPLErrorReset();
+  GDALDataset* out = png->CreateCopy(file.temp_path().c_str(), image, FALSE, nullptr, nullptr,
+                                     nullptr);
+  GDALClose(image);
+  if (out == nullptr) fail("{}: could not write the PNG ({})", path.string(), last_gdal_message());
+  GDALClose(out);
+  if (CPLGetLastErrorType() == CE_Failure)
+    fail("{}: could not write the PNG ({})", path.string(), last_gdal_message());
+  file.commit();
+}
+
 void translate_to_geotiff(const std::filesystem::path& input, const std::filesystem::path& output,
                           bool cog, Compression compression) {
   ensure_gdal_registered();

@@ -96,6 +96,10 @@ class GeoTiffWriter {
 void write_geotiff(const std::filesystem::path& path, const Raster<float>& raster,
                    Compression compression = Compression::deflate);
 
+// An 8-bit RGB (3 channels) or RGBA (4) image, pixel-interleaved rows, as PNG via GDAL.
+void write_png(const std::filesystem::path& path, int width, int height, int channels,
+               const std::uint8_t* pixels);
+
 // Copies any raster GDAL reads into a tiled GeoTIFF, or a Cloud Optimized GeoTIFF when `cog`.
 void translate_to_geotiff(const std::filesystem::path& input, const std::filesystem::path& output,
                           bool cog, Compression compression);

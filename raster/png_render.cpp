@@ -5,11 +5,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.hpp"
-#include "raster/output_file.hpp"
+#include "raster/gdal_io.hpp"
 
 namespace umbra::raster {
 namespace {
@@ -96,10 +95,9 @@ void write_colour_png(const std::filesystem::path& path, const Raster<float>& ra
     cv::putText(canvas, scale.label, cv::Point(map_w + 4, 18), cv::FONT_HERSHEY_SIMPLEX, 0.38, ink, 1,
                 cv::LINE_AA);
 
-  OutputFile file(path);
-  if (!cv::imwrite(file.temp_path().string(), canvas))
-    fail("{}: could not write the PNG", path.string());
-  file.commit();
+  cv::Mat rgba;
+  cv::cvtColor(canvas, rgba, cv::COLOR_BGRA2RGBA);
+  write_png(path, rgba.cols, rgba.rows, 4, rgba.ptr<std::uint8_t>());
 }
 
 }  // namespace umbra::raster

@@ -4,13 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
 #include "core/angles.hpp"
 #include "core/error.hpp"
-#include "raster/output_file.hpp"
+#include "raster/gdal_io.hpp"
 
 namespace umbra::raster {
 namespace {
@@ -78,10 +77,9 @@ void write_skyplot_png(const std::filesystem::path& path, std::span<const float>
   centred_text(image, "shaded: blocked by the DSM; red: elevation mask; rings every 15 deg",
                cv::Point2d(size / 2.0, top + size - 12), 0.4, text);
 
-  OutputFile file(path);
-  if (!cv::imwrite(file.temp_path().string(), image))
-    fail("{}: could not write the PNG", path.string());
-  file.commit();
+  cv::Mat rgb;
+  cv::cvtColor(image, rgb, cv::COLOR_BGR2RGB);
+  write_png(path, rgb.cols, rgb.rows, 3, rgb.ptr<std::uint8_t>());
 }
 
 }  // namespace umbra::raster
