@@ -12,6 +12,7 @@
 #include "core/progress.hpp"
 #include "raster/bulk_writers.hpp"
 #include "raster/sem_products.hpp"
+#include "raster/tile_window.hpp"
 
 namespace umbra::raster {
 namespace {
@@ -67,13 +68,7 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
   const int azimuths = settings.azimuth_count();
   const GeoTransform& t = g.transform;
   const std::int64_t whole = std::max(g.width, g.height);
-  const std::int64_t halo =
-      std::isfinite(settings.max_distance_m)
-          ? std::min<std::int64_t>(
-                whole, static_cast<std::int64_t>(std::ceil(
-                           settings.max_distance_m / std::min(t.cell_width_m, t.cell_height_m))) +
-                           1)
-          : whole;
+  const std::int64_t halo = halo_cells(t, settings.max_distance_m, whole);
   dsm.min_max();  // refuses a DSM that is nodata everywhere before any output is created
 
   BulkWriters writers(g, settings, outputs);
@@ -99,32 +94,31 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
 
   for (std::int64_t ty = 0; ty < tiles_y; ++ty) {
     for (std::int64_t tx = 0; tx < tiles_x; ++tx) {
-      const std::int64_t row = ty * tile, col = tx * tile;
-      const std::int64_t h = std::min(tile, g.height - row), w = std::min(tile, g.width - col);
-      const std::int64_t wr0 = std::max<std::int64_t>(0, row - halo);
-      const std::int64_t wc0 = std::max<std::int64_t>(0, col - halo);
-      const std::int64_t wr1 = std::min(g.height, row + h + halo);
-      const std::int64_t wc1 = std::min(g.width, col + w + halo);
+      const TileWindow tw = tile_window(g, ty * tile, tx * tile, tile, halo);
+      const std::int64_t w = tw.width, h = tw.height;
       std::optional<Raster<float>> window_storage;
-      if (!whole_window) window_storage = dsm.read_window(wr0, wc0, wc1 - wc0, wr1 - wr0);
+      if (!whole_window)
+        window_storage =
+            dsm.read_window(tw.window_row, tw.window_col, tw.window_width, tw.window_height);
       const Raster<float>& window = whole_window ? *whole_dsm : *window_storage;
 
-      const std::vector<std::uint8_t> selected = targets.read(row, col, w, h);
+      const std::vector<std::uint8_t> selected = targets.read(tw.row, tw.col, w, h);
       cells.clear();
       window_cells.clear();
       for (std::int64_t r = 0; r < h; ++r)
         for (std::int64_t c = 0; c < w; ++c) {
           if (selected[r * w + c] == 0) continue;
-          if (std::isnan(window.at(row + r - wr0, col + c - wc0))) {
+          const CellIndex in_window = tw.to_window(r, c);  // the whole DSM: the window starts at 0
+          if (std::isnan(window.at(in_window.row, in_window.col))) {
             ++summary.nodata_targets;
             continue;
           }
           cells.push_back({r, c});
-          window_cells.push_back({row + r - wr0, col + c - wc0});
+          window_cells.push_back(in_window);
         }
       TileBuffers buffers = async.acquire();
-      buffers.row = row;
-      buffers.col = col;
+      buffers.row = tw.row;
+      buffers.col = tw.col;
       buffers.width = w;
       buffers.height = h;
       prepare_tile(buffers, writers, outputs.float_cube, azimuths,

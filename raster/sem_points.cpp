@@ -7,17 +7,10 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.hpp"
+#include "raster/tile_window.hpp"
 
 namespace umbra::raster {
 
-namespace {
-// Cells of halo needed so that every checkpoint within the max distance is in the window.
-std::int64_t halo_cells(const GeoTransform& t, double max_distance_m, std::int64_t whole) {
-  if (!std::isfinite(max_distance_m)) return whole;
-  const double cells = std::ceil(max_distance_m / std::min(t.cell_width_m, t.cell_height_m));
-  return std::min<std::int64_t>(whole, static_cast<std::int64_t>(cells) + 1);
-}
-}  // namespace
 
 std::vector<PointMask> sem_at_points(const RasterSource& dsm, std::span<const WorldPoint> points,
                                      const kernels::SemSettings& settings,

@@ -1,0 +1,48 @@
+#pragma once
+// A tile of a grid and the window around it holding every cell within a halo of the tile,
+// clipped to the grid: what a tile of bulk SEM reads so that its rays stay inside.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include "raster/raster.hpp"
+
+namespace umbra::raster {
+
+// Cells of halo that contain every checkpoint within max_distance_m (the whole grid, `whole`,
+// when the distance is infinite).
+inline std::int64_t halo_cells(const GeoTransform& t, double max_distance_m, std::int64_t whole) {
+  if (!std::isfinite(max_distance_m)) return whole;
+  const double cells = std::ceil(max_distance_m / std::min(t.cell_width_m, t.cell_height_m));
+  return std::min<std::int64_t>(whole, static_cast<std::int64_t>(cells) + 1);
+}
+
+struct TileWindow {
+  std::int64_t row = 0, col = 0, width = 0, height = 0;  // the tile
+  std::int64_t window_row = 0, window_col = 0, window_width = 0, window_height = 0;
+
+  // A tile cell (row, col relative to the tile) in window coordinates.
+  CellIndex to_window(std::int64_t tile_row, std::int64_t tile_col) const {
+    return {row + tile_row - window_row, col + tile_col - window_col};
+  }
+  bool is_whole_grid(const Georef& g) const {
+    return window_row == 0 && window_col == 0 && window_width == g.width &&
+           window_height == g.height;
+  }
+};
+
+inline TileWindow tile_window(const Georef& g, std::int64_t row, std::int64_t col,
+                              std::int64_t tile, std::int64_t halo) {
+  TileWindow w;
+  w.row = row;
+  w.col = col;
+  w.height = std::min(tile, g.height - row);
+  w.width = std::min(tile, g.width - col);
+  w.window_row = std::max<std::int64_t>(0, row - halo);
+  w.window_col = std::max<std::int64_t>(0, col - halo);
+  w.window_height = std::min(g.height, row + w.height + halo) - w.window_row;
+  w.window_width = std::min(g.width, col + w.width + halo) - w.window_col;
+  return w;
+}
+
+}  // namespace umbra::raster
