@@ -27,6 +27,6 @@ run() {
     --max-distance 150 -o "$work/cube.tif" --svf "$work/svf.tif"
   echo "$(gdalinfo "$1" | awk '/^Size is/{print $3 $4}' | tr ',' 'x') cells: peak RSS $(awk '{printf "%.0f", $1/1024}' "$work/rss") MiB, cube $(du -m "$work/cube.tif" | cut -f1) MiB"
 }
-echo "bulk SEM, 36 azimuths, --max-distance 150 m, 256-cell tiles:"
+echo "bulk SEM, 36 azimuths, --max-distance 150 m, 128-cell tiles (the default):"
 run data/bilbao/BDSM.tif
 run "$work/bilbao_4x.tif"
