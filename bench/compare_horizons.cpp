@@ -12,10 +12,11 @@
 // r.horizon files hold "azimuth,horizon_height" with the azimuth counter-clockwise from east
 // (GRASS convention) and heights in degrees (-d); they are converted to compass azimuths here,
 // at the boundary, never inside umbra.
+#include <fmt/format.h>
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
-#include <fmt/format.h>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -93,7 +94,8 @@ int main(int argc, char** argv) {
   std::string dsm_path, umbra_json, rhorizon_dir, out_csv;
   app.add_option("--dsm", dsm_path)->required();
   app.add_option("--umbra", umbra_json, "umbra sem --json output")->required();
-  app.add_option("--rhorizon", rhorizon_dir, "folder of <point id>.csv from r.horizon -d")->required();
+  app.add_option("--rhorizon", rhorizon_dir, "folder of <point id>.csv from r.horizon -d")
+      ->required();
   app.add_option("--out", out_csv, "per point and azimuth differences")->required();
   CLI11_PARSE(app, argc, argv);
   try {
@@ -108,11 +110,21 @@ int main(int argc, char** argv) {
     out << "point,azimuth_deg,umbra_deg,rhorizon_deg,reference_deg,reference_distance_m,"
            "abs_diff_deg\n";
     std::vector<double> all, umbra_ref, grass_ref;
-    struct Row { double diff; std::string id; double az, u, g, ref, dist; };
+    struct Row {
+      double diff;
+      std::string id;
+      double az, u, g, ref, dist;
+    };
     std::vector<Row> diff_rows;
-    struct Bin { const char* name; double lo, hi; std::vector<double> diffs, umbra_ref, grass_ref; };
-    std::vector<Bin> bins = {{"< 2 cells", 0, 2, {}, {}, {}}, {"2-5 cells", 2, 5, {}, {}, {}},
-                             {"5-20 cells", 5, 20, {}, {}, {}}, {">= 20 cells", 20, 1e12, {}, {}, {}}};
+    struct Bin {
+      const char* name;
+      double lo, hi;
+      std::vector<double> diffs, umbra_ref, grass_ref;
+    };
+    std::vector<Bin> bins = {{"< 2 cells", 0, 2, {}, {}, {}},
+                             {"2-5 cells", 2, 5, {}, {}, {}},
+                             {"5-20 cells", 5, 20, {}, {}, {}},
+                             {">= 20 cells", 20, 1e12, {}, {}, {}}};
     for (const auto& p : doc["points"]) {
       const std::string id = p["point"];
       const auto grass = read_rhorizon(rhorizon_dir + "/" + id + ".csv");
@@ -128,7 +140,8 @@ int main(int argc, char** argv) {
         if (diff_rows.size() < 1000000)
           diff_rows.push_back({std::fabs(u - g), id, az, u, g, ref, dist});
         const double diff = std::fabs(u - g);
-        out << fmt::format("{},{:g},{:.4f},{:.4f},{:.4f},{:.3f},{:.4f}\n", id, az, u, g, ref, dist, diff);
+        out << fmt::format("{},{:g},{:.4f},{:.4f},{:.4f},{:.3f},{:.4f}\n", id, az, u, g, ref, dist,
+                           diff);
         all.push_back(diff);
         umbra_ref.push_back(std::fabs(u - ref));
         grass_ref.push_back(std::fabs(g - ref));
@@ -141,29 +154,37 @@ int main(int argc, char** argv) {
       }
     }
     fmt::print("points: {}, point-azimuths: {}\n", doc["points"].size(), all.size());
-    fmt::print("|umbra - r.horizon|: median {:.3f} deg, p90 {:.3f} deg, p99 {:.3f} deg, max {:.2f} deg\n",
-               quantile(all, 0.5), quantile(all, 0.9), quantile(all, 0.99), quantile(all, 1.0));
-    fmt::print("below the supercover reference: umbra median {:.3f} / p90 {:.3f} deg, "
-               "r.horizon median {:.3f} / p90 {:.3f} deg\n",
-               quantile(umbra_ref, 0.5), quantile(umbra_ref, 0.9), quantile(grass_ref, 0.5),
-               quantile(grass_ref, 0.9));
+    fmt::print(
+        "|umbra - r.horizon|: median {:.3f} deg, p90 {:.3f} deg, p99 {:.3f} deg, max {:.2f} deg\n",
+        quantile(all, 0.5), quantile(all, 0.9), quantile(all, 0.99), quantile(all, 1.0));
+    fmt::print(
+        "below the supercover reference: umbra median {:.3f} / p90 {:.3f} deg, "
+        "r.horizon median {:.3f} / p90 {:.3f} deg\n",
+        quantile(umbra_ref, 0.5), quantile(umbra_ref, 0.9), quantile(grass_ref, 0.5),
+        quantile(grass_ref, 0.9));
     fmt::print("by distance of the cell that sets the reference mask:\n");
     fmt::print("  {:<12} {:>6} {:>8} {:>8} {:>9} {:>10} {:>10}\n", "distance", "share", "median",
                "p90", "> 1.5 deg", "umbra-ref", "grass-ref");
     for (const auto& b : bins) {
-      const auto over = std::count_if(b.diffs.begin(), b.diffs.end(), [](double d) { return d > 1.5; });
+      const auto over =
+          std::count_if(b.diffs.begin(), b.diffs.end(), [](double d) { return d > 1.5; });
       fmt::print("  {:<12} {:>5.1f}% {:>8.3f} {:>8.3f} {:>8.1f}% {:>10.3f} {:>10.3f}\n", b.name,
                  100.0 * static_cast<double>(b.diffs.size()) / static_cast<double>(all.size()),
                  quantile(b.diffs, 0.5), quantile(b.diffs, 0.9),
-                 b.diffs.empty() ? 0.0 : 100.0 * static_cast<double>(over) / static_cast<double>(b.diffs.size()),
+                 b.diffs.empty()
+                     ? 0.0
+                     : 100.0 * static_cast<double>(over) / static_cast<double>(b.diffs.size()),
                  quantile(b.umbra_ref, 0.5), quantile(b.grass_ref, 0.5));
     }
-    std::sort(diff_rows.begin(), diff_rows.end(), [](const Row& a, const Row& b) { return a.diff > b.diff; });
-    fmt::print("largest differences (point, azimuth: umbra / r.horizon / reference, reference distance):\n");
+    std::sort(diff_rows.begin(), diff_rows.end(),
+              [](const Row& a, const Row& b) { return a.diff > b.diff; });
+    fmt::print(
+        "largest differences (point, azimuth: umbra / r.horizon / reference, reference "
+        "distance):\n");
     for (std::size_t i = 0; i < std::min<std::size_t>(8, diff_rows.size()); ++i) {
       const Row& r = diff_rows[i];
-      fmt::print("  {} {:>5g} deg: {:7.2f} / {:7.2f} / {:7.2f} deg at {:.2f} m\n", r.id, r.az, r.u, r.g,
-                 r.ref, r.dist);
+      fmt::print("  {} {:>5g} deg: {:7.2f} / {:7.2f} / {:7.2f} deg at {:.2f} m\n", r.id, r.az, r.u,
+                 r.g, r.ref, r.dist);
     }
   } catch (const std::exception& e) {
     fmt::print(stderr, "error: {}\n", e.what());

@@ -2,10 +2,11 @@
 // within --tolerance of the terrain model (no building, no tree), outside every footprint,
 // and at least --margin cells from the DSM edge, on a regular lattice of --every cells.
 // Writes CSV id,x,y in the DSM's CRS.
+#include <fmt/format.h>
+
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
-#include <fmt/format.h>
 
 #include "core/error.hpp"
 #include "raster/gdal_io.hpp"

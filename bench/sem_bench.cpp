@@ -61,8 +61,8 @@ void BM_Sem(benchmark::State& state, int dataset, Variant variant) {
         const float h0 = grid.heights(t.row, t.col);
         for (int a = 0; a < s.azimuth_count(); ++a) {
           const int end = rays.first_outside(a, t);
-          elevation[i * s.azimuth_count() + a] = static_cast<float>(std::atan(
-              kernels::cpu::march_naive(rays, a, grid, t, h0, 1, end, -INFINITY)));
+          elevation[i * s.azimuth_count() + a] = static_cast<float>(
+              std::atan(kernels::cpu::march_naive(rays, a, grid, t, h0, 1, end, -INFINITY)));
         }
       });
     } else {
@@ -82,9 +82,8 @@ void register_all() {
                                                       {Variant::pyramid, "pyramid"}};
   for (int d = 0; d < static_cast<int>(std::size(kDatasets)); ++d)
     for (const auto& [variant, name] : variants)
-      benchmark::RegisterBenchmark(
-          (std::string("sem/") + kDatasets[d].file + "/" + name).c_str(),
-          [d, v = variant](benchmark::State& st) { BM_Sem(st, d, v); })
+      benchmark::RegisterBenchmark((std::string("sem/") + kDatasets[d].file + "/" + name).c_str(),
+                                   [d, v = variant](benchmark::State& st) { BM_Sem(st, d, v); })
           ->Unit(benchmark::kMillisecond)
           ->UseRealTime()
           ->Iterations(3);

@@ -16,7 +16,8 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "usage: sweep_vs_march DSM STEP_DEG\n");
     return 2;
   }
-  const auto dsm = raster::RasterSource::open(argv[1], raster::GridCheck::metric_north_up).read_all();
+  const auto dsm =
+      raster::RasterSource::open(argv[1], raster::GridCheck::metric_north_up).read_all();
   const kernels::HeightGrid grid{dsm.view(), dsm.georef.transform.cell_width_m,
                                  dsm.georef.transform.cell_height_m};
   std::vector<CellIndex> targets;
@@ -41,13 +42,16 @@ int main(int argc, char** argv) {
   for (std::size_t i = 0; i < n; ++i)
     if (march[i] > -90.0f && !std::isnan(march[i])) diff.push_back(std::fabs(march[i] - sweep[i]));
   std::sort(diff.begin(), diff.end());
-  auto q = [&](double p) { return diff[static_cast<std::size_t>(p * static_cast<double>(diff.size() - 1))]; };
+  auto q = [&](double p) {
+    return diff[static_cast<std::size_t>(p * static_cast<double>(diff.size() - 1))];
+  };
   fmt::print("{}: {} cells x {} azimuths, {}\n", argv[1], targets.size(), s.azimuth_count(),
              backend->device_name());
-  fmt::print("pyramid march {:.3f} s ({:.3g} cell-azimuths/s), sweep {:.3f} s ({:.3g}/s): sweep "
-             "{:.2f}x faster\n",
-             t_march, static_cast<double>(n) / t_march, t_sweep, static_cast<double>(n) / t_sweep,
-             t_march / t_sweep);
+  fmt::print(
+      "pyramid march {:.3f} s ({:.3g} cell-azimuths/s), sweep {:.3f} s ({:.3g}/s): sweep "
+      "{:.2f}x faster\n",
+      t_march, static_cast<double>(n) / t_march, t_sweep, static_cast<double>(n) / t_sweep,
+      t_march / t_sweep);
   fmt::print("|sweep - march|: median {:.3f} deg, p90 {:.3f}, p99 {:.3f}, max {:.2f}\n", q(0.5),
              q(0.9), q(0.99), q(1.0));
 }

@@ -39,7 +39,8 @@ void run_convert(const ConvertOptions& o) {
   const bool to_points = !o.points.empty() || !o.points_file.empty();
 
   if (to_points) {
-    if (!cube) fail("{}: not an umbra SEM cube; --point/--points read masks out of a cube", o.input);
+    if (!cube)
+      fail("{}: not an umbra SEM cube; --point/--points read masks out of a cube", o.input);
     std::vector<raster::WorldPoint> points;
     for (std::size_t i = 0; i < o.points.size(); ++i) {
       auto p = raster::parse_point(o.points[i]);
@@ -111,7 +112,8 @@ void add_convert_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--compress", o.compress, "deflate or zstd")
       ->check(CLI::IsMember({"deflate", "zstd"}))
       ->capture_default_str();
-  cmd->add_option("--colormap", o.colormap, "PNG colour map: viridis, magma, inferno, plasma, turbo, gray")
+  cmd->add_option("--colormap", o.colormap,
+                  "PNG colour map: viridis, magma, inferno, plasma, turbo, gray")
       ->capture_default_str();
   cmd->add_option("--min", o.min, "PNG: value at the bottom of the colour scale");
   cmd->add_option("--max", o.max, "PNG: value at the top of the colour scale");

@@ -39,20 +39,21 @@ void run_info(const std::string& path, bool json) {
   doc["data_type"] = source.data_type_name();
   doc["crs"] = crs_name(g.crs_wkt);
   doc["cell_size_m"] = {g.transform.cell_width_m, g.transform.cell_height_m};
-  doc["extent"] = {g.transform.origin_x, g.transform.origin_y - g.height * g.transform.cell_height_m,
+  doc["extent"] = {g.transform.origin_x,
+                   g.transform.origin_y - g.height * g.transform.cell_height_m,
                    g.transform.origin_x + g.width * g.transform.cell_width_m, g.transform.origin_y};
   const auto nodata = source.nodata();
   doc["nodata"] = nodata ? nlohmann::json(*nodata) : nlohmann::json(nullptr);
   if (cube) {
-    doc["sem_cube"] = {
-        {"azimuth_step_deg", cube->settings.azimuth_step_deg},
-        {"azimuths", cube->settings.azimuth_count()},
-        {"quantisation", cube->is_float ? "float32 degrees" : "uint8, 0.5 deg per step, rounded up"},
-        {"max_distance_m", std::isfinite(cube->settings.max_distance_m)
-                               ? nlohmann::json(cube->settings.max_distance_m)
-                               : nlohmann::json("to the DSM edge")},
-        {"observer_height_m", cube->settings.observer_height_m},
-        {"method", std::string(kernels::to_string(cube->settings.method))}};
+    doc["sem_cube"] = {{"azimuth_step_deg", cube->settings.azimuth_step_deg},
+                       {"azimuths", cube->settings.azimuth_count()},
+                       {"quantisation",
+                        cube->is_float ? "float32 degrees" : "uint8, 0.5 deg per step, rounded up"},
+                       {"max_distance_m", std::isfinite(cube->settings.max_distance_m)
+                                              ? nlohmann::json(cube->settings.max_distance_m)
+                                              : nlohmann::json("to the DSM edge")},
+                       {"observer_height_m", cube->settings.observer_height_m},
+                       {"method", std::string(kernels::to_string(cube->settings.method))}};
     // Range over all bands, in degrees.
     double lo = INFINITY, hi = -INFINITY;
     for (int b = 1; b <= source.band_count(); ++b) {
@@ -100,8 +101,9 @@ void run_info(const std::string& path, bool json) {
         "SEM cube:   {} azimuths every {:g} deg, {}, max distance {}, observer height {:g} m, "
         "method {}\n",
         cube->settings.azimuth_count(), cube->settings.azimuth_step_deg,
-        doc["sem_cube"]["quantisation"].get<std::string>(), doc["sem_cube"]["max_distance_m"].dump(),
-        cube->settings.observer_height_m, doc["sem_cube"]["method"].get<std::string>());
+        doc["sem_cube"]["quantisation"].get<std::string>(),
+        doc["sem_cube"]["max_distance_m"].dump(), cube->settings.observer_height_m,
+        doc["sem_cube"]["method"].get<std::string>());
 }
 
 }  // namespace
@@ -110,8 +112,9 @@ void add_info_command(CLI::App& app, const GlobalOptions& global) {
   auto path = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
   CLI::App* cmd = app.add_subcommand(
-      "info", "Size, CRS, cell size, nodata and value range of a raster; for a SEM cube also its "
-              "azimuth step and quantisation.\n  umbra info CUBE.tif [--json]");
+      "info",
+      "Size, CRS, cell size, nodata and value range of a raster; for a SEM cube also its "
+      "azimuth step and quantisation.\n  umbra info CUBE.tif [--json]");
   cmd->add_option("file", *path, "Raster or SEM cube")->required();
   cmd->add_flag("--json", *json, "Machine-readable output");
   cmd->callback([path, json, &global] {

@@ -58,13 +58,14 @@ void run_point_mode(const SemOptions& o, const kernels::SemSettings& settings,
   if (!o.points_file.empty())
     for (auto& p : raster::read_points_csv(o.points_file)) points.push_back(std::move(p));
   const auto dsm = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
-  if (dsm.band_count() != 1)
-    log::warn("{}: {} bands; using band 1", o.dsm, dsm.band_count());
+  if (dsm.band_count() != 1) log::warn("{}: {} bands; using band 1", o.dsm, dsm.band_count());
   const auto masks = raster::sem_at_points(dsm, points, settings, backend);
 
   std::ostringstream text;
-  if (o.json) raster::write_masks_json(text, masks, settings, o.dsm);
-  else raster::write_masks_csv(text, masks, settings);
+  if (o.json)
+    raster::write_masks_json(text, masks, settings, o.dsm);
+  else
+    raster::write_masks_csv(text, masks, settings);
   if (o.output.empty() || o.output == "-") {
     std::cout << text.str();
   } else {
@@ -112,21 +113,26 @@ void run_bulk_mode(const SemOptions& o, const kernels::SemSettings& settings,
   outputs.tile_size = o.tile;
   const auto& g = dsm.georef();
   dsm.min_max();  // a DSM with no valid cell, or an unreadable one, is refused before any output
-  log::info("bulk SEM of {} ({}x{} cells, {:g} m), targets: {}, {} azimuths, max distance {}, "
-            "backend {}",
-            o.dsm, g.width, g.height, g.transform.cell_width_m, targets.describe(),
-            settings.azimuth_count(),
-            std::isfinite(settings.max_distance_m) ? fmt::format("{:g} m", settings.max_distance_m)
-                                                   : std::string("to the DSM edge"),
-            backend.device_name());
+  log::info(
+      "bulk SEM of {} ({}x{} cells, {:g} m), targets: {}, {} azimuths, max distance {}, "
+      "backend {}",
+      o.dsm, g.width, g.height, g.transform.cell_width_m, targets.describe(),
+      settings.azimuth_count(),
+      std::isfinite(settings.max_distance_m) ? fmt::format("{:g} m", settings.max_distance_m)
+                                             : std::string("to the DSM edge"),
+      backend.device_name());
   const raster::BulkSummary s = raster::run_bulk_sem(dsm, targets, settings, outputs, backend);
-  log::info("{} target cells ({} on nodata, left as nodata), {:.3g} cell-azimuths in {:.2f} s "
-            "({:.3g} per second)",
-            s.targets, s.nodata_targets, static_cast<double>(s.cell_azimuths), s.seconds,
-            s.seconds > 0 ? static_cast<double>(s.cell_azimuths) / s.seconds : 0.0);
-  log::info("time: kernel {:.2f} s, quantisation and derived rasters {:.2f} s, waiting for "
-            "GeoTIFF writes {:.2f} s", s.seconds, s.products_seconds, s.write_seconds);
-  for (const auto& path : {outputs.cube, outputs.svf, outputs.vsf, outputs.mean_mask, outputs.open_sky})
+  log::info(
+      "{} target cells ({} on nodata, left as nodata), {:.3g} cell-azimuths in {:.2f} s "
+      "({:.3g} per second)",
+      s.targets, s.nodata_targets, static_cast<double>(s.cell_azimuths), s.seconds,
+      s.seconds > 0 ? static_cast<double>(s.cell_azimuths) / s.seconds : 0.0);
+  log::info(
+      "time: kernel {:.2f} s, quantisation and derived rasters {:.2f} s, waiting for "
+      "GeoTIFF writes {:.2f} s",
+      s.seconds, s.products_seconds, s.write_seconds);
+  for (const auto& path :
+       {outputs.cube, outputs.svf, outputs.vsf, outputs.mean_mask, outputs.open_sky})
     if (path) log::info("wrote {}", path->string());
 }
 
@@ -142,11 +148,12 @@ void add_sem_command(CLI::App& app, const GlobalOptions& global) {
       "[--skyplot SKY.png]\n"
       "Bulk mode:   umbra sem DSM.tif --all | --mask MASK [-o CUBE.tif] [--svf SVF.tif] ...");
   SemOptions& o = *options;
-  cmd->add_option("dsm", o.dsm, "DSM raster (any single-band raster GDAL reads; projected CRS "
-                                "in metres, north-up)")
+  cmd->add_option("dsm", o.dsm,
+                  "DSM raster (any single-band raster GDAL reads; projected CRS "
+                  "in metres, north-up)")
       ->required();
-  auto* point = cmd->add_option("--point", o.points,
-                                "Target point X,Y in the DSM's CRS (repeatable)");
+  auto* point =
+      cmd->add_option("--point", o.points, "Target point X,Y in the DSM's CRS (repeatable)");
   auto* points = cmd->add_option("--points", o.points_file,
                                  "CSV of target points with columns x,y (and optionally id)");
   auto* all = cmd->add_flag("--all", o.all, "Bulk: every DSM cell");
@@ -159,7 +166,9 @@ void add_sem_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("-o,--output", o.output,
                   "Point mode: CSV (point,x,y,azimuth_deg,elevation_deg,edge_reached; default "
                   "stdout). Bulk: the SEM cube GeoTIFF (one band per azimuth)");
-  cmd->add_flag("--json", o.json, "Point mode: JSON instead of CSV (adds per azimuth nodata_cells and horizon_distance_m, the distance of the checkpoint that sets the mask)");
+  cmd->add_flag("--json", o.json,
+                "Point mode: JSON instead of CSV (adds per azimuth nodata_cells and "
+                "horizon_distance_m, the distance of the checkpoint that sets the mask)");
   cmd->add_option("--azimuth-step", o.azimuth_step, "Azimuth step in degrees; must divide 360")
       ->capture_default_str();
   cmd->add_option("--max-distance", o.max_distance,
@@ -181,8 +190,7 @@ void add_sem_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--svf", o.svf, "Bulk: sky-view factor raster, 1 - mean sin^2(max(EL,0))");
   cmd->add_option("--vsf", o.vsf, "Bulk: visible-sky fraction raster, 1 - mean sin(max(EL,0))");
   cmd->add_option("--mean-mask", o.mean_mask, "Bulk: mean mask elevation raster (degrees)");
-  cmd->add_option("--open-sky", o.open_sky,
-                  "Bulk: share of azimuths whose mask is below --cutoff");
+  cmd->add_option("--open-sky", o.open_sky, "Bulk: share of azimuths whose mask is below --cutoff");
   cmd->add_option("--cutoff", o.cutoff, "Cut-off elevation for --open-sky in degrees")
       ->check(CLI::Range(-90.0, 90.0))
       ->capture_default_str();
@@ -205,15 +213,18 @@ void add_sem_command(CLI::App& app, const GlobalOptions& global) {
     const bool bulk_mode = opt.all || !opt.mask.empty();
     if (point_mode == bulk_mode)
       fail("sem: choose targets: --point/--points (point mode) or --all/--mask (bulk mode)");
-    if (point_mode && (opt.float_cube || !opt.svf.empty() || !opt.vsf.empty() || !opt.mean_mask.empty() ||
-                       !opt.open_sky.empty()))
-      fail("sem: --float, --svf, --vsf, --mean-mask and --open-sky are bulk-mode outputs; use "
-           "them with --all or --mask");
+    if (point_mode && (opt.float_cube || !opt.svf.empty() || !opt.vsf.empty() ||
+                       !opt.mean_mask.empty() || !opt.open_sky.empty()))
+      fail(
+          "sem: --float, --svf, --vsf, --mean-mask and --open-sky are bulk-mode outputs; use "
+          "them with --all or --mask");
     if (bulk_mode && (opt.json || !opt.skyplot.empty()))
       fail("sem: --json and --skyplot are point-mode outputs; use them with --point or --points");
     auto backend = kernels::make_backend(global.backend);
-    if (point_mode) run_point_mode(opt, settings, *backend);
-    else run_bulk_mode(opt, settings, *backend);
+    if (point_mode)
+      run_point_mode(opt, settings, *backend);
+    else
+      run_bulk_mode(opt, settings, *backend);
   });
 }
 

@@ -15,10 +15,10 @@ namespace umbra::kernels {
 
 // Output of the SEM kernel for T targets and A azimuths, target-major (index t * A + a).
 struct SemOutput {
-  std::span<float> elevation_deg;       // mask elevation; -90 when the ray has no checkpoint;
-                                        // NaN when the target cell is nodata
-  std::span<std::uint8_t> edge_reached;  // 1: the DSM edge came before the max distance, so the
-                                        // mask is a lower bound of the true one
+  std::span<float> elevation_deg;         // mask elevation; -90 when the ray has no checkpoint;
+                                          // NaN when the target cell is nodata
+  std::span<std::uint8_t> edge_reached;   // 1: the DSM edge came before the max distance, so the
+                                          // mask is a lower bound of the true one
   std::span<std::uint32_t> nodata_cells;  // optional (empty: not counted): nodata checkpoints
                                           // within the max distance
   std::span<float> horizon_distance_m;    // optional: distance of the checkpoint that sets the

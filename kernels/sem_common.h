@@ -23,8 +23,7 @@ inline double umbra_round_half_away(double x) {
 // 1 / horizontal distance (1/m) from a target cell centre to a cell centre offset by
 // (d_col, d_row) cells, with cells cell_w_m wide and cell_h_m high (eq. 3 for square cells),
 // computed in double and rounded once to float. Monotone non-increasing in |d_col| and |d_row|.
-inline float umbra_inverse_distance(double d_col, double d_row, double cell_w_m,
-                                    double cell_h_m) {
+inline float umbra_inverse_distance(double d_col, double d_row, double cell_w_m, double cell_h_m) {
   const double dx = d_col * cell_w_m;
   const double dy = d_row * cell_h_m;
   return (float)(1.0 / sqrt(dx * dx + dy * dy));

@@ -15,10 +15,22 @@ void azimuth_east_north(double azimuth_deg, double& east, double& north) {
   const double e0 = std::sin(local);
   const double n0 = std::cos(local);
   switch (static_cast<int>(quadrant) & 3) {
-    case 0: east = e0;  north = n0;  break;
-    case 1: east = n0;  north = -e0; break;
-    case 2: east = -e0; north = -n0; break;
-    default: east = -n0; north = e0; break;
+    case 0:
+      east = e0;
+      north = n0;
+      break;
+    case 1:
+      east = n0;
+      north = -e0;
+      break;
+    case 2:
+      east = -e0;
+      north = -n0;
+      break;
+    default:
+      east = -n0;
+      north = e0;
+      break;
   }
 }
 

@@ -15,9 +15,12 @@ SemMethod parse_sem_method(std::string_view name) {
 
 std::string_view to_string(SemMethod method) {
   switch (method) {
-    case SemMethod::naive: return "naive";
-    case SemMethod::pyramid: return "pyramid";
-    case SemMethod::sweep: return "sweep";
+    case SemMethod::naive:
+      return "naive";
+    case SemMethod::pyramid:
+      return "pyramid";
+    case SemMethod::sweep:
+      return "sweep";
   }
   return "?";
 }
@@ -37,9 +40,10 @@ void SemSettings::validate() const {
   if (!std::isfinite(observer_height_m) || std::fabs(observer_height_m) > 10000.0)
     fail("--observer-height {} is not a plausible height in metres", observer_height_m);
   if (method == SemMethod::sweep && std::isfinite(max_distance_m))
-    fail("--method sweep computes horizons to the DSM edge; drop --max-distance {} or use "
-         "--method pyramid",
-         max_distance_m);
+    fail(
+        "--method sweep computes horizons to the DSM edge; drop --max-distance {} or use "
+        "--method pyramid",
+        max_distance_m);
   if (method == SemMethod::sweep && observer_height_m < 0.0)
     fail("--method sweep needs --observer-height >= 0 (got {}); use --method pyramid",
          observer_height_m);

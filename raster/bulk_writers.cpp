@@ -5,7 +5,6 @@
 #include <cmath>
 
 #include "core/error.hpp"
-
 #include "raster/sem_products.hpp"
 
 namespace umbra::raster {
@@ -44,9 +43,9 @@ BulkWriters::BulkWriters(const Georef& g, const kernels::SemSettings& settings,
       fmt::format("share of azimuths with mask below {:g} deg", outputs.open_sky_cutoff_deg)};
   for (int i = 0; i < 4; ++i) {
     if (!*paths[i]) continue;
-    derived_[i] = std::make_unique<GeoTiffWriter>(**paths[i], g, 1, PixelType::float32,
-                                                  static_cast<double>(kFloatNodata),
-                                                  outputs.compression);
+    derived_[i] =
+        std::make_unique<GeoTiffWriter>(**paths[i], g, 1, PixelType::float32,
+                                        static_cast<double>(kFloatNodata), outputs.compression);
     derived_[i]->set_band_description(1, descriptions[i]);
     describe(*derived_[i]);
   }
@@ -61,7 +60,8 @@ void BulkWriters::write(const TileBuffers& tile) {
                                     : static_cast<const void*>(tile.cube_u8.data()));
   for (int i = 0; i < 4; ++i)
     if (derived_[i])
-      derived_[i]->write_window(tile.row, tile.col, tile.width, tile.height, tile.derived[i].data());
+      derived_[i]->write_window(tile.row, tile.col, tile.width, tile.height,
+                                tile.derived[i].data());
 }
 
 void BulkWriters::commit() {

@@ -38,7 +38,8 @@ class StringList {
 };
 
 std::string utm_suggestion(double lon, double lat) {
-  if (!std::isfinite(lon) || !std::isfinite(lat) || std::fabs(lat) > 84.0) return "EPSG:<a projected CRS in metres>";
+  if (!std::isfinite(lon) || !std::isfinite(lat) || std::fabs(lat) > 84.0)
+    return "EPSG:<a projected CRS in metres>";
   const int zone = static_cast<int>(std::floor((lon + 180.0) / 6.0)) + 1;
   return fmt::format("EPSG:{}", (lat >= 0 ? 32600 : 32700) + std::clamp(zone, 1, 60));
 }
@@ -60,13 +61,15 @@ void check_metric_north_up(const std::filesystem::path& path, const double gt[6]
                            const std::string& crs_wkt) {
   const std::string name = path.string();
   if (gt[2] != 0.0 || gt[4] != 0.0)
-    fail("{}: rotated geotransform (terms {}, {}); umbra needs a north-up grid: gdalwarp {} "
-         "north_up.tif",
-         name, gt[2], gt[4], name);
+    fail(
+        "{}: rotated geotransform (terms {}, {}); umbra needs a north-up grid: gdalwarp {} "
+        "north_up.tif",
+        name, gt[2], gt[4], name);
   if (gt[1] <= 0.0 || gt[5] >= 0.0)
-    fail("{}: geotransform cell size ({}, {}) is not north-up (x growing east, y falling "
-         "south); fix it with gdalwarp {} north_up.tif",
-         name, gt[1], gt[5], name);
+    fail(
+        "{}: geotransform cell size ({}, {}) is not north-up (x growing east, y falling "
+        "south); fix it with gdalwarp {} north_up.tif",
+        name, gt[1], gt[5], name);
   if (crs_wkt.empty()) {
     log::warn("{}: no CRS; assuming cell sizes and heights are in metres", name);
     return;
@@ -76,16 +79,18 @@ void check_metric_north_up(const std::filesystem::path& path, const double gt[6]
     fail("{}: the CRS could not be parsed ({})", name, last_gdal_message());
   if (srs.IsGeographic()) {
     const double lon = gt[0] + gt[1] * 0.5, lat = gt[3] + gt[5] * 0.5;
-    fail("{}: geographic CRS (cell size in degrees); reproject to a projected CRS in metres, "
-         "e.g. gdalwarp -t_srs {} -r bilinear {} projected.tif",
-         name, utm_suggestion(lon, lat), name);
+    fail(
+        "{}: geographic CRS (cell size in degrees); reproject to a projected CRS in metres, "
+        "e.g. gdalwarp -t_srs {} -r bilinear {} projected.tif",
+        name, utm_suggestion(lon, lat), name);
   }
   const char* unit = nullptr;
   const double metres_per_unit = srs.GetLinearUnits(&unit);
   if (std::fabs(metres_per_unit - 1.0) > 1e-9)
-    fail("{}: linear unit is '{}' ({} m); umbra works in metres: gdalwarp -t_srs <CRS in "
-         "metres> {} metric.tif (and convert heights to metres)",
-         name, unit != nullptr ? unit : "?", metres_per_unit, name);
+    fail(
+        "{}: linear unit is '{}' ({} m); umbra works in metres: gdalwarp -t_srs <CRS in "
+        "metres> {} metric.tif (and convert heights to metres)",
+        name, unit != nullptr ? unit : "?", metres_per_unit, name);
 }
 
 RasterSource RasterSource::open(const std::filesystem::path& path, GridCheck check) {
@@ -95,8 +100,7 @@ RasterSource RasterSource::open(const std::filesystem::path& path, GridCheck che
   CPLErrorReset();
   auto* dataset = static_cast<GDALDataset*>(
       GDALOpenEx(name.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr));
-  if (dataset == nullptr)
-    fail("{}: not a raster GDAL can read ({})", name, last_gdal_message());
+  if (dataset == nullptr) fail("{}: not a raster GDAL can read ({})", name, last_gdal_message());
   RasterSource source;
   source.path_ = path;
   source.dataset_ = dataset;
@@ -109,14 +113,16 @@ RasterSource RasterSource::open(const std::filesystem::path& path, GridCheck che
   source.georef_.height = dataset->GetRasterYSize();
   if (check == GridCheck::metric_north_up) {
     if (!has_transform)
-      fail("{}: no geotransform: umbra needs a georeferenced north-up grid (assign one with "
-           "gdal_translate -a_ullr ... -a_srs ...)",
-           name);
+      fail(
+          "{}: no geotransform: umbra needs a georeferenced north-up grid (assign one with "
+          "gdal_translate -a_ullr ... -a_srs ...)",
+          name);
     check_metric_north_up(path, gt, source.georef_.crs_wkt);
   } else if (gt[2] != 0.0 || gt[4] != 0.0 || gt[1] <= 0.0 || gt[5] >= 0.0) {
-    fail("{}: rotated or flipped geotransform; umbra needs a north-up grid: gdalwarp {} "
-         "north_up.tif",
-         name, name);
+    fail(
+        "{}: rotated or flipped geotransform; umbra needs a north-up grid: gdalwarp {} "
+        "north_up.tif",
+        name, name);
   }
   source.georef_.transform = {gt[0], gt[1], gt[3], -gt[5]};
   return source;
@@ -194,12 +200,11 @@ std::vector<float> RasterSource::read_window_all_bands(std::int64_t row, std::in
   const int bands = band_count();
   std::vector<float> out(static_cast<std::size_t>(width * height * bands));
   CPLErrorReset();
-  if (dataset_->RasterIO(GF_Read, static_cast<int>(col), static_cast<int>(row),
-                         static_cast<int>(width), static_cast<int>(height), out.data(),
-                         static_cast<int>(width), static_cast<int>(height), GDT_Float32, bands,
-                         nullptr, static_cast<GSpacing>(sizeof(float)) * bands,
-                         static_cast<GSpacing>(sizeof(float)) * bands * width,
-                         sizeof(float), nullptr) != CE_None)
+  if (dataset_->RasterIO(
+          GF_Read, static_cast<int>(col), static_cast<int>(row), static_cast<int>(width),
+          static_cast<int>(height), out.data(), static_cast<int>(width), static_cast<int>(height),
+          GDT_Float32, bands, nullptr, static_cast<GSpacing>(sizeof(float)) * bands,
+          static_cast<GSpacing>(sizeof(float)) * bands * width, sizeof(float), nullptr) != CE_None)
     fail("{}: read failed at rows {}..{} ({}); the file may be truncated", path_.string(), row,
          row + height - 1, last_gdal_message());
   return out;
@@ -213,8 +218,8 @@ std::pair<double, double> RasterSource::min_max(int band) const {
   if (status != CE_None || !message.empty() || std::isnan(range[0])) {
     if (message.empty() || message.find("no valid pixels") != std::string::npos)
       fail("{}: band {} has no valid cell (every cell is nodata)", path_.string(), band);
-    fail("{}: band {} could not be read ({}); the file may be truncated or damaged",
-         path_.string(), band, message);
+    fail("{}: band {} could not be read ({}); the file may be truncated or damaged", path_.string(),
+         band, message);
   }
   return {range[0], range[1]};
 }
@@ -226,8 +231,7 @@ Compression parse_compression(const std::string& name) {
 }
 
 GeoTiffWriter::GeoTiffWriter(const std::filesystem::path& path, const Georef& georef, int bands,
-                             PixelType type, std::optional<double> nodata,
-                             Compression compression)
+                             PixelType type, std::optional<double> nodata, Compression compression)
     : file_(path), bands_(bands), type_(type) {
   ensure_gdal_registered();
   GDALDriver* driver = GetGDALDriverManager()->GetDriverByName("GTiff");
@@ -333,8 +337,8 @@ void write_png(const std::filesystem::path& path, int width, int height, int cha
   }
   OutputFile file(path);
   CPLErrorReset();
-  GDALDataset* out = png->CreateCopy(file.temp_path().c_str(), image, FALSE, nullptr, nullptr,
-                                     nullptr);
+  GDALDataset* out =
+      png->CreateCopy(file.temp_path().c_str(), image, FALSE, nullptr, nullptr, nullptr);
   GDALClose(image);
   if (out == nullptr) fail("{}: could not write the PNG ({})", path.string(), last_gdal_message());
   GDALClose(out);
@@ -371,7 +375,8 @@ void translate_to_geotiff(const std::filesystem::path& input, const std::filesys
     fail("{}: conversion to {} failed ({})", output.string(), cog ? "COG" : "GeoTIFF",
          last_gdal_message());
   GDALClose(out);
-  if (CPLGetLastErrorType() == CE_Failure) fail("{}: writing failed ({})", output.string(), last_gdal_message());
+  if (CPLGetLastErrorType() == CE_Failure)
+    fail("{}: writing failed ({})", output.string(), last_gdal_message());
   file.commit();
 }
 

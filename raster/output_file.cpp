@@ -30,8 +30,9 @@ OutputFile::~OutputFile() {
 void OutputFile::commit() {
   std::error_code error;
   std::filesystem::rename(temp_, target_, error);
-  if (error) fail("{}: could not move the finished output into place: {}", target_.string(),
-                  error.message());
+  if (error)
+    fail("{}: could not move the finished output into place: {}", target_.string(),
+         error.message());
   std::filesystem::remove(temp_.string() + ".aux.xml", error);
   committed_ = true;
 }

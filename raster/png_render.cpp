@@ -25,8 +25,10 @@ int colormap_code(const std::string& name) {
 
 cv::Mat colourise(const cv::Mat& grey, int code) {
   cv::Mat bgr;
-  if (code < 0) cv::cvtColor(grey, bgr, cv::COLOR_GRAY2BGR);
-  else cv::applyColorMap(grey, bgr, code);
+  if (code < 0)
+    cv::cvtColor(grey, bgr, cv::COLOR_GRAY2BGR);
+  else
+    cv::applyColorMap(grey, bgr, code);
   return bgr;
 }
 
@@ -37,7 +39,10 @@ void write_colour_png(const std::filesystem::path& path, const Raster<float>& ra
   const int code = colormap_code(scale.colormap);
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (float v : raster.data)
-    if (!std::isnan(v)) { lo = std::min(lo, double(v)); hi = std::max(hi, double(v)); }
+    if (!std::isnan(v)) {
+      lo = std::min(lo, double(v));
+      hi = std::max(hi, double(v));
+    }
   if (!std::isfinite(lo)) fail("{}: nothing to draw, every cell is nodata", path.string());
   lo = scale.min.value_or(lo);
   hi = scale.max.value_or(hi);
@@ -50,7 +55,8 @@ void write_colour_png(const std::filesystem::path& path, const Raster<float>& ra
       const float v = raster.at(r, c);
       valid.at<std::uint8_t>(r, c) = std::isnan(v) ? 0 : 255;
       const double u = std::clamp((double(v) - lo) / (hi - lo), 0.0, 1.0);
-      grey.at<std::uint8_t>(r, c) = std::isnan(v) ? 0 : static_cast<std::uint8_t>(std::lround(u * 255));
+      grey.at<std::uint8_t>(r, c) =
+          std::isnan(v) ? 0 : static_cast<std::uint8_t>(std::lround(u * 255));
     }
   cv::Mat bgr = colourise(grey, code);
   // Small rasters are enlarged (whole cells, nearest neighbour) to at least ~500 pixels.
@@ -78,22 +84,23 @@ void write_colour_png(const std::filesystem::path& path, const Raster<float>& ra
   const int bar_top = 30, bar_h = canvas_h - 2 * bar_top;
   cv::Mat ramp(bar_h, 1, CV_8UC1);
   for (int i = 0; i < bar_h; ++i)
-    ramp.at<std::uint8_t>(i, 0) = static_cast<std::uint8_t>(255 - (255 * i) / std::max(1, bar_h - 1));
+    ramp.at<std::uint8_t>(i, 0) =
+        static_cast<std::uint8_t>(255 - (255 * i) / std::max(1, bar_h - 1));
   cv::Mat ramp_bgr = colourise(ramp, code), ramp_bgra;
   cv::resize(ramp_bgr, ramp_bgr, cv::Size(bar_w, bar_h), 0, 0, cv::INTER_NEAREST);
   cv::cvtColor(ramp_bgr, ramp_bgra, cv::COLOR_BGR2BGRA);
   ramp_bgra.copyTo(canvas(cv::Rect(map_w + margin, bar_top, bar_w, bar_h)));
   const cv::Scalar ink(30, 30, 30, 255);
   auto label = [&](const std::string& text, int y) {
-    cv::putText(canvas, text, cv::Point(map_w + margin + bar_w + 5, y), cv::FONT_HERSHEY_SIMPLEX, 0.4,
-                ink, 1, cv::LINE_AA);
+    cv::putText(canvas, text, cv::Point(map_w + margin + bar_w + 5, y), cv::FONT_HERSHEY_SIMPLEX,
+                0.4, ink, 1, cv::LINE_AA);
   };
   label(fmt::format("{:.4g}", hi), bar_top + 5);
   label(fmt::format("{:.4g}", (lo + hi) / 2), bar_top + bar_h / 2 + 4);
   label(fmt::format("{:.4g}", lo), bar_top + bar_h);
   if (!scale.label.empty())
-    cv::putText(canvas, scale.label, cv::Point(map_w + 4, 18), cv::FONT_HERSHEY_SIMPLEX, 0.38, ink, 1,
-                cv::LINE_AA);
+    cv::putText(canvas, scale.label, cv::Point(map_w + 4, 18), cv::FONT_HERSHEY_SIMPLEX, 0.38, ink,
+                1, cv::LINE_AA);
 
   cv::Mat rgba;
   cv::cvtColor(canvas, rgba, cv::COLOR_BGRA2RGBA);

@@ -18,9 +18,13 @@ std::vector<std::string> split_csv_line(const std::string& line) {
   std::string field;
   bool quoted = false;
   for (char ch : line) {
-    if (ch == '"') quoted = !quoted;
-    else if (ch == ',' && !quoted) { fields.push_back(field); field.clear(); }
-    else if (ch != '\r') field.push_back(ch);
+    if (ch == '"')
+      quoted = !quoted;
+    else if (ch == ',' && !quoted) {
+      fields.push_back(field);
+      field.clear();
+    } else if (ch != '\r')
+      field.push_back(ch);
   }
   fields.push_back(field);
   for (auto& f : fields) {
@@ -60,17 +64,20 @@ std::vector<WorldPoint> read_points_csv(const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in) fail("{}: cannot open the points file", path.string());
   std::string line;
-  if (!std::getline(in, line)) fail("{}: empty file; expected a header with columns x,y", path.string());
+  if (!std::getline(in, line))
+    fail("{}: empty file; expected a header with columns x,y", path.string());
   const auto header = split_csv_line(line);
   int col_x = -1, col_y = -1, col_id = -1;
   for (int i = 0; i < static_cast<int>(header.size()); ++i) {
     const std::string name = lower(header[i]);
-    if (name == "x") col_x = i;
-    else if (name == "y") col_y = i;
-    else if ((name == "id" || name == "name") && col_id < 0) col_id = i;
+    if (name == "x")
+      col_x = i;
+    else if (name == "y")
+      col_y = i;
+    else if ((name == "id" || name == "name") && col_id < 0)
+      col_id = i;
   }
-  if (col_x < 0 || col_y < 0)
-    fail("{}:1: header '{}' has no x and y columns", path.string(), line);
+  if (col_x < 0 || col_y < 0) fail("{}:1: header '{}' has no x and y columns", path.string(), line);
   std::vector<WorldPoint> points;
   int line_number = 1;
   while (std::getline(in, line)) {

@@ -13,9 +13,9 @@ namespace umbra::raster {
 
 // GDAL's affine geotransform, restricted to north-up grids (no rotation terms).
 struct GeoTransform {
-  double origin_x = 0.0;      // west edge of column 0
-  double cell_width_m = 1.0;  // > 0
-  double origin_y = 0.0;      // north edge of row 0
+  double origin_x = 0.0;       // west edge of column 0
+  double cell_width_m = 1.0;   // > 0
+  double origin_y = 0.0;       // north edge of row 0
   double cell_height_m = 1.0;  // > 0 (GDAL stores it negated)
 
   double col_centre_x(std::int64_t col) const { return origin_x + (col + 0.5) * cell_width_m; }
@@ -31,8 +31,12 @@ struct GeoTransform {
             cell_height_m};
   }
   void to_gdal(double out[6]) const {
-    out[0] = origin_x; out[1] = cell_width_m; out[2] = 0.0;
-    out[3] = origin_y; out[4] = 0.0; out[5] = -cell_height_m;
+    out[0] = origin_x;
+    out[1] = cell_width_m;
+    out[2] = 0.0;
+    out[3] = origin_y;
+    out[4] = 0.0;
+    out[5] = -cell_height_m;
   }
 };
 
@@ -60,7 +64,9 @@ struct Raster {
   T& at(std::int64_t row, std::int64_t col) { return data[row * georef.width + col]; }
   const T& at(std::int64_t row, std::int64_t col) const { return data[row * georef.width + col]; }
   GridView<T> view() { return {data.data(), georef.width, georef.height, georef.width}; }
-  GridView<const T> view() const { return {data.data(), georef.width, georef.height, georef.width}; }
+  GridView<const T> view() const {
+    return {data.data(), georef.width, georef.height, georef.width};
+  }
 };
 
 }  // namespace umbra::raster

@@ -32,8 +32,10 @@ void fill_outputs(TileBuffers& tile, std::size_t pixel, std::span<const float> m
   if (writers.has_cube() && float_cube)
     std::copy(mask.begin(), mask.end(), &tile.cube_f32[pixel * azimuths]);
   else if (writers.has_cube())
-    for (std::size_t a = 0; a < azimuths; ++a) tile.cube_u8[pixel * azimuths + a] = quantise_mask(mask[a]);
-  if (writers.has_derived(kSvf)) tile.derived[kSvf][pixel] = static_cast<float>(sky_view_factor(mask));
+    for (std::size_t a = 0; a < azimuths; ++a)
+      tile.cube_u8[pixel * azimuths + a] = quantise_mask(mask[a]);
+  if (writers.has_derived(kSvf))
+    tile.derived[kSvf][pixel] = static_cast<float>(sky_view_factor(mask));
   if (writers.has_derived(kVsf))
     tile.derived[kVsf][pixel] = static_cast<float>(visible_sky_fraction(mask));
   if (writers.has_derived(kMeanMask))
@@ -82,7 +84,8 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
   std::unique_ptr<kernels::SemPlan> whole_plan;
   if (whole_window) {
     whole_dsm = dsm.read_all();
-    whole_plan = backend.prepare_sem({whole_dsm->view(), t.cell_width_m, t.cell_height_m}, settings);
+    whole_plan =
+        backend.prepare_sem({whole_dsm->view(), t.cell_width_m, t.cell_height_m}, settings);
   }
 
   std::vector<CellIndex> cells;         // tile cells in tile coordinates
@@ -135,8 +138,10 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
         edge.resize(n);
         const auto start = std::chrono::steady_clock::now();
         backend.sem(*plan, std::span<const CellIndex>(window_cells).subspan(first, count),
-                    {std::span<float>(elevation.data(), n), std::span<std::uint8_t>(edge.data(), n),
-                     {}, {}});
+                    {std::span<float>(elevation.data(), n),
+                     std::span<std::uint8_t>(edge.data(), n),
+                     {},
+                     {}});
         summary.seconds += seconds_since(start);
         const auto products_start = std::chrono::steady_clock::now();
         tbb::parallel_for(std::size_t{0}, count, [&](std::size_t i) {

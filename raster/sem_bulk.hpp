@@ -29,7 +29,7 @@ struct BulkSummary {
   std::uint64_t nodata_targets = 0;  // target cells on DSM nodata (written as nodata)
   std::uint64_t cell_azimuths = 0;
   std::uint64_t tiles = 0;
-  double seconds = 0.0;          // kernel time
+  double seconds = 0.0;           // kernel time
   double products_seconds = 0.0;  // quantisation and derived rasters
   double write_seconds = 0.0;     // waiting for GeoTIFF writes (they run beside the kernel)
 };
@@ -44,7 +44,8 @@ inline constexpr const char* kMetaEncoding = "UMBRA_SEM_ENCODING";
 inline constexpr const char* kMetaMaxDistance = "UMBRA_SEM_MAX_DISTANCE_M";
 inline constexpr const char* kMetaObserverHeight = "UMBRA_SEM_OBSERVER_HEIGHT_M";
 inline constexpr const char* kMetaMethod = "UMBRA_SEM_METHOD";
-inline constexpr const char* kEncodingUint8 = "uint8: ceil(elevation / 0.5 deg), negative as 0, 255 nodata";
+inline constexpr const char* kEncodingUint8 =
+    "uint8: ceil(elevation / 0.5 deg), negative as 0, 255 nodata";
 inline constexpr const char* kEncodingFloat = "float32: elevation in degrees, -9999 nodata";
 
 }  // namespace umbra::raster

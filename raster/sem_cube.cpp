@@ -38,7 +38,8 @@ std::optional<SemCubeInfo> read_cube_info(const RasterSource& cube) {
 
 namespace {
 float decode(float raw, bool is_float) {
-  if (is_float) return raw == kFloatNodata || std::isnan(raw) ? std::numeric_limits<float>::quiet_NaN() : raw;
+  if (is_float)
+    return raw == kFloatNodata || std::isnan(raw) ? std::numeric_limits<float>::quiet_NaN() : raw;
   return raw == kCubeNodata ? std::numeric_limits<float>::quiet_NaN()
                             : static_cast<float>(dequantise_mask(static_cast<std::uint8_t>(raw)));
 }
@@ -53,8 +54,8 @@ Raster<float> cube_band_deg(const RasterSource& cube, const SemCubeInfo& info, d
          cube.path().string(), azimuth_deg, 360.0 - info.settings.azimuth_step_deg,
          info.settings.azimuth_step_deg);
   // Read raw (no nodata substitution by RasterSource: we decode ourselves).
-  Raster<float> raw = cube.read_window(0, 0, cube.georef().width, cube.georef().height,
-                                       static_cast<int>(band) + 1);
+  Raster<float> raw =
+      cube.read_window(0, 0, cube.georef().width, cube.georef().height, static_cast<int>(band) + 1);
   for (float& v : raw.data)
     if (!std::isnan(v)) v = decode(v, info.is_float);
   raw.nodata = std::numeric_limits<float>::quiet_NaN();
@@ -65,8 +66,8 @@ std::vector<PointMask> cube_masks_at(const RasterSource& cube, const SemCubeInfo
                                      std::span<const WorldPoint> points) {
   const Georef& g = cube.georef();
   const int azimuths = info.settings.azimuth_count();
-  const kernels::HeightGrid geometry{{nullptr, g.width, g.height, g.width},
-                                     g.transform.cell_width_m, g.transform.cell_height_m};
+  const kernels::HeightGrid geometry{
+      {nullptr, g.width, g.height, g.width}, g.transform.cell_width_m, g.transform.cell_height_m};
   const kernels::RayTable rays(info.settings, geometry);
   std::vector<PointMask> masks;
   for (const WorldPoint& p : points) {

@@ -11,7 +11,6 @@
 
 namespace umbra::raster {
 
-
 std::vector<PointMask> sem_at_points(const RasterSource& dsm, std::span<const WorldPoint> points,
                                      const kernels::SemSettings& settings,
                                      kernels::Backend& backend) {
@@ -27,11 +26,13 @@ std::vector<PointMask> sem_at_points(const RasterSource& dsm, std::span<const Wo
            g.transform.origin_x + g.width * g.transform.cell_width_m,
            g.transform.origin_y - g.height * g.transform.cell_height_m, g.transform.origin_y);
     masks.push_back({p, cell, 0.0, {}, {}, {}, {}});
-    r0 = std::min(r0, cell.row); r1 = std::max(r1, cell.row);
-    c0 = std::min(c0, cell.col); c1 = std::max(c1, cell.col);
+    r0 = std::min(r0, cell.row);
+    r1 = std::max(r1, cell.row);
+    c0 = std::min(c0, cell.col);
+    c1 = std::max(c1, cell.col);
   }
-  const std::int64_t halo = halo_cells(g.transform, settings.max_distance_m,
-                                       std::max(g.width, g.height));
+  const std::int64_t halo =
+      halo_cells(g.transform, settings.max_distance_m, std::max(g.width, g.height));
   const std::int64_t wr0 = std::max<std::int64_t>(0, r0 - halo);
   const std::int64_t wc0 = std::max<std::int64_t>(0, c0 - halo);
   const std::int64_t wr1 = std::min(g.height - 1, r1 + halo);
@@ -110,7 +111,8 @@ void write_masks_json(std::ostream& out, std::span<const PointMask> masks,
     p["nodata_cells"] = m.nodata_cells;
     std::vector<nlohmann::json> distance;
     for (float d : m.horizon_distance_m)
-      distance.push_back(std::isnan(d) ? nlohmann::json(nullptr) : nlohmann::json(std::round(d * 1e3) / 1e3));
+      distance.push_back(std::isnan(d) ? nlohmann::json(nullptr)
+                                       : nlohmann::json(std::round(d * 1e3) / 1e3));
     p["horizon_distance_m"] = distance;
     list.push_back(std::move(p));
   }

@@ -13,12 +13,12 @@ namespace umbra::raster {
 
 struct PointMask {
   WorldPoint point;
-  CellIndex cell;            // DSM cell holding the point
-  double ground_m = 0.0;     // DSM height there
-  std::vector<float> elevation_deg;       // per azimuth
-  std::vector<std::uint8_t> edge_reached;  // per azimuth: mask is a lower bound
+  CellIndex cell;                           // DSM cell holding the point
+  double ground_m = 0.0;                    // DSM height there
+  std::vector<float> elevation_deg;         // per azimuth
+  std::vector<std::uint8_t> edge_reached;   // per azimuth: mask is a lower bound
   std::vector<std::uint32_t> nodata_cells;  // per azimuth: nodata checkpoints passed
-  std::vector<float> horizon_distance_m;     // per azimuth: distance of the masking checkpoint
+  std::vector<float> horizon_distance_m;    // per azimuth: distance of the masking checkpoint
 };
 
 // Throws with the point's id when it lies outside the DSM or on a nodata cell.

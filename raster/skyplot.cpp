@@ -25,8 +25,9 @@ void centred_text(cv::Mat& image, const std::string& text, cv::Point2d at, doubl
                   cv::Scalar colour) {
   int baseline = 0;
   const cv::Size size = cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, scale, 1, &baseline);
-  cv::putText(image, text, cv::Point(static_cast<int>(at.x - size.width / 2.0),
-                                     static_cast<int>(at.y + size.height / 2.0)),
+  cv::putText(image, text,
+              cv::Point(static_cast<int>(at.x - size.width / 2.0),
+                        static_cast<int>(at.y + size.height / 2.0)),
               cv::FONT_HERSHEY_SIMPLEX, scale, colour, 1, cv::LINE_AA);
 }
 
@@ -60,8 +61,8 @@ void write_skyplot_png(const std::filesystem::path& path, std::span<const float>
   }
   for (int el = 0; el < 90; el += 15) {
     cv::circle(image, centre, static_cast<int>(radius * (90 - el) / 90.0), grid, 1, cv::LINE_AA);
-    centred_text(image, fmt::format("{}", el), sky_point(centre, radius, 0.0, el) + cv::Point2d(12, 8),
-                 0.4, text);
+    centred_text(image, fmt::format("{}", el),
+                 sky_point(centre, radius, 0.0, el) + cv::Point2d(12, 8), 0.4, text);
   }
   for (int az = 0; az < 360; az += 30) {
     cv::line(image, centre, sky_point(centre, radius, az, 0.0), grid, 1, cv::LINE_AA);
@@ -73,7 +74,8 @@ void write_skyplot_png(const std::filesystem::path& path, std::span<const float>
     centred_text(image, name, label, az % 90 == 0 ? 0.6 : 0.45, text);
   }
   if (!outline.empty()) cv::polylines(image, outline, true, mask_line, 2, cv::LINE_AA);
-  if (!style.title.empty()) centred_text(image, style.title, cv::Point2d(size / 2.0, 16), 0.5, text);
+  if (!style.title.empty())
+    centred_text(image, style.title, cv::Point2d(size / 2.0, 16), 0.5, text);
   centred_text(image, "shaded: blocked by the DSM; red: elevation mask; rings every 15 deg",
                cv::Point2d(size / 2.0, top + size - 12), 0.4, text);
 

@@ -49,13 +49,14 @@ TargetMask TargetMask::open(const std::filesystem::path& path, const Georef& dsm
         std::fabs(m.transform.origin_y - dsm.transform.origin_y) > tol ||
         std::fabs(m.transform.cell_width_m - dsm.transform.cell_width_m) > tol ||
         std::fabs(m.transform.cell_height_m - dsm.transform.cell_height_m) > tol)
-      fail("{}: mask grid ({}x{}) does not match the DSM grid ({}x{}, origin {}, {}, cell {} m); "
-           "align it: gdalwarp -te {} {} {} {} -ts {} {} -r near {} aligned_mask.tif",
-           path.string(), m.width, m.height, dsm.width, dsm.height, dsm.transform.origin_x,
-           dsm.transform.origin_y, dsm.transform.cell_width_m, dsm.transform.origin_x,
-           dsm.transform.origin_y - dsm.height * dsm.transform.cell_height_m,
-           dsm.transform.origin_x + dsm.width * dsm.transform.cell_width_m,
-           dsm.transform.origin_y, dsm.width, dsm.height, path.string());
+      fail(
+          "{}: mask grid ({}x{}) does not match the DSM grid ({}x{}, origin {}, {}, cell {} m); "
+          "align it: gdalwarp -te {} {} {} {} -ts {} {} -r near {} aligned_mask.tif",
+          path.string(), m.width, m.height, dsm.width, dsm.height, dsm.transform.origin_x,
+          dsm.transform.origin_y, dsm.transform.cell_width_m, dsm.transform.origin_x,
+          dsm.transform.origin_y - dsm.height * dsm.transform.cell_height_m,
+          dsm.transform.origin_x + dsm.width * dsm.transform.cell_width_m, dsm.transform.origin_y,
+          dsm.width, dsm.height, path.string());
     return mask;
   }
   mask.impl_->vector = static_cast<GDALDataset*>(
@@ -66,8 +67,8 @@ TargetMask TargetMask::open(const std::filesystem::path& path, const Georef& dsm
   return mask;
 }
 
-std::vector<std::uint8_t> TargetMask::read(std::int64_t row, std::int64_t col,
-                                           std::int64_t width, std::int64_t height) const {
+std::vector<std::uint8_t> TargetMask::read(std::int64_t row, std::int64_t col, std::int64_t width,
+                                           std::int64_t height) const {
   const auto count = static_cast<std::size_t>(width * height);
   switch (impl_->kind) {
     case Impl::Kind::all:
@@ -84,8 +85,8 @@ std::vector<std::uint8_t> TargetMask::read(std::int64_t row, std::int64_t col,
   }
   std::vector<std::uint8_t> out(count, 0);
   GDALDriver* mem = GetGDALDriverManager()->GetDriverByName("MEM");
-  GDALDataset* target = mem->Create("", static_cast<int>(width), static_cast<int>(height), 1,
-                                    GDT_Byte, nullptr);
+  GDALDataset* target =
+      mem->Create("", static_cast<int>(width), static_cast<int>(height), 1, GDT_Byte, nullptr);
   double gt[6];
   impl_->dsm.transform.window(row, col).to_gdal(gt);
   target->SetGeoTransform(gt);
@@ -111,9 +112,12 @@ std::vector<std::uint8_t> TargetMask::read(std::int64_t row, std::int64_t col,
 
 std::string TargetMask::describe() const {
   switch (impl_->kind) {
-    case Impl::Kind::all: return "every DSM cell";
-    case Impl::Kind::raster: return "non-zero cells of " + impl_->path.string();
-    case Impl::Kind::vector: return "cells of the features in " + impl_->path.string();
+    case Impl::Kind::all:
+      return "every DSM cell";
+    case Impl::Kind::raster:
+      return "non-zero cells of " + impl_->path.string();
+    case Impl::Kind::vector:
+      return "cells of the features in " + impl_->path.string();
   }
   return "";
 }

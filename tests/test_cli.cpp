@@ -44,7 +44,8 @@ TEST(Cli, PointCsvHasTheDocumentedHeaderAndOneRowPerAzimuth) {
 
 TEST(Cli, PointsFileAndJson) {
   test::TempDir dir;
-  std::ofstream(dir / "p.csv") << "id,x,y,comment\nnorth,147830,6398690,a\nsouth,147760.2,6398600.7,b\n";
+  std::ofstream(dir / "p.csv")
+      << "id,x,y,comment\nnorth,147830,6398690,a\nsouth,147760.2,6398600.7,b\n";
   const auto r = test::run_umbra("sem " + kDsm + " --points " + (dir / "p.csv").string() +
                                  " --json --azimuth-step 90 --max-distance 50");
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -84,10 +85,17 @@ TEST(Cli, BulkWritesCubeAndDerivedRasters) {
 TEST(Cli, ConvertsCubeBandsPngsAndCsv) {
   test::TempDir dir;
   const auto cube = (dir / "cube.tif").string();
-  ASSERT_EQ(test::run_umbra("-q sem " + kDsm + " --all -o " + cube + " --azimuth-step 45").exit_code, 0);
-  EXPECT_EQ(test::run_umbra("convert " + cube + " " + (dir / "az90.tif").string() + " --azimuth 90").exit_code, 0);
-  EXPECT_EQ(test::run_umbra("convert " + cube + " " + (dir / "az90.png").string() + " --azimuth 90").exit_code, 0);
-  EXPECT_EQ(test::run_umbra("convert " + kDsm + " " + (dir / "dsm_cog.tif").string() + " --cog").exit_code, 0);
+  ASSERT_EQ(
+      test::run_umbra("-q sem " + kDsm + " --all -o " + cube + " --azimuth-step 45").exit_code, 0);
+  EXPECT_EQ(test::run_umbra("convert " + cube + " " + (dir / "az90.tif").string() + " --azimuth 90")
+                .exit_code,
+            0);
+  EXPECT_EQ(test::run_umbra("convert " + cube + " " + (dir / "az90.png").string() + " --azimuth 90")
+                .exit_code,
+            0);
+  EXPECT_EQ(test::run_umbra("convert " + kDsm + " " + (dir / "dsm_cog.tif").string() + " --cog")
+                .exit_code,
+            0);
   const auto csv = test::run_umbra("convert " + cube + " - --point " + kPoint);
   ASSERT_EQ(csv.exit_code, 0) << csv.err;
   EXPECT_EQ(line_count(csv.out), 1 + 8);
@@ -106,12 +114,15 @@ TEST(Cli, SkyplotPng) {
   EXPECT_GT(std::filesystem::file_size(dir / "sky.png"), 5000u);
 }
 
-TEST(CliBadInput, MissingFile) { expect_clear_error("sem /nonexistent.tif --point 1,2", "/nonexistent.tif: no such file"); }
+TEST(CliBadInput, MissingFile) {
+  expect_clear_error("sem /nonexistent.tif --point 1,2", "/nonexistent.tif: no such file");
+}
 
 TEST(CliBadInput, NotARaster) {
   test::TempDir dir;
   std::ofstream(dir / "junk.tif") << "this is not a GeoTIFF";
-  expect_clear_error("sem " + (dir / "junk.tif").string() + " --point 1,2", "not a raster GDAL can read");
+  expect_clear_error("sem " + (dir / "junk.tif").string() + " --point 1,2",
+                     "not a raster GDAL can read");
 }
 
 TEST(CliBadInput, TruncatedRaster) {
@@ -134,8 +145,7 @@ TEST(CliBadInput, RotatedGeotransform) {
   const auto dsm = test::flat_dsm(20, 20, 1.0f);
   const double gt[6] = {150000, 1, 0.2, 6400000, 0.2, -1};
   test::write_test_geotiff(dir / "rot.tif", dsm, gt, test::metric_crs_wkt());
-  expect_clear_error("sem " + (dir / "rot.tif").string() + " --point 150005,6399995",
-                     "gdalwarp");
+  expect_clear_error("sem " + (dir / "rot.tif").string() + " --point 150005,6399995", "gdalwarp");
 }
 
 TEST(CliBadInput, GeographicCrs) {
@@ -157,9 +167,9 @@ TEST(CliBadInput, AllNodata) {
   auto dsm = test::flat_dsm(20, 20, -9999.0f);
   dsm.nodata = -9999.0;
   test::write_test_geotiff(dir / "empty.tif", dsm);
-  expect_clear_error("sem " + (dir / "empty.tif").string() + " --all --svf " +
-                         (dir / "svf.tif").string(),
-                     "no valid cell");
+  expect_clear_error(
+      "sem " + (dir / "empty.tif").string() + " --all --svf " + (dir / "svf.tif").string(),
+      "no valid cell");
   EXPECT_FALSE(std::filesystem::exists(dir / "svf.tif"));
   expect_clear_error("sem " + (dir / "empty.tif").string() + " --point 150005,6399995",
                      "nodata cell");
@@ -170,11 +180,13 @@ TEST(CliBadInput, PointOutsideTheRaster) {
 }
 
 TEST(CliBadInput, StepThatDoesNotDivide360) {
-  expect_clear_error("sem " + kDsm + " --point " + kPoint + " --azimuth-step 7", "does not divide 360");
+  expect_clear_error("sem " + kDsm + " --point " + kPoint + " --azimuth-step 7",
+                     "does not divide 360");
 }
 
 TEST(CliBadInput, NegativeMaxDistance) {
-  expect_clear_error("sem " + kDsm + " --point " + kPoint + " --max-distance -5", "--max-distance -5");
+  expect_clear_error("sem " + kDsm + " --point " + kPoint + " --max-distance -5",
+                     "--max-distance -5");
 }
 
 TEST(CliBadInput, BadPointsFileNamesTheLine) {

@@ -61,8 +61,8 @@ TEST_P(SemAnalytic, SingleTowerGivesAtanOnItsAzimuths) {
   constexpr double kCell = 2.0;
   constexpr float kTower = 30.0f;
   const CellIndex target{40, 40};
-  const std::vector<CellIndex> towers = {{40 - 12, 40 + 5}, {40 + 7, 40 - 20}, {40, 40 + 9},
-                                         {40 - 17, 40}, {40 + 10, 40 + 10}};
+  const std::vector<CellIndex> towers = {
+      {40 - 12, 40 + 5}, {40 + 7, 40 - 20}, {40, 40 + 9}, {40 - 17, 40}, {40 + 10, 40 + 10}};
   SemSettings s = settings(0.1);
   for (const CellIndex tower : towers) {
     auto dsm = test::flat_dsm(kSize, kSize, 0.0f, kCell);

@@ -45,8 +45,8 @@ TEST(SemProducts, SkyViewFactorOfKnownMasks) {
   const std::vector<float> open(360, 0.0f), walls(360, 30.0f), below(360, -10.0f);
   EXPECT_DOUBLE_EQ(raster::sky_view_factor(open), 1.0);
   EXPECT_DOUBLE_EQ(raster::sky_view_factor(below), 1.0);
-  EXPECT_NEAR(raster::sky_view_factor(walls), 0.75, 1e-12);        // 1 - sin^2(30)
-  EXPECT_NEAR(raster::visible_sky_fraction(walls), 0.5, 1e-12);    // 1 - sin(30)
+  EXPECT_NEAR(raster::sky_view_factor(walls), 0.75, 1e-12);      // 1 - sin^2(30)
+  EXPECT_NEAR(raster::visible_sky_fraction(walls), 0.5, 1e-12);  // 1 - sin(30)
   EXPECT_NEAR(raster::mean_mask(walls), 30.0, 1e-12);
   std::vector<float> half(360, 0.0f);
   for (int a = 0; a < 180; ++a) half[a] = 45.0f;

@@ -44,12 +44,12 @@ double brute_force_mask_deg(const raster::Raster<float>& dsm, CellIndex t, doubl
 }
 
 raster::Raster<float> load(const std::string& relative) {
-  return raster::RasterSource::open(test::data_dir() / relative,
-                                    raster::GridCheck::metric_north_up)
+  return raster::RasterSource::open(test::data_dir() / relative, raster::GridCheck::metric_north_up)
       .read_all();
 }
 
-void expect_matches_brute_force(const raster::Raster<float>& dsm, double step, double max_distance) {
+void expect_matches_brute_force(const raster::Raster<float>& dsm, double step,
+                                double max_distance) {
   auto backend = kernels::make_cpu_backend();
   kernels::SemSettings s;
   s.azimuth_step_deg = step;

@@ -43,7 +43,8 @@ TEST(SemSweep, EqualsBruteForceOfItsOwnSampling) {
     s.observer_height_m = observer;
     s.method = kernels::SemMethod::sweep;
     std::vector<CellIndex> targets;
-    for (int i = 0; i < 60; ++i) targets.push_back({(i * 37 + 3) % dsm.height(), (i * 61 + 5) % dsm.width()});
+    for (int i = 0; i < 60; ++i)
+      targets.push_back({(i * 37 + 3) % dsm.height(), (i * 61 + 5) % dsm.width()});
     const auto run = test::run_sem(dsm, targets, s, *backend, false);
     for (std::size_t t = 0; t < targets.size(); ++t)
       for (int a = 0; a < s.azimuth_count(); ++a) {

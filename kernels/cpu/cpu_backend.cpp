@@ -71,9 +71,10 @@ class CpuPlan final : public SemPlan {
     const std::size_t count = static_cast<std::size_t>(s.azimuth_count());
     constexpr double kMaxBytes = 8.0 * (1ull << 30);
     if (static_cast<double>(cells * count) * sizeof(float) > kMaxBytes)
-      fail("--method sweep holds every cell's mask in memory ({:.1f} GiB here, at most 8); use "
-           "--method pyramid with --max-distance for tiles of bounded memory",
-           static_cast<double>(cells * count) * sizeof(float) / (1ull << 30));
+      fail(
+          "--method sweep holds every cell's mask in memory ({:.1f} GiB here, at most 8); use "
+          "--method pyramid with --max-distance for tiles of bounded memory",
+          static_cast<double>(cells * count) * sizeof(float) / (1ull << 30));
     if (grid().heights.row_stride != grid().heights.width)
       fail("internal: --method sweep needs a contiguous grid");
     swept.reset(new float[cells * count]);  // every value is written by the sweep
@@ -119,56 +120,63 @@ class CpuBackend final : public Backend {
     const MaxPyramid* pyramid_ptr = plan.pyramid ? &*plan.pyramid : nullptr;
     const std::vector<WorkItem> items = plan_work(targets);
 
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, items.size(), 4),
-                      [&](const tbb::blocked_range<std::size_t>& range) {
-      for (std::size_t item = range.begin(); item != range.end(); ++item) {
-        const std::size_t first = items[item].first;
-        const int lanes = items[item].lanes;
-        float h0[cpu::kGroupLanes];
-        bool nodata[cpu::kGroupLanes];
-        for (int j = 0; j < lanes; ++j) {
-          const CellIndex t = targets[first + j];
-          const float ground = grid.heights(t.row, t.col);
-          nodata[j] = std::isnan(ground);
-          h0[j] = nodata[j] ? std::numeric_limits<float>::infinity()
-                            : static_cast<float>(ground + settings.observer_height_m);
-        }
-        for (int a = 0; a < azimuths; ++a) {
-          int end[cpu::kGroupLanes];
-          float best[cpu::kGroupLanes];
-          rays.first_outside_row(a, targets[first], lanes, end);
-          std::fill(best, best + lanes, -std::numeric_limits<float>::infinity());
-          if (plan.swept) {
-            const std::size_t cells = static_cast<std::size_t>(grid.heights.cell_count());
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, items.size(), 4),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+          for (std::size_t item = range.begin(); item != range.end(); ++item) {
+            const std::size_t first = items[item].first;
+            const int lanes = items[item].lanes;
+            float h0[cpu::kGroupLanes];
+            bool nodata[cpu::kGroupLanes];
             for (int j = 0; j < lanes; ++j) {
               const CellIndex t = targets[first + j];
-              best[j] = plan.swept[a * cells + static_cast<std::size_t>(t.row * grid.heights.width + t.col)];
+              const float ground = grid.heights(t.row, t.col);
+              nodata[j] = std::isnan(ground);
+              h0[j] = nodata[j] ? std::numeric_limits<float>::infinity()
+                                : static_cast<float>(ground + settings.observer_height_m);
             }
-          } else if (lanes == cpu::kGroupLanes) {
-            cpu::march_group(rays, a, grid, pyramid_ptr, targets[first], h0, end, best);
-          } else {
-            best[0] = pyramid_ptr != nullptr
-                          ? cpu::march_pyramid(rays, a, grid, *pyramid_ptr, targets[first], h0[0],
-                                               1, end[0], best[0])
-                          : cpu::march_naive(rays, a, grid, targets[first], h0[0], 1, end[0],
-                                             best[0]);
-          }
-          for (int j = 0; j < lanes; ++j) {
-            const std::size_t o = (first + j) * static_cast<std::size_t>(azimuths) + a;
-            output.edge_reached[o] = end[j] <= rays.length(a) ? 1 : 0;
-            output.elevation_deg[o] = nodata[j] ? std::numeric_limits<float>::quiet_NaN()
-                                                : static_cast<float>(rad_to_deg(std::atan(best[j])));
-            if (!output.nodata_cells.empty())
-              output.nodata_cells[o] = cpu::count_nodata(rays, a, grid, targets[first + j], end[j]);
-            if (!output.horizon_distance_m.empty()) {
-              const int k = nodata[j] ? 0 : cpu::argmax_checkpoint(rays, a, grid, targets[first + j], h0[j], end[j]);
-              output.horizon_distance_m[o] = k > 0 ? static_cast<float>(1.0 / rays.inverse_distance(a)[k])
-                                                   : std::numeric_limits<float>::quiet_NaN();
+            for (int a = 0; a < azimuths; ++a) {
+              int end[cpu::kGroupLanes];
+              float best[cpu::kGroupLanes];
+              rays.first_outside_row(a, targets[first], lanes, end);
+              std::fill(best, best + lanes, -std::numeric_limits<float>::infinity());
+              if (plan.swept) {
+                const std::size_t cells = static_cast<std::size_t>(grid.heights.cell_count());
+                for (int j = 0; j < lanes; ++j) {
+                  const CellIndex t = targets[first + j];
+                  best[j] = plan.swept[a * cells + static_cast<std::size_t>(
+                                                       t.row * grid.heights.width + t.col)];
+                }
+              } else if (lanes == cpu::kGroupLanes) {
+                cpu::march_group(rays, a, grid, pyramid_ptr, targets[first], h0, end, best);
+              } else {
+                best[0] = pyramid_ptr != nullptr
+                              ? cpu::march_pyramid(rays, a, grid, *pyramid_ptr, targets[first],
+                                                   h0[0], 1, end[0], best[0])
+                              : cpu::march_naive(rays, a, grid, targets[first], h0[0], 1, end[0],
+                                                 best[0]);
+              }
+              for (int j = 0; j < lanes; ++j) {
+                const std::size_t o = (first + j) * static_cast<std::size_t>(azimuths) + a;
+                output.edge_reached[o] = end[j] <= rays.length(a) ? 1 : 0;
+                output.elevation_deg[o] = nodata[j]
+                                              ? std::numeric_limits<float>::quiet_NaN()
+                                              : static_cast<float>(rad_to_deg(std::atan(best[j])));
+                if (!output.nodata_cells.empty())
+                  output.nodata_cells[o] =
+                      cpu::count_nodata(rays, a, grid, targets[first + j], end[j]);
+                if (!output.horizon_distance_m.empty()) {
+                  const int k = nodata[j] ? 0
+                                          : cpu::argmax_checkpoint(
+                                                rays, a, grid, targets[first + j], h0[j], end[j]);
+                  output.horizon_distance_m[o] =
+                      k > 0 ? static_cast<float>(1.0 / rays.inverse_distance(a)[k])
+                            : std::numeric_limits<float>::quiet_NaN();
+                }
+              }
             }
           }
-        }
-      }
-    });
+        });
   }
 };
 

@@ -25,7 +25,8 @@ float march_naive(const RayTable& rays, int azimuth, const HeightGrid& grid, Cel
 float march_pyramid(const RayTable& rays, int azimuth, const HeightGrid& grid,
                     const MaxPyramid& pyramid, CellIndex target, float h0, int begin, int end,
                     float best) {
-  if (pyramid.top_level() == 0) return march_naive(rays, azimuth, grid, target, h0, begin, end, best);
+  if (pyramid.top_level() == 0)
+    return march_naive(rays, azimuth, grid, target, h0, begin, end, best);
   pyramid_walk(
       rays, azimuth, pyramid, target, 1, h0, begin, end,
       [&](int k0, int k1) { best = march_naive(rays, azimuth, grid, target, h0, k0, k1, best); },

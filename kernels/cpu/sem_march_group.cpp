@@ -27,8 +27,7 @@ __attribute__((always_inline)) inline Lanes load_lanes(const float* p) {
   return v;
 }
 
-__attribute__((always_inline)) inline void march_span(const float* base,
-                                                      const std::int64_t* offset,
+__attribute__((always_inline)) inline void march_span(const float* base, const std::int64_t* offset,
                                                       const float* inverse_distance, int begin,
                                                       int end, const float* h0, float* best) {
   const Lanes observer = load_lanes(h0);
@@ -47,10 +46,10 @@ float lowest(const float* values) { return *std::min_element(values, values + kL
 
 // Compiled for AVX2 and for the baseline; the loader picks the one the CPU runs. `flatten`
 // inlines the walk and its lambdas into each clone, so they run with the clone's instructions.
-__attribute__((target_clones("avx2", "default"), flatten))
-void march_group(const RayTable& rays, int azimuth, const HeightGrid& grid,
-                 const MaxPyramid* pyramid, CellIndex first, const float (&h0)[kGroupLanes],
-                 const int (&end)[kGroupLanes], float (&best)[kGroupLanes]) {
+__attribute__((target_clones("avx2", "default"), flatten)) void march_group(
+    const RayTable& rays, int azimuth, const HeightGrid& grid, const MaxPyramid* pyramid,
+    CellIndex first, const float (&h0)[kGroupLanes], const int (&end)[kGroupLanes],
+    float (&best)[kGroupLanes]) {
   const int common_end = *std::min_element(end, end + kLanes);
   const std::int64_t* offset = rays.offset(azimuth);
   const float* inverse_distance = rays.inverse_distance(azimuth);

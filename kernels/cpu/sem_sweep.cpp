@@ -30,7 +30,8 @@ LineGeometry geometry(const HeightGrid& grid, double azimuth_deg) {
 
 // Minor offset of the line at major coordinate m, relative to the line's intercept.
 std::int64_t line_offset(const LineGeometry& g, std::int64_t m) {
-  return static_cast<std::int64_t>(umbra_round_half_away(static_cast<double>(m * g.sign) * g.slope));
+  return static_cast<std::int64_t>(
+      umbra_round_half_away(static_cast<double>(m * g.sign) * g.slope));
 }
 
 double along(const HeightGrid& grid, const LineGeometry& g, std::int64_t row, std::int64_t col) {
@@ -73,7 +74,8 @@ void sweep_azimuth(const HeightGrid& grid, double azimuth_deg, double observer_h
   for (std::int64_t m = 0; m < major_extent; ++m) offset_at[m] = line_offset(g, m);
   // Every cell lies on exactly one line: intercept = n - offset(m). Intercepts span the minor
   // extent widened by the largest offset.
-  std::int64_t lo = std::numeric_limits<std::int64_t>::max(), hi = std::numeric_limits<std::int64_t>::min();
+  std::int64_t lo = std::numeric_limits<std::int64_t>::max(),
+               hi = std::numeric_limits<std::int64_t>::min();
   for (std::int64_t m : {std::int64_t{0}, major_extent - 1}) {
     lo = std::min(lo, -offset_at[m]);
     hi = std::max(hi, minor_extent - 1 - offset_at[m]);
@@ -98,7 +100,10 @@ void sweep_azimuth(const HeightGrid& grid, double azimuth_deg, double observer_h
     std::int64_t first = 0, last = major_extent;  // first step inside
     while (first < last) {
       const std::int64_t mid = first + (last - first) / 2;
-      if (before_grid(b, mid)) first = mid + 1; else last = mid;
+      if (before_grid(b, mid))
+        first = mid + 1;
+      else
+        last = mid;
     }
     for (std::int64_t step = first; step < major_extent && inside(b, step); ++step) {
       const std::int64_t m = far_end - g.sign * step;
@@ -113,8 +118,7 @@ void sweep_azimuth(const HeightGrid& grid, double azimuth_deg, double observer_h
       const double s = along(grid, g, row, col);
       // Pop hull vertices that the new point hides (they lie under its tangent).
       auto slope = [&](std::size_t i, double z) { return (hull_h[i] - z) / (hull_s[i] - s); };
-      while (hull_s.size() >= 2 &&
-             slope(hull_s.size() - 2, h) >= slope(hull_s.size() - 1, h)) {
+      while (hull_s.size() >= 2 && slope(hull_s.size() - 2, h) >= slope(hull_s.size() - 1, h)) {
         hull_s.pop_back();
         hull_h.pop_back();
       }
