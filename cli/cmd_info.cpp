@@ -55,19 +55,12 @@ void run_info(const std::string& path, bool json) {
                        {"observer_height_m", cube->settings.observer_height_m},
                        {"method", std::string(kernels::to_string(cube->settings.method))}};
     // Range over all bands, in degrees.
-    double lo = INFINITY, hi = -INFINITY;
-    for (int b = 1; b <= source.band_count(); ++b) {
-      try {
-        auto [l, h] = source.min_max(b);
-        lo = std::min(lo, l);
-        hi = std::max(hi, h);
-      } catch (const std::exception&) {
-      }
-    }
-    if (std::isfinite(lo)) {
+    if (const auto range = source.min_max_all_bands()) {
       const double scale = cube->is_float ? 1.0 : raster::kCubeStepDeg;
-      doc["value_range"] = {lo * scale, hi * scale};
+      doc["value_range"] = {range->first * scale, range->second * scale};
       doc["value_unit"] = "degrees";
+    } else {
+      doc["value_range"] = nullptr;
     }
   } else {
     try {

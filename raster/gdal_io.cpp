@@ -224,6 +224,23 @@ std::pair<double, double> RasterSource::min_max(int band) const {
   return {range[0], range[1]};
 }
 
+std::optional<std::pair<double, double>> RasterSource::min_max_all_bands() const {
+  const std::optional<double> nd = nodata(1);
+  const float nodata_value = nd ? static_cast<float>(*nd) : std::numeric_limits<float>::quiet_NaN();
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  constexpr std::int64_t kStrip = 128;
+  for (std::int64_t row = 0; row < georef_.height; row += kStrip) {
+    const std::int64_t rows = std::min(kStrip, georef_.height - row);
+    for (float v : read_window_all_bands(row, 0, georef_.width, rows)) {
+      if (std::isnan(v) || v == nodata_value) continue;
+      lo = std::min(lo, static_cast<double>(v));
+      hi = std::max(hi, static_cast<double>(v));
+    }
+  }
+  if (!std::isfinite(lo)) return std::nullopt;
+  return std::make_pair(lo, hi);
+}
+
 Compression parse_compression(const std::string& name) {
   if (name == "deflate") return Compression::deflate;
   if (name == "zstd") return Compression::zstd;

@@ -51,6 +51,9 @@ class RasterSource {
                                            std::int64_t height) const;
   // Exact minimum and maximum over valid cells; throws when every cell is nodata.
   std::pair<double, double> min_max(int band = 1) const;
+  // The same over every band in one pass (strips of whole rows, all bands at once: fast on
+  // pixel-interleaved cubes); nullopt when every value is nodata.
+  std::optional<std::pair<double, double>> min_max_all_bands() const;
 
  private:
   RasterSource() = default;

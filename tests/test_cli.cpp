@@ -69,6 +69,17 @@ TEST(Cli, BulkWritesCubeAndDerivedRasters) {
   EXPECT_EQ(doc["sem_cube"]["azimuth_step_deg"], 30.0);
   EXPECT_EQ(doc["sem_cube"]["max_distance_m"], 60.0);
   EXPECT_EQ(doc["crs"], "SWEREF99 12 00 (EPSG:3007)");
+  // The one-pass range over all bands equals the per-band ranges, in degrees.
+  const auto cube = raster::RasterSource::open(dir / "cube.tif", raster::GridCheck::any);
+  double lo = 1e9, hi = -1e9;
+  for (int b = 1; b <= 12; ++b) {
+    const auto [l, h] = cube.min_max(b);
+    lo = std::min(lo, l * 0.5);
+    hi = std::max(hi, h * 0.5);
+  }
+  EXPECT_DOUBLE_EQ(doc["value_range"][0].get<double>(), lo);
+  EXPECT_DOUBLE_EQ(doc["value_range"][1].get<double>(), hi);
+  EXPECT_GT(hi, 30.0);
   const auto svf = raster::RasterSource::open(dir / "svf.tif", raster::GridCheck::any);
   const auto [lo, hi] = svf.min_max();
   EXPECT_GE(lo, 0.0);
