@@ -5,8 +5,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DUMBRA_BUILD_TESTS=OFF -DUMBRA_BUILD_BENCH=OFF >/dev/null
-cmake --build build -j 2
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build build -j 2 --target umbra   # only the tool; scripts/test.sh builds the rest
 out=out/demo
 mkdir -p "$out"
 dsm=data/gothenburg/DSM_KRbig.tif

@@ -71,15 +71,15 @@ TEST(Cli, BulkWritesCubeAndDerivedRasters) {
   EXPECT_EQ(doc["crs"], "SWEREF99 12 00 (EPSG:3007)");
   // The one-pass range over all bands equals the per-band ranges, in degrees.
   const auto cube = raster::RasterSource::open(dir / "cube.tif", raster::GridCheck::any);
-  double lo = 1e9, hi = -1e9;
+  double cube_lo = 1e9, cube_hi = -1e9;
   for (int b = 1; b <= 12; ++b) {
     const auto [l, h] = cube.min_max(b);
-    lo = std::min(lo, l * 0.5);
-    hi = std::max(hi, h * 0.5);
+    cube_lo = std::min(cube_lo, l * 0.5);
+    cube_hi = std::max(cube_hi, h * 0.5);
   }
-  EXPECT_DOUBLE_EQ(doc["value_range"][0].get<double>(), lo);
-  EXPECT_DOUBLE_EQ(doc["value_range"][1].get<double>(), hi);
-  EXPECT_GT(hi, 30.0);
+  EXPECT_DOUBLE_EQ(doc["value_range"][0].get<double>(), cube_lo);
+  EXPECT_DOUBLE_EQ(doc["value_range"][1].get<double>(), cube_hi);
+  EXPECT_GT(cube_hi, 30.0);
   const auto svf = raster::RasterSource::open(dir / "svf.tif", raster::GridCheck::any);
   const auto [lo, hi] = svf.min_max();
   EXPECT_GE(lo, 0.0);

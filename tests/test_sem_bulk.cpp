@@ -122,6 +122,31 @@ TEST(SemBulk, PolygonMaskSelectsCellsInsideAndLeavesTheRestNodata) {
   EXPECT_LE(svf.at(145, 110), 1.0f);
 }
 
+TEST(SemBulk, TargetLayerInAnotherCrsIsReprojected) {
+  test::TempDir dir;
+  const auto dsm = RasterSource::open(test::data_dir() / "gothenburg/DSM_KRbig.tif",
+                                      raster::GridCheck::metric_north_up);
+  kernels::SemSettings s;
+  s.azimuth_step_deg = 90.0;
+  auto backend = kernels::make_cpu_backend();
+  raster::BulkOutputs out;
+  out.svf = dir / "native.tif";
+  const auto native = raster::run_bulk_sem(
+      dsm,
+      raster::TargetMask::open(test::data_dir() / "gothenburg/mask_layer.geojson", dsm.georef()), s,
+      out, *backend);
+  out.svf = dir / "wgs84.tif";
+  const auto wgs84 = raster::run_bulk_sem(
+      dsm,
+      raster::TargetMask::open(
+          test::source_dir() / "tests/data/gothenburg_mask_layer_wgs84.geojson", dsm.georef()),
+      s, out, *backend);
+  EXPECT_EQ(native.targets, 190u * 130u);  // the rectangle is 190 m x 130 m of 1 m cells
+  // Reprojection bends the edges a little: the same cells up to a one-cell border.
+  EXPECT_NEAR(static_cast<double>(wgs84.targets), static_cast<double>(native.targets),
+              2.0 * (190 + 130));
+}
+
 TEST(SemBulk, CubeToPointsMatchesPointModeWithinOneQuantum) {
   test::TempDir dir;
   const auto dsm_path = test::data_dir() / "gothenburg/DSM_KRbig.tif";
