@@ -30,17 +30,30 @@ class SemAnalytic : public ::testing::TestWithParam<SemMethod> {
 };
 
 TEST_P(SemAnalytic, FlatDsmGivesZeroEverywhere) {
-  const auto dsm = test::flat_dsm(37, 23, 12.5f);
-  const auto run = test::run_sem(dsm, test::all_cells(37, 23), settings(5.0), *backend);
+  constexpr int kWidth = 37, kHeight = 23;
+  const auto dsm = test::flat_dsm(kWidth, kHeight, 12.5f);
+  const auto cells = test::all_cells(kWidth, kHeight);
+  const auto run = test::run_sem(dsm, cells, settings(5.0), *backend);
   const int azimuths = settings(5.0).azimuth_count();
-  for (std::size_t t = 0; t < run.elevation_deg.size() / azimuths; ++t)
+  for (std::size_t t = 0; t < cells.size(); ++t) {
+    const bool edge = cells[t].row == 0 || cells[t].col == 0 || cells[t].row == kHeight - 1 ||
+                      cells[t].col == kWidth - 1;
+    int no_checkpoint = 0;
     for (int a = 0; a < azimuths; ++a) {
       const float el = run.elevation_deg[t * azimuths + a];
-      // A ray with no checkpoint (target on the edge looking out) reports -90.
-      if (el != -90.0f) {
+      // A ray with no checkpoint (an edge target looking out) reports -90; all others see 0.
+      if (el == -90.0f) {
+        ++no_checkpoint;
+      } else {
         EXPECT_EQ(el, 0.0f) << "target " << t << " azimuth " << a * 5;
       }
     }
+    if (edge) {
+      EXPECT_GT(no_checkpoint, 0) << "edge target " << t;
+    } else {
+      EXPECT_EQ(no_checkpoint, 0) << "interior target " << t;
+    }
+  }
 }
 
 TEST_P(SemAnalytic, EdgeTargetLookingOutHasNoCheckpoint) {
