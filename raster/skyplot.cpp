@@ -61,8 +61,8 @@ void write_skyplot_png(const std::filesystem::path& path, std::span<const float>
   }
   for (int el = 0; el < 90; el += 15) {
     cv::circle(image, centre, static_cast<int>(radius * (90 - el) / 90.0), grid, 1, cv::LINE_AA);
-    centred_text(image, fmt::format("{}", el),
-                 sky_point(centre, radius, 0.0, el) + cv::Point2d(12, 8), 0.4, text);
+    centred_text(image, fmt::format("{}", el), sky_point(centre, radius, 15.0, el + 2.5), 0.4,
+                 text);
   }
   for (int az = 0; az < 360; az += 30) {
     cv::line(image, centre, sky_point(centre, radius, az, 0.0), grid, 1, cv::LINE_AA);
