@@ -1,5 +1,7 @@
 // The umbra command line: outputs, and bad input answered with one clear line and a non-zero
 // exit, never a damaged output.
+#include <gdal_alg.h>
+#include <gdal_priv.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -115,6 +117,32 @@ TEST(Cli, ConvertsCubeBandsPngsAndCsv) {
   EXPECT_TRUE(std::filesystem::file_size(dir / "az90.png") > 1000);
   expect_clear_error("convert " + cube + " " + (dir / "x.tif").string() + " --azimuth 10",
                      "azimuth 10 deg is not in the cube");
+}
+
+// Band checksums of a GeoTIFF, via gdalinfo-independent GDAL calls.
+std::vector<int> band_checksums(const std::filesystem::path& path) {
+  raster::ensure_gdal_registered();
+  auto* ds = static_cast<GDALDataset*>(GDALOpen(path.c_str(), GA_ReadOnly));
+  std::vector<int> sums;
+  for (int b = 1; b <= ds->GetRasterCount(); ++b) {
+    GDALRasterBand* band = ds->GetRasterBand(b);
+    sums.push_back(GDALChecksumImage(band, 0, 0, band->GetXSize(), band->GetYSize()));
+  }
+  GDALClose(ds);
+  return sums;
+}
+
+TEST(Cli, BulkResultsDoNotDependOnThreadsOrCompression) {
+  test::TempDir dir;
+  const std::string common = " sem " + kDsm + " --all --azimuth-step 20 -o ";
+  ASSERT_EQ(test::run_umbra("-q --threads 1" + common + (dir / "t1.tif").string()).exit_code, 0);
+  ASSERT_EQ(test::run_umbra("-q --threads 2" + common + (dir / "t2.tif").string() +
+                            " --compress zstd --tile 64")
+                .exit_code,
+            0);
+  const auto a = band_checksums(dir / "t1.tif"), b = band_checksums(dir / "t2.tif");
+  ASSERT_EQ(a.size(), 18u);
+  EXPECT_EQ(a, b);
 }
 
 TEST(Cli, SkyplotPng) {
