@@ -15,11 +15,6 @@ class MaxPyramid {
   explicit MaxPyramid(GridView<const float> heights);
 
   int top_level() const { return static_cast<int>(levels_.size()); }  // levels 1..top stored
-  // Maximum height of the level-L block (row >> L, col >> L); L >= 1.
-  float block_max(int level, std::int64_t block_row, std::int64_t block_col) const {
-    const Level& l = levels_[level - 1];
-    return l.max[block_row * l.width + block_col];
-  }
   // Upper bound of every height in cells rows [row0, row1] x cols [col0, col1]: the max of the
   // level-L blocks covering them (2 x 2 of them for a box at most 2^L cells on each side).
   float box_max(int level, std::int64_t row0, std::int64_t row1, std::int64_t col0,

@@ -166,10 +166,6 @@ std::map<std::string, std::string> RasterSource::metadata() const {
   return result;
 }
 
-std::string RasterSource::band_description(int band) const {
-  return dataset_->GetRasterBand(band)->GetDescription();
-}
-
 Raster<float> RasterSource::read_window(std::int64_t row, std::int64_t col, std::int64_t width,
                                         std::int64_t height, int band) const {
   if (band < 1 || band > band_count())

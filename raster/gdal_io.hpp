@@ -38,7 +38,6 @@ class RasterSource {
   std::optional<double> nodata(int band = 1) const;
   std::string data_type_name(int band = 1) const;
   std::map<std::string, std::string> metadata() const;
-  std::string band_description(int band) const;
 
   // Window of band `band` as float, nodata (and NaN) as NaN.
   Raster<float> read_window(std::int64_t row, std::int64_t col, std::int64_t width,

@@ -25,10 +25,6 @@ struct TileWindow {
   CellIndex to_window(std::int64_t tile_row, std::int64_t tile_col) const {
     return {row + tile_row - window_row, col + tile_col - window_col};
   }
-  bool is_whole_grid(const Georef& g) const {
-    return window_row == 0 && window_col == 0 && window_width == g.width &&
-           window_height == g.height;
-  }
 };
 
 inline TileWindow tile_window(const Georef& g, std::int64_t row, std::int64_t col,
