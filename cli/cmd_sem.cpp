@@ -112,7 +112,7 @@ void run_bulk_mode(const SemOptions& o, const kernels::SemSettings& settings,
   outputs.compression = raster::parse_compression(o.compress);
   outputs.tile_size = o.tile;
   const auto& g = dsm.georef();
-  dsm.min_max();  // a DSM with no valid cell, or an unreadable one, is refused before any output
+  dsm.min_max();  // refuse an empty or unreadable DSM before the log line (run_bulk_sem reuses it)
   log::info(
       "bulk SEM of {} ({}x{} cells, {:g} m), targets: {}, {} azimuths, max distance {}, "
       "backend {}",

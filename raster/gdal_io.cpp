@@ -132,13 +132,17 @@ RasterSource::~RasterSource() {
   if (dataset_ != nullptr) GDALClose(dataset_);
 }
 RasterSource::RasterSource(RasterSource&& other) noexcept
-    : path_(std::move(other.path_)), dataset_(other.dataset_), georef_(std::move(other.georef_)) {
+    : path_(std::move(other.path_)),
+      dataset_(other.dataset_),
+      georef_(std::move(other.georef_)),
+      min_max_(std::move(other.min_max_)) {
   other.dataset_ = nullptr;
 }
 RasterSource& RasterSource::operator=(RasterSource&& other) noexcept {
   std::swap(path_, other.path_);
   std::swap(dataset_, other.dataset_);
   std::swap(georef_, other.georef_);
+  std::swap(min_max_, other.min_max_);
   return *this;
 }
 
@@ -207,6 +211,7 @@ std::vector<float> RasterSource::read_window_all_bands(std::int64_t row, std::in
 }
 
 std::pair<double, double> RasterSource::min_max(int band) const {
+  if (const auto known = min_max_.find(band); known != min_max_.end()) return known->second;
   double range[2] = {0, 0};
   CPLErrorReset();
   const CPLErr status = GDALComputeRasterMinMax(dataset_->GetRasterBand(band), FALSE, range);
@@ -217,7 +222,7 @@ std::pair<double, double> RasterSource::min_max(int band) const {
     fail("{}: band {} could not be read ({}); the file may be truncated or damaged", path_.string(),
          band, message);
   }
-  return {range[0], range[1]};
+  return min_max_[band] = {range[0], range[1]};
 }
 
 std::optional<std::pair<double, double>> RasterSource::min_max_all_bands() const {

@@ -48,7 +48,8 @@ class RasterSource {
   // Pixel-interleaved window of every band (bands fastest), raw values as float.
   std::vector<float> read_window_all_bands(std::int64_t row, std::int64_t col, std::int64_t width,
                                            std::int64_t height) const;
-  // Exact minimum and maximum over valid cells; throws when every cell is nodata.
+  // Exact minimum and maximum over valid cells; throws when every cell is nodata. One pass over
+  // the band, remembered for later calls.
   std::pair<double, double> min_max(int band = 1) const;
   // The same over every band in one pass (strips of whole rows, all bands at once: fast on
   // pixel-interleaved cubes); nullopt when every value is nodata.
@@ -59,6 +60,7 @@ class RasterSource {
   std::filesystem::path path_;
   GDALDataset* dataset_ = nullptr;
   Georef georef_;
+  mutable std::map<int, std::pair<double, double>> min_max_;
 };
 
 // Reads the georeference of a raster and throws the one-line refusal for rotated grids and
