@@ -17,12 +17,13 @@ namespace umbra::kernels {
 struct SemOutput {
   std::span<float> elevation_deg;         // mask elevation; -90 when the ray has no checkpoint;
                                           // NaN when the target cell is nodata
-  std::span<std::uint8_t> edge_reached;   // 1: the DSM edge came before the max distance, so the
-                                          // mask is a lower bound of the true one
+  std::span<std::uint8_t> edge_reached;   // optional: 1 where the DSM edge came before the max
+                                          // distance, so the mask is a lower bound of the true one
   std::span<std::uint32_t> nodata_cells;  // optional (empty: not counted): nodata checkpoints
                                           // within the max distance
-  std::span<float> horizon_distance_m;    // optional: distance of the checkpoint that sets the
-                                          // mask (NaN when the ray has none)
+  std::span<float> horizon_distance_m;    // optional: distance of the march checkpoint that sets
+                                          // the mask (NaN when the ray has none, and with the
+                                          // sweep, which does not track it)
 };
 
 // A grid made ready for SEM queries by one backend (ray tables, max pyramid; on a GPU the

@@ -91,7 +91,6 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
   std::vector<CellIndex> cells;         // tile cells in tile coordinates
   std::vector<CellIndex> window_cells;  // the same in window coordinates
   std::vector<float> elevation;
-  std::vector<std::uint8_t> edge;
   BulkSummary summary;
   Progress progress("sem", static_cast<std::uint64_t>(g.width * g.height));
 
@@ -135,13 +134,10 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
         const std::size_t count = std::min(kBatchTargets, cells.size() - first);
         const std::size_t n = count * static_cast<std::size_t>(azimuths);
         elevation.resize(n);
-        edge.resize(n);
         const auto start = std::chrono::steady_clock::now();
+        // No edge flags: the cube does not store them (they follow from the geometry).
         backend.sem(*plan, std::span<const CellIndex>(window_cells).subspan(first, count),
-                    {std::span<float>(elevation.data(), n),
-                     std::span<std::uint8_t>(edge.data(), n),
-                     {},
-                     {}});
+                    {std::span<float>(elevation.data(), n), {}, {}, {}});
         summary.seconds += seconds_since(start);
         const auto products_start = std::chrono::steady_clock::now();
         tbb::parallel_for(std::size_t{0}, count, [&](std::size_t i) {

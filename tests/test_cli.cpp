@@ -58,6 +58,27 @@ TEST(Cli, PointsFileAndJson) {
   EXPECT_EQ(doc["max_distance_m"], 50.0);
 }
 
+TEST(Cli, JsonHorizonDistanceIsTheMaskingCheckpointsAndNullForTheSweep) {
+  // The cell at that distance reproduces the mask: at azimuth 0 the ray runs up a column, so
+  // it lies d rows north of the point (1 m cells).
+  auto r = test::run_umbra("sem " + kDsm + " --point " + kPoint + " --json --azimuth-step 90");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto doc = nlohmann::json::parse(r.out);
+  const auto& p = doc["points"][0];
+  ASSERT_TRUE(p["horizon_distance_m"][0].is_number());
+  const double d = p["horizon_distance_m"][0];
+  EXPECT_EQ(d, std::round(d));
+  const auto dsm = raster::RasterSource::open(kDsm, raster::GridCheck::metric_north_up).read_all();
+  const auto row = p["row"].get<std::int64_t>(), col = p["col"].get<std::int64_t>();
+  const double rise = dsm.at(row - static_cast<std::int64_t>(d), col) - dsm.at(row, col);
+  EXPECT_NEAR(p["elevation_deg"][0].get<double>(), std::atan(rise / d) * 180.0 / M_PI, 1e-3);
+  r = test::run_umbra("sem " + kDsm + " --point " + kPoint +
+                      " --json --azimuth-step 90 --method sweep");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  doc = nlohmann::json::parse(r.out);
+  for (int a = 0; a < 4; ++a) EXPECT_TRUE(doc["points"][0]["horizon_distance_m"][a].is_null());
+}
+
 TEST(Cli, BulkWritesCubeAndDerivedRasters) {
   test::TempDir dir;
   const auto r = test::run_umbra("-q sem " + kDsm + " --all -o " + (dir / "cube.tif").string() +

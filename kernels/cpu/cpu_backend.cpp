@@ -107,7 +107,8 @@ class CpuBackend final : public Backend {
     const RayTable& rays = plan.rays;
     const int azimuths = settings.azimuth_count();
     const std::size_t expected = targets.size() * static_cast<std::size_t>(azimuths);
-    if (output.elevation_deg.size() != expected || output.edge_reached.size() != expected ||
+    if (output.elevation_deg.size() != expected ||
+        (!output.edge_reached.empty() && output.edge_reached.size() != expected) ||
         (!output.nodata_cells.empty() && output.nodata_cells.size() != expected) ||
         (!output.horizon_distance_m.empty() && output.horizon_distance_m.size() != expected))
       fail("internal: SEM output buffers hold {} values, {} needed", output.elevation_deg.size(),
@@ -158,7 +159,8 @@ class CpuBackend final : public Backend {
               }
               for (int j = 0; j < lanes; ++j) {
                 const std::size_t o = (first + j) * static_cast<std::size_t>(azimuths) + a;
-                output.edge_reached[o] = end[j] <= rays.length(a) ? 1 : 0;
+                if (!output.edge_reached.empty())
+                  output.edge_reached[o] = end[j] <= rays.length(a) ? 1 : 0;
                 output.elevation_deg[o] = nodata[j]
                                               ? std::numeric_limits<float>::quiet_NaN()
                                               : static_cast<float>(rad_to_deg(std::atan(best[j])));
@@ -166,9 +168,10 @@ class CpuBackend final : public Backend {
                   output.nodata_cells[o] =
                       cpu::count_nodata(rays, a, grid, targets[first + j], end[j]);
                 if (!output.horizon_distance_m.empty()) {
-                  const int k = nodata[j] ? 0
-                                          : cpu::argmax_checkpoint(
-                                                rays, a, grid, targets[first + j], h0[j], end[j]);
+                  const int k = nodata[j] || plan.swept
+                                    ? 0
+                                    : cpu::argmax_checkpoint(rays, a, grid, targets[first + j],
+                                                             h0[j], end[j]);
                   output.horizon_distance_m[o] =
                       k > 0 ? static_cast<float>(1.0 / rays.inverse_distance(a)[k])
                             : std::numeric_limits<float>::quiet_NaN();
