@@ -133,8 +133,27 @@ TEST(Cli, ConvertsCubeBandsPngsAndCsv) {
   const auto csv = test::run_umbra("convert " + cube + " - --point " + kPoint);
   ASSERT_EQ(csv.exit_code, 0) << csv.err;
   EXPECT_EQ(line_count(csv.out), 1 + 8);
+  // The extracted band, the CSV and the cube's raw band agree at the point (degrees = 0.5 x).
   const auto band = raster::RasterSource::open(dir / "az90.tif", raster::GridCheck::any);
   EXPECT_EQ(band.georef().width, 234);
+  const CellIndex cell = band.georef().transform.cell_at(147830, 6398690);
+  const float az90 = band.read_window(cell.row, cell.col, 1, 1).data[0];
+  std::istringstream rows(csv.out);
+  std::string line;
+  double csv_az90 = -1;
+  while (std::getline(rows, line))
+    if (line.find(",90,") != std::string::npos)
+      csv_az90 = std::stod(line.substr(line.rfind(',', line.rfind(',') - 1) + 1));
+  const auto raw = raster::RasterSource::open(cube, raster::GridCheck::any)
+                       .read_window_all_bands(cell.row, cell.col, 1, 1);
+  EXPECT_EQ(az90, raw[2] * 0.5f);
+  EXPECT_EQ(csv_az90, az90);
+  EXPECT_GT(az90, 0.0f);
+  // The COG keeps the DSM's grid and values.
+  const auto cog = raster::RasterSource::open(dir / "dsm_cog.tif", raster::GridCheck::any);
+  const auto source = raster::RasterSource::open(kDsm, raster::GridCheck::any);
+  EXPECT_EQ(cog.georef().width, source.georef().width);
+  EXPECT_EQ(cog.min_max(), source.min_max());
   EXPECT_TRUE(std::filesystem::file_size(dir / "az90.png") > 1000);
   expect_clear_error("convert " + cube + " " + (dir / "x.tif").string() + " --azimuth 10",
                      "azimuth 10 deg is not in the cube");

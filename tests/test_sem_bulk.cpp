@@ -31,6 +31,11 @@ std::vector<std::uint8_t> read_band_bytes(const std::filesystem::path& path, int
   return out;
 }
 
+RasterSource gothenburg() {
+  return RasterSource::open(test::data_dir() / "gothenburg/DSM_KRbig.tif",
+                            raster::GridCheck::metric_north_up);
+}
+
 TEST(SemProducts, QuantisationRoundsUpAndClampsNegatives) {
   EXPECT_EQ(raster::quantise_mask(-3.0f), 0);
   EXPECT_EQ(raster::quantise_mask(0.0f), 0);
@@ -54,10 +59,9 @@ TEST(SemProducts, SkyViewFactorOfKnownMasks) {
   EXPECT_NEAR(raster::sky_view_factor(half), 0.75, 1e-12);
 }
 
-TEST(SemBulk, TiledBulkEqualsPointModeEverywhere) {
+TEST(SemBulk, TiledBulkEqualsTheWholeDsmInMemory) {
   test::TempDir dir;
-  const auto dsm_path = test::data_dir() / "gothenburg/DSM_KRbig.tif";
-  const auto dsm = RasterSource::open(dsm_path, raster::GridCheck::metric_north_up);
+  const auto dsm = gothenburg();
   kernels::SemSettings s;
   s.azimuth_step_deg = 10.0;
   s.max_distance_m = 40.0;
@@ -87,8 +91,7 @@ TEST(SemBulk, TiledBulkEqualsPointModeEverywhere) {
 
 TEST(SemBulk, PolygonMaskSelectsCellsInsideAndLeavesTheRestNodata) {
   test::TempDir dir;
-  const auto dsm = RasterSource::open(test::data_dir() / "gothenburg/DSM_KRbig.tif",
-                                      raster::GridCheck::metric_north_up);
+  const auto dsm = gothenburg();
   // A square polygon: cells whose centre lies inside are targets.
   const auto& t = dsm.georef().transform;
   const double x0 = t.origin_x + 100, y0 = t.origin_y - 150, x1 = x0 + 20, y1 = y0 + 10;
@@ -124,8 +127,7 @@ TEST(SemBulk, PolygonMaskSelectsCellsInsideAndLeavesTheRestNodata) {
 
 TEST(SemBulk, TargetLayerInAnotherCrsIsReprojected) {
   test::TempDir dir;
-  const auto dsm = RasterSource::open(test::data_dir() / "gothenburg/DSM_KRbig.tif",
-                                      raster::GridCheck::metric_north_up);
+  const auto dsm = gothenburg();
   kernels::SemSettings s;
   s.azimuth_step_deg = 90.0;
   auto backend = kernels::make_cpu_backend();
@@ -149,8 +151,7 @@ TEST(SemBulk, TargetLayerInAnotherCrsIsReprojected) {
 
 TEST(SemBulk, CubeToPointsMatchesPointModeWithinOneQuantum) {
   test::TempDir dir;
-  const auto dsm_path = test::data_dir() / "gothenburg/DSM_KRbig.tif";
-  const auto dsm = RasterSource::open(dsm_path, raster::GridCheck::metric_north_up);
+  const auto dsm = gothenburg();
   kernels::SemSettings s;
   s.azimuth_step_deg = 5.0;
   raster::BulkOutputs out;
@@ -179,8 +180,7 @@ TEST(SemBulk, GothenburgCubeMatchesGoldenChecksums) {
   ASSERT_TRUE(in.good());
   const auto golden = nlohmann::json::parse(in);
   test::TempDir dir;
-  const auto dsm = RasterSource::open(test::data_dir() / "gothenburg/DSM_KRbig.tif",
-                                      raster::GridCheck::metric_north_up);
+  const auto dsm = gothenburg();
   kernels::SemSettings s;
   s.azimuth_step_deg = golden["azimuth_step_deg"].get<double>();
   raster::BulkOutputs out;
