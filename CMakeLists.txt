@@ -9,7 +9,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(UMBRA_VULKAN "Build the Vulkan compute backend (needs libvulkan-dev and glslc)" OFF)
+option(UMBRA_VULKAN "Build the Vulkan compute backend (needs libvulkan-dev and glslc)" ON)
 option(UMBRA_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(UMBRA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(UMBRA_BUILD_TESTS "Build the GoogleTest suite" ON)

@@ -220,7 +220,7 @@ void add_sem_command(CLI::App& app, const GlobalOptions& global) {
           "them with --all or --mask");
     if (bulk_mode && (opt.json || !opt.skyplot.empty()))
       fail("sem: --json and --skyplot are point-mode outputs; use them with --point or --points");
-    auto backend = kernels::make_backend(global.backend);
+    auto backend = make_backend(global);
     if (point_mode)
       run_point_mode(opt, settings, *backend);
     else

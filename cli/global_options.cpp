@@ -1,8 +1,11 @@
 #include <tbb/global_control.h>
 
+#include <cctype>
+#include <cmath>
 #include <memory>
 
 #include "cli/commands.hpp"
+#include "core/error.hpp"
 #include "core/log.hpp"
 
 namespace umbra::cli {
@@ -13,6 +16,39 @@ void apply_global_options(const GlobalOptions& global) {
   if (global.threads > 0)
     threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
                                                     static_cast<std::size_t>(global.threads));
+}
+
+std::uint64_t parse_memory_size(const std::string& text, const char* flag) {
+  std::size_t used = 0;
+  double value = 0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    fail("{} '{}' is not a size (examples: 512M, 2G, 4096 for MiB)", flag, text);
+  }
+  const std::string unit = text.substr(used);
+  double scale = 1048576.0;  // a bare number is MiB
+  if (unit == "K" || unit == "KiB")
+    scale = 1024.0;
+  else if (unit == "G" || unit == "GiB")
+    scale = 1073741824.0;
+  else if (unit == "T" || unit == "TiB")
+    scale = 1099511627776.0;
+  else if (!unit.empty() && unit != "M" && unit != "MiB")
+    fail("{} '{}': unknown unit '{}' (K, M, G or T)", flag, text, unit);
+  const double bytes = value * scale;
+  if (!std::isfinite(bytes) || bytes < 16.0 * 1048576.0 || bytes > 1e15)
+    fail("{} '{}' is not a plausible device memory budget (at least 16M)", flag, text);
+  return static_cast<std::uint64_t>(bytes);
+}
+
+std::unique_ptr<kernels::Backend> make_backend(const GlobalOptions& global) {
+  kernels::BackendOptions options;
+  options.name = global.backend;
+  options.device = global.device;
+  if (!global.gpu_memory.empty())
+    options.gpu_memory = parse_memory_size(global.gpu_memory, "--gpu-memory");
+  return kernels::make_backend(options);
 }
 
 }  // namespace umbra::cli

@@ -1,6 +1,6 @@
 #pragma once
 // The kernel interface every backend implements. The CPU backend is the reference; a GPU
-// backend must give the same answers (see tests/parity). Callers own the output buffers so that
+// backend must give the same answers (tests/test_sem_parity.cpp). Callers own the output buffers so that
 // batches reuse them.
 #include <cstdint>
 #include <memory>
@@ -64,8 +64,20 @@ class Backend {
 
 std::unique_ptr<Backend> make_cpu_backend();
 
-// "cpu", or "auto" (the best available: cpu until the Vulkan backend is built); "vulkan" is
-// refused with one clear line while it is not built.
+// How a backend is chosen (the global flags --backend, --device, --gpu-memory).
+struct BackendOptions {
+  std::string name = "cpu";       // cpu, vulkan or auto
+  int device = -1;                // Vulkan device index (`umbra devices`); -1: the preferred one
+  std::uint64_t gpu_memory = 0;   // device memory budget in bytes; 0: 3/4 of the device's
+};
+
+// "cpu"; "vulkan" (throws umbra::Error in one line when Vulkan cannot run, or is not built);
+// "auto": Vulkan on a GPU when one exists (named in the log), else the CPU, saying why, and the
+// CPU again when the GPU later runs out of memory.
+std::unique_ptr<Backend> make_backend(const BackendOptions& options);
 std::unique_ptr<Backend> make_backend(std::string_view name);
+
+// True when this build has the Vulkan backend (CMake option UMBRA_VULKAN).
+bool vulkan_built();
 
 }  // namespace umbra::kernels

@@ -29,6 +29,10 @@ class MaxPyramid {
     return m;
   }
   float global_max() const { return global_max_; }
+  // Level L (1..top_level()) as a row-major grid, for backends that upload it.
+  std::int64_t level_width(int level) const { return levels_[level - 1].width; }
+  std::int64_t level_height(int level) const { return levels_[level - 1].height; }
+  const std::vector<float>& level_max(int level) const { return levels_[level - 1].max; }
 
  private:
   struct Level {

@@ -10,12 +10,14 @@
 #include <optional>
 #include <vector>
 
-#include "core/angles.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "kernels/backend.hpp"
 #include "kernels/cpu/sem_march.hpp"
 #include "kernels/cpu/sem_sweep.hpp"
+#include "kernels/sem_common.h"
+#include "kernels/sem_elevation.hpp"
+#include "kernels/sem_request.hpp"
 
 namespace umbra::kernels {
 namespace {
@@ -106,17 +108,7 @@ class CpuBackend final : public Backend {
     const SemSettings& settings = plan.settings();
     const RayTable& rays = plan.rays;
     const int azimuths = settings.azimuth_count();
-    const std::size_t expected = targets.size() * static_cast<std::size_t>(azimuths);
-    if (output.elevation_deg.size() != expected ||
-        (!output.edge_reached.empty() && output.edge_reached.size() != expected) ||
-        (!output.nodata_cells.empty() && output.nodata_cells.size() != expected) ||
-        (!output.horizon_distance_m.empty() && output.horizon_distance_m.size() != expected))
-      fail("internal: SEM output buffers hold {} values, {} needed", output.elevation_deg.size(),
-           expected);
-    for (const CellIndex& t : targets)
-      if (!grid.heights.contains(t.row, t.col))
-        fail("internal: SEM target ({}, {}) lies outside the {}x{} grid", t.row, t.col,
-             grid.heights.width, grid.heights.height);
+    check_sem_request(grid, settings, targets, output);
 
     const MaxPyramid* pyramid_ptr = plan.pyramid ? &*plan.pyramid : nullptr;
     const std::vector<WorkItem> items = plan_work(targets);
@@ -134,7 +126,7 @@ class CpuBackend final : public Backend {
               const float ground = grid.heights(t.row, t.col);
               nodata[j] = std::isnan(ground);
               h0[j] = nodata[j] ? std::numeric_limits<float>::infinity()
-                                : static_cast<float>(ground + settings.observer_height_m);
+                                : umbra_observer_height(ground, settings.observer_height_m);
             }
             for (int a = 0; a < azimuths; ++a) {
               int end[cpu::kGroupLanes];
@@ -161,9 +153,8 @@ class CpuBackend final : public Backend {
                 const std::size_t o = (first + j) * static_cast<std::size_t>(azimuths) + a;
                 if (!output.edge_reached.empty())
                   output.edge_reached[o] = end[j] <= rays.length(a) ? 1 : 0;
-                output.elevation_deg[o] = nodata[j]
-                                              ? std::numeric_limits<float>::quiet_NaN()
-                                              : static_cast<float>(rad_to_deg(std::atan(best[j])));
+                output.elevation_deg[o] = nodata[j] ? std::numeric_limits<float>::quiet_NaN()
+                                                    : elevation_deg_from_tangent(best[j]);
                 if (!output.nodata_cells.empty())
                   output.nodata_cells[o] =
                       cpu::count_nodata(rays, a, grid, targets[first + j], end[j]);
@@ -186,17 +177,5 @@ class CpuBackend final : public Backend {
 }  // namespace
 
 std::unique_ptr<Backend> make_cpu_backend() { return std::make_unique<CpuBackend>(); }
-
-std::unique_ptr<Backend> make_backend(std::string_view name) {
-  if (name == "cpu") return make_cpu_backend();
-  if (name == "auto") {
-    log::info("--backend auto: this build has no Vulkan backend; using cpu");
-    return make_cpu_backend();
-  }
-  if (name == "vulkan")
-    fail("--backend {}: the Vulkan backend is not built yet in this version; use --backend cpu",
-         name);
-  fail("--backend '{}' is unknown (expected cpu)", name);
-}
 
 }  // namespace umbra::kernels
