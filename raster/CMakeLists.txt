@@ -9,7 +9,8 @@ add_library(umbra_raster
   bulk_writers.cpp
   sem_cube.cpp
   skyplot.cpp
-  png_render.cpp)
+  png_render.cpp
+  synthetic_city.cpp)
 target_link_libraries(umbra_raster
   PUBLIC umbra_kernels GDAL::GDAL
   PRIVATE umbra_options opencv_core opencv_imgproc nlohmann_json::nlohmann_json)

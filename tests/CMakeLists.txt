@@ -4,7 +4,7 @@ target_compile_definitions(umbra_test_support PUBLIC
   UMBRA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" UMBRA_BINARY="$<TARGET_FILE:umbra>")
 
 include(GoogleTest)
-# One executable per area; ctest labels: unit, golden, cli.
+# One executable per area; ctest labels: unit, golden, cli, parity (CPU vs Vulkan).
 function(umbra_test name label)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE umbra_test_support umbra_options GTest::gtest_main
@@ -18,3 +18,5 @@ umbra_test(test_sem_reference unit)
 umbra_test(test_sem_bulk golden)
 umbra_test(test_cli cli)
 umbra_test(test_sem_sweep unit)
+umbra_test(test_sem_parity parity)
+umbra_test(test_gpu_layout unit)

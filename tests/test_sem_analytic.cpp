@@ -1,4 +1,5 @@
-// Analytic properties of the SEM march (seed 003, eqs. 1-5), for both march methods.
+// Analytic properties of the SEM march (seed 003, eqs. 1-5), for both march methods on every
+// backend.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,6 +10,7 @@
 #include "kernels/backend.hpp"
 #include "kernels/sem_common.h"
 #include "tests/sem_test_util.hpp"
+#include "tests/test_backends.hpp"
 #include "tests/test_support.hpp"
 
 namespace umbra {
@@ -17,16 +19,18 @@ namespace {
 using kernels::SemMethod;
 using kernels::SemSettings;
 
-class SemAnalytic : public ::testing::TestWithParam<SemMethod> {
+// Every body runs on every backend (cpu, vulkan) with both march methods.
+class SemAnalytic : public ::testing::TestWithParam<std::tuple<std::string, SemMethod>> {
  protected:
+  void SetUp() override { UMBRA_OPEN_BACKEND_OR_SKIP(backend, std::get<0>(GetParam())); }
   SemSettings settings(double step = 1.0) const {
     SemSettings s;
     s.azimuth_step_deg = step;
-    s.method = GetParam();
+    s.method = std::get<1>(GetParam());
     s.pyramid_min_ray = 0;  // test the pyramid on these small grids too
     return s;
   }
-  std::unique_ptr<kernels::Backend> backend = kernels::make_cpu_backend();
+  std::unique_ptr<kernels::Backend> backend;
 };
 
 TEST_P(SemAnalytic, FlatDsmGivesZeroEverywhere) {
@@ -214,10 +218,13 @@ TEST_P(SemAnalytic, NonSquareCellsUseMetricDistances) {
   EXPECT_NEAR(run.elevation_deg[0], rad_to_deg(std::atan(2.0)), 1e-4);
 }
 
-INSTANTIATE_TEST_SUITE_P(Methods, SemAnalytic,
-                         ::testing::Values(SemMethod::naive, SemMethod::pyramid),
+INSTANTIATE_TEST_SUITE_P(BackendsAndMethods, SemAnalytic,
+                         ::testing::Combine(::testing::ValuesIn(test::kernel_backends()),
+                                            ::testing::Values(SemMethod::naive,
+                                                              SemMethod::pyramid)),
                          [](const auto& param_info) {
-                           return std::string(kernels::to_string(param_info.param));
+                           return std::get<0>(param_info.param) + "_" +
+                                  std::string(kernels::to_string(std::get<1>(param_info.param)));
                          });
 
 TEST(SemSettings, RejectsAbsurdValues) {

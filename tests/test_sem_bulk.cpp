@@ -13,6 +13,7 @@
 #include "raster/sem_cube.hpp"
 #include "raster/sem_products.hpp"
 #include "tests/sem_test_util.hpp"
+#include "tests/test_backends.hpp"
 #include "tests/test_support.hpp"
 
 namespace umbra {
@@ -175,7 +176,14 @@ TEST(SemBulk, CubeToPointsMatchesPointModeWithinOneQuantum) {
 
 // Golden checksums of the demo cube (GDAL band checksums). Regenerate with
 // tests/regenerate_goldens.sh after an intended change of the algorithm, and say why.
-TEST(SemBulk, GothenburgCubeMatchesGoldenChecksums) {
+class SemBulkOnBackend : public ::testing::TestWithParam<std::string> {
+ protected:
+  void SetUp() override { UMBRA_OPEN_BACKEND_OR_SKIP(backend, GetParam()); }
+  std::unique_ptr<kernels::Backend> backend;
+};
+
+// Every backend must reproduce the CPU-made goldens byte for byte.
+TEST_P(SemBulkOnBackend, GothenburgCubeMatchesGoldenChecksums) {
   std::ifstream in(test::source_dir() / "tests/data/golden_sem_gothenburg.json");
   ASSERT_TRUE(in.good());
   const auto golden = nlohmann::json::parse(in);
@@ -185,7 +193,6 @@ TEST(SemBulk, GothenburgCubeMatchesGoldenChecksums) {
   s.azimuth_step_deg = golden["azimuth_step_deg"].get<double>();
   raster::BulkOutputs out;
   out.cube = dir / "cube.tif";
-  auto backend = kernels::make_cpu_backend();
   raster::run_bulk_sem(dsm, raster::TargetMask::all(), s, out, *backend);
   auto* ds = static_cast<GDALDataset*>(GDALOpen(out.cube->c_str(), GA_ReadOnly));
   for (const auto& [band, checksum] : golden["band_checksums"].items()) {
@@ -195,6 +202,9 @@ TEST(SemBulk, GothenburgCubeMatchesGoldenChecksums) {
   }
   GDALClose(ds);
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, SemBulkOnBackend, ::testing::ValuesIn(test::kernel_backends()),
+                         [](const auto& param_info) { return param_info.param; });
 
 }  // namespace
 }  // namespace umbra

@@ -10,6 +10,7 @@
 #include "kernels/sem_common.h"
 #include "raster/gdal_io.hpp"
 #include "tests/sem_test_util.hpp"
+#include "tests/test_backends.hpp"
 #include "tests/test_support.hpp"
 
 namespace umbra {
@@ -48,9 +49,8 @@ raster::Raster<float> load(const std::string& relative) {
       .read_all();
 }
 
-void expect_matches_brute_force(const raster::Raster<float>& dsm, double step,
-                                double max_distance) {
-  auto backend = kernels::make_cpu_backend();
+void expect_matches_brute_force(kernels::Backend& backend, const raster::Raster<float>& dsm,
+                                double step, double max_distance) {
   kernels::SemSettings s;
   s.azimuth_step_deg = step;
   s.max_distance_m = max_distance;
@@ -61,7 +61,7 @@ void expect_matches_brute_force(const raster::Raster<float>& dsm, double step,
   s.pyramid_min_ray = 0;
   for (SemMethod method : {SemMethod::naive, SemMethod::pyramid}) {
     s.method = method;
-    const auto run = test::run_sem(dsm, targets, s, *backend);
+    const auto run = test::run_sem(dsm, targets, s, backend);
     for (std::size_t t = 0; t < targets.size(); ++t) {
       const double h0 = dsm.at(targets[t].row, targets[t].col) + 1.5;
       for (int a = 0; a < s.azimuth_count(); ++a) {
@@ -75,13 +75,24 @@ void expect_matches_brute_force(const raster::Raster<float>& dsm, double step,
   }
 }
 
-TEST(SemReference, GothenburgMatchesBruteForce) {
-  expect_matches_brute_force(load("gothenburg/DSM_KRbig.tif"), 7.5, INFINITY);
+// The brute-force bodies run on every backend.
+class SemReferenceOnBackend : public ::testing::TestWithParam<std::string> {
+ protected:
+  void SetUp() override { UMBRA_OPEN_BACKEND_OR_SKIP(backend, GetParam()); }
+  std::unique_ptr<kernels::Backend> backend;
+};
+
+TEST_P(SemReferenceOnBackend, GothenburgMatchesBruteForce) {
+  expect_matches_brute_force(*backend, load("gothenburg/DSM_KRbig.tif"), 7.5, INFINITY);
 }
 
-TEST(SemReference, AthensWithNodataMatchesBruteForceWithinMaxDistance) {
-  expect_matches_brute_force(load("athens/DSM.tif"), 15.0, 120.0);
+TEST_P(SemReferenceOnBackend, AthensWithNodataMatchesBruteForceWithinMaxDistance) {
+  expect_matches_brute_force(*backend, load("athens/DSM.tif"), 15.0, 120.0);
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, SemReferenceOnBackend,
+                         ::testing::ValuesIn(test::kernel_backends()),
+                         [](const auto& param_info) { return param_info.param; });
 
 void expect_pyramid_identical(const raster::Raster<float>& dsm, double step, double max_distance,
                               double observer) {

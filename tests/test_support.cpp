@@ -87,3 +87,28 @@ RunResult run_umbra(const std::string& arguments) {
 }
 
 }  // namespace umbra::test
+
+// ---- backends (tests/test_backends.hpp)
+#include "tests/test_backends.hpp"
+#ifdef UMBRA_HAVE_VULKAN
+#include "kernels/vulkan/gpu.hpp"
+#endif
+
+namespace umbra::test {
+
+std::unique_ptr<kernels::Backend> open_backend(const std::string& name, std::string& why) {
+  if (name != "vulkan") return kernels::make_backend(name);
+#ifdef UMBRA_HAVE_VULKAN
+  try {
+    return kernels::make_backend(name);
+  } catch (const kernels::gpu::Unavailable& e) {
+    why = e.what();
+    return nullptr;
+  }
+#else
+  why = "this build has no Vulkan backend (UMBRA_VULKAN=OFF)";
+  return nullptr;
+#endif
+}
+
+}  // namespace umbra::test

@@ -14,8 +14,8 @@
 #include "kernels/max_pyramid.hpp"
 #include "kernels/sem_common.h"
 #include "kernels/sem_elevation.hpp"
-#include "kernels/sem_request.hpp"
 #include "kernels/sem_rays.hpp"
+#include "kernels/sem_request.hpp"
 #include "kernels/vulkan/gpu.hpp"
 #include "kernels/vulkan/sem_gpu_layout.h"
 #include "kernels/vulkan/shaders.hpp"
@@ -77,8 +77,9 @@ class VulkanBackend final : public Backend {
     if (fallen_back_) return fallback_->prepare_sem(grid, settings);
     if (settings.method == SemMethod::sweep) {
       if (!fallback_)
-        fail("--method sweep runs on the cpu backend only; use --method pyramid (the same "
-             "values as naive, faster) with --backend vulkan, or --backend cpu");
+        fail(
+            "--method sweep runs on the cpu backend only; use --method pyramid (the same "
+            "values as naive, faster) with --backend vulkan, or --backend cpu");
       fall_back("--method sweep runs on the cpu backend only");
       return fallback_->prepare_sem(grid, settings);
     }
@@ -136,7 +137,10 @@ class VulkanBackend final : public Backend {
 
 VulkanPlan::VulkanPlan(VulkanBackend& backend, std::shared_ptr<gpu::Device> device,
                        const HeightGrid& grid, const SemSettings& settings)
-    : SemPlan(grid, settings), backend_(backend), device_(std::move(device)), rays_(settings, grid) {
+    : SemPlan(grid, settings),
+      backend_(backend),
+      device_(std::move(device)),
+      rays_(settings, grid) {
   const std::uint64_t cells = static_cast<std::uint64_t>(grid.heights.cell_count());
   if (cells >= (1ull << 32) || grid.heights.width >= (1ll << 31) ||
       grid.heights.height >= (1ll << 31))
@@ -162,16 +166,17 @@ void VulkanPlan::upload_grid() {
   const std::uint64_t bytes = static_cast<std::uint64_t>(h.cell_count()) * sizeof(float);
   heights_ = device_->create_buffer(bytes, "DSM heights");
   // Nodata goes up as -infinity: it never raises a mask, and the GPU need not honour NaN.
-  device_->upload(heights_, 0, bytes, [&](std::byte* staging, std::uint64_t first, std::uint64_t n) {
-    const std::int64_t begin = static_cast<std::int64_t>(first / sizeof(float));
-    const std::int64_t count = static_cast<std::int64_t>(n / sizeof(float));
-    float* out = reinterpret_cast<float*>(staging);
-    for (std::int64_t i = 0; i < count; ++i) {
-      const std::int64_t cell = begin + i;
-      const float v = h(cell / h.width, cell % h.width);
-      out[i] = std::isnan(v) ? -std::numeric_limits<float>::infinity() : v;
-    }
-  });
+  device_->upload(heights_, 0, bytes,
+                  [&](std::byte* staging, std::uint64_t first, std::uint64_t n) {
+                    const std::int64_t begin = static_cast<std::int64_t>(first / sizeof(float));
+                    const std::int64_t count = static_cast<std::int64_t>(n / sizeof(float));
+                    float* out = reinterpret_cast<float*>(staging);
+                    for (std::int64_t i = 0; i < count; ++i) {
+                      const std::int64_t cell = begin + i;
+                      const float v = h(cell / h.width, cell % h.width);
+                      out[i] = std::isnan(v) ? -std::numeric_limits<float>::infinity() : v;
+                    }
+                  });
 }
 
 void VulkanPlan::upload_rays() {
@@ -217,10 +222,14 @@ std::size_t VulkanPlan::batch_limit(bool extras) const {
   const std::uint64_t azimuths = static_cast<std::uint64_t>(settings().azimuth_count());
   const std::uint64_t per_target =
       sizeof(SemTarget) + azimuths * sizeof(float) + (extras ? azimuths * 8 : 0);
-  const std::uint64_t in_use = device_->allocated_bytes() - targets_.bytes() -
-                               tangents_.bytes() - extras_.bytes();
-  const std::uint64_t free = device_->budget_bytes() > in_use ? device_->budget_bytes() - in_use : 0;
-  const std::uint64_t bytes = std::min<std::uint64_t>(free, kMaxBatchBytes);
+  const std::uint64_t in_use =
+      device_->allocated_bytes() - targets_.bytes() - tangents_.bytes() - extras_.bytes();
+  const std::uint64_t free =
+      device_->budget_bytes() > in_use ? device_->budget_bytes() - in_use : 0;
+  // Less a little for the small buffers allocated beside the batch (the extras placeholder).
+  const std::uint64_t slack = 1ull << 16;
+  const std::uint64_t bytes =
+      std::min<std::uint64_t>(free > slack ? free - slack : 0, kMaxBatchBytes);
   const std::uint64_t by_groups =
       static_cast<std::uint64_t>(device_->info().max_workgroup_count_x) * kWorkgroup;
   std::uint64_t limit = std::min(bytes / per_target, by_groups);
@@ -245,8 +254,8 @@ void VulkanPlan::ensure_batch(std::size_t count, bool extras) const {
   bound_extras_ = extras;
   const gpu::Buffer* buffers[kBindings] = {&heights_, &checkpoints_, &ray_lengths_, &targets_,
                                            &pyramid_, &levels_,      &tangents_,    &extras_};
-  bindings_ = device_->create_bindings(backend_.pipeline(static_cast<int>(azimuths), extras),
-                                       buffers);
+  bindings_ =
+      device_->create_bindings(backend_.pipeline(static_cast<int>(azimuths), extras), buffers);
 }
 
 void VulkanPlan::run(std::span<const CellIndex> targets, const SemOutput& output) const {
@@ -262,23 +271,28 @@ void VulkanPlan::run(std::span<const CellIndex> targets, const SemOutput& output
     const std::size_t count = std::min(limit, targets.size() - first);
     const std::span<const CellIndex> batch = targets.subspan(first, count);
     ensure_batch(count, extras);
-    device_->upload(targets_, 0, count * sizeof(SemTarget),
-                    [&](std::byte* staging, std::uint64_t byte0, std::uint64_t n) {
-                      const std::size_t t0 = byte0 / sizeof(SemTarget);
-                      SemTarget* out = reinterpret_cast<SemTarget*>(staging);
-                      for (std::size_t i = 0; i < n / sizeof(SemTarget); ++i) {
-                        const CellIndex c = batch[t0 + i];
-                        const float ground = g.heights(c.row, c.col);
-                        out[i] = {static_cast<std::int32_t>(c.row), static_cast<std::int32_t>(c.col),
-                                  std::isnan(ground)
-                                      ? std::numeric_limits<float>::infinity()
-                                      : umbra_observer_height(ground, s.observer_height_m)};
-                      }
-                    });
-    SemParams params{static_cast<std::uint32_t>(count), 0, ray_stride_,
+    device_->upload(
+        targets_, 0, count * sizeof(SemTarget),
+        [&](std::byte* staging, std::uint64_t byte0, std::uint64_t n) {
+          const std::size_t t0 = byte0 / sizeof(SemTarget);
+          SemTarget* out = reinterpret_cast<SemTarget*>(staging);
+          for (std::size_t i = 0; i < n / sizeof(SemTarget); ++i) {
+            const CellIndex c = batch[t0 + i];
+            const float ground = g.heights(c.row, c.col);
+            out[i] = {static_cast<std::int32_t>(c.row), static_cast<std::int32_t>(c.col),
+                      std::isnan(ground) ? std::numeric_limits<float>::infinity()
+                                         : umbra_observer_height(ground, s.observer_height_m)};
+          }
+        });
+    SemParams params{static_cast<std::uint32_t>(count),
+                     0,
+                     ray_stride_,
                      static_cast<std::int32_t>(g.heights.width),
-                     static_cast<std::int32_t>(g.heights.height), pyramid_levels_, global_max_};
-    const std::uint32_t groups_x = static_cast<std::uint32_t>((count + kWorkgroup - 1) / kWorkgroup);
+                     static_cast<std::int32_t>(g.heights.height),
+                     pyramid_levels_,
+                     global_max_};
+    const std::uint32_t groups_x =
+        static_cast<std::uint32_t>((count + kWorkgroup - 1) / kWorkgroup);
     const std::uint32_t max_y = device_->info().max_workgroup_count_y;
     for (std::size_t a0 = 0; a0 < azimuths; a0 += max_y) {
       params.first_azimuth = static_cast<std::uint32_t>(a0);
@@ -308,12 +322,14 @@ void VulkanPlan::run(std::span<const CellIndex> targets, const SemOutput& output
       for (std::size_t a = 0; a < azimuths; ++a) {
         const std::size_t device_index = a * count + t;
         const std::size_t o = (first + t) * azimuths + a;
-        output.elevation_deg[o] = nodata ? std::numeric_limits<float>::quiet_NaN()
-                                         : elevation_deg_from_tangent(tangent_scratch_[device_index]);
+        output.elevation_deg[o] = nodata
+                                      ? std::numeric_limits<float>::quiet_NaN()
+                                      : elevation_deg_from_tangent(tangent_scratch_[device_index]);
         const int ai = static_cast<int>(a);
         if (!output.edge_reached.empty())
           output.edge_reached[o] = rays_.first_outside(ai, target) <= rays_.length(ai) ? 1 : 0;
-        if (!output.nodata_cells.empty()) output.nodata_cells[o] = extras_scratch_[2 * device_index + 1];
+        if (!output.nodata_cells.empty())
+          output.nodata_cells[o] = extras_scratch_[2 * device_index + 1];
         if (!output.horizon_distance_m.empty()) {
           const std::uint32_t k = nodata ? 0 : extras_scratch_[2 * device_index];
           output.horizon_distance_m[o] =
@@ -347,9 +363,10 @@ std::unique_ptr<Backend> make_auto_backend(const BackendOptions& options) {
     return make_cpu_backend();
   }
   if (options.device < 0 && devices[static_cast<std::size_t>(index)].is_cpu()) {
-    log::info("--backend auto: the only Vulkan device is {}, a CPU device slower than the cpu "
-              "backend; using cpu (--backend vulkan runs it anyway)",
-              devices[static_cast<std::size_t>(index)].name);
+    log::info(
+        "--backend auto: the only Vulkan device is {}, a CPU device slower than the cpu "
+        "backend; using cpu (--backend vulkan runs it anyway)",
+        devices[static_cast<std::size_t>(index)].name);
     return make_cpu_backend();
   }
   try {
