@@ -1,4 +1,273 @@
+// umbra bench: every kernel on every backend that runs here, on a DSM or a synthetic city, timed
+// after a warm-up, with the outputs checksummed so the table also shows parity.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+
 #include "cli/commands.hpp"
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "raster/gdal_io.hpp"
+#include "raster/synthetic_city.hpp"
+
 namespace umbra::cli {
-void add_bench_command(CLI::App&, const GlobalOptions&) {}
+namespace {
+
+struct BenchOptions {
+  std::string dsm;  // empty: synthetic city
+  std::int64_t size = 1000;
+  double cell_size = 1.0;
+  std::uint64_t seed = 1;
+  std::vector<std::string> backends;  // empty: every backend that runs here
+  std::vector<std::string> kernels = {"sem"};
+  std::string method = "pyramid";
+  double azimuth_step = 1.0;
+  double max_distance = INFINITY;
+  double observer_height = 0.0;
+  std::int64_t targets = 0;  // 0: every cell
+  int repeat = 3;
+  int warmup = 1;
+  bool json = false;
+};
+
+// The same targets for every backend: whole rows spread evenly over the grid.
+std::vector<CellIndex> pick_targets(std::int64_t width, std::int64_t height, std::int64_t wanted) {
+  const std::int64_t total = width * height;
+  const std::int64_t count = wanted <= 0 ? total : std::min(wanted, total);
+  const std::int64_t rows = (count + width - 1) / width;
+  std::vector<CellIndex> targets;
+  targets.reserve(static_cast<std::size_t>(count));
+  for (std::int64_t i = 0; i < rows; ++i) {
+    const std::int64_t row = (2 * i + 1) * height / (2 * rows);
+    for (std::int64_t c = 0; c < width && static_cast<std::int64_t>(targets.size()) < count; ++c)
+      targets.push_back({row, c});
+  }
+  return targets;
 }
+
+struct Measurement {
+  std::string kernel, backend, device;
+  std::vector<double> seconds;  // timed runs
+  std::uint64_t checksum = 0;   // FNV-1a of every mask's bits
+};
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+Measurement measure(kernels::Backend& backend, const kernels::HeightGrid& grid,
+                    std::span<const CellIndex> targets, const kernels::SemSettings& settings,
+                    const BenchOptions& o) {
+  Measurement m{"sem", backend.name(), backend.device_name(), {}, 0};
+  const std::size_t azimuths = static_cast<std::size_t>(settings.azimuth_count());
+  const std::size_t batch = (backend.preferred_batch_targets(settings.azimuth_count()) + 7) / 8 * 8;
+  std::vector<float> masks(std::min(batch, targets.size()) * azimuths);
+  for (int run = 0; run < o.warmup + o.repeat; ++run) {
+    const bool checksum = run == 0;
+    std::uint64_t hash = 14695981039346656037ull;
+    double hashing = 0.0;
+    const auto start = std::chrono::steady_clock::now();
+    const auto plan = backend.prepare_sem(grid, settings);
+    for (std::size_t first = 0; first < targets.size(); first += batch) {
+      const std::size_t count = std::min(batch, targets.size() - first);
+      const std::span<float> out(masks.data(), count * azimuths);
+      backend.sem(*plan, targets.subspan(first, count), {out, {}, {}, {}});
+      if (checksum) {
+        const auto hash_start = std::chrono::steady_clock::now();
+        for (const float v : out) {
+          std::uint32_t bits;
+          std::memcpy(&bits, &v, sizeof bits);
+          hash = (hash ^ bits) * 1099511628211ull;
+        }
+        hashing += seconds_since(hash_start);
+      }
+    }
+    const double seconds = seconds_since(start) - hashing;
+    if (checksum) m.checksum = hash;
+    if (run >= o.warmup) m.seconds.push_back(seconds);
+    log::info("bench: {} on {}: {} {}/{}: {:.3f} s", m.kernel, m.backend,
+              run < o.warmup ? "warm-up" : "run", run < o.warmup ? run + 1 : run - o.warmup + 1,
+              run < o.warmup ? o.warmup : o.repeat, seconds);
+  }
+  return m;
+}
+
+std::vector<std::unique_ptr<kernels::Backend>> open_backends(const BenchOptions& o,
+                                                             const GlobalOptions& global) {
+  std::vector<std::string> names = o.backends;
+  const bool all = names.empty();
+  if (all) names = {"cpu", "vulkan"};
+  std::vector<std::unique_ptr<kernels::Backend>> backends;
+  for (const std::string& name : names) {
+    GlobalOptions g = global;
+    g.backend = name;
+    try {
+      backends.push_back(make_backend(g));
+    } catch (const Error& e) {
+      if (!all) throw;  // a backend asked for by name must run
+      log::warn("bench: skipping {}: {}", name, e.what());
+    }
+  }
+  return backends;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+void run_bench(const BenchOptions& o, const GlobalOptions& global) {
+  if (o.repeat < 1 || o.repeat > 1000 || o.warmup < 0 || o.warmup > 100)
+    fail("bench: --repeat must be 1..1000 and --warmup 0..100");
+  for (const std::string& k : o.kernels)
+    if (k != "sem") fail("bench: --kernel '{}' is unknown (kernels so far: sem)", k);
+  kernels::SemSettings settings;
+  settings.azimuth_step_deg = o.azimuth_step;
+  settings.max_distance_m = o.max_distance;
+  settings.observer_height_m = o.observer_height;
+  settings.method = kernels::parse_sem_method(o.method);
+  settings.validate();
+
+  raster::Raster<float> dsm;
+  std::string input;
+  if (o.dsm.empty()) {
+    if (o.size < 16 || o.size > 100000)
+      fail("bench: --size {} is out of range (16..100000)", o.size);
+    dsm = raster::synthetic_city({o.size, o.size, o.cell_size, o.seed, 0.0});
+    input =
+        fmt::format("synthetic city {}x{} at {:g} m, seed {}", o.size, o.size, o.cell_size, o.seed);
+  } else {
+    const auto source = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
+    source.min_max();  // refuses a DSM with no valid cell
+    dsm = source.read_all();
+    input = fmt::format("{} ({}x{} at {:g} m)", o.dsm, dsm.width(), dsm.height(),
+                        dsm.georef.transform.cell_width_m);
+  }
+  const kernels::HeightGrid grid{dsm.view(), dsm.georef.transform.cell_width_m,
+                                 dsm.georef.transform.cell_height_m};
+  const std::vector<CellIndex> targets = pick_targets(dsm.width(), dsm.height(), o.targets);
+  const double cell_azimuths =
+      static_cast<double>(targets.size()) * static_cast<double>(settings.azimuth_count());
+  log::info("bench: {}, {} targets x {} azimuths, method {}", input, targets.size(),
+            settings.azimuth_count(), o.method);
+
+  auto backends = open_backends(o, global);
+  std::vector<Measurement> results;
+  for (auto& backend : backends) results.push_back(measure(*backend, grid, targets, settings, o));
+
+  std::optional<double> cpu_median;
+  std::optional<std::uint64_t> cpu_checksum;
+  for (const Measurement& m : results)
+    if (m.backend == "cpu" && !cpu_median) {
+      cpu_median = median(m.seconds);
+      cpu_checksum = m.checksum;
+    }
+  nlohmann::json doc;
+  doc["input"] = {{"description", input},
+                  {"width", dsm.width()},
+                  {"height", dsm.height()},
+                  {"targets", targets.size()},
+                  {"azimuths", settings.azimuth_count()},
+                  {"cell_azimuths", cell_azimuths},
+                  {"method", o.method},
+                  {"max_distance_m", std::isfinite(o.max_distance) ? nlohmann::json(o.max_distance)
+                                                                   : nlohmann::json(nullptr)}};
+  doc["repeat"] = o.repeat;
+  doc["warmup"] = o.warmup;
+  doc["results"] = nlohmann::json::array();
+  for (const Measurement& m : results) {
+    const double med = median(m.seconds);
+    nlohmann::json r = {
+        {"kernel", m.kernel},
+        {"backend", m.backend},
+        {"device", m.device},
+        {"seconds",
+         {{"min", *std::min_element(m.seconds.begin(), m.seconds.end())},
+          {"median", med},
+          {"max", *std::max_element(m.seconds.begin(), m.seconds.end())}}},
+        {"cell_azimuths_per_second", cell_azimuths / med},
+        {"checksum", fmt::format("{:016x}", m.checksum)},
+    };
+    r["speedup_vs_cpu"] = cpu_median ? nlohmann::json(*cpu_median / med) : nlohmann::json(nullptr);
+    r["same_as_cpu"] =
+        cpu_checksum ? nlohmann::json(m.checksum == *cpu_checksum) : nlohmann::json(nullptr);
+    doc["results"].push_back(r);
+  }
+  if (o.json) {
+    std::cout << doc.dump(2) << "\n";
+    return;
+  }
+  std::cout << fmt::format(
+      "input: {}\n{} targets x {} azimuths = {:.3g} cell-azimuths, method "
+      "{}; {} timed runs after {} warm-up\n\n",
+      input, targets.size(), settings.azimuth_count(), cell_azimuths, o.method, o.repeat, o.warmup);
+  std::cout << fmt::format("{:<6} {:<7} {:<46} {:>8} {:>8} {:>8} {:>11} {:>8} {:>6}\n", "kernel",
+                           "backend", "device", "min s", "median s", "max s", "cell-az/s", "vs cpu",
+                           "parity");
+  for (const auto& r : doc["results"]) {
+    std::string device = r["device"].get<std::string>();
+    if (device.size() > 46) device = device.substr(0, 43) + "...";
+    const auto& sec = r["seconds"];
+    std::cout << fmt::format(
+        "{:<6} {:<7} {:<46} {:>8.3f} {:>8.3f} {:>8.3f} {:>11.3g} {:>8} {:>6}\n",
+        r["kernel"].get<std::string>(), r["backend"].get<std::string>(), device,
+        sec["min"].get<double>(), sec["median"].get<double>(), sec["max"].get<double>(),
+        r["cell_azimuths_per_second"].get<double>(),
+        r["speedup_vs_cpu"].is_null() ? "-"
+                                      : fmt::format("{:.2f}x", r["speedup_vs_cpu"].get<double>()),
+        r["same_as_cpu"].is_null() ? "-" : (r["same_as_cpu"].get<bool>() ? "same" : "DIFFER"));
+  }
+}
+
+}  // namespace
+
+void add_bench_command(CLI::App& app, const GlobalOptions& global) {
+  auto o = std::make_shared<BenchOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "bench",
+      "Time every kernel on every backend that runs here (cpu, vulkan) on a DSM or a synthetic\n"
+      "city: min/median/max over repeats after a warm-up, cell-azimuths per second, speed-up\n"
+      "over the cpu backend, and whether the masks are bit-identical to the cpu's.\n"
+      "  umbra bench --size 2000 --azimuth-step 1\n"
+      "  umbra bench data/gothenburg/DSM_KRbig.tif --json\n"
+      "  umbra --threads 2 bench --size 8000 --targets 200000 --backends cpu,vulkan");
+  cmd->add_option("dsm", o->dsm, "DSM to time on (default: a synthetic city of --size)");
+  cmd->add_option("--size", o->size, "Synthetic city: cells on a side")->capture_default_str();
+  cmd->add_option("--cell-size", o->cell_size, "Synthetic city: cell size in metres")
+      ->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Synthetic city: random seed")->capture_default_str();
+  cmd->add_option("--backends", o->backends,
+                  "Comma-separated backends (default: every one that runs here; one named here "
+                  "must run)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"cpu", "vulkan"}));
+  cmd->add_option("--kernel", o->kernels, "Kernels to time (so far: sem)")->delimiter(',');
+  cmd->add_option("--method", o->method, "SEM method: pyramid, naive or sweep (cpu only)")
+      ->check(CLI::IsMember({"naive", "pyramid", "sweep"}))
+      ->capture_default_str();
+  cmd->add_option("--azimuth-step", o->azimuth_step, "Degrees between azimuths")
+      ->capture_default_str();
+  cmd->add_option("--max-distance", o->max_distance, "Metres (default: to the DSM edge)");
+  cmd->add_option("--observer-height", o->observer_height, "Metres above the DSM")
+      ->capture_default_str();
+  cmd->add_option("--targets", o->targets,
+                  "Time this many target cells (whole rows spread over the grid; default all)");
+  cmd->add_option("--repeat", o->repeat, "Timed runs")->capture_default_str();
+  cmd->add_option("--warmup", o->warmup, "Untimed runs first (pipeline builds, caches)")
+      ->capture_default_str();
+  cmd->add_flag("--json", o->json, "Machine-readable output");
+  cmd->callback([o, &global] {
+    apply_global_options(global);
+    run_bench(*o, global);
+  });
+}
+
+}  // namespace umbra::cli

@@ -1,7 +1,7 @@
 #pragma once
 // The kernel interface every backend implements. The CPU backend is the reference; a GPU
-// backend must give the same answers (tests/test_sem_parity.cpp). Callers own the output buffers so that
-// batches reuse them.
+// backend must give the same answers (tests/test_sem_parity.cpp). Callers own the output buffers so
+// that batches reuse them.
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -55,6 +55,10 @@ class Backend {
   virtual void sem(const SemPlan& plan, std::span<const CellIndex> targets,
                    const SemOutput& output) = 0;
 
+  // Targets per sem() call that keep this backend busy without huge output buffers (bulk mode
+  // and `umbra bench` batch by it). The CPU's 8192 keeps a batch's masks in cache.
+  virtual std::size_t preferred_batch_targets(int /*azimuths*/) const { return 8192; }
+
   // prepare_sem + sem, for a single batch.
   void sem(const HeightGrid& grid, std::span<const CellIndex> targets, const SemSettings& settings,
            const SemOutput& output) {
@@ -66,9 +70,9 @@ std::unique_ptr<Backend> make_cpu_backend();
 
 // How a backend is chosen (the global flags --backend, --device, --gpu-memory).
 struct BackendOptions {
-  std::string name = "cpu";       // cpu, vulkan or auto
-  int device = -1;                // Vulkan device index (`umbra devices`); -1: the preferred one
-  std::uint64_t gpu_memory = 0;   // device memory budget in bytes; 0: 3/4 of the device's
+  std::string name = "cpu";      // cpu, vulkan or auto
+  int device = -1;               // Vulkan device index (`umbra devices`); -1: the preferred one
+  std::uint64_t gpu_memory = 0;  // device memory budget in bytes; 0: 3/4 of the device's
 };
 
 // "cpu"; "vulkan" (throws umbra::Error in one line when Vulkan cannot run, or is not built);

@@ -17,10 +17,6 @@
 namespace umbra::raster {
 namespace {
 
-// Batches keep the float masks small and in cache; a multiple of 8 keeps the backend's row
-// groups whole.
-constexpr std::size_t kBatchTargets = 8192;
-
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
@@ -88,6 +84,8 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
         backend.prepare_sem({whole_dsm->view(), t.cell_width_m, t.cell_height_m}, settings);
   }
 
+  // A multiple of 8 keeps the CPU backend's row groups of eight whole.
+  const std::size_t batch_targets = (backend.preferred_batch_targets(azimuths) + 7) / 8 * 8;
   std::vector<CellIndex> cells;         // tile cells in tile coordinates
   std::vector<CellIndex> window_cells;  // the same in window coordinates
   std::vector<float> elevation;
@@ -130,8 +128,8 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
         tile_plan = backend.prepare_sem({window.view(), t.cell_width_m, t.cell_height_m}, settings);
       const kernels::SemPlan* plan = whole_window ? whole_plan.get() : tile_plan.get();
 
-      for (std::size_t first = 0; first < cells.size(); first += kBatchTargets) {
-        const std::size_t count = std::min(kBatchTargets, cells.size() - first);
+      for (std::size_t first = 0; first < cells.size(); first += batch_targets) {
+        const std::size_t count = std::min(batch_targets, cells.size() - first);
         const std::size_t n = count * static_cast<std::size_t>(azimuths);
         elevation.resize(n);
         const auto start = std::chrono::steady_clock::now();

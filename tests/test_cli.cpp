@@ -193,6 +193,74 @@ TEST(Cli, SkyplotPng) {
   EXPECT_GT(std::filesystem::file_size(dir / "sky.png"), 5000u);
 }
 
+// Whether `umbra --backend vulkan` can run here (lavapipe counts).
+bool vulkan_device_here() {
+  const auto r = test::run_umbra("devices --json");
+  return r.exit_code == 0 && !nlohmann::json::parse(r.out).empty();
+}
+
+TEST(Cli, DevicesListsEveryVulkanDeviceWithItsLimits) {
+  const auto r = test::run_umbra("devices --json");
+  if (r.exit_code != 0) GTEST_SKIP() << r.err;  // a build or machine without Vulkan
+  const auto doc = nlohmann::json::parse(r.out);
+  int defaults = 0;
+  for (const auto& d : doc) {
+    EXPECT_FALSE(d["name"].get<std::string>().empty());
+    EXPECT_GT(d["device_local_bytes"].get<std::uint64_t>(), 0u);
+    EXPECT_GE(d["max_workgroup_invocations"].get<std::uint32_t>(), 128u);  // Vulkan's minimum
+    defaults += d["default"].get<bool>() ? 1 : 0;
+  }
+  EXPECT_EQ(defaults, doc.empty() ? 0 : 1);
+}
+
+TEST(Cli, VulkanPointModeEqualsCpuByteForByte) {
+  if (!vulkan_device_here()) GTEST_SKIP() << "no Vulkan device";
+  const std::string args = "sem " + kDsm + " --point " + kPoint + " --azimuth-step 3 --json";
+  const auto cpu = test::run_umbra("--backend cpu " + args);
+  const auto vulkan = test::run_umbra("--backend vulkan " + args);
+  ASSERT_EQ(vulkan.exit_code, 0) << vulkan.err;
+  EXPECT_EQ(cpu.out, vulkan.out);
+}
+
+TEST(Cli, BenchTableAndJsonReportTimesThroughputAndParity) {
+  const std::string args = "bench --size 64 --azimuth-step 30 --repeat 2 --warmup 0";
+  const auto table = test::run_umbra("-q " + args + " --backends cpu");
+  ASSERT_EQ(table.exit_code, 0) << table.err;
+  EXPECT_NE(table.out.find("cell-az/s"), std::string::npos) << table.out;
+  const auto r = test::run_umbra("-q " + args + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto doc = nlohmann::json::parse(r.out);
+  EXPECT_EQ(doc["input"]["cell_azimuths"].get<double>(), 64.0 * 64.0 * 12.0);
+  ASSERT_GE(doc["results"].size(), 1u);
+  for (const auto& result : doc["results"]) {
+    const auto& sec = result["seconds"];
+    EXPECT_LE(sec["min"].get<double>(), sec["median"].get<double>());
+    EXPECT_LE(sec["median"].get<double>(), sec["max"].get<double>());
+    EXPECT_NEAR(result["cell_azimuths_per_second"].get<double>(),
+                64.0 * 64.0 * 12.0 / sec["median"].get<double>(),
+                1e-6 * 64 * 64 * 12 / sec["median"].get<double>());
+    EXPECT_TRUE(result["same_as_cpu"].get<bool>()) << result.dump();  // every backend, cpu too
+  }
+  EXPECT_EQ(doc["results"][0]["backend"], "cpu");
+  EXPECT_EQ(doc["results"][0]["speedup_vs_cpu"].get<double>(), 1.0);
+}
+
+TEST(CliBadInput, GpuMemoryThatIsNotASize) {
+  expect_clear_error("--gpu-memory 12X sem " + kDsm + " --point " + kPoint, "--gpu-memory '12X'");
+}
+
+TEST(CliBadInput, VulkanDeviceOutOfRange) {
+  if (!vulkan_device_here()) GTEST_SKIP() << "no Vulkan device";
+  expect_clear_error("--backend vulkan --device 60 sem " + kDsm + " --point " + kPoint,
+                     "--device 60");
+}
+
+TEST(CliBadInput, SweepOnVulkanNamesTheWayOut) {
+  if (!vulkan_device_here()) GTEST_SKIP() << "no Vulkan device";
+  expect_clear_error("--backend vulkan sem " + kDsm + " --point " + kPoint + " --method sweep",
+                     "--method sweep runs on the cpu backend only");
+}
+
 TEST(CliBadInput, MissingFile) {
   expect_clear_error("sem /nonexistent.tif --point 1,2", "/nonexistent.tif: no such file");
 }

@@ -20,11 +20,16 @@ constexpr std::uint64_t kStagingBytes = 32ull << 20;
 
 std::string type_name(vk::PhysicalDeviceType type) {
   switch (type) {
-    case vk::PhysicalDeviceType::eDiscreteGpu: return "discrete";
-    case vk::PhysicalDeviceType::eIntegratedGpu: return "integrated";
-    case vk::PhysicalDeviceType::eVirtualGpu: return "virtual";
-    case vk::PhysicalDeviceType::eCpu: return "cpu";
-    default: return "other";
+    case vk::PhysicalDeviceType::eDiscreteGpu:
+      return "discrete";
+    case vk::PhysicalDeviceType::eIntegratedGpu:
+      return "integrated";
+    case vk::PhysicalDeviceType::eVirtualGpu:
+      return "virtual";
+    case vk::PhysicalDeviceType::eCpu:
+      return "cpu";
+    default:
+      return "other";
   }
 }
 
@@ -62,15 +67,16 @@ DeviceInfo describe(const vk::raii::PhysicalDevice& physical, int index) {
     info.driver = fmt::format("{} {}", driver.driverName.data(), driver.driverInfo.data());
   } else {
     const auto chain =
-        physical.getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceSubgroupProperties>();
+        physical
+            .getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceSubgroupProperties>();
     info.subgroup_size = chain.get<vk::PhysicalDeviceSubgroupProperties>().subgroupSize;
     info.driver = fmt::format("driver version {:#x}", props.driverVersion);
   }
   const vk::PhysicalDeviceMemoryProperties memory = physical.getMemoryProperties();
   for (std::uint32_t h = 0; h < memory.memoryHeapCount; ++h)
     if (memory.memoryHeaps[h].flags & vk::MemoryHeapFlagBits::eDeviceLocal)
-      info.device_local_bytes = std::max<std::uint64_t>(info.device_local_bytes,
-                                                        memory.memoryHeaps[h].size);
+      info.device_local_bytes =
+          std::max<std::uint64_t>(info.device_local_bytes, memory.memoryHeaps[h].size);
   return info;
 }
 
@@ -180,10 +186,10 @@ struct Bindings::Impl {
   vk::raii::DescriptorSet set{nullptr};
 };
 
-#define UMBRA_GPU_MOVABLE(Type)                       \
-  Type::Type() = default;                             \
-  Type::~Type() = default;                            \
-  Type::Type(Type&&) noexcept = default;              \
+#define UMBRA_GPU_MOVABLE(Type)          \
+  Type::Type() = default;                \
+  Type::~Type() = default;               \
+  Type::Type(Type&&) noexcept = default; \
   Type& Type::operator=(Type&&) noexcept = default;
 UMBRA_GPU_MOVABLE(Buffer)
 UMBRA_GPU_MOVABLE(Pipeline)
@@ -221,7 +227,8 @@ struct Device::Impl {
     commands.pipelineBarrier(vk::PipelineStageFlagBits::eAllCommands,
                              vk::PipelineStageFlagBits::eAllCommands, {}, all, {}, {});
     record();
-    const vk::MemoryBarrier to_host(vk::AccessFlagBits::eMemoryWrite, vk::AccessFlagBits::eHostRead);
+    const vk::MemoryBarrier to_host(vk::AccessFlagBits::eMemoryWrite,
+                                    vk::AccessFlagBits::eHostRead);
     commands.pipelineBarrier(vk::PipelineStageFlagBits::eAllCommands,
                              vk::PipelineStageFlagBits::eHost, {}, to_host, {}, {});
     commands.end();
@@ -246,18 +253,21 @@ std::shared_ptr<Device> Device::open(int index, std::uint64_t budget_bytes) {
     for (std::size_t i = 0; i < physicals.size(); ++i)
       devices.push_back(describe(physicals[i], static_cast<int>(i)));
     if (devices.empty())
-      throw Unavailable("Vulkan: no device found (for the CPU device: apt-get install mesa-vulkan-drivers)");
+      throw Unavailable(
+          "Vulkan: no device found (for the CPU device: apt-get install mesa-vulkan-drivers)");
     const int chosen = index < 0 ? preferred_device(devices) : index;
     if (chosen >= static_cast<int>(devices.size()))
-      throw Error(fmt::format("--device {}: this machine has {} Vulkan device(s), 0 to {} (see "
-                              "`umbra devices`)",
-                              index, devices.size(), devices.size() - 1));
+      throw Error(
+          fmt::format("--device {}: this machine has {} Vulkan device(s), 0 to {} (see "
+                      "`umbra devices`)",
+                      index, devices.size(), devices.size() - 1));
     d.physical = std::move(physicals[static_cast<std::size_t>(chosen)]);
     d.info = devices[static_cast<std::size_t>(chosen)];
     d.memory = d.physical.getMemoryProperties();
     if (d.info.max_storage_buffers_per_stage < 8)
-      throw Unavailable(fmt::format("Vulkan: {} binds only {} storage buffers per shader (8 needed)",
-                                    d.info.name, d.info.max_storage_buffers_per_stage));
+      throw Unavailable(
+          fmt::format("Vulkan: {} binds only {} storage buffers per shader (8 needed)", d.info.name,
+                      d.info.max_storage_buffers_per_stage));
 
     const auto families = d.physical.getQueueFamilyProperties();
     std::optional<std::uint32_t> family;
@@ -270,8 +280,8 @@ std::shared_ptr<Device> Device::open(int index, std::uint64_t budget_bytes) {
     d.device = vk::raii::Device(d.physical, vk::DeviceCreateInfo({}, queue_info));
     d.queue = d.device.getQueue(d.queue_family, 0);
     d.pool = vk::raii::CommandPool(
-        d.device,
-        vk::CommandPoolCreateInfo(vk::CommandPoolCreateFlagBits::eResetCommandBuffer, d.queue_family));
+        d.device, vk::CommandPoolCreateInfo(vk::CommandPoolCreateFlagBits::eResetCommandBuffer,
+                                            d.queue_family));
     vk::raii::CommandBuffers buffers(
         d.device, vk::CommandBufferAllocateInfo(*d.pool, vk::CommandBufferLevel::ePrimary, 1));
     d.commands = std::move(buffers[0]);
@@ -279,15 +289,15 @@ std::shared_ptr<Device> Device::open(int index, std::uint64_t budget_bytes) {
 
     d.budget = budget_bytes > 0 ? budget_bytes : d.info.device_local_bytes / 4 * 3;
     d.staging_bytes = kStagingBytes;
-    d.staging = vk::raii::Buffer(
-        d.device, vk::BufferCreateInfo({}, d.staging_bytes,
-                                       vk::BufferUsageFlagBits::eTransferSrc |
-                                           vk::BufferUsageFlagBits::eTransferDst));
+    d.staging =
+        vk::raii::Buffer(d.device, vk::BufferCreateInfo({}, d.staging_bytes,
+                                                        vk::BufferUsageFlagBits::eTransferSrc |
+                                                            vk::BufferUsageFlagBits::eTransferDst));
     const vk::MemoryRequirements req = d.staging.getMemoryRequirements();
     const auto visible =
         vk::MemoryPropertyFlagBits::eHostVisible | vk::MemoryPropertyFlagBits::eHostCoherent;
-    std::optional<std::uint32_t> type =
-        find_memory_type(d.memory, req.memoryTypeBits, visible | vk::MemoryPropertyFlagBits::eHostCached);
+    std::optional<std::uint32_t> type = find_memory_type(
+        d.memory, req.memoryTypeBits, visible | vk::MemoryPropertyFlagBits::eHostCached);
     if (!type) type = find_memory_type(d.memory, req.memoryTypeBits, visible);
     if (!type) throw Unavailable(fmt::format("Vulkan: {} has no host-visible memory", d.info.name));
     d.staging_memory = vk::raii::DeviceMemory(d.device, vk::MemoryAllocateInfo(req.size, *type));
@@ -305,10 +315,10 @@ Buffer Device::create_buffer(std::uint64_t bytes, std::string_view purpose) {
   Impl& d = *impl_;
   const std::uint64_t size = std::max<std::uint64_t>(bytes, 4);  // Vulkan has no empty buffers
   if (size > d.info.max_storage_buffer_range)
-    throw Unavailable(fmt::format("Vulkan: the {} need {:.1f} MiB in one buffer; {} binds at most "
-                                  "{:.1f} MiB (use --max-distance for smaller tiles)",
-                                  purpose, size / 1048576.0, d.info.name,
-                                  d.info.max_storage_buffer_range / 1048576.0));
+    throw Unavailable(fmt::format(
+        "Vulkan: the {} need {:.1f} MiB in one buffer; {} binds at most "
+        "{:.1f} MiB (use --max-distance for smaller tiles)",
+        purpose, size / 1048576.0, d.info.name, d.info.max_storage_buffer_range / 1048576.0));
   if (d.allocated + size > d.budget)
     throw Unavailable(fmt::format(
         "Vulkan: the {} need {:.1f} MiB of device memory, {:.1f} MiB of the {:.1f} MiB budget are "
@@ -318,14 +328,14 @@ Buffer Device::create_buffer(std::uint64_t bytes, std::string_view purpose) {
     Buffer result;
     result.impl_ = std::make_unique<Buffer::Impl>();
     Buffer::Impl& b = *result.impl_;
-    b.buffer = vk::raii::Buffer(
-        d.device, vk::BufferCreateInfo({}, size,
-                                       vk::BufferUsageFlagBits::eStorageBuffer |
-                                           vk::BufferUsageFlagBits::eTransferDst |
-                                           vk::BufferUsageFlagBits::eTransferSrc));
+    b.buffer =
+        vk::raii::Buffer(d.device, vk::BufferCreateInfo({}, size,
+                                                        vk::BufferUsageFlagBits::eStorageBuffer |
+                                                            vk::BufferUsageFlagBits::eTransferDst |
+                                                            vk::BufferUsageFlagBits::eTransferSrc));
     const vk::MemoryRequirements req = b.buffer.getMemoryRequirements();
-    const std::optional<std::uint32_t> type = find_memory_type(
-        d.memory, req.memoryTypeBits, vk::MemoryPropertyFlagBits::eDeviceLocal);
+    const std::optional<std::uint32_t> type =
+        find_memory_type(d.memory, req.memoryTypeBits, vk::MemoryPropertyFlagBits::eDeviceLocal);
     if (!type) throw Unavailable(fmt::format("Vulkan: {} has no device-local memory", d.info.name));
     b.memory = vk::raii::DeviceMemory(d.device, vk::MemoryAllocateInfo(req.size, *type));
     b.buffer.bindMemory(*b.memory, 0);
@@ -346,7 +356,8 @@ void Device::upload(Buffer& buffer, std::uint64_t offset, std::uint64_t bytes,
     const std::uint64_t n = std::min(d.staging_bytes, bytes - first);
     fill(d.staging_map, first, n);
     d.submit([&] {
-      d.commands.copyBuffer(*d.staging, *buffer.impl_->buffer, vk::BufferCopy(0, offset + first, n));
+      d.commands.copyBuffer(*d.staging, *buffer.impl_->buffer,
+                            vk::BufferCopy(0, offset + first, n));
     });
   }
 }
@@ -367,7 +378,8 @@ void Device::download(const Buffer& buffer, std::uint64_t offset, std::uint64_t 
   for (std::uint64_t first = 0; first < bytes; first += d.staging_bytes) {
     const std::uint64_t n = std::min(d.staging_bytes, bytes - first);
     d.submit([&] {
-      d.commands.copyBuffer(*buffer.impl_->buffer, *d.staging, vk::BufferCopy(offset + first, 0, n));
+      d.commands.copyBuffer(*buffer.impl_->buffer, *d.staging,
+                            vk::BufferCopy(offset + first, 0, n));
     });
     read(d.staging_map, first, n);
   }
@@ -389,12 +401,12 @@ Pipeline Device::create_pipeline(std::span<const std::uint32_t> spirv, std::uint
     for (std::uint32_t i = 0; i < buffer_count; ++i)
       bindings.emplace_back(i, vk::DescriptorType::eStorageBuffer, 1,
                             vk::ShaderStageFlagBits::eCompute);
-    p.set_layout = vk::raii::DescriptorSetLayout(d.device,
-                                                 vk::DescriptorSetLayoutCreateInfo({}, bindings));
+    p.set_layout =
+        vk::raii::DescriptorSetLayout(d.device, vk::DescriptorSetLayoutCreateInfo({}, bindings));
     const vk::PushConstantRange range(vk::ShaderStageFlagBits::eCompute, 0, push_constant_bytes);
     const vk::DescriptorSetLayout set_layout = *p.set_layout;
-    p.layout = vk::raii::PipelineLayout(
-        d.device, vk::PipelineLayoutCreateInfo({}, set_layout, range));
+    p.layout =
+        vk::raii::PipelineLayout(d.device, vk::PipelineLayoutCreateInfo({}, set_layout, range));
     std::vector<vk::SpecializationMapEntry> entries;
     std::vector<std::uint32_t> values;
     for (const SpecConstant& c : constants) {
@@ -405,8 +417,8 @@ Pipeline Device::create_pipeline(std::span<const std::uint32_t> spirv, std::uint
                                       values.size() * 4, values.data());
     const vk::PipelineShaderStageCreateInfo stage({}, vk::ShaderStageFlagBits::eCompute, *p.shader,
                                                   "main", &spec);
-    p.pipeline = vk::raii::Pipeline(d.device, nullptr,
-                                    vk::ComputePipelineCreateInfo({}, stage, *p.layout));
+    p.pipeline =
+        vk::raii::Pipeline(d.device, nullptr, vk::ComputePipelineCreateInfo({}, stage, *p.layout));
     return result;
   });
 }
@@ -423,8 +435,8 @@ Bindings Device::create_bindings(const Pipeline& pipeline, std::span<const Buffe
     Bindings::Impl& b = *result.impl_;
     const vk::DescriptorPoolSize size(vk::DescriptorType::eStorageBuffer, p.buffer_count);
     b.pool = vk::raii::DescriptorPool(
-        d.device,
-        vk::DescriptorPoolCreateInfo(vk::DescriptorPoolCreateFlagBits::eFreeDescriptorSet, 1, size));
+        d.device, vk::DescriptorPoolCreateInfo(vk::DescriptorPoolCreateFlagBits::eFreeDescriptorSet,
+                                               1, size));
     const vk::DescriptorSetLayout set_layout = *p.set_layout;
     vk::raii::DescriptorSets sets(d.device, vk::DescriptorSetAllocateInfo(*b.pool, set_layout));
     b.set = std::move(sets[0]);

@@ -68,7 +68,7 @@ class VulkanBackend final : public Backend {
   std::string name() const override { return fallen_back_ ? fallback_->name() : "vulkan"; }
   std::string device_name() const override {
     const gpu::DeviceInfo& info = device_->info();
-    return fmt::format("{} ({} Vulkan device {})", info.name, info.type, info.index);
+    return fmt::format("{} [{}, #{}]", info.name, info.type, info.index);
   }
 
   std::unique_ptr<SemPlan> prepare_sem(const HeightGrid& grid,
@@ -90,6 +90,13 @@ class VulkanBackend final : public Backend {
       fall_back(e.what());
       return fallback_->prepare_sem(grid, settings);
     }
+  }
+
+  // A GPU wants millions of invocations per dispatch: 2^25 target-azimuths (128 MiB of masks).
+  std::size_t preferred_batch_targets(int azimuths) const override {
+    if (fallen_back_) return fallback_->preferred_batch_targets(azimuths);
+    return std::clamp<std::size_t>((std::size_t{1} << 25) / static_cast<std::size_t>(azimuths),
+                                   8192, std::size_t{1} << 20);
   }
 
   using Backend::sem;
@@ -357,6 +364,9 @@ std::unique_ptr<Backend> make_auto_backend(const BackendOptions& options) {
     log::info("--backend auto: {}; using cpu", e.what());
     return make_cpu_backend();
   }
+  if (options.device >= static_cast<int>(devices.size()))
+    fail("--device {}: this machine has {} Vulkan device(s) (see `umbra devices`)", options.device,
+         devices.size());
   const int index = options.device >= 0 ? options.device : gpu::preferred_device(devices);
   if (index < 0) {
     log::info("--backend auto: no Vulkan device; using cpu");
