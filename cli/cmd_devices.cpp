@@ -41,8 +41,8 @@ void run_devices(bool json) {
     return;
   }
   for (const auto& d : devices) {
-    std::cout << fmt::format("{}{} {} ({}, Vulkan {})\n", d.index == preferred ? "*" : " ",
-                             d.index, d.name, d.type, d.api_version);
+    std::cout << fmt::format("{}{} {} ({}, Vulkan {})\n", d.index == preferred ? "*" : " ", d.index,
+                             d.name, d.type, d.api_version);
     std::cout << fmt::format(
         "    driver {}\n    memory {:.1f} GiB device-local, largest buffer {:.1f} GiB\n"
         "    workgroups: {} invocations, {} x {} groups; subgroup {}; {} storage buffers\n",

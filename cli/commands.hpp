@@ -12,8 +12,8 @@ namespace umbra::cli {
 struct GlobalOptions {
   int threads = 0;  // 0: all cores
   std::string backend = "cpu";
-  int device = -1;          // Vulkan device index; -1: the preferred one
-  std::string gpu_memory;   // budget like 2G or 512M; empty: 3/4 of the device's memory
+  int device = -1;         // Vulkan device index; -1: the preferred one
+  std::string gpu_memory;  // budget like 2G or 512M; empty: 3/4 of the device's memory
   bool quiet = false;
 };
 

@@ -35,8 +35,9 @@ std::unique_ptr<Backend> make_backend(const BackendOptions& options) {
     log::info("--backend auto: this build has no Vulkan backend (UMBRA_VULKAN=OFF); using cpu");
     return make_cpu_backend();
   }
-  fail("--backend vulkan: this build has no Vulkan backend; rebuild with -DUMBRA_VULKAN=ON "
-       "(needs libvulkan-dev and glslc) or use --backend cpu");
+  fail(
+      "--backend vulkan: this build has no Vulkan backend; rebuild with -DUMBRA_VULKAN=ON "
+      "(needs libvulkan-dev and glslc) or use --backend cpu");
 #endif
 }
 

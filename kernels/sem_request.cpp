@@ -6,8 +6,7 @@ namespace umbra::kernels {
 
 void check_sem_request(const HeightGrid& grid, const SemSettings& settings,
                        std::span<const CellIndex> targets, const SemOutput& output) {
-  const std::size_t expected =
-      targets.size() * static_cast<std::size_t>(settings.azimuth_count());
+  const std::size_t expected = targets.size() * static_cast<std::size_t>(settings.azimuth_count());
   if (output.elevation_deg.size() != expected ||
       (!output.edge_reached.empty() && output.edge_reached.size() != expected) ||
       (!output.nodata_cells.empty() && output.nodata_cells.size() != expected) ||

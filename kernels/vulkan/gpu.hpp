@@ -25,9 +25,9 @@ class Unavailable : public Error {
 };
 
 struct DeviceInfo {
-  int index = 0;         // position in `umbra devices`, for --device
+  int index = 0;  // position in `umbra devices`, for --device
   std::string name;
-  std::string type;      // discrete, integrated, virtual, cpu, other
+  std::string type;  // discrete, integrated, virtual, cpu, other
   std::string api_version;
   std::string driver;
   std::uint64_t device_local_bytes = 0;  // largest device-local heap
