@@ -4,12 +4,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DUMBRA_WERROR=ON >/dev/null
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DUMBRA_WERROR=ON -DUMBRA_VULKAN=ON >/dev/null
 cmake --build build -j 2
 ctest --test-dir build -j 2 --output-on-failure
 if [ "${UMBRA_SANITIZE:-0}" = 1 ]; then
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DUMBRA_WERROR=ON \
-    -DUMBRA_SANITIZE=ON -DUMBRA_BUILD_BENCH=OFF >/dev/null
+    -DUMBRA_SANITIZE=ON -DUMBRA_BUILD_BENCH=OFF -DUMBRA_VULKAN=ON >/dev/null
   cmake --build build-asan -j 2
   # GDAL and TBB keep process-lifetime allocations; leaks are not what this run looks for.
   ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1 \

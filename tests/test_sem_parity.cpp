@@ -44,7 +44,8 @@ FullRun run_all_outputs(kernels::Backend& backend, const raster::Raster<float>& 
 }
 
 bool same_bits(const std::vector<float>& a, const std::vector<float>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
+  return a.size() == b.size() &&
+         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0);
 }
 
 void expect_identical(const FullRun& cpu, const FullRun& gpu) {

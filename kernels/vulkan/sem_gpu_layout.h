@@ -46,6 +46,12 @@ struct SemParams {
   float global_max;          // highest height of the grid (-infinity if all nodata)
 };
 
+#ifndef UMBRA_GLSL
+// std430 sizes of 4-byte-scalar structs: no padding anywhere.
+static_assert(sizeof(SemTarget) == 12 && sizeof(SemCheckpoint) == 12 &&
+              sizeof(SemPyramidLevel) == 12 && sizeof(SemParams) == 28);
+#endif
+
 // Specialisation constant ids.
 #define UMBRA_SEM_SPEC_WORKGROUP 0
 #define UMBRA_SEM_SPEC_AZIMUTHS 1
