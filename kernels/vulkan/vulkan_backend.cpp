@@ -239,7 +239,11 @@ std::size_t VulkanPlan::batch_limit(bool extras) const {
       std::min<std::uint64_t>(free > slack ? free - slack : 0, kMaxBatchBytes);
   const std::uint64_t by_groups =
       static_cast<std::uint64_t>(device_->info().max_workgroup_count_x) * kWorkgroup;
-  std::uint64_t limit = std::min(bytes / per_target, by_groups);
+  // No buffer beyond what one binding can address (128 MiB on lavapipe).
+  const std::uint64_t range = device_->info().max_storage_buffer_range;
+  const std::uint64_t by_range = std::min(range / (azimuths * (extras ? 8 : sizeof(float))),
+                                          range / sizeof(SemTarget));
+  std::uint64_t limit = std::min({bytes / per_target, by_groups, by_range});
   if (limit < kWorkgroup)
     throw gpu::Unavailable(fmt::format(
         "Vulkan: {:.1f} MiB of the --gpu-memory budget are left after the grid, too little for "
