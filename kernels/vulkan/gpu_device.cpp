@@ -115,15 +115,18 @@ auto guarded(std::string_view what, Body&& body) -> decltype(body()) {
   try {
     return body();
   } catch (const vk::OutOfDeviceMemoryError&) {
-    throw Unavailable(fmt::format("Vulkan: out of device memory {}", what));
+    throw Unavailable(fmt::format("Vulkan: {}: out of device memory", what));
   } catch (const vk::OutOfHostMemoryError&) {
-    throw Unavailable(fmt::format("Vulkan: out of host memory {}", what));
+    throw Unavailable(fmt::format("Vulkan: {}: out of host memory", what));
   } catch (const vk::InitializationFailedError& e) {
-    throw Unavailable(fmt::format("Vulkan: initialisation failed {} ({})", what, e.what()));
+    throw Unavailable(fmt::format("Vulkan: {}: initialisation failed ({})", what, e.what()));
   } catch (const vk::IncompatibleDriverError&) {
-    throw Unavailable(fmt::format("Vulkan: no compatible driver {}", what));
+    throw Unavailable(fmt::format(
+        "Vulkan: {}: no usable driver (install the GPU's Vulkan driver, or mesa-vulkan-drivers "
+        "for the CPU device)",
+        what));
   } catch (const vk::SystemError& e) {
-    throw Error(fmt::format("Vulkan: {} failed: {}", what, e.what()));
+    throw Error(fmt::format("Vulkan: {}: {}", what, e.what()));
   } catch (const Error&) {
     throw;
   } catch (const std::runtime_error& e) {  // vk::raii::Context: the loader library is missing
