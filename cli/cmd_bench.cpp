@@ -12,6 +12,7 @@
 #include <optional>
 
 #include "cli/commands.hpp"
+#include "cli/sem_flags.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "raster/gdal_io.hpp"
@@ -27,10 +28,7 @@ struct BenchOptions {
   std::uint64_t seed = 1;
   std::vector<std::string> backends;  // empty: every backend that runs here
   std::vector<std::string> kernels = {"sem"};
-  std::string method = "pyramid";
-  double azimuth_step = 1.0;
-  double max_distance = INFINITY;
-  double observer_height = 0.0;
+  SemFlags sem;
   std::int64_t targets = 0;  // 0: every cell
   int repeat = 3;
   int warmup = 1;
@@ -129,12 +127,7 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
     fail("bench: --repeat must be 1..1000 and --warmup 0..100");
   for (const std::string& k : o.kernels)
     if (k != "sem") fail("bench: --kernel '{}' is unknown (kernels so far: sem)", k);
-  kernels::SemSettings settings;
-  settings.azimuth_step_deg = o.azimuth_step;
-  settings.max_distance_m = o.max_distance;
-  settings.observer_height_m = o.observer_height;
-  settings.method = kernels::parse_sem_method(o.method);
-  settings.validate();
+  const kernels::SemSettings settings = o.sem.settings();
 
   raster::Raster<float> dsm;
   std::string input;
@@ -157,11 +150,17 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
   const double cell_azimuths =
       static_cast<double>(targets.size()) * static_cast<double>(settings.azimuth_count());
   log::info("bench: {}, {} targets x {} azimuths, method {}", input, targets.size(),
-            settings.azimuth_count(), o.method);
+            settings.azimuth_count(), o.sem.method);
 
   auto backends = open_backends(o, global);
   std::vector<Measurement> results;
-  for (auto& backend : backends) results.push_back(measure(*backend, grid, targets, settings, o));
+  for (auto& backend : backends) {
+    if (settings.method == kernels::SemMethod::sweep && backend->name() != "cpu") {
+      log::warn("bench: skipping {}: --method sweep runs on the cpu backend only", backend->name());
+      continue;
+    }
+    results.push_back(measure(*backend, grid, targets, settings, o));
+  }
 
   std::optional<double> cpu_median;
   std::optional<std::uint64_t> cpu_checksum;
@@ -171,15 +170,16 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
       cpu_checksum = m.checksum;
     }
   nlohmann::json doc;
-  doc["input"] = {{"description", input},
-                  {"width", dsm.width()},
-                  {"height", dsm.height()},
-                  {"targets", targets.size()},
-                  {"azimuths", settings.azimuth_count()},
-                  {"cell_azimuths", cell_azimuths},
-                  {"method", o.method},
-                  {"max_distance_m", std::isfinite(o.max_distance) ? nlohmann::json(o.max_distance)
-                                                                   : nlohmann::json(nullptr)}};
+  doc["input"] = {
+      {"description", input},
+      {"width", dsm.width()},
+      {"height", dsm.height()},
+      {"targets", targets.size()},
+      {"azimuths", settings.azimuth_count()},
+      {"cell_azimuths", cell_azimuths},
+      {"method", o.sem.method},
+      {"max_distance_m", std::isfinite(o.sem.max_distance) ? nlohmann::json(o.sem.max_distance)
+                                                           : nlohmann::json(nullptr)}};
   doc["repeat"] = o.repeat;
   doc["warmup"] = o.warmup;
   doc["results"] = nlohmann::json::array();
@@ -208,7 +208,8 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
   std::cout << fmt::format(
       "input: {}\n{} targets x {} azimuths = {:.3g} cell-azimuths, method "
       "{}; {} timed runs after {} warm-up\n\n",
-      input, targets.size(), settings.azimuth_count(), cell_azimuths, o.method, o.repeat, o.warmup);
+      input, targets.size(), settings.azimuth_count(), cell_azimuths, o.sem.method, o.repeat,
+      o.warmup);
   std::cout << fmt::format("{:<6} {:<7} {:<46} {:>8} {:>8} {:>8} {:>11} {:>8} {:>6}\n", "kernel",
                            "backend", "device", "min s", "median s", "max s", "cell-az/s", "vs cpu",
                            "parity");
@@ -250,14 +251,7 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
       ->delimiter(',')
       ->check(CLI::IsMember({"cpu", "vulkan"}));
   cmd->add_option("--kernel", o->kernels, "Kernels to time (so far: sem)")->delimiter(',');
-  cmd->add_option("--method", o->method, "SEM method: pyramid, naive or sweep (cpu only)")
-      ->check(CLI::IsMember({"naive", "pyramid", "sweep"}))
-      ->capture_default_str();
-  cmd->add_option("--azimuth-step", o->azimuth_step, "Degrees between azimuths")
-      ->capture_default_str();
-  cmd->add_option("--max-distance", o->max_distance, "Metres (default: to the DSM edge)");
-  cmd->add_option("--observer-height", o->observer_height, "Metres above the DSM")
-      ->capture_default_str();
+  add_sem_flags(cmd, o->sem);
   cmd->add_option("--targets", o->targets,
                   "Time this many target cells (whole rows spread over the grid; default all)");
   cmd->add_option("--repeat", o->repeat, "Timed runs")->capture_default_str();

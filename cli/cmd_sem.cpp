@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "cli/sem_flags.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "raster/output_file.hpp"
@@ -26,10 +27,7 @@ struct SemOptions {
   std::string mask;
   std::string output;
   bool json = false;
-  double azimuth_step = 1.0;
-  double max_distance = std::numeric_limits<double>::infinity();
-  double observer_height = 0.0;
-  std::string method = "pyramid";
+  SemFlags sem;
   bool float_cube = false;
   std::string svf, vsf, mean_mask, open_sky, skyplot;
   double cutoff = 15.0;
@@ -169,21 +167,7 @@ void add_sem_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_flag("--json", o.json,
                 "Point mode: JSON instead of CSV (adds per azimuth nodata_cells and "
                 "horizon_distance_m, the distance of the checkpoint that sets the mask)");
-  cmd->add_option("--azimuth-step", o.azimuth_step, "Azimuth step in degrees; must divide 360")
-      ->capture_default_str();
-  cmd->add_option("--max-distance", o.max_distance,
-                  "Horizontal search radius in metres (default: to the DSM edge). Bulk memory "
-                  "is bounded by the tile plus this halo");
-  cmd->add_option("--observer-height", o.observer_height,
-                  "Observer (antenna) height above the DSM surface in metres")
-      ->capture_default_str();
-  cmd->add_option("--method", o.method,
-                  "naive: march every checkpoint; pyramid: the same result, skipping what a "
-                  "max-height pyramid proves cannot raise the mask; sweep: convex-hull sweep "
-                  "(Dozier 1981), O(1) per cell and azimuth, slightly different sampling, to the "
-                  "DSM edge only (docs/sem.md)")
-      ->check(CLI::IsMember({"naive", "pyramid", "sweep"}))
-      ->capture_default_str();
+  add_sem_flags(cmd, o.sem);
   cmd->add_flag("--float", o.float_cube,
                 "Bulk: float32 degrees in the cube (default uint8, 0.5 deg steps rounded up, "
                 "negative angles as 0)");
@@ -203,12 +187,7 @@ void add_sem_command(CLI::App& app, const GlobalOptions& global) {
   cmd->callback([options, &global] {
     apply_global_options(global);
     const SemOptions& opt = *options;
-    kernels::SemSettings settings;
-    settings.azimuth_step_deg = opt.azimuth_step;
-    settings.max_distance_m = opt.max_distance;
-    settings.observer_height_m = opt.observer_height;
-    settings.method = kernels::parse_sem_method(opt.method);
-    settings.validate();
+    const kernels::SemSettings settings = opt.sem.settings();
     const bool point_mode = !opt.points.empty() || !opt.points_file.empty();
     const bool bulk_mode = opt.all || !opt.mask.empty();
     if (point_mode == bulk_mode)

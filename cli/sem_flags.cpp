@@ -1,0 +1,33 @@
+#include "cli/sem_flags.hpp"
+
+namespace umbra::cli {
+
+kernels::SemSettings SemFlags::settings() const {
+  kernels::SemSettings s;
+  s.azimuth_step_deg = azimuth_step;
+  s.max_distance_m = max_distance;
+  s.observer_height_m = observer_height;
+  s.method = kernels::parse_sem_method(method);
+  s.validate();
+  return s;
+}
+
+void add_sem_flags(CLI::App* cmd, SemFlags& flags) {
+  cmd->add_option("--azimuth-step", flags.azimuth_step, "Azimuth step in degrees; must divide 360")
+      ->capture_default_str();
+  cmd->add_option("--max-distance", flags.max_distance,
+                  "Horizontal search radius in metres (default: to the DSM edge). Bulk memory "
+                  "is bounded by the tile plus this halo");
+  cmd->add_option("--observer-height", flags.observer_height,
+                  "Observer (antenna) height above the DSM surface in metres")
+      ->capture_default_str();
+  cmd->add_option("--method", flags.method,
+                  "naive: march every checkpoint; pyramid: the same result, skipping what a "
+                  "max-height pyramid proves cannot raise the mask; sweep: convex-hull sweep "
+                  "(Dozier 1981), O(1) per cell and azimuth, slightly different sampling, to the "
+                  "DSM edge only, cpu backend only (docs/sem.md)")
+      ->check(CLI::IsMember({"naive", "pyramid", "sweep"}))
+      ->capture_default_str();
+}
+
+}  // namespace umbra::cli
