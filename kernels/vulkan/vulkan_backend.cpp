@@ -241,8 +241,8 @@ std::size_t VulkanPlan::batch_limit(bool extras) const {
       static_cast<std::uint64_t>(device_->info().max_workgroup_count_x) * kWorkgroup;
   // No buffer beyond what one binding can address (128 MiB on lavapipe).
   const std::uint64_t range = device_->info().max_storage_buffer_range;
-  const std::uint64_t by_range = std::min(range / (azimuths * (extras ? 8 : sizeof(float))),
-                                          range / sizeof(SemTarget));
+  const std::uint64_t by_range =
+      std::min(range / (azimuths * (extras ? 8 : sizeof(float))), range / sizeof(SemTarget));
   std::uint64_t limit = std::min({bytes / per_target, by_groups, by_range});
   if (limit < kWorkgroup)
     throw gpu::Unavailable(fmt::format(
