@@ -1,2 +1,9 @@
-add_library(umbra_gnss INTERFACE)
-target_link_libraries(umbra_gnss INTERFACE umbra_raster)
+add_library(umbra_gnss
+  time.cpp
+  satellite.cpp
+  geodesy.cpp
+  ephemeris.cpp
+  rinex_nav.cpp
+  orbits.cpp
+  sp3.cpp)
+target_link_libraries(umbra_gnss PUBLIC umbra_core Eigen3::Eigen PRIVATE umbra_options)

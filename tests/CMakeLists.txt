@@ -1,5 +1,5 @@
 add_library(umbra_test_support STATIC test_support.cpp)
-target_link_libraries(umbra_test_support PUBLIC umbra_raster GDAL::GDAL)
+target_link_libraries(umbra_test_support PUBLIC umbra_raster umbra_gnss GDAL::GDAL)
 target_compile_definitions(umbra_test_support PUBLIC
   UMBRA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" UMBRA_BINARY="$<TARGET_FILE:umbra>")
 
@@ -20,3 +20,4 @@ umbra_test(test_cli cli)
 umbra_test(test_sem_sweep unit)
 umbra_test(test_sem_parity parity)
 umbra_test(test_gpu_layout unit)
+umbra_test(test_gnss_orbits unit)
