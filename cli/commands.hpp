@@ -31,5 +31,6 @@ void add_convert_command(CLI::App& app, const GlobalOptions& global);
 void add_info_command(CLI::App& app, const GlobalOptions& global);
 void add_devices_command(CLI::App& app, const GlobalOptions& global);
 void add_bench_command(CLI::App& app, const GlobalOptions& global);
+void add_obs_command(CLI::App& app, const GlobalOptions& global);
 
 }  // namespace umbra::cli

@@ -5,5 +5,7 @@ add_library(umbra_gnss
   ephemeris.cpp
   rinex_nav.cpp
   orbits.cpp
-  sp3.cpp)
+  sp3.cpp
+  rinex_obs.cpp
+  observations.cpp)
 target_link_libraries(umbra_gnss PUBLIC umbra_core Eigen3::Eigen PRIVATE umbra_options)

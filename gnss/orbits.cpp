@@ -144,12 +144,12 @@ std::optional<Vec3> BroadcastOrbits::position(const SatId& sat, GpsSeconds t) co
   return satellite_position(*e, t);
 }
 
-std::optional<Vec3> BroadcastOrbits::position_seen_from(const SatId& sat, GpsSeconds t_rx,
-                                                        const Vec3& rx) const {
+std::optional<Vec3> position_seen_from(const OrbitSource& orbits, const SatId& sat, GpsSeconds t_rx,
+                                       const Vec3& rx) {
   double tau = 0.075;  // s, about 22 500 km of flight
   std::optional<Vec3> p;
   for (int i = 0; i < 3; ++i) {
-    p = position(sat, t_rx - tau);
+    p = orbits.position(sat, t_rx - tau);
     if (!p) return std::nullopt;
     tau = (*p - rx).norm() / kSpeedOfLight;
   }

@@ -12,7 +12,21 @@
 
 namespace umbra::gnss {
 
-class BroadcastOrbits {
+// Anything that gives satellite positions: broadcast ephemerides or precise orbits.
+class OrbitSource {
+ public:
+  virtual ~OrbitSource() = default;
+  // Position (ECEF, m, in the frame of time t) at GPS time t; nullopt where not covered.
+  virtual std::optional<Vec3> position(const SatId& sat, GpsSeconds t) const = 0;
+  virtual std::vector<SatId> satellites() const = 0;
+};
+
+// Position at the transmission of a signal received at t_rx by a receiver at rx (light time
+// iterated), in the ECEF frame of t_rx (the Earth's rotation during the flight applied).
+std::optional<Vec3> position_seen_from(const OrbitSource& orbits, const SatId& sat, GpsSeconds t_rx,
+                                       const Vec3& rx);
+
+class BroadcastOrbits final : public OrbitSource {
  public:
   void add(const NavFile& nav);
   // Runs the plausibility checks once every file is added (positions use only kept records).
@@ -20,13 +34,9 @@ class BroadcastOrbits {
 
   // Position (ECEF, m, at time t itself) from the ephemeris nearest t within its validity
   // (GPS/QZSS 2 h, Galileo 4 h, BeiDou 6 h, GLONASS 30 min, as RTKLIB), nullopt if none.
-  std::optional<Vec3> position(const SatId& sat, GpsSeconds t) const;
-  // Position at the transmission of a signal received at t_rx by a receiver at rx (light time
-  // iterated), expressed in the ECEF frame of t_rx (Earth rotation during the flight applied).
-  std::optional<Vec3> position_seen_from(const SatId& sat, GpsSeconds t_rx, const Vec3& rx) const;
-
+  std::optional<Vec3> position(const SatId& sat, GpsSeconds t) const override;
   // Satellites with at least one kept record.
-  std::vector<SatId> satellites() const;
+  std::vector<SatId> satellites() const override;
   std::size_t kept_records() const;
   // Reason -> records dropped ("unhealthy", "implausible orbit", ...).
   const std::map<std::string, int>& dropped() const { return dropped_; }

@@ -261,6 +261,54 @@ TEST(CliBadInput, SweepOnVulkanNamesTheWayOut) {
                      "--method sweep runs on the cpu backend only");
 }
 
+const std::string kBerlinObs =
+    (test::data_dir() / "gnss/smartloc_berlin/Berlin_Potsdamer_Platz.obs").string();
+const std::string kBerlinNav = (test::data_dir() / "gnss/smartloc_berlin/brdc1580.16n").string();
+const std::string kBerlinTruth = "3785108.11,899901.49,5037234.46";
+
+TEST(Cli, ObsWritesTheObservationTableWithMissingRows) {
+  test::TempDir dir;
+  const auto out = dir / "obs.csv";
+  const auto r = test::run_umbra("obs " + kBerlinObs + " --nav " + kBerlinNav + " --receiver " +
+                                 kBerlinTruth + " --cutoff 10 -o " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(out);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "gps_week,tow_s,sat,az_deg,el_deg,cn0_dbhz,rx_x,rx_y,rx_z");
+  int rows = 0, missing = 0;
+  while (std::getline(in, line)) {
+    ++rows;
+    std::stringstream s(line);
+    std::string f[9];
+    for (auto& x : f) std::getline(s, x, ',');
+    EXPECT_EQ(f[0], "1900");
+    EXPECT_EQ(f[2][0], 'G');
+    if (f[5].empty()) {
+      ++missing;
+      EXPECT_GE(std::stod(f[4]), 10.0) << line;
+    }
+  }
+  EXPECT_GT(rows, 11000);
+  EXPECT_GT(missing, 1000);
+  const auto summary = test::run_umbra("-q obs " + kBerlinObs + " --nav " + kBerlinNav +
+                                       " --receiver " + kBerlinTruth + " --cutoff 10 --summary");
+  ASSERT_EQ(summary.exit_code, 0) << summary.err;
+  EXPECT_NE(summary.out.find("epochs: 1375"), std::string::npos) << summary.out;
+  EXPECT_NE(summary.out.find("GPS"), std::string::npos) << summary.out;
+}
+
+TEST(CliBadInput, ObsWithoutReceiverPositionSaysHowToGiveOne) {
+  expect_clear_error("-q obs " + kBerlinObs + " --nav " + kBerlinNav, "--receiver X,Y,Z");
+}
+
+TEST(CliBadInput, ObsReceiverNotOnTheEarth) {
+  expect_clear_error("obs " + kBerlinObs + " --nav " + kBerlinNav + " --receiver 1,2,3",
+                     "not on its surface");
+}
+
+TEST(CliBadInput, ObsWithoutOrbits) { expect_clear_error("obs " + kBerlinObs, "--nav"); }
+
 TEST(CliBadInput, MissingFile) {
   expect_clear_error("sem /nonexistent.tif --point 1,2", "/nonexistent.tif: no such file");
 }

@@ -142,7 +142,7 @@ void expect_matches_rtklib(const std::string& table, const std::string& nav_file
     const GpsSeconds t = gps_from_week_tow(std::stoi(f[0]), std::stod(f[1]));
     const SatId sat = *parse_sat_id(f[2]);
     const Vec3 rx(std::stod(f[7]), std::stod(f[8]), std::stod(f[9]));
-    const auto p = orbits.position_seen_from(sat, t, rx);
+    const auto p = position_seen_from(orbits, sat, t, rx);
     ASSERT_TRUE(p.has_value()) << line;
     const AzEl ae = azimuth_elevation(rx, *p);
     double daz = std::fabs(ae.az_deg - std::stod(f[3]));

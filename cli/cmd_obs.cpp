@@ -1,0 +1,165 @@
+// umbra obs: GNSS observation files -> the observation table (CSV), or a summary of them.
+#include <fmt/format.h>
+
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "cli/commands.hpp"
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "gnss/observations.hpp"
+#include "gnss/rinex_nav.hpp"
+#include "gnss/sp3.hpp"
+#include "raster/output_file.hpp"
+
+namespace umbra::cli {
+namespace {
+
+struct ObsOptions {
+  std::vector<std::string> inputs;
+  std::vector<std::string> nav;
+  std::string sp3;
+  std::string receiver;
+  double cutoff = 5.0;
+  std::string output;
+  bool summary = false;
+};
+
+gnss::Vec3 parse_receiver(const std::string& text) {
+  std::stringstream s(text);
+  gnss::Vec3 p;
+  char c1 = 0, c2 = 0;
+  if (!(s >> p.x() >> c1 >> p.y() >> c2 >> p.z()) || c1 != ',' || c2 != ',' || !s.eof())
+    fail("--receiver '{}': expected X,Y,Z in ECEF metres", text);
+  if (p.norm() < 6.0e6 || p.norm() > 6.5e6)
+    fail(
+        "--receiver '{}' is {:.0f} km from the Earth's centre, not on its surface (ECEF metres "
+        "expected)",
+        text, p.norm() / 1e3);
+  return p;
+}
+
+std::unique_ptr<gnss::OrbitSource> load_orbits(const ObsOptions& o) {
+  if (!o.sp3.empty()) return std::make_unique<gnss::Sp3>(gnss::Sp3::read(o.sp3));
+  if (o.nav.empty()) fail("obs: give the orbits with --nav NAV (RINEX navigation) or --sp3 SP3");
+  auto orbits = std::make_unique<gnss::BroadcastOrbits>();
+  for (const std::string& path : o.nav) {
+    const gnss::NavFile nav = gnss::read_rinex_nav(path);
+    for (const auto& [system, count] : nav.skipped)
+      log::info("{}: skipped {} {} records", path, count, system);
+    orbits->add(nav);
+  }
+  orbits->finish();
+  for (const auto& [reason, count] : orbits->dropped())
+    log::info("orbits: dropped {} records: {}", count, reason);
+  return orbits;
+}
+
+void print_summary(const std::string& input, const gnss::ObservationStats& s) {
+  const gnss::Calendar first = gnss::calendar_from_gps(s.first);
+  std::cout << fmt::format(
+      "{}\n  epochs: {} from {:04d}-{:02d}-{:02d} {:02d}:{:02d}:{:04.1f} GPST (week {}, tow "
+      "{:.1f}), span {:.1f} s\n",
+      input, s.epochs, first.year, first.month, first.day, first.hour, first.minute, first.second,
+      gnss::gps_week(s.first), gnss::time_of_week(s.first), s.last - s.first);
+  std::map<gnss::System, int> satellites;
+  for (const auto& [sat, rows] : s.rows_per_satellite) ++satellites[sat.system];
+  std::cout << fmt::format("  {:<8} {:>5} {:>9} {:>9} {:>8} {:>14}\n", "system", "sats", "received",
+                           "missing", "missing%", "C/N0 mean/min/max");
+  for (const auto& [system, count] : satellites) {
+    const std::uint64_t rx = s.received.count(system) ? s.received.at(system) : 0;
+    const std::uint64_t miss = s.missing.count(system) ? s.missing.at(system) : 0;
+    const std::string cn0 = rx > 0 ? fmt::format("{:.1f} / {:.1f} / {:.1f}",
+                                                 s.cn0_sum.at(system) / static_cast<double>(rx),
+                                                 s.cn0_min.at(system), s.cn0_max.at(system))
+                                   : "-";
+    std::cout << fmt::format("  {:<8} {:>5} {:>9} {:>9} {:>7.1f}% {:>14}\n",
+                             gnss::system_name(system), count, rx, miss,
+                             100.0 * static_cast<double>(miss) /
+                                 static_cast<double>(std::max<std::uint64_t>(1, rx + miss)),
+                             cn0);
+  }
+  if (s.no_orbit > 0)
+    std::cout << fmt::format("  {} received signals have no orbit in the navigation data\n",
+                             s.no_orbit);
+  for (const std::string& system : s.systems_without_cn0)
+    std::cout << fmt::format("  {}: the file records no C/N0 (S observable)\n", system);
+}
+
+void run_obs(const ObsOptions& o) {
+  if (o.inputs.empty()) fail("obs: give at least one observation file");
+  if (!o.summary && o.output.empty() && o.inputs.size() > 1)
+    log::info("obs: {} inputs, one table on stdout", o.inputs.size());
+  if (!(o.cutoff >= -5.0 && o.cutoff < 90.0))
+    fail("--cutoff {} is not an elevation in degrees", o.cutoff);
+  gnss::ObservationOptions options;
+  options.cutoff_deg = o.cutoff;
+  if (!o.receiver.empty()) options.receiver = parse_receiver(o.receiver);
+  for (const std::string& input : o.inputs)
+    if (!std::filesystem::exists(input)) fail("{}: no such file", input);
+  const auto orbits = load_orbits(o);
+
+  std::optional<raster::OutputFile> file;
+  std::ofstream out_file;
+  if (!o.summary && !o.output.empty()) {
+    file.emplace(o.output);
+    out_file.open(file->temp_path());
+    if (!out_file) fail("{}: cannot write", o.output);
+  }
+  std::ostream& out = file ? static_cast<std::ostream&>(out_file) : std::cout;
+  // The header goes out with the first row, so that an input refused before any row leaves
+  // stdout empty.
+  bool header_written = false;
+  const auto header_once = [&] {
+    if (!header_written) gnss::write_observation_csv_header(out);
+    header_written = true;
+  };
+  for (const std::string& input : o.inputs) {
+    const auto stats =
+        gnss::observations_from_rinex(input, *orbits, options, [&](const gnss::Observation& obs) {
+          if (o.summary) return;
+          header_once();
+          gnss::write_observation_csv_row(out, obs);
+        });
+    if (o.summary) print_summary(input, stats);
+  }
+  if (!o.summary) header_once();
+  if (file) {
+    out_file.close();
+    if (!out_file) fail("{}: write failed", o.output);
+    file->commit();
+    log::info("wrote {}", o.output);
+  }
+}
+
+}  // namespace
+
+void add_obs_command(CLI::App& app, const GlobalOptions& global) {
+  auto o = std::make_shared<ObsOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "obs",
+      "GNSS observations -> the observation table: one row per epoch and satellite with the\n"
+      "satellite's azimuth/elevation from the orbits and the C/N0, and an empty C/N0 for a\n"
+      "satellite above --cutoff that the epoch did not receive.\n"
+      "  umbra obs rover.obs --nav brdc1580.16n -o obs.csv\n"
+      "  umbra obs rover.obs --nav brdc1580.16n --summary");
+  cmd->add_option("inputs", o->inputs, "RINEX observation files (2.10, 2.11, 3.0x)")->required();
+  cmd->add_option("--nav", o->nav, "RINEX navigation files (2.x GPS/GLONASS, 3.0x mixed)");
+  cmd->add_option("--sp3", o->sp3, "SP3-c/d precise orbits instead of broadcast ones");
+  cmd->add_option("--receiver", o->receiver,
+                  "Receiver position X,Y,Z in ECEF metres (default: the file's APPROX POSITION)");
+  cmd->add_option("--cutoff", o->cutoff, "Elevation cut-off for missing rows, degrees")
+      ->capture_default_str();
+  cmd->add_option("-o,--output", o->output,
+                  "CSV (gps_week,tow_s,sat,az_deg,el_deg,cn0_dbhz,rx_x,rx_y,rx_z; default stdout)");
+  cmd->add_flag("--summary", o->summary,
+                "Print epochs, span, systems, satellites, C/N0 per system and the missing share");
+  cmd->callback([o, &global] {
+    apply_global_options(global);
+    run_obs(*o);
+  });
+}
+
+}  // namespace umbra::cli

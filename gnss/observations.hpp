@@ -1,0 +1,54 @@
+#pragma once
+// The observation table (DESIGN.md's data model): one row per epoch and satellite, with the
+// receiver position, the satellite direction and the C/N0, or no C/N0 for a satellite above the
+// cut-off that the epoch did not receive (an explicit missing row).
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <optional>
+#include <ostream>
+#include <vector>
+
+#include "gnss/orbits.hpp"
+
+namespace umbra::gnss {
+
+struct Observation {
+  GpsSeconds time = 0;
+  SatId sat;
+  double az_deg = 0;
+  double el_deg = 0;
+  double cn0_dbhz = NAN;         // NaN: the signal was missing
+  Vec3 receiver = Vec3::Zero();  // ECEF m
+  bool missing() const { return std::isnan(cn0_dbhz); }
+};
+
+struct ObservationOptions {
+  double cutoff_deg = 5.0;       // missing rows only above it; received rows always kept
+  std::optional<Vec3> receiver;  // overrides the file's position
+};
+
+// What a conversion saw, for `umbra obs --summary` and the log.
+struct ObservationStats {
+  std::uint64_t epochs = 0;
+  GpsSeconds first = 0, last = 0;
+  std::map<System, std::uint64_t> received, missing;  // rows per system
+  std::map<System, double> cn0_sum, cn0_min, cn0_max;
+  std::map<SatId, std::uint64_t> rows_per_satellite;
+  std::uint64_t no_orbit = 0;  // received signals of satellites the orbits do not cover
+  std::vector<std::string> systems_without_cn0;
+};
+
+// Streams the observation table of a RINEX observation file to `sink`, epoch by epoch.
+ObservationStats observations_from_rinex(const std::filesystem::path& rinex,
+                                         const OrbitSource& orbits,
+                                         const ObservationOptions& options,
+                                         const std::function<void(const Observation&)>& sink);
+
+// CSV with the header gps_week,tow_s,sat,az_deg,el_deg,cn0_dbhz,rx_x,rx_y,rx_z (cn0 empty for a
+// missing signal, receiver in ECEF metres).
+void write_observation_csv_header(std::ostream& out);
+void write_observation_csv_row(std::ostream& out, const Observation& o);
+
+}  // namespace umbra::gnss

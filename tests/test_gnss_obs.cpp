@@ -1,0 +1,174 @@
+// RINEX observation files and the observation table.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+
+#include "core/error.hpp"
+#include "gnss/observations.hpp"
+#include "gnss/rinex_nav.hpp"
+#include "gnss/rinex_obs.hpp"
+#include "tests/test_support.hpp"
+
+namespace umbra {
+namespace {
+
+using namespace gnss;
+
+std::filesystem::path gnss_data(const std::string& relative) {
+  return test::data_dir() / "gnss" / relative;
+}
+
+struct Counts {
+  int epochs = 0;
+  std::size_t sat_observations = 0;
+  ObsEpoch first;
+};
+
+Counts count(const std::filesystem::path& path) {
+  RinexObsReader reader(path);
+  Counts c;
+  ObsEpoch e;
+  while (reader.next(e)) {
+    if (c.epochs == 0) c.first = e;
+    ++c.epochs;
+    c.sat_observations += e.sats.size();
+  }
+  return c;
+}
+
+TEST(RinexObs, Rinex211MixedUbloxInBerlin) {
+  const auto path = gnss_data("smartloc_berlin/Berlin_Potsdamer_Platz.obs");
+  RinexObsReader reader(path);
+  EXPECT_DOUBLE_EQ(reader.header().version, 2.11);
+  EXPECT_EQ(reader.cn0_type(System::gps), "S1");
+  EXPECT_FALSE(reader.header().approx_position.has_value());  // the file's header has none
+  const Counts c = count(path);
+  EXPECT_EQ(c.epochs, 1375);  // 5 Hz over 283.4 s (RTKLIB's oracle note: 1375 epochs)
+  // First epoch (line 13): 19 satellites, G12 first with C1 19834589.652 and S1 49.
+  ASSERT_EQ(c.first.sats.size(), 19u);
+  EXPECT_EQ(c.first.sats[0].sat.str(), "G12");
+  EXPECT_DOUBLE_EQ(c.first.sats[0].values[0], 19834589.652);
+  EXPECT_DOUBLE_EQ(c.first.sats[0].values[reader.type_index(System::gps, "S1")], 49.0);
+  EXPECT_EQ(c.first.sats[18].sat.str(), "S20");
+  EXPECT_EQ(c.first.time, gps_from_calendar({2016, 6, 6, 11, 10, 41.7}));
+}
+
+TEST(RinexObs, Rinex210GeonetWithHeaderPosition) {
+  const auto path = gnss_data("rtklib_testdata/07590920.05o");
+  RinexObsReader reader(path);
+  ASSERT_TRUE(reader.header().approx_position.has_value());
+  EXPECT_NEAR(reader.header().approx_position->x(), -3976219.5082, 1e-6);
+  EXPECT_EQ(reader.header().interval_s, 30.0);
+  EXPECT_EQ(reader.cn0_type(System::gps), "");  // L1 C1 L2 P2: no signal strength
+  const Counts c = count(path);
+  EXPECT_EQ(c.epochs, 120);
+  ASSERT_EQ(c.first.sats.size(), 8u);
+  EXPECT_EQ(c.first.sats[0].sat.str(), "G03");
+  EXPECT_DOUBLE_EQ(c.first.sats[0].values[0], 55923622.160);
+  EXPECT_EQ(c.first.sats[0].lli[0], 0);
+}
+
+TEST(RinexObs, Rinex303AndroidWithS1cAndS5q) {
+  const auto path = gnss_data("gnss_lib_py/gnss_log_pixel7.23o");
+  RinexObsReader reader(path);
+  EXPECT_EQ(reader.cn0_type(System::gps), "S1C");
+  EXPECT_EQ(reader.cn0_type(System::glonass), "S1C");
+  EXPECT_EQ(reader.type_index(System::galileo, "S5Q"), 7);
+  const Counts c = count(path);
+  EXPECT_EQ(c.epochs, 48);
+  ASSERT_EQ(c.first.sats.size(), 19u);
+  EXPECT_EQ(c.first.sats[0].sat.str(), "G04");
+  EXPECT_DOUBLE_EQ(c.first.sats[0].values[3], 29.972);
+  EXPECT_TRUE(std::isnan(c.first.sats[0].values[7]));         // G04 has no L5 signal
+  EXPECT_DOUBLE_EQ(c.first.sats[3].values[4], 21968977.793);  // G08 C5Q
+  EXPECT_DOUBLE_EQ(c.first.sats[3].values[7], 31.831);        // G08 S5Q
+}
+
+void expect_obs_error(const std::string& name, const std::string& content,
+                      const std::string& needle) {
+  test::TempDir dir;
+  const auto path = dir / name;
+  std::ofstream(path) << content;
+  try {
+    count(path);
+    ADD_FAILURE() << "no error for " << needle;
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(name), std::string::npos) << what;
+    EXPECT_NE(what.find(needle), std::string::npos) << what;
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+  }
+}
+
+std::string head_of(const std::filesystem::path& path, int lines) {
+  std::ifstream in(path);
+  std::string out, line;
+  for (int i = 0; i < lines && std::getline(in, line); ++i) out += line + "\n";
+  return out;
+}
+
+TEST(RinexObs, BadInputNamesFileAndLine) {
+  const auto berlin = gnss_data("smartloc_berlin/Berlin_Potsdamer_Platz.obs");
+  expect_obs_error("empty.obs", "", "no END OF HEADER");
+  expect_obs_error("cut.obs", head_of(berlin, 12 + 2 + 7), "truncated");  // 7 of 19 satellites
+  std::string v4 = head_of(berlin, 40);
+  v4.replace(0, 9, "     4.01");
+  expect_obs_error("v4.obs", v4, "RINEX version 4.01 is not supported");
+  expect_obs_error(
+      "x.crx", "1.0                 COMPACT RINEX FORMAT                    CRINEX VERS   / TYPE\n",
+      "crx2rnx");
+  expect_obs_error("x.obs.gz", "\x1f\x8b", "decompress");
+  std::string garbled = head_of(berlin, 20);
+  garbled.replace(garbled.find("19834589.652"), 12, "1983x589.652");
+  expect_obs_error("garbled.obs", garbled, "garbled.obs:15:");
+}
+
+BroadcastOrbits berlin_gps_orbits() {
+  BroadcastOrbits orbits;
+  orbits.add(read_rinex_nav(gnss_data("smartloc_berlin/brdc1580.16n")));
+  orbits.finish();
+  return orbits;
+}
+
+TEST(ObservationTable, ReceivedRowsCarryCn0AndMissingRowsAreTheUnreceivedSatellitesAboveTheCutoff) {
+  const BroadcastOrbits orbits = berlin_gps_orbits();
+  ObservationOptions options;
+  options.cutoff_deg = 10.0;
+  options.receiver = Vec3(3785108.1107158, 899901.49390314, 5037234.4571748);  // ground truth
+  std::vector<Observation> rows;
+  const auto stats =
+      observations_from_rinex(gnss_data("smartloc_berlin/Berlin_Potsdamer_Platz.obs"), orbits,
+                              options, [&](const Observation& o) { rows.push_back(o); });
+  EXPECT_EQ(stats.epochs, 1375u);
+  // Brute force per epoch: every GPS satellite of the orbits either has a row (received) or,
+  // when above the cut-off, a missing row.
+  std::map<GpsSeconds, std::set<SatId>> received, missing;
+  for (const Observation& o : rows) {
+    EXPECT_EQ(o.sat.system, System::gps);
+    (o.missing() ? missing : received)[o.time].insert(o.sat);
+    if (!o.missing()) {
+      EXPECT_GE(o.cn0_dbhz, 10.0);
+      EXPECT_LE(o.cn0_dbhz, 60.0);
+    } else {
+      EXPECT_GE(o.el_deg, 10.0);
+    }
+  }
+  EXPECT_EQ(received.size(), 1375u);
+  const GpsSeconds t = received.begin()->first;
+  for (const SatId& sat : orbits.satellites()) {
+    const auto p = position_seen_from(orbits, sat, t, *options.receiver);
+    if (!p) continue;
+    const double el = azimuth_elevation(*options.receiver, *p).el_deg;
+    const bool got = received[t].count(sat) > 0, lost = missing[t].count(sat) > 0;
+    EXPECT_FALSE(got && lost) << sat.str();
+    EXPECT_EQ(lost, !got && el >= 10.0) << sat.str() << " el " << el;
+  }
+  // In this street canyon some satellites above 10 deg are always lost.
+  EXPECT_GT(stats.missing.at(System::gps), 1000u);
+  EXPECT_GT(stats.no_orbit, 0u);  // the SBAS and GLONASS signals, with GPS orbits only
+}
+
+}  // namespace
+}  // namespace umbra
