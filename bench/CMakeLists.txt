@@ -10,3 +10,6 @@ target_link_libraries(compare_horizons PRIVATE umbra_raster CLI11::CLI11
                                                nlohmann_json::nlohmann_json umbra_options)
 add_executable(sweep_vs_march sweep_vs_march.cpp)
 target_link_libraries(sweep_vs_march PRIVATE umbra_raster umbra_options)
+# Input of the visibility timing (bench/visibility_bench.sh).
+add_executable(make_visibility_input make_visibility_input.cpp)
+target_link_libraries(make_visibility_input PRIVATE umbra_gnss GDAL::GDAL umbra_options)

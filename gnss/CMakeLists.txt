@@ -7,5 +7,7 @@ add_library(umbra_gnss
   orbits.cpp
   sp3.cpp
   rinex_obs.cpp
-  observations.cpp)
-target_link_libraries(umbra_gnss PUBLIC umbra_core Eigen3::Eigen PRIVATE umbra_options)
+  observations.cpp
+  observation_csv.cpp
+  visibility.cpp)
+target_link_libraries(umbra_gnss PUBLIC umbra_raster Eigen3::Eigen PRIVATE umbra_options GDAL::GDAL)

@@ -1,0 +1,120 @@
+// Predicted visibility: observations against the SEM at their receiver, on a DSM in UTM.
+#include <gtest/gtest.h>
+#include <ogr_spatialref.h>
+
+#include <fstream>
+
+#include "gnss/geodesy.hpp"
+#include "gnss/observation_csv.hpp"
+#include "gnss/visibility.hpp"
+#include "tests/test_support.hpp"
+
+namespace umbra {
+namespace {
+
+using namespace gnss;
+
+// A flat DSM in UTM 33N (EPSG:32633) with the receiver at the centre of cell (50, 50) and a
+// 17.32 m wall 10 m east of it: the mask is atan(17.32 / 10) = 60 deg towards the east.
+struct Scene {
+  test::TempDir dir;
+  std::filesystem::path dsm_path = dir / "dsm.tif";
+  Vec3 receiver;
+};
+
+void make_scene(Scene& s) {
+  const Geodetic where{52.5096, 13.3762, 40.0};
+  s.receiver = ecef_from_geodetic(where);
+  OGRSpatialReference wgs84, utm;
+  wgs84.importFromEPSG(4326);
+  utm.importFromEPSG(32633);
+  wgs84.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+  utm.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+  std::unique_ptr<OGRCoordinateTransformation> t(OGRCreateCoordinateTransformation(&wgs84, &utm));
+  double x = where.lon_deg, y = where.lat_deg;
+  ASSERT_TRUE(t->Transform(1, &x, &y));
+  raster::Raster<float> dsm = test::flat_dsm(101, 101, 0.0f);
+  for (int r = 30; r <= 70; ++r) dsm.at(r, 60) = 17.3205f;
+  const double gt[6] = {x - 50.5, 1.0, 0.0, y + 50.5, 0.0, -1.0};
+  char* wkt = nullptr;
+  utm.exportToWkt(&wkt);
+  test::write_test_geotiff(s.dsm_path, dsm, gt, wkt);
+  CPLFree(wkt);
+}
+
+TEST(Visibility, ObservationsBehindTheWallArePredictedBlocked) {
+  Scene s;
+  make_scene(s);
+  const Vec3 far_away = ecef_from_geodetic({52.6, 13.5, 40.0});
+  std::vector<Observation> obs = {
+      {100.0, {System::gps, 1}, 90.0, 30.0, 35.0, s.receiver},   // behind the wall, received
+      {100.0, {System::gps, 2}, 270.0, 30.0, 45.0, s.receiver},  // open sky to the west
+      {100.0, {System::gps, 3}, 90.0, 70.0, NAN, s.receiver},    // above the wall, missing
+      {101.0, {System::gps, 1}, 91.0, 29.0, NAN, s.receiver},    // behind the wall, missing
+      {101.0, {System::gps, 2}, 270.0, 30.0, 44.0, far_away},    // off the DSM
+  };
+  const auto dsm = raster::RasterSource::open(s.dsm_path, raster::GridCheck::metric_north_up);
+  kernels::SemSettings settings;
+  auto backend = kernels::make_cpu_backend();
+  const VisibilityResult r = predict_visibility(dsm, obs, settings, *backend);
+  EXPECT_EQ(r.positions, 2u);  // the receiver once, the far point once
+  EXPECT_EQ(r.outside, 1u);
+  ASSERT_EQ(r.rows.size(), 5u);
+  EXPECT_NEAR(r.rows[0].mask_deg, 60.0, 1e-3);
+  EXPECT_EQ(r.rows[0].predicted, Predicted::blocked);
+  EXPECT_NEAR(r.rows[1].mask_deg, 0.0, 1e-9);
+  EXPECT_EQ(r.rows[1].predicted, Predicted::los);
+  EXPECT_EQ(r.rows[2].predicted, Predicted::los);
+  EXPECT_EQ(r.rows[3].predicted, Predicted::blocked);
+  EXPECT_EQ(r.rows[4].predicted, Predicted::outside);
+  // The receiver lands on the centre of cell (50, 50).
+  const auto& g = dsm.georef().transform;
+  EXPECT_NEAR(r.rows[0].x, g.col_centre_x(50), 1e-6);
+  EXPECT_NEAR(r.rows[0].y, g.row_centre_y(50), 1e-6);
+  ASSERT_EQ(r.satellites.size(), 3u);
+  const SatelliteVisibility& g01 = r.satellites[0];
+  EXPECT_EQ(g01.sat.str(), "G01");
+  EXPECT_EQ(g01.rows, 2u);
+  EXPECT_EQ(g01.received, 1u);
+  EXPECT_EQ(g01.below_mask, 2u);
+  EXPECT_EQ(g01.received_below, 1u);
+  EXPECT_DOUBLE_EQ(g01.cn0_sum_below, 35.0);
+  const SatelliteVisibility& g02 = r.satellites[1];
+  EXPECT_EQ(g02.rows, 1u);  // its off-DSM epoch does not count
+  EXPECT_DOUBLE_EQ(g02.cn0_sum_above, 45.0);
+}
+
+TEST(Visibility, CliWritesRowsAndTheSatelliteTable) {
+  Scene s;
+  make_scene(s);
+  const auto csv = s.dir / "obs.csv";
+  {
+    std::ofstream out(csv);
+    write_observation_csv_header(out);
+    for (int k = 0; k < 10; ++k)
+      write_observation_csv_row(out, {gps_from_week_tow(1900, 1000.0 + k),
+                                      {System::galileo, 5},
+                                      90.0,
+                                      20.0 + 5.0 * k,
+                                      k % 2 ? NAN : 40.0,
+                                      s.receiver});
+  }
+  ASSERT_EQ(read_observation_csv(csv).size(), 10u);
+  const auto table = s.dir / "sats.csv";
+  const auto rows = s.dir / "rows.csv";
+  const auto r = test::run_umbra("-q visibility " + s.dsm_path.string() + " " + csv.string() +
+                                 " -o " + rows.string() + " --table " + table.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(table);
+  std::string header, line;
+  std::getline(in, header);
+  std::getline(in, line);
+  EXPECT_EQ(header,
+            "sat,epochs,received,observation_rate_pct,below_mask_pct,received_below_mask,"
+            "cn0_above_mask_dbhz,cn0_below_mask_dbhz");
+  // Elevations 20..65 behind a 60 deg wall: 20..55 (8 epochs) below; received k = 0,2,4,6,8.
+  EXPECT_EQ(line, "E05,10,5,50.0,80.0,4,40.00,40.00");
+}
+
+}  // namespace
+}  // namespace umbra
