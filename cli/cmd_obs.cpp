@@ -117,12 +117,14 @@ void run_obs(const ObsOptions& o) {
     header_written = true;
   };
   for (const std::string& input : o.inputs) {
-    const auto stats =
-        gnss::observations_from_rinex(input, *orbits, options, [&](const gnss::Observation& obs) {
-          if (o.summary) return;
-          header_once();
-          gnss::write_observation_csv_row(out, obs);
-        });
+    const auto write_row = [&](const gnss::Observation& obs) {
+      if (o.summary) return;
+      header_once();
+      gnss::write_observation_csv_row(out, obs);
+    };
+    const auto stats = gnss::is_gnsslogger_log(input)
+                           ? gnss::observations_from_gnsslogger(input, *orbits, options, write_row)
+                           : gnss::observations_from_rinex(input, *orbits, options, write_row);
     if (o.summary) print_summary(input, stats);
   }
   if (!o.summary) header_once();
@@ -145,11 +147,15 @@ void add_obs_command(CLI::App& app, const GlobalOptions& global) {
       "satellite above --cutoff that the epoch did not receive.\n"
       "  umbra obs rover.obs --nav brdc1580.16n -o obs.csv\n"
       "  umbra obs rover.obs --nav brdc1580.16n --summary");
-  cmd->add_option("inputs", o->inputs, "RINEX observation files (2.10, 2.11, 3.0x)")->required();
+  cmd->add_option("inputs", o->inputs,
+                  "RINEX observation files (2.10, 2.11, 3.0x) or Android GnssLogger logs (v1.4, "
+                  "v2.0.x, v3.0.x)")
+      ->required();
   cmd->add_option("--nav", o->nav, "RINEX navigation files (2.x GPS/GLONASS, 3.0x mixed)");
   cmd->add_option("--sp3", o->sp3, "SP3-c/d precise orbits instead of broadcast ones");
   cmd->add_option("--receiver", o->receiver,
-                  "Receiver position X,Y,Z in ECEF metres (default: the file's APPROX POSITION)");
+                  "Receiver position X,Y,Z in ECEF metres (default: the RINEX header's APPROX "
+                  "POSITION, or a GnssLogger log's nearest Fix)");
   cmd->add_option("--cutoff", o->cutoff, "Elevation cut-off for missing rows, degrees")
       ->capture_default_str();
   cmd->add_option("-o,--output", o->output,

@@ -9,5 +9,6 @@ add_library(umbra_gnss
   rinex_obs.cpp
   observations.cpp
   observation_csv.cpp
-  visibility.cpp)
+  visibility.cpp
+  gnsslogger.cpp)
 target_link_libraries(umbra_gnss PUBLIC umbra_raster Eigen3::Eigen PRIVATE umbra_options GDAL::GDAL)

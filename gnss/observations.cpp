@@ -3,12 +3,93 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <fstream>
 #include <set>
 
 #include "core/error.hpp"
+#include "gnss/gnsslogger.hpp"
 #include "gnss/rinex_obs.hpp"
 
 namespace umbra::gnss {
+
+namespace {
+
+// Turns one epoch's received signals into rows, adds the missing rows and keeps the stats.
+class EpochEmitter {
+ public:
+  EpochEmitter(const OrbitSource& orbits, const ObservationOptions& options,
+               const std::function<void(const Observation&)>& sink, ObservationStats& stats)
+      : orbits_(orbits), options_(options), sink_(sink), stats_(stats) {}
+
+  // Satellites that can be missing: those of the systems the receiver records.
+  void track(const std::set<System>& systems) {
+    for (const SatId& sat : orbits_.satellites())
+      if (systems.count(sat.system)) candidates_.push_back(sat);
+  }
+
+  void epoch(GpsSeconds t, const Vec3& receiver,
+             const std::vector<std::pair<SatId, double>>& signals) {
+    if (stats_.epochs == 0) stats_.first = t;
+    stats_.last = t;
+    ++stats_.epochs;
+    received_.clear();
+    for (const auto& [sat, cn0] : signals) {
+      if (received_.count(sat)) continue;  // one row per satellite and epoch
+      const auto p = position_seen_from(orbits_, sat, t, receiver);
+      if (!p) {
+        ++stats_.no_orbit;
+        continue;
+      }
+      received_.insert(sat);
+      const AzEl ae = azimuth_elevation(receiver, *p);
+      const Observation o{t, sat, ae.az_deg, ae.el_deg, cn0 > 0 ? cn0 : NAN, receiver};
+      sink_(o);
+      count(o);
+    }
+    for (const SatId& sat : candidates_) {
+      if (received_.count(sat)) continue;
+      const auto p = position_seen_from(orbits_, sat, t, receiver);
+      if (!p) continue;
+      const AzEl ae = azimuth_elevation(receiver, *p);
+      if (ae.el_deg < options_.cutoff_deg) continue;
+      const Observation o{t, sat, ae.az_deg, ae.el_deg, NAN, receiver};
+      sink_(o);
+      count(o);
+    }
+  }
+
+ private:
+  void count(const Observation& o) {
+    const System system = o.sat.system;
+    ++stats_.rows_per_satellite[o.sat];
+    if (o.missing()) {
+      ++stats_.missing[system];
+      return;
+    }
+    ++stats_.received[system];
+    auto [lo, fresh_lo] = stats_.cn0_min.try_emplace(system, o.cn0_dbhz);
+    if (!fresh_lo) lo->second = std::min(lo->second, o.cn0_dbhz);
+    auto [hi, fresh_hi] = stats_.cn0_max.try_emplace(system, o.cn0_dbhz);
+    if (!fresh_hi) hi->second = std::max(hi->second, o.cn0_dbhz);
+    stats_.cn0_sum[system] += o.cn0_dbhz;
+  }
+
+  const OrbitSource& orbits_;
+  const ObservationOptions& options_;
+  const std::function<void(const Observation&)>& sink_;
+  ObservationStats& stats_;
+  std::vector<SatId> candidates_;
+  std::set<SatId> received_;
+};
+
+// L1-band signals (GPS L1, Galileo E1, QZSS L1, SBAS L1, BeiDou B1I/B1C, GLONASS G1): the
+// C/N0 that the table reports when a phone logs several bands. Carrier 0: not logged (v1.4).
+bool l1_band(double carrier_hz) {
+  return carrier_hz == 0 || std::fabs(carrier_hz - 1575.42e6) < 10e6 ||
+         std::fabs(carrier_hz - 1561.098e6) < 5e6 || (carrier_hz > 1592e6 && carrier_hz < 1610e6);
+}
+
+}  // namespace
 
 ObservationStats observations_from_rinex(const std::filesystem::path& rinex,
                                          const OrbitSource& orbits,
@@ -23,69 +104,99 @@ ObservationStats observations_from_rinex(const std::filesystem::path& rinex,
         "(ECEF metres)",
         rinex.string());
   ObservationStats stats;
-  // The C/N0 observable of each system the file records.
-  std::map<System, int> cn0_index;
+  std::map<System, int> cn0_index;  // the C/N0 observable of each system the file records
+  std::set<System> tracked;
   for (const auto& [system, types] : header.types) {
+    const bool recorded =
+        header.version >= 3.0 || header.system == 'M' || static_cast<char>(system) == header.system;
+    if (!recorded) continue;
     const std::string t = reader.cn0_type(system);
-    if (!t.empty())
-      cn0_index[system] = reader.type_index(system, t);
-    else if (header.version >= 3.0 || system == System::gps)
+    if (t.empty()) {
       stats.systems_without_cn0.push_back(std::string(system_name(system)));
+      continue;
+    }
+    cn0_index[system] = reader.type_index(system, t);
+    tracked.insert(system);
   }
-  // Satellites that can be missing: those of systems the receiver records.
-  std::vector<SatId> candidates;
-  for (const SatId& sat : orbits.satellites()) {
-    const bool tracked = header.version >= 3.0  ? header.types.count(sat.system) > 0
-                         : header.system == 'M' ? true
-                                                : static_cast<char>(sat.system) == header.system;
-    if (tracked && cn0_index.count(sat.system)) candidates.push_back(sat);
-  }
-
+  EpochEmitter emitter(orbits, options, sink, stats);
+  emitter.track(tracked);
   ObsEpoch epoch;
-  std::set<SatId> received;
+  std::vector<std::pair<SatId, double>> signals;
   while (reader.next(epoch)) {
-    if (stats.epochs == 0) stats.first = epoch.time;
-    stats.last = epoch.time;
-    ++stats.epochs;
-    received.clear();
+    signals.clear();
     for (const SatObservation& s : epoch.sats) {
       auto index = cn0_index.find(s.sat.system);
-      if (index == cn0_index.end()) continue;  // no C/N0 recorded for this system
-      const auto p = position_seen_from(orbits, s.sat, epoch.time, *receiver);
-      if (!p) {
-        ++stats.no_orbit;
-        continue;
-      }
-      received.insert(s.sat);
-      const AzEl ae = azimuth_elevation(*receiver, *p);
-      const double cn0 = s.values[static_cast<std::size_t>(index->second)];
-      Observation o{epoch.time, s.sat, ae.az_deg, ae.el_deg, cn0 > 0 ? cn0 : NAN, *receiver};
-      sink(o);
-      if (o.missing()) {
-        ++stats.missing[s.sat.system];
-      } else {
-        ++stats.received[s.sat.system];
-        auto [it, fresh] = stats.cn0_min.try_emplace(s.sat.system, cn0);
-        if (!fresh) it->second = std::min(it->second, cn0);
-        auto [jt, fresh_max] = stats.cn0_max.try_emplace(s.sat.system, cn0);
-        if (!fresh_max) jt->second = std::max(jt->second, cn0);
-        stats.cn0_sum[s.sat.system] += cn0;
-      }
-      ++stats.rows_per_satellite[s.sat];
+      if (index != cn0_index.end())
+        signals.emplace_back(s.sat, s.values[static_cast<std::size_t>(index->second)]);
     }
-    for (const SatId& sat : candidates) {
-      if (received.count(sat)) continue;
-      const auto p = position_seen_from(orbits, sat, epoch.time, *receiver);
-      if (!p) continue;
-      const AzEl ae = azimuth_elevation(*receiver, *p);
-      if (ae.el_deg < options.cutoff_deg) continue;
-      sink({epoch.time, sat, ae.az_deg, ae.el_deg, NAN, *receiver});
-      ++stats.missing[sat.system];
-      ++stats.rows_per_satellite[sat];
-    }
+    emitter.epoch(epoch.time, *receiver, signals);
   }
   if (stats.epochs == 0) fail("{}: no observation epochs after the header", rinex.string());
   return stats;
+}
+
+ObservationStats observations_from_gnsslogger(const std::filesystem::path& path,
+                                              const OrbitSource& orbits,
+                                              const ObservationOptions& options,
+                                              const std::function<void(const Observation&)>& sink) {
+  const GnssLoggerLog log = read_gnsslogger(path);
+  if (log.raw.empty()) fail("{}: no Raw measurement with a GPS time", path.string());
+  // Receiver positions: the phone's own fixes (GPS provider first), each at its GPS time.
+  std::vector<std::pair<GpsSeconds, Vec3>> fixes;
+  for (int pass = 0; pass < 2 && fixes.empty(); ++pass)
+    for (const GnssLoggerFix& f : log.fixes) {
+      const bool gps = f.provider == "gps" || f.provider == "GPS";
+      if (pass == 0 && !gps) continue;
+      const GpsSeconds t = static_cast<double>(f.unix_ms) * 1e-3 - 315964800.0 +
+                           leap_seconds_at_utc(calendar_from_gps(
+                               static_cast<double>(f.unix_ms) * 1e-3 - 315964800.0));
+      fixes.emplace_back(t, ecef_from_geodetic({f.lat_deg, f.lon_deg, f.altitude_m}));
+    }
+  std::sort(fixes.begin(), fixes.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  const auto receiver_at = [&](GpsSeconds t, int line) -> Vec3 {
+    if (options.receiver) return *options.receiver;
+    const auto it = std::lower_bound(fixes.begin(), fixes.end(), t,
+                                     [](const auto& f, GpsSeconds v) { return f.first < v; });
+    const std::pair<GpsSeconds, Vec3>* best = nullptr;
+    if (it != fixes.end()) best = &*it;
+    if (it != fixes.begin() && (best == nullptr || t - std::prev(it)->first < best->first - t))
+      best = &*std::prev(it);
+    if (best == nullptr || std::fabs(best->first - t) > 10.0)
+      fail(
+          "{}:{}: no Fix row within 10 s of this epoch; give the receiver with --receiver "
+          "X,Y,Z (ECEF metres)",
+          path.string(), line);
+    return best->second;
+  };
+  ObservationStats stats;
+  std::set<System> tracked;
+  for (const GnssLoggerRaw& r : log.raw)
+    if (r.sat) tracked.insert(r.sat->system);
+  EpochEmitter emitter(orbits, options, sink, stats);
+  emitter.track(tracked);
+  std::vector<std::pair<SatId, double>> signals;
+  for (std::size_t i = 0; i < log.raw.size();) {
+    const std::int64_t epoch = log.raw[i].time_nanos;
+    const GpsSeconds t = log.raw[i].gps_time();
+    const int line = log.raw[i].line;
+    signals.clear();
+    for (; i < log.raw.size() && log.raw[i].time_nanos == epoch; ++i) {
+      const GnssLoggerRaw& r = log.raw[i];
+      if (r.sat && l1_band(r.carrier_hz)) signals.emplace_back(*r.sat, r.cn0_dbhz);
+    }
+    emitter.epoch(t, receiver_at(t, line), signals);
+  }
+  return stats;
+}
+
+bool is_gnsslogger_log(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::string line;
+  // Its comment header comes first; a RINEX file's first line is its version line.
+  for (int i = 0; i < 1000 && std::getline(in, line) && line.rfind("#", 0) == 0; ++i)
+    if (line.rfind("# Raw,", 0) == 0 || line.rfind("# Version", 0) == 0) return true;
+  return false;
 }
 
 void write_observation_csv_header(std::ostream& out) {

@@ -46,6 +46,15 @@ ObservationStats observations_from_rinex(const std::filesystem::path& rinex,
                                          const ObservationOptions& options,
                                          const std::function<void(const Observation&)>& sink);
 
+// The same for an Android GnssLogger log: epochs by TimeNanos, the L1-band C/N0 of each
+// satellite, the receiver from the nearest Fix row (GPS provider first) unless given.
+ObservationStats observations_from_gnsslogger(const std::filesystem::path& path,
+                                              const OrbitSource& orbits,
+                                              const ObservationOptions& options,
+                                              const std::function<void(const Observation&)>& sink);
+// True for a GnssLogger log (a "# Version" or "# Raw," line among the first ones).
+bool is_gnsslogger_log(const std::filesystem::path& path);
+
 // CSV with the header gps_week,tow_s,sat,az_deg,el_deg,cn0_dbhz,rx_x,rx_y,rx_z (cn0 empty for a
 // missing signal, receiver in ECEF metres).
 void write_observation_csv_header(std::ostream& out);

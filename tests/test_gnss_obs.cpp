@@ -172,3 +172,35 @@ TEST(ObservationTable, ReceivedRowsCarryCn0AndMissingRowsAreTheUnreceivedSatelli
 
 }  // namespace
 }  // namespace umbra
+
+namespace umbra {
+namespace {
+
+TEST(ObservationTable, GnssLoggerLogTakesTheReceiverFromItsFixes) {
+  const auto dir = test::data_dir() / "gnss/android/gnsslogger_demo";
+  gnss::BroadcastOrbits orbits;
+  orbits.add(gnss::read_rinex_nav(dir / "hour1820.16n"));
+  orbits.finish();
+  const auto log = dir / "pseudoranges_log_2016_06_30_21_26_07.txt";
+  ASSERT_TRUE(gnss::is_gnsslogger_log(log));
+  EXPECT_FALSE(gnss::is_gnsslogger_log(test::data_dir() / "gnss/rtklib_testdata/07590920.05o"));
+  std::vector<gnss::Observation> rows;
+  gnss::ObservationOptions options;
+  const auto stats = gnss::observations_from_gnsslogger(
+      log, orbits, options, [&](const gnss::Observation& o) { rows.push_back(o); });
+  EXPECT_EQ(stats.epochs, 223u);  // distinct TimeNanos of the 1379 Raw rows
+  EXPECT_EQ(stats.received.at(gnss::System::gps), 1379u);
+  EXPECT_GT(stats.missing.at(gnss::System::gps), 0u);
+  // Mountain View: every receiver position is a Fix near 37.42 N, 122.08 W.
+  for (const auto& o : rows) {
+    const gnss::Geodetic g = gnss::geodetic_from_ecef(o.receiver);
+    ASSERT_NEAR(g.lat_deg, 37.4225, 0.01);
+    ASSERT_NEAR(g.lon_deg, -122.0817, 0.01);
+    if (o.missing()) {
+      EXPECT_GE(o.el_deg, options.cutoff_deg);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace umbra
