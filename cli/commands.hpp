@@ -33,5 +33,6 @@ void add_devices_command(CLI::App& app, const GlobalOptions& global);
 void add_bench_command(CLI::App& app, const GlobalOptions& global);
 void add_obs_command(CLI::App& app, const GlobalOptions& global);
 void add_visibility_command(CLI::App& app, const GlobalOptions& global);
+void add_skyplot_command(CLI::App& app, const GlobalOptions& global);
 
 }  // namespace umbra::cli

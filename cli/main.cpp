@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   cli::add_bench_command(app, global);
   cli::add_obs_command(app, global);
   cli::add_visibility_command(app, global);
+  cli::add_skyplot_command(app, global);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

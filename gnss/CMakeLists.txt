@@ -9,6 +9,7 @@ add_library(umbra_gnss
   rinex_obs.cpp
   observations.cpp
   observation_csv.cpp
+  dsm_frame.cpp
   visibility.cpp
   gnsslogger.cpp)
 target_link_libraries(umbra_gnss PUBLIC umbra_raster Eigen3::Eigen PRIVATE umbra_options GDAL::GDAL)

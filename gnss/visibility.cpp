@@ -1,47 +1,15 @@
 #include "gnss/visibility.hpp"
 
-#include <ogr_spatialref.h>
-
 #include <array>
 #include <cmath>
 #include <map>
 #include <memory>
 
 #include "core/error.hpp"
+#include "gnss/dsm_frame.hpp"
 #include "raster/sem_points.hpp"
 
 namespace umbra::gnss {
-namespace {
-
-// ECEF (EPSG:4978) -> the DSM's CRS, x/y in the CRS's easting/northing order.
-class EcefToDsm {
- public:
-  explicit EcefToDsm(const raster::RasterSource& dsm) {
-    if (dsm.georef().crs_wkt.empty())
-      fail("{}: the DSM has no CRS, so ECEF receiver positions cannot be placed on it",
-           dsm.path().string());
-    ecef_.importFromEPSG(4978);
-    target_.importFromWkt(dsm.georef().crs_wkt.c_str());
-    ecef_.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-    target_.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-    transform_.reset(OGRCreateCoordinateTransformation(&ecef_, &target_));
-    if (!transform_)
-      fail("{}: no transformation from ECEF (EPSG:4978) to the DSM's CRS", dsm.path().string());
-  }
-  std::array<double, 2> operator()(const Vec3& p) const {
-    double x = p.x(), y = p.y(), z = p.z();
-    if (!transform_->Transform(1, &x, &y, &z))
-      fail("receiver ({:.3f}, {:.3f}, {:.3f}) cannot be transformed to the DSM's CRS", p.x(), p.y(),
-           p.z());
-    return {x, y};
-  }
-
- private:
-  OGRSpatialReference ecef_, target_;
-  std::unique_ptr<OGRCoordinateTransformation> transform_;
-};
-
-}  // namespace
 
 VisibilityResult predict_visibility(const raster::RasterSource& dsm,
                                     const std::vector<Observation>& observations,

@@ -1,7 +1,9 @@
 // Predicted visibility: observations against the SEM at their receiver, on a DSM in UTM.
+#include <gdal_priv.h>
 #include <gtest/gtest.h>
 #include <ogr_spatialref.h>
 
+#include <array>
 #include <fstream>
 
 #include "gnss/geodesy.hpp"
@@ -114,6 +116,48 @@ TEST(Visibility, CliWritesRowsAndTheSatelliteTable) {
             "cn0_above_mask_dbhz,cn0_below_mask_dbhz");
   // Elevations 20..65 behind a 60 deg wall: 20..55 (8 epochs) below; received k = 0,2,4,6,8.
   EXPECT_EQ(line, "E05,10,5,50.0,80.0,4,40.00,40.00");
+}
+
+// Reads one RGB pixel of a PNG through GDAL.
+std::array<int, 3> pixel(const std::filesystem::path& png, int x, int y) {
+  auto* ds = static_cast<GDALDataset*>(GDALOpen(png.c_str(), GA_ReadOnly));
+  std::array<int, 3> rgb{};
+  for (int b = 0; b < 3; ++b) {
+    std::uint8_t v = 0;
+    EXPECT_EQ(ds->GetRasterBand(b + 1)->RasterIO(GF_Read, x, y, 1, 1, &v, 1, 1, GDT_Byte, 0, 0),
+              CE_None);
+    rgb[static_cast<std::size_t>(b)] = v;
+  }
+  GDALClose(ds);
+  return rgb;
+}
+
+TEST(Visibility, SkyplotDrawsTracksColouredByCn0AndMarksMissingEpochs) {
+  Scene s;
+  make_scene(s);
+  const auto csv = s.dir / "obs.csv";
+  {
+    std::ofstream out(csv);
+    write_observation_csv_header(out);
+    write_observation_csv_row(
+        out, {gps_from_week_tow(1900, 10.0), {System::gps, 2}, 270.0, 30.0, 45.0, s.receiver});
+    write_observation_csv_row(
+        out, {gps_from_week_tow(1900, 10.0), {System::gps, 3}, 0.0, 90.0, NAN, s.receiver});
+  }
+  const auto png = s.dir / "sky.png";
+  const auto r = test::run_umbra("-q skyplot " + s.dsm_path.string() + " " + csv.string() + " -o " +
+                                 png.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // 640 px plot under a 30 px title: centre (320, 350), horizon radius 256 px, radius
+  // proportional to the zenith angle. G02 at az 270, el 30: 170.7 px west of the centre.
+  const auto received = pixel(png, 320 - 171, 350);
+  EXPECT_FALSE(received[0] == received[1] && received[1] == received[2])
+      << "a C/N0 colour expected, got grey " << received[0];
+  // G03 at the zenith, missing: the grey cross (120, 120, 120) at the centre.
+  EXPECT_EQ(pixel(png, 320, 350), (std::array<int, 3>{120, 120, 120}));
+  // The wall: the sky east of the zenith below 60 deg is shaded (190), open sky white.
+  EXPECT_EQ(pixel(png, 320 + 200, 362), (std::array<int, 3>{190, 190, 190}));  // off the E spoke
+  EXPECT_EQ(pixel(png, 320 - 100, 350 + 100)[0], 255);
 }
 
 }  // namespace
