@@ -1,6 +1,6 @@
 add_executable(umbra main.cpp global_options.cpp cmd_sem.cpp cmd_convert.cpp cmd_info.cpp
                      cmd_devices.cpp cmd_bench.cpp cmd_obs.cpp cmd_visibility.cpp cmd_skyplot.cpp
-                     sem_flags.cpp)
+                     sem_flags.cpp orbit_loading.cpp)
 target_link_libraries(umbra PRIVATE umbra_raster umbra_gnss CLI11::CLI11 nlohmann_json::nlohmann_json
                                     umbra_options)
 set_target_properties(umbra PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

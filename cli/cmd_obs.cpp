@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "cli/orbit_loading.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "gnss/observations.hpp"
@@ -39,22 +40,6 @@ gnss::Vec3 parse_receiver(const std::string& text) {
         "expected)",
         text, p.norm() / 1e3);
   return p;
-}
-
-std::unique_ptr<gnss::OrbitSource> load_orbits(const ObsOptions& o) {
-  if (!o.sp3.empty()) return std::make_unique<gnss::Sp3>(gnss::Sp3::read(o.sp3));
-  if (o.nav.empty()) fail("obs: give the orbits with --nav NAV (RINEX navigation) or --sp3 SP3");
-  auto orbits = std::make_unique<gnss::BroadcastOrbits>();
-  for (const std::string& path : o.nav) {
-    const gnss::NavFile nav = gnss::read_rinex_nav(path);
-    for (const auto& [system, count] : nav.skipped)
-      log::info("{}: skipped {} {} records", path, count, system);
-    orbits->add(nav);
-  }
-  orbits->finish();
-  for (const auto& [reason, count] : orbits->dropped())
-    log::info("orbits: dropped {} records: {}", count, reason);
-  return orbits;
 }
 
 void print_summary(const std::string& input, const gnss::ObservationStats& s) {
@@ -99,7 +84,7 @@ void run_obs(const ObsOptions& o) {
   if (!o.receiver.empty()) options.receiver = parse_receiver(o.receiver);
   for (const std::string& input : o.inputs)
     if (!std::filesystem::exists(input)) fail("{}: no such file", input);
-  const auto orbits = load_orbits(o);
+  const auto orbits = load_orbits(o.nav, o.sp3, "obs");
 
   std::optional<raster::OutputFile> file;
   std::ofstream out_file;

@@ -8,9 +8,11 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "cli/orbit_loading.hpp"
 #include "cli/sem_flags.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "gnss/dsm_frame.hpp"
 #include "raster/output_file.hpp"
 #include "raster/sem_bulk.hpp"
 #include "raster/sem_points.hpp"
@@ -33,7 +35,51 @@ struct SemOptions {
   double cutoff = 15.0;
   std::string compress = "deflate";
   std::int64_t tile = 128;
+  // --visible-count
+  std::string visible;
+  std::vector<std::string> nav;
+  std::string sp3, time, until;
+  double every = 600.0;
+  double sat_cutoff = 5.0;
 };
+
+// Satellite directions at the DSM's centre at every epoch of [--time, --until] (step --every).
+raster::SkyEpochs sky_epochs(const SemOptions& o, const raster::RasterSource& dsm) {
+  if (o.time.empty()) fail("--visible-count needs --time T (and optionally --until T2 --every S)");
+  const gnss::GpsSeconds t0 = gnss::parse_gps_time(o.time, "--time");
+  const gnss::GpsSeconds t1 = o.until.empty() ? t0 : gnss::parse_gps_time(o.until, "--until");
+  if (t1 < t0) fail("--until {} is before --time {}", o.until, o.time);
+  if (!(o.every >= 1.0)) fail("--every {} must be at least 1 s", o.every);
+  if ((t1 - t0) / o.every > 100000)
+    fail("--time .. --until holds more than 100000 epochs of --every");
+  if (!(o.sat_cutoff >= 0 && o.sat_cutoff < 90))
+    fail("--sat-cutoff {} is not an elevation", o.sat_cutoff);
+  const auto orbits = load_orbits(o.nav, o.sp3, "sem --visible-count");
+  const gnss::EcefToDsm frame(dsm);
+  const auto& g = dsm.georef();
+  const auto [lo, hi] = dsm.min_max();
+  const gnss::Vec3 centre = frame.to_ecef(g.transform.col_centre_x(g.width / 2),
+                                          g.transform.row_centre_y(g.height / 2), 0.5 * (lo + hi));
+  raster::SkyEpochs sky;
+  sky.cutoff_deg = o.sat_cutoff;
+  for (gnss::GpsSeconds t = t0; t <= t1 + 1e-6; t += o.every) {
+    auto& epoch = sky.directions.emplace_back();
+    for (const gnss::SatId& sat : orbits->satellites()) {
+      const auto p = gnss::position_seen_from(*orbits, sat, t, centre);
+      if (!p) continue;
+      const gnss::AzEl ae = gnss::azimuth_elevation(centre, *p);
+      if (ae.el_deg > 0) epoch.push_back({ae.az_deg, ae.el_deg});
+    }
+    if (epoch.empty())
+      fail(
+          "--visible-count: the orbits cover no satellite at week {} tow {:.0f} (check --time "
+          "against the navigation file's day)",
+          gnss::gps_week(t), gnss::time_of_week(t));
+  }
+  log::info("visible count: {} epochs, {} satellites above the horizon at the first",
+            sky.directions.size(), sky.directions.front().size());
+  return sky;
+}
 
 std::optional<std::filesystem::path> optional_path(const std::string& s) {
   return s.empty() ? std::nullopt : std::optional<std::filesystem::path>(s);
@@ -109,6 +155,10 @@ void run_bulk_mode(const SemOptions& o, const kernels::SemSettings& settings,
   outputs.open_sky_cutoff_deg = o.cutoff;
   outputs.compression = raster::parse_compression(o.compress);
   outputs.tile_size = o.tile;
+  if (!o.visible.empty()) {
+    outputs.visible = o.visible;
+    outputs.sky = sky_epochs(o, dsm);
+  }
   const auto& g = dsm.georef();
   dsm.min_max();  // refuse an empty or unreadable DSM before the log line (run_bulk_sem reuses it)
   log::info(
@@ -184,6 +234,18 @@ void add_sem_command(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::IsMember({"deflate", "zstd"}))
       ->capture_default_str();
   cmd->add_option("--tile", o.tile, "Bulk: tile size in cells")->capture_default_str();
+  cmd->add_option("--visible-count", o.visible,
+                  "Bulk: 3-band raster of the mean number of satellites above the mask, and the "
+                  "mean GDOP and PDOP of that set, over --time .. --until");
+  cmd->add_option("--nav", o.nav, "--visible-count: RINEX navigation files");
+  cmd->add_option("--sp3", o.sp3, "--visible-count: SP3 orbits instead of --nav");
+  cmd->add_option("--time", o.time, "--visible-count: GPS time YYYY-MM-DDTHH:MM:SS or WEEK:TOW");
+  cmd->add_option("--until", o.until, "--visible-count: end of the span (default: --time only)");
+  cmd->add_option("--every", o.every, "--visible-count: seconds between epochs")
+      ->capture_default_str();
+  cmd->add_option("--sat-cutoff", o.sat_cutoff,
+                  "--visible-count: satellites below this elevation never count, degrees")
+      ->capture_default_str();
   cmd->callback([options, &global] {
     apply_global_options(global);
     const SemOptions& opt = *options;
@@ -193,10 +255,10 @@ void add_sem_command(CLI::App& app, const GlobalOptions& global) {
     if (point_mode == bulk_mode)
       fail("sem: choose targets: --point/--points (point mode) or --all/--mask (bulk mode)");
     if (point_mode && (opt.float_cube || !opt.svf.empty() || !opt.vsf.empty() ||
-                       !opt.mean_mask.empty() || !opt.open_sky.empty()))
+                       !opt.mean_mask.empty() || !opt.open_sky.empty() || !opt.visible.empty()))
       fail(
-          "sem: --float, --svf, --vsf, --mean-mask and --open-sky are bulk-mode outputs; use "
-          "them with --all or --mask");
+          "sem: --float, --svf, --vsf, --mean-mask, --open-sky and --visible-count are bulk-mode "
+          "outputs; use them with --all or --mask");
     if (bulk_mode && (opt.json || !opt.skyplot.empty()))
       fail("sem: --json and --skyplot are point-mode outputs; use them with --point or --points");
     auto backend = make_backend(global);

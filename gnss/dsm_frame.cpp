@@ -16,7 +16,8 @@ EcefToDsm::EcefToDsm(const raster::RasterSource& dsm) {
   ecef.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
   target.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
   transform_.reset(OGRCreateCoordinateTransformation(&ecef, &target));
-  if (!transform_)
+  inverse_.reset(OGRCreateCoordinateTransformation(&target, &ecef));
+  if (!transform_ || !inverse_)
     fail("{}: no transformation from ECEF (EPSG:4978) to the DSM's CRS", dsm.path().string());
 }
 
@@ -28,6 +29,13 @@ std::array<double, 2> EcefToDsm::operator()(const Vec3& p) const {
     fail("receiver ({:.3f}, {:.3f}, {:.3f}) cannot be transformed to the DSM's CRS", p.x(), p.y(),
          p.z());
   return {x, y};
+}
+
+Vec3 EcefToDsm::to_ecef(double x, double y, double height) const {
+  double z = height;
+  if (!inverse_->Transform(1, &x, &y, &z))
+    fail("DSM point ({:.3f}, {:.3f}) cannot be transformed to ECEF", x, y);
+  return {x, y, z};
 }
 
 }  // namespace umbra::gnss

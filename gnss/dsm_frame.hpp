@@ -16,9 +16,11 @@ class EcefToDsm {
   explicit EcefToDsm(const raster::RasterSource& dsm);
   ~EcefToDsm();
   std::array<double, 2> operator()(const Vec3& ecef) const;  // x, y in the DSM's CRS
+  // A DSM point (x, y in its CRS, height taken as ellipsoidal) in ECEF.
+  Vec3 to_ecef(double x, double y, double height) const;
 
  private:
-  std::unique_ptr<OGRCoordinateTransformation> transform_;
+  std::unique_ptr<OGRCoordinateTransformation> transform_, inverse_;
 };
 
 }  // namespace umbra::gnss

@@ -1,6 +1,9 @@
 #include "gnss/time.hpp"
 
 #include <cmath>
+#include <cstdio>
+
+#include "core/error.hpp"
 
 namespace umbra::gnss {
 namespace {
@@ -67,6 +70,24 @@ int leap_seconds_at_utc(const Calendar& utc) {
 
 GpsSeconds gps_from_utc(const Calendar& utc) {
   return gps_from_calendar(utc) + leap_seconds_at_utc(utc);
+}
+
+GpsSeconds parse_gps_time(const std::string& text, const char* flag) {
+  Calendar c;
+  int week = 0;
+  double tow = 0;
+  char tail = 0;
+  if (std::sscanf(text.c_str(), "%d-%d-%dT%d:%d:%lf%c", &c.year, &c.month, &c.day, &c.hour,
+                  &c.minute, &c.second, &tail) == 6) {
+    if (c.year < 1980 || c.month < 1 || c.month > 12 || c.day < 1 || c.day > 31 || c.hour > 23 ||
+        c.minute > 59 || c.second < 0 || c.second >= 61)
+      fail("{} '{}' is not a date and time", flag, text);
+    return gps_from_calendar(c);
+  }
+  if (std::sscanf(text.c_str(), "%d:%lf%c", &week, &tow, &tail) == 2 && week >= 0 && tow >= 0 &&
+      tow < kSecondsPerWeek)
+    return gps_from_week_tow(week, tow);
+  fail("{} '{}': expected YYYY-MM-DDTHH:MM:SS (GPS time) or WEEK:TOW", flag, text);
 }
 
 }  // namespace umbra::gnss

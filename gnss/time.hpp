@@ -4,6 +4,7 @@
 // Other systems convert at the parser: BDT = GPST - 14 s, Galileo system time = GPST (its week
 // aligned to GPS in RINEX), GLONASS broadcasts UTC(SU) + 3 h, converted with the leap seconds.
 #include <cstdint>
+#include <string>
 
 namespace umbra::gnss {
 
@@ -33,5 +34,9 @@ double time_of_week(GpsSeconds t);
 // 18 since 2017-01-01, the last leap second announced by 2026).
 int leap_seconds_at_utc(const Calendar& utc);
 GpsSeconds gps_from_utc(const Calendar& utc);
+
+// "2016-06-06T11:30:00" (GPS time scale) or "WEEK:TOW" ("1900:126000.5"); throws
+// umbra::Error naming `flag` otherwise.
+GpsSeconds parse_gps_time(const std::string& text, const char* flag);
 
 }  // namespace umbra::gnss

@@ -10,8 +10,9 @@ add_library(umbra_raster
   sem_cube.cpp
   skyplot.cpp
   png_render.cpp
-  synthetic_city.cpp)
+  synthetic_city.cpp
+  visible_satellites.cpp)
 target_link_libraries(umbra_raster
   PUBLIC umbra_kernels GDAL::GDAL
-  PRIVATE umbra_options opencv_core opencv_imgproc nlohmann_json::nlohmann_json)
+  PRIVATE umbra_options Eigen3::Eigen opencv_core opencv_imgproc nlohmann_json::nlohmann_json)
 target_include_directories(umbra_raster PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -49,8 +49,24 @@ BulkWriters::BulkWriters(const Georef& g, const kernels::SemSettings& settings,
     derived_[i]->set_band_description(1, descriptions[i]);
     describe(*derived_[i]);
   }
-  if (!cube_ && !derived_[0] && !derived_[1] && !derived_[2] && !derived_[3])
-    fail("bulk SEM has no output: give -o CUBE.tif and/or --svf, --vsf, --mean-mask, --open-sky");
+  if (outputs.visible) {
+    if (outputs.sky.directions.empty()) fail("--visible-count: no epoch of satellite directions");
+    visible_ =
+        std::make_unique<GeoTiffWriter>(*outputs.visible, g, 3, PixelType::float32,
+                                        static_cast<double>(kFloatNodata), outputs.compression);
+    visible_->set_band_description(
+        1, fmt::format("mean number of satellites above the mask and {:g} deg",
+                       outputs.sky.cutoff_deg));
+    visible_->set_band_description(2, "mean GDOP of the visible satellites (epochs with >= 4)");
+    visible_->set_band_description(3, "mean PDOP of the visible satellites (epochs with >= 4)");
+    visible_->set_metadata("UMBRA_VISIBLE_EPOCHS",
+                           fmt::format("{}", outputs.sky.directions.size()));
+    describe(*visible_);
+  }
+  if (!cube_ && !derived_[0] && !derived_[1] && !derived_[2] && !derived_[3] && !visible_)
+    fail(
+        "bulk SEM has no output: give -o CUBE.tif and/or --svf, --vsf, --mean-mask, --open-sky, "
+        "--visible-count");
 }
 
 void BulkWriters::write(const TileBuffers& tile) {
@@ -62,12 +78,15 @@ void BulkWriters::write(const TileBuffers& tile) {
     if (derived_[i])
       derived_[i]->write_window(tile.row, tile.col, tile.width, tile.height,
                                 tile.derived[i].data());
+  if (visible_)
+    visible_->write_window(tile.row, tile.col, tile.width, tile.height, tile.visible.data());
 }
 
 void BulkWriters::commit() {
   if (cube_) cube_->commit();
   for (auto& d : derived_)
     if (d) d->commit();
+  if (visible_) visible_->commit();
 }
 
 AsyncTileWriter::AsyncTileWriter(BulkWriters& writers)

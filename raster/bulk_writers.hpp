@@ -22,6 +22,7 @@ struct TileBuffers {
   std::vector<std::uint8_t> cube_u8;
   std::vector<float> cube_f32;
   std::array<std::vector<float>, 4> derived;  // svf, vsf, mean mask, open sky
+  std::vector<float> visible;                 // count, GDOP, PDOP per pixel
 };
 
 enum DerivedIndex { kSvf = 0, kVsf = 1, kMeanMask = 2, kOpenSky = 3 };
@@ -32,6 +33,7 @@ class BulkWriters {
               const BulkOutputs& outputs);
   bool has_cube() const { return cube_ != nullptr; }
   bool has_derived(int index) const { return derived_[index] != nullptr; }
+  bool has_visible() const { return visible_ != nullptr; }
   void write(const TileBuffers& tile);
   void commit();
 
@@ -39,6 +41,7 @@ class BulkWriters {
   bool float_cube_;
   std::unique_ptr<GeoTiffWriter> cube_;
   std::array<std::unique_ptr<GeoTiffWriter>, 4> derived_;
+  std::unique_ptr<GeoTiffWriter> visible_;
 };
 
 // Runs BulkWriters::write on its own thread, at most two tiles behind; buffers are recycled so

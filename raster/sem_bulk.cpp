@@ -23,7 +23,9 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
 
 // Fills one target's outputs from its mask.
 void fill_outputs(TileBuffers& tile, std::size_t pixel, std::span<const float> mask,
-                  const BulkWriters& writers, bool float_cube, double cutoff_deg) {
+                  const BulkWriters& writers, const BulkOutputs& outputs, double azimuth_step) {
+  const bool float_cube = outputs.float_cube;
+  const double cutoff_deg = outputs.open_sky_cutoff_deg;
   const std::size_t azimuths = mask.size();
   if (writers.has_cube() && float_cube)
     std::copy(mask.begin(), mask.end(), &tile.cube_f32[pixel * azimuths]);
@@ -38,6 +40,12 @@ void fill_outputs(TileBuffers& tile, std::size_t pixel, std::span<const float> m
     tile.derived[kMeanMask][pixel] = static_cast<float>(mean_mask(mask));
   if (writers.has_derived(kOpenSky))
     tile.derived[kOpenSky][pixel] = static_cast<float>(open_sky_share(mask, cutoff_deg));
+  if (writers.has_visible()) {
+    const VisibleStats v = visible_satellite_stats(mask, azimuth_step, outputs.sky);
+    tile.visible[3 * pixel] = v.mean_count;
+    tile.visible[3 * pixel + 1] = std::isnan(v.mean_gdop) ? kFloatNodata : v.mean_gdop;
+    tile.visible[3 * pixel + 2] = std::isnan(v.mean_pdop) ? kFloatNodata : v.mean_pdop;
+  }
 }
 
 // Sizes a recycled tile's buffers; nodata where a cell is not a target (`partial`).
@@ -53,6 +61,7 @@ void prepare_tile(TileBuffers& tile, const BulkWriters& writers, bool float_cube
   }
   for (int i = 0; i < 4; ++i)
     if (writers.has_derived(i)) tile.derived[i].assign(cells, kFloatNodata);
+  if (writers.has_visible()) tile.visible.assign(3 * cells, kFloatNodata);
 }
 
 }  // namespace
@@ -141,8 +150,8 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
         tbb::parallel_for(std::size_t{0}, count, [&](std::size_t i) {
           const CellIndex cell = cells[first + i];
           fill_outputs(buffers, static_cast<std::size_t>(cell.row * w + cell.col),
-                       std::span<const float>(&elevation[i * azimuths], azimuths), writers,
-                       outputs.float_cube, outputs.open_sky_cutoff_deg);
+                       std::span<const float>(&elevation[i * azimuths], azimuths), writers, outputs,
+                       settings.azimuth_step_deg);
         });
         summary.products_seconds += seconds_since(products_start);
       }

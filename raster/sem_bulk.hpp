@@ -8,6 +8,7 @@
 #include "kernels/backend.hpp"
 #include "raster/gdal_io.hpp"
 #include "raster/target_mask.hpp"
+#include "raster/visible_satellites.hpp"
 
 namespace umbra::raster {
 
@@ -19,6 +20,9 @@ struct BulkOutputs {
   std::optional<std::filesystem::path> mean_mask;
   std::optional<std::filesystem::path> open_sky;
   double open_sky_cutoff_deg = 15.0;
+  // Mean visible-satellite count, GDOP and PDOP over `sky`'s epochs (3 bands).
+  std::optional<std::filesystem::path> visible;
+  SkyEpochs sky;
   Compression compression = Compression::deflate;
   std::int64_t tile_size = 128;  // cells; a multiple of the cube's 128-cell GeoTIFF block keeps
                                  // writes whole

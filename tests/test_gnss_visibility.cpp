@@ -8,7 +8,11 @@
 
 #include "gnss/geodesy.hpp"
 #include "gnss/observation_csv.hpp"
+#include "gnss/orbits.hpp"
+#include "gnss/rinex_nav.hpp"
 #include "gnss/visibility.hpp"
+#include "raster/sem_points.hpp"
+#include "raster/visible_satellites.hpp"
 #include "tests/test_support.hpp"
 
 namespace umbra {
@@ -158,6 +162,64 @@ TEST(Visibility, SkyplotDrawsTracksColouredByCn0AndMarksMissingEpochs) {
   // The wall: the sky east of the zenith below 60 deg is shaded (190), open sky white.
   EXPECT_EQ(pixel(png, 320 + 200, 362), (std::array<int, 3>{190, 190, 190}));  // off the E spoke
   EXPECT_EQ(pixel(png, 320 - 100, 350 + 100)[0], 255);
+}
+
+TEST(VisibleSatellites, DopOfAZenithAndThreeHorizonSatellitesIsTheHandValue) {
+  // G^T G = diag(1.5, 1.5) (+) [[1, 1], [1, 4]]: PDOP = sqrt(8/3), GDOP = sqrt(3).
+  const std::vector<float> open(360, -1.0f);
+  raster::SkyEpochs sky;
+  sky.cutoff_deg = 0.0;
+  sky.directions = {{{0.0, 90.0}, {0.0, 1e-9}, {120.0, 1e-9}, {240.0, 1e-9}}};
+  const auto v = raster::visible_satellite_stats(open, 1.0, sky);
+  EXPECT_EQ(v.mean_count, 4.0f);
+  EXPECT_NEAR(v.mean_pdop, std::sqrt(8.0 / 3.0), 1e-6);
+  EXPECT_NEAR(v.mean_gdop, std::sqrt(3.0), 1e-6);
+  // A mask that hides the satellite at azimuth 120: three left, no DOP; the mean over two
+  // epochs counts 3.5 satellites.
+  std::vector<float> wall = open;
+  for (int a = 100; a <= 140; ++a) wall[a] = 30.0f;
+  sky.directions.push_back(sky.directions[0]);
+  sky.directions[1][2][1] = 45.0;  // in the second epoch that satellite is above the wall
+  const auto w = raster::visible_satellite_stats(wall, 1.0, sky);
+  EXPECT_EQ(w.mean_count, 3.5f);
+  EXPECT_GT(w.mean_gdop, w.mean_pdop);  // DOP only from the second epoch
+}
+
+TEST(VisibleSatellites, BulkRasterCountsTheSatellitesAboveEachCellsMask) {
+  Scene s;
+  make_scene(s);
+  const auto out = s.dir / "visible.tif";
+  const auto nav = (test::data_dir() / "gnss/smartloc_berlin/brdc1580.16n").string();
+  const auto r =
+      test::run_umbra("-q sem " + s.dsm_path.string() + " --all --visible-count " + out.string() +
+                      " --nav " + nav + " --time 2016-06-06T11:10:00 --sat-cutoff 5");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // Brute force at the receiver cell (the DSM's centre, where the directions are computed).
+  gnss::BroadcastOrbits orbits;
+  orbits.add(gnss::read_rinex_nav(nav));
+  orbits.finish();
+  const auto dsm = raster::RasterSource::open(s.dsm_path, raster::GridCheck::metric_north_up);
+  const auto& g = dsm.georef().transform;
+  const raster::WorldPoint at{"rx", g.col_centre_x(50), g.row_centre_y(50)};
+  kernels::SemSettings settings;
+  auto backend = kernels::make_cpu_backend();
+  const auto mask = raster::sem_at_points(dsm, std::span(&at, 1), settings, *backend)[0];
+  const GpsSeconds t = gps_from_calendar({2016, 6, 6, 11, 10, 0.0});
+  int expected = 0, open_sky = 0;
+  for (const SatId& sat : orbits.satellites()) {
+    const auto p = position_seen_from(orbits, sat, t, s.receiver);
+    if (!p) continue;
+    const AzEl ae = azimuth_elevation(s.receiver, *p);
+    const int a = static_cast<int>(std::lround(ae.az_deg)) % 360;
+    expected += ae.el_deg > std::max(5.0, static_cast<double>(mask.elevation_deg[a]));
+    open_sky += ae.el_deg > 5.0;
+  }
+  const auto visible = raster::RasterSource::open(out, raster::GridCheck::any);
+  EXPECT_EQ(visible.band_count(), 3);
+  EXPECT_EQ(visible.read_window(50, 50, 1, 1, 1).data[0], static_cast<float>(expected));
+  // Far from the wall (west edge, the mask is 0 where nothing rises): every satellite above 5.
+  EXPECT_EQ(visible.read_window(50, 0, 1, 1, 1).data[0], static_cast<float>(open_sky));
+  EXPECT_LT(expected, open_sky);  // the wall hides some
 }
 
 }  // namespace
