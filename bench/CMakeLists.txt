@@ -13,3 +13,5 @@ target_link_libraries(sweep_vs_march PRIVATE umbra_raster umbra_options)
 # Input of the visibility timing (bench/visibility_bench.sh).
 add_executable(make_visibility_input make_visibility_input.cpp)
 target_link_libraries(make_visibility_input PRIVATE umbra_gnss GDAL::GDAL umbra_options)
+add_executable(gnss_parse_bench gnss_parse_bench.cpp)
+target_link_libraries(gnss_parse_bench PRIVATE umbra_gnss umbra_options)
