@@ -14,8 +14,15 @@ option(UMBRA_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(UMBRA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(UMBRA_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(UMBRA_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(UMBRA_FUZZ "Build the libFuzzer targets of the parsers (clang; see scripts/fuzz.sh)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+if(UMBRA_FUZZ)
+  # Every library instrumented for coverage and checked by ASan/UBSan; fuzz/ links libFuzzer.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 include(UmbraWarnings)
 include(UmbraDependencies)
 
@@ -31,4 +38,7 @@ if(UMBRA_BUILD_TESTS)
 endif()
 if(UMBRA_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(UMBRA_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -1,4 +1,5 @@
-add_library(umbra_gnss
+# Parsers, time, geodesy and orbits: no raster dependency, so the fuzz targets link only this.
+add_library(umbra_gnss_io
   time.cpp
   satellite.cpp
   geodesy.cpp
@@ -9,7 +10,9 @@ add_library(umbra_gnss
   rinex_obs.cpp
   observations.cpp
   observation_csv.cpp
-  dsm_frame.cpp
-  visibility.cpp
   gnsslogger.cpp)
-target_link_libraries(umbra_gnss PUBLIC umbra_raster Eigen3::Eigen PRIVATE umbra_options GDAL::GDAL)
+target_link_libraries(umbra_gnss_io PUBLIC umbra_core Eigen3::Eigen PRIVATE umbra_options)
+
+# GNSS on the DSM: receiver placement, visibility.
+add_library(umbra_gnss dsm_frame.cpp visibility.cpp)
+target_link_libraries(umbra_gnss PUBLIC umbra_gnss_io umbra_raster PRIVATE umbra_options GDAL::GDAL)

@@ -163,6 +163,12 @@ GnssLoggerLog read_gnsslogger(const std::filesystem::path& path) {
           continue;
         }
         r.full_bias_nanos = parse<std::int64_t>(f, bias_col, "FullBiasNanos", true);
+        // Android: TimeNanos >= 0 and FullBiasNanos < 0; bounded so their difference (GPS ns,
+        // ~1.4e18 today) cannot overflow 64 bits.
+        if (r.time_nanos < 0 || r.time_nanos > 1000000000000000000 || r.full_bias_nanos > 0 ||
+            r.full_bias_nanos < -4000000000000000000)
+          fail("{}:{}: Raw TimeNanos {} / FullBiasNanos {} are not a phone clock", path.string(), n,
+               r.time_nanos, r.full_bias_nanos);
         r.bias_nanos = parse<double>(f, c.find({"BiasNanos"}), "BiasNanos", false);
         r.time_offset_nanos =
             parse<double>(f, c.find({"TimeOffsetNanos"}), "TimeOffsetNanos", false);

@@ -60,7 +60,10 @@ std::vector<Observation> read_observation_csv(const std::filesystem::path& path)
       return v;
     };
     Observation o;
-    o.time = gps_from_week_tow(static_cast<int>(number("gps_week")), number("tow_s"));
+    const double week = number("gps_week"), tow = number("tow_s");
+    if (week < 0 || week > 1e5 || week != std::floor(week) || tow < 0 || tow >= kSecondsPerWeek)
+      fail("{}:{}: gps_week {} / tow_s {} is not a GPS time", path.string(), n, week, tow);
+    o.time = gps_from_week_tow(static_cast<int>(week), tow);
     const auto sat = parse_sat_id(f[column.at("sat")]);
     if (!sat)
       fail("{}:{}: '{}' is not a satellite (like G05)", path.string(), n, f[column.at("sat")]);

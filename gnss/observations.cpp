@@ -89,6 +89,20 @@ bool l1_band(double carrier_hz) {
          std::fabs(carrier_hz - 1561.098e6) < 5e6 || (carrier_hz > 1592e6 && carrier_hz < 1610e6);
 }
 
+// Signals received but not one of them with an orbit: the navigation data are for another
+// time (or other systems).
+void require_orbit_coverage(const std::filesystem::path& input, const ObservationStats& stats) {
+  std::uint64_t rows = 0;
+  for (const auto& [system, n] : stats.received) rows += n;
+  if (rows == 0 && stats.no_orbit > 0) {
+    const Calendar c = calendar_from_gps(stats.first);
+    fail(
+        "{}: the orbits cover none of its {} signals (first epoch {:04d}-{:02d}-{:02d} "
+        "{:02d}:{:02d} GPST); give navigation data of that day and of its systems",
+        input.string(), stats.no_orbit, c.year, c.month, c.day, c.hour, c.minute);
+  }
+}
+
 }  // namespace
 
 ObservationStats observations_from_rinex(const std::filesystem::path& rinex,
@@ -132,6 +146,7 @@ ObservationStats observations_from_rinex(const std::filesystem::path& rinex,
     emitter.epoch(epoch.time, *receiver, signals);
   }
   if (stats.epochs == 0) fail("{}: no observation epochs after the header", rinex.string());
+  require_orbit_coverage(rinex, stats);
   return stats;
 }
 
@@ -187,6 +202,7 @@ ObservationStats observations_from_gnsslogger(const std::filesystem::path& path,
     }
     emitter.epoch(t, receiver_at(t, line), signals);
   }
+  require_orbit_coverage(path, stats);
   return stats;
 }
 

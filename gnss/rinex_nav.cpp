@@ -46,13 +46,14 @@ class NavReader {
     const char* last = field.data() + e + 1;
     if (*first == '+') ++first;
     const auto [ptr, ec] = std::from_chars(first, last, value);
-    if (ec != std::errc() || ptr != last)
+    if (ec != std::errc() || ptr != last || !std::isfinite(value))
       error("'{}' in columns {}-{} is not a number", field, start + 1, start + width);
     return value;
   }
   int integer(const std::string& line, std::size_t start, std::size_t width) const {
     const double v = number(line, start, width);
-    if (v != std::floor(v)) error("'{}' is not an integer", line.substr(start, width));
+    if (v != std::floor(v) || std::fabs(v) > 1e9)
+      error("'{}' is not an integer", line.substr(start, width));
     return static_cast<int>(v);
   }
 
@@ -248,6 +249,15 @@ NavFile read_rinex_nav(const std::filesystem::path& path) {
     const Calendar when = epoch(r, lines[0], v3);
     r.report_line(0);
     const std::vector<double> v = values(r, lines, v3, start_line);
+    // Fields read as integers (IODE, week, health; GLONASS health and channel).
+    const std::vector<int> integers =
+        sat.system == System::glonass ? std::vector<int>{6, 10} : std::vector<int>{3, 21, 24};
+    for (int i : integers)
+      if (!(std::fabs(v[static_cast<std::size_t>(i)]) < 1e6)) {
+        r.report_line(start_line + (i + 1) / 4);
+        r.error("{} record of {}: field {} = {:g} is not a plausible integer",
+                system_name(sat.system), sat.str(), i + 1, v[static_cast<std::size_t>(i)]);
+      }
     if (sat.system == System::glonass)
       nav.glonass.push_back(glonass(sat, when, v, start_line));
     else

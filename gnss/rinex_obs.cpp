@@ -187,7 +187,7 @@ Calendar parse_epoch(const std::string& text, bool two_digit_year,
   c.minute = fields[4];
   c.second = second;
   if (c.month < 1 || c.month > 12 || c.day < 1 || c.day > 31 || c.hour > 23 || c.minute > 59 ||
-      c.second < 0 || c.second >= 61)
+      !(c.second >= 0 && c.second < 61) || c.year < 1980 || c.year > 2200)
     bad(text);
   return c;
 }

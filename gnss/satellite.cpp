@@ -59,6 +59,7 @@ std::optional<SatId> parse_sat_id(std::string_view text) {
     if (c == ' ' && !digits) continue;
     if (!std::isdigit(static_cast<unsigned char>(c))) return std::nullopt;
     prn = prn * 10 + (c - '0');
+    if (prn > 999) return std::nullopt;
     digits = true;
   }
   if (!digits || prn < 1 || prn > 999) return std::nullopt;

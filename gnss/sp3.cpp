@@ -25,10 +25,18 @@ double field(const std::string& line, std::size_t start, std::size_t width,
   const std::size_t e = f.find_last_not_of(' ');
   double v = 0;
   const auto [ptr, ec] = std::from_chars(f.data() + b, f.data() + e + 1, v);
-  if (ec != std::errc() || ptr != f.data() + e + 1)
+  if (ec != std::errc() || ptr != f.data() + e + 1 || !std::isfinite(v))
     fail("{}:{}: '{}' in columns {}-{} is not a number", path.string(), line_number, f, start + 1,
          start + width);
   return v;
+}
+
+int int_field(const std::string& line, std::size_t start, std::size_t width,
+              const std::filesystem::path& path, int line_number) {
+  const double v = field(line, start, width, path, line_number);
+  if (v != std::floor(v) || std::fabs(v) > 1e6)
+    fail("{}:{}: '{}' is not an integer", path.string(), line_number, line.substr(start, width));
+  return static_cast<int>(v);
 }
 
 }  // namespace
@@ -68,12 +76,15 @@ Sp3 Sp3::read(const std::filesystem::path& path) {
     }
     if (line.rfind("* ", 0) == 0) {
       Calendar c;
-      c.year = static_cast<int>(field(line, 3, 4, path, n));
-      c.month = static_cast<int>(field(line, 8, 2, path, n));
-      c.day = static_cast<int>(field(line, 11, 2, path, n));
-      c.hour = static_cast<int>(field(line, 14, 2, path, n));
-      c.minute = static_cast<int>(field(line, 17, 2, path, n));
+      c.year = int_field(line, 3, 4, path, n);
+      c.month = int_field(line, 8, 2, path, n);
+      c.day = int_field(line, 11, 2, path, n);
+      c.hour = int_field(line, 14, 2, path, n);
+      c.minute = int_field(line, 17, 2, path, n);
       c.second = field(line, 20, 11, path, n);
+      if (c.year < 1980 || c.year > 2200 || c.month < 1 || c.month > 12 || c.day < 1 ||
+          c.day > 31 || c.hour > 23 || c.minute > 59 || c.second < 0 || c.second >= 61)
+        fail("{}:{}: '{}' is not an epoch", path.string(), n, line);
       const GpsSeconds t = gps_from_calendar(c) + time_offset;
       if (!sp3.epochs_.empty() && t <= sp3.epochs_.back())
         fail("{}:{}: epochs go backwards or repeat", path.string(), n);

@@ -307,6 +307,12 @@ TEST(CliBadInput, ObsReceiverNotOnTheEarth) {
                      "not on its surface");
 }
 
+TEST(CliBadInput, ObsWithNavOfAnotherDay) {
+  const std::string nav2010 = (test::data_dir() / "gnss/rtklib_testdata/brdc1820.10n").string();
+  expect_clear_error("-q obs " + kBerlinObs + " --nav " + nav2010 + " --receiver " + kBerlinTruth,
+                     "the orbits cover none of its");
+}
+
 TEST(CliBadInput, ObsWithoutOrbits) { expect_clear_error("obs " + kBerlinObs, "--nav"); }
 
 TEST(CliBadInput, MissingFile) {
