@@ -1,5 +1,6 @@
 // umbra obs: GNSS observation files -> the observation table (CSV), or a summary of them.
 #include <fmt/format.h>
+#include <ogr_spatialref.h>
 
 #include <fstream>
 #include <iostream>
@@ -13,6 +14,7 @@
 #include "gnss/observations.hpp"
 #include "gnss/rinex_nav.hpp"
 #include "gnss/sp3.hpp"
+#include "gnss/trajectory.hpp"
 #include "raster/output_file.hpp"
 
 namespace umbra::cli {
@@ -23,6 +25,8 @@ struct ObsOptions {
   std::vector<std::string> nav;
   std::string sp3;
   std::string receiver;
+  std::string truth;
+  std::string crs;
   double cutoff = 5.0;
   std::string output;
   bool summary = false;
@@ -66,6 +70,9 @@ void print_summary(const std::string& input, const gnss::ObservationStats& s) {
                                  static_cast<double>(std::max<std::uint64_t>(1, rx + miss)),
                              cn0);
   }
+  if (s.epochs_without_position > 0)
+    std::cout << fmt::format("  {} epochs outside the --truth trajectory were skipped\n",
+                             s.epochs_without_position);
   if (s.no_orbit > 0)
     std::cout << fmt::format("  {} received signals have no orbit in the navigation data\n",
                              s.no_orbit);
@@ -82,6 +89,23 @@ void run_obs(const ObsOptions& o) {
   gnss::ObservationOptions options;
   options.cutoff_deg = o.cutoff;
   if (!o.receiver.empty()) options.receiver = parse_receiver(o.receiver);
+  std::optional<gnss::Trajectory> truth;
+  if (!o.truth.empty()) {
+    truth = gnss::Trajectory::read_csv(o.truth);
+    options.trajectory = &*truth;
+  }
+  // --crs: receiver columns in another CRS (ECEF, EPSG:4978, by default).
+  std::unique_ptr<OGRCoordinateTransformation> to_crs;
+  if (!o.crs.empty()) {
+    OGRSpatialReference ecef, target;
+    ecef.importFromEPSG(4978);
+    if (target.SetFromUserInput(o.crs.c_str()) != OGRERR_NONE)
+      fail("--crs '{}' is not a CRS GDAL knows (e.g. EPSG:25833)", o.crs);
+    ecef.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+    target.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+    to_crs.reset(OGRCreateCoordinateTransformation(&ecef, &target));
+    if (!to_crs) fail("--crs '{}': no transformation from ECEF", o.crs);
+  }
   for (const std::string& input : o.inputs)
     if (!std::filesystem::exists(input)) fail("{}: no such file", input);
   const auto orbits = load_orbits(o.nav, o.sp3, "obs");
@@ -105,7 +129,12 @@ void run_obs(const ObsOptions& o) {
     const auto write_row = [&](const gnss::Observation& obs) {
       if (o.summary) return;
       header_once();
-      gnss::write_observation_csv_row(out, obs);
+      if (!to_crs) return gnss::write_observation_csv_row(out, obs);
+      gnss::Observation moved = obs;
+      double x = obs.receiver.x(), y = obs.receiver.y(), z = obs.receiver.z();
+      if (!to_crs->Transform(1, &x, &y, &z)) fail("--crs: a receiver cannot be transformed");
+      moved.receiver = gnss::Vec3(x, y, z);
+      gnss::write_observation_csv_row(out, moved);
     };
     const auto stats = gnss::is_gnsslogger_log(input)
                            ? gnss::observations_from_gnsslogger(input, *orbits, options, write_row)
@@ -141,6 +170,12 @@ void add_obs_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--receiver", o->receiver,
                   "Receiver position X,Y,Z in ECEF metres (default: the RINEX header's APPROX "
                   "POSITION, or a GnssLogger log's nearest Fix)");
+  cmd->add_option("--truth", o->truth,
+                  "Receiver trajectory CSV (tow_s [gps_week] with x,y,z ECEF m or lat_deg,"
+                  "lon_deg,height_m), interpolated per epoch; epochs outside it are skipped");
+  cmd->add_option("--crs", o->crs,
+                  "Write rx_x,rx_y,rx_z in this CRS (e.g. EPSG:25833; default ECEF metres). "
+                  "umbra visibility and skyplot read ECEF tables");
   cmd->add_option("--cutoff", o->cutoff, "Elevation cut-off for missing rows, degrees")
       ->capture_default_str();
   cmd->add_option("-o,--output", o->output,

@@ -10,7 +10,8 @@ add_library(umbra_gnss_io
   rinex_obs.cpp
   observations.cpp
   observation_csv.cpp
-  gnsslogger.cpp)
+  gnsslogger.cpp
+  trajectory.cpp)
 target_link_libraries(umbra_gnss_io PUBLIC umbra_core Eigen3::Eigen PRIVATE umbra_options)
 
 # GNSS on the DSM: receiver placement, visibility.

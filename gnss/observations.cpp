@@ -9,6 +9,7 @@
 #include "core/error.hpp"
 #include "gnss/gnsslogger.hpp"
 #include "gnss/rinex_obs.hpp"
+#include "gnss/trajectory.hpp"
 
 namespace umbra::gnss {
 
@@ -112,10 +113,10 @@ ObservationStats observations_from_rinex(const std::filesystem::path& rinex,
   RinexObsReader reader(rinex);
   const ObsHeader& header = reader.header();
   const std::optional<Vec3> receiver = options.receiver ? options.receiver : header.approx_position;
-  if (!receiver)
+  if (!receiver && !options.trajectory)
     fail(
         "{}: the header has no APPROX POSITION XYZ; give the receiver with --receiver X,Y,Z "
-        "(ECEF metres)",
+        "(ECEF metres) or a trajectory with --truth",
         rinex.string());
   ObservationStats stats;
   std::map<System, int> cn0_index;  // the C/N0 observable of each system the file records
@@ -143,9 +144,19 @@ ObservationStats observations_from_rinex(const std::filesystem::path& rinex,
       if (index != cn0_index.end())
         signals.emplace_back(s.sat, s.values[static_cast<std::size_t>(index->second)]);
     }
-    emitter.epoch(epoch.time, *receiver, signals);
+    std::optional<Vec3> at = receiver;
+    if (options.trajectory) {
+      at = options.trajectory->at(epoch.time);
+      if (!at) {
+        ++stats.epochs_without_position;
+        continue;
+      }
+    }
+    emitter.epoch(epoch.time, *at, signals);
   }
-  if (stats.epochs == 0) fail("{}: no observation epochs after the header", rinex.string());
+  if (stats.epochs == 0)
+    fail("{}: no observation epochs{}", rinex.string(),
+         stats.epochs_without_position ? " inside the --truth trajectory" : " after the header");
   require_orbit_coverage(rinex, stats);
   return stats;
 }
@@ -169,7 +180,8 @@ ObservationStats observations_from_gnsslogger(const std::filesystem::path& path,
     }
   std::sort(fixes.begin(), fixes.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
-  const auto receiver_at = [&](GpsSeconds t, int line) -> Vec3 {
+  const auto receiver_at = [&](GpsSeconds t, int line) -> std::optional<Vec3> {
+    if (options.trajectory) return options.trajectory->at(t);
     if (options.receiver) return *options.receiver;
     const auto it = std::lower_bound(fixes.begin(), fixes.end(), t,
                                      [](const auto& f, GpsSeconds v) { return f.first < v; });
@@ -200,7 +212,12 @@ ObservationStats observations_from_gnsslogger(const std::filesystem::path& path,
       const GnssLoggerRaw& r = log.raw[i];
       if (r.sat && l1_band(r.carrier_hz)) signals.emplace_back(*r.sat, r.cn0_dbhz);
     }
-    emitter.epoch(t, receiver_at(t, line), signals);
+    const std::optional<Vec3> at = receiver_at(t, line);
+    if (!at) {
+      ++stats.epochs_without_position;
+      continue;
+    }
+    emitter.epoch(t, *at, signals);
   }
   require_orbit_coverage(path, stats);
   return stats;

@@ -24,9 +24,12 @@ struct Observation {
   bool missing() const { return std::isnan(cn0_dbhz); }
 };
 
+class Trajectory;
+
 struct ObservationOptions {
-  double cutoff_deg = 5.0;       // missing rows only above it; received rows always kept
-  std::optional<Vec3> receiver;  // overrides the file's position
+  double cutoff_deg = 5.0;                 // missing rows only above it; received always kept
+  std::optional<Vec3> receiver;            // overrides the file's position
+  const Trajectory* trajectory = nullptr;  // per-epoch positions; epochs it misses are skipped
 };
 
 // What a conversion saw, for `umbra obs --summary` and the log.
@@ -37,6 +40,7 @@ struct ObservationStats {
   std::map<System, double> cn0_sum, cn0_min, cn0_max;
   std::map<SatId, std::uint64_t> rows_per_satellite;
   std::uint64_t no_orbit = 0;  // received signals of satellites the orbits do not cover
+  std::uint64_t epochs_without_position = 0;  // outside the trajectory: skipped
   std::vector<std::string> systems_without_cn0;
 };
 

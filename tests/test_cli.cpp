@@ -298,6 +298,22 @@ TEST(Cli, ObsWritesTheObservationTableWithMissingRows) {
   EXPECT_NE(summary.out.find("GPS"), std::string::npos) << summary.out;
 }
 
+TEST(Cli, ObsWritesReceiversInTheCrsAsked) {
+  const auto r = test::run_umbra("-q obs " + kBerlinObs + " --nav " + kBerlinNav + " --receiver " +
+                                 kBerlinTruth + " --crs EPSG:25833");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::istringstream in(r.out);
+  std::string line;
+  std::getline(in, line);
+  std::getline(in, line);
+  std::stringstream s(line);
+  std::string f[9];
+  for (auto& x : f) std::getline(s, x, ',');
+  // ETRS89 / UTM 33N of Potsdamer Platz (E 389510-389772, N 5818395-5818929 along the track).
+  EXPECT_NEAR(std::stod(f[6]), 389640.0, 300.0) << line;
+  EXPECT_NEAR(std::stod(f[7]), 5818660.0, 400.0) << line;
+}
+
 TEST(CliBadInput, ObsWithoutReceiverPositionSaysHowToGiveOne) {
   expect_clear_error("-q obs " + kBerlinObs + " --nav " + kBerlinNav, "--receiver X,Y,Z");
 }

@@ -1,4 +1,5 @@
 // RINEX observation files and the observation table.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -200,6 +201,59 @@ TEST(ObservationTable, GnssLoggerLogTakesTheReceiverFromItsFixes) {
       EXPECT_GE(o.el_deg, options.cutoff_deg);
     }
   }
+}
+
+}  // namespace
+}  // namespace umbra
+
+#include "gnss/trajectory.hpp"
+
+namespace umbra {
+namespace {
+
+// The smartLoc ground truth (libRSF "point3 t X Y Z ...", t = 0 at TOW 126641.7) as the
+// trajectory CSV umbra reads.
+std::filesystem::path berlin_truth_csv(const test::TempDir& dir) {
+  std::ifstream in(test::data_dir() / "gnss/smartloc_berlin/Berlin_Potsdamer_Platz_GT.txt");
+  const auto path = dir / "truth.csv";
+  std::ofstream out(path);
+  out << "tow_s,x,y,z\n";
+  std::string tag;
+  double t, x, y, z;
+  std::string rest;
+  while (in >> tag >> t >> x >> y >> z && std::getline(in, rest))
+    out << fmt::format("{:.3f},{:.4f},{:.4f},{:.4f}\n", 126641.7 + t, x, y, z);
+  return path;
+}
+
+TEST(ObservationTable, TruthTrajectoryGivesEveryEpochItsPosition) {
+  test::TempDir dir;
+  const gnss::Trajectory truth = gnss::Trajectory::read_csv(berlin_truth_csv(dir));
+  EXPECT_EQ(truth.size(), 1372u);
+  // Interpolation: halfway between the first two points (t = 0 and 0.3 s).
+  const gnss::GpsSeconds t0 = gnss::gps_from_week_tow(1900, 126641.7);
+  const gnss::Vec3 a(3785108.1107158, 899901.49390314, 5037234.4571748);
+  const gnss::Vec3 b(3785106.686634, 899901.7043552, 5037235.49532);
+  EXPECT_LT((*truth.at(t0 + 0.15) - 0.5 * (a + b)).norm(), 0.01);
+  EXPECT_FALSE(truth.at(t0 - 1.0).has_value());
+
+  gnss::BroadcastOrbits orbits;
+  orbits.add(gnss::read_rinex_nav(test::data_dir() / "gnss/smartloc_berlin/brdc1580.16n"));
+  orbits.finish();
+  gnss::ObservationOptions options;
+  options.trajectory = &truth;
+  std::map<gnss::GpsSeconds, gnss::Vec3> receiver_by_epoch;
+  const auto stats = gnss::observations_from_rinex(
+      test::data_dir() / "gnss/smartloc_berlin/Berlin_Potsdamer_Platz.obs", orbits, options,
+      [&](const gnss::Observation& o) { receiver_by_epoch[o.time] = o.receiver; });
+  // The recording runs 0.6 s past the last truth point: those epochs are skipped.
+  EXPECT_EQ(stats.epochs + stats.epochs_without_position, 1375u);
+  EXPECT_GT(stats.epochs, 1360u);
+  EXPECT_LT((receiver_by_epoch.begin()->second - a).norm(), 0.01);
+  // The car drives a loop of a few hundred metres and comes back near its start.
+  double farthest = 0;
+  for (const auto& [t, p] : receiver_by_epoch) farthest = std::max(farthest, (p - a).norm());
+  EXPECT_GT(farthest, 100.0);
 }
 
 }  // namespace
