@@ -11,6 +11,7 @@
 #include "cli/orbit_loading.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "gnss/observation_binary.hpp"
 #include "gnss/observations.hpp"
 #include "gnss/rinex_nav.hpp"
 #include "gnss/sp3.hpp"
@@ -114,27 +115,41 @@ void run_obs(const ObsOptions& o) {
   std::ofstream out_file;
   if (!o.summary && !o.output.empty()) {
     file.emplace(o.output);
-    out_file.open(file->temp_path());
+    out_file.open(file->temp_path(), std::ios::binary);
     if (!out_file) fail("{}: cannot write", o.output);
   }
   std::ostream& out = file ? static_cast<std::ostream&>(out_file) : std::cout;
   // The header goes out with the first row, so that an input refused before any row leaves
   // stdout empty.
+  // -o NAME.bin: the compact binary form.
+  const bool binary = o.output.size() > 4 && o.output.ends_with(".bin");
   bool header_written = false;
+  std::optional<gnss::ObservationBinaryWriter> binary_writer;
   const auto header_once = [&] {
-    if (!header_written) gnss::write_observation_csv_header(out);
+    if (!header_written) {
+      if (binary)
+        binary_writer.emplace(out);
+      else
+        gnss::write_observation_csv_header(out);
+    }
     header_written = true;
+  };
+  const auto write_one = [&](const gnss::Observation& obs) {
+    if (binary)
+      binary_writer->write(obs);
+    else
+      gnss::write_observation_csv_row(out, obs);
   };
   for (const std::string& input : o.inputs) {
     const auto write_row = [&](const gnss::Observation& obs) {
       if (o.summary) return;
       header_once();
-      if (!to_crs) return gnss::write_observation_csv_row(out, obs);
+      if (!to_crs) return write_one(obs);
       gnss::Observation moved = obs;
       double x = obs.receiver.x(), y = obs.receiver.y(), z = obs.receiver.z();
       if (!to_crs->Transform(1, &x, &y, &z)) fail("--crs: a receiver cannot be transformed");
       moved.receiver = gnss::Vec3(x, y, z);
-      gnss::write_observation_csv_row(out, moved);
+      write_one(moved);
     };
     const auto stats = gnss::is_gnsslogger_log(input)
                            ? gnss::observations_from_gnsslogger(input, *orbits, options, write_row)
@@ -142,6 +157,7 @@ void run_obs(const ObsOptions& o) {
     if (o.summary) print_summary(input, stats);
   }
   if (!o.summary) header_once();
+  if (binary_writer) binary_writer->finish();
   if (file) {
     out_file.close();
     if (!out_file) fail("{}: write failed", o.output);
@@ -179,7 +195,8 @@ void add_obs_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--cutoff", o->cutoff, "Elevation cut-off for missing rows, degrees")
       ->capture_default_str();
   cmd->add_option("-o,--output", o->output,
-                  "CSV (gps_week,tow_s,sat,az_deg,el_deg,cn0_dbhz,rx_x,rx_y,rx_z; default stdout)");
+                  "CSV (gps_week,tow_s,sat,az_deg,el_deg,cn0_dbhz,rx_x,rx_y,rx_z; default stdout); "
+                  "a name ending in .bin writes the compact binary form (docs/gnss.md)");
   cmd->add_flag("--summary", o->summary,
                 "Print epochs, span, systems, satellites, C/N0 per system and the missing share");
   cmd->callback([o, &global] {

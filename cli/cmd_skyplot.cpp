@@ -10,7 +10,7 @@
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "gnss/dsm_frame.hpp"
-#include "gnss/observation_csv.hpp"
+#include "gnss/observation_binary.hpp"
 #include "raster/sem_points.hpp"
 #include "raster/skyplot.hpp"
 
@@ -27,7 +27,7 @@ struct SkyplotOptions {
 void run_skyplot(const SkyplotOptions& o, const GlobalOptions& global) {
   const kernels::SemSettings settings = o.sem.settings();
   const auto dsm = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
-  const auto all = gnss::read_observation_csv(o.observations);
+  const auto all = gnss::read_observation_table(o.observations);
   std::vector<const gnss::Observation*> chosen;
   for (const auto& obs : all) {
     const double tow = gnss::time_of_week(obs.time);

@@ -9,7 +9,7 @@
 #include "cli/sem_flags.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
-#include "gnss/observation_csv.hpp"
+#include "gnss/observation_binary.hpp"
 #include "gnss/visibility.hpp"
 #include "raster/output_file.hpp"
 
@@ -80,7 +80,7 @@ void run_visibility(const VisibilityOptions& o, const GlobalOptions& global) {
   const kernels::SemSettings settings = o.sem.settings();
   const auto dsm = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
   dsm.min_max();
-  const std::vector<gnss::Observation> observations = gnss::read_observation_csv(o.observations);
+  const std::vector<gnss::Observation> observations = gnss::read_observation_table(o.observations);
   auto backend = make_backend(global);
   const gnss::VisibilityResult r = gnss::predict_visibility(dsm, observations, settings, *backend);
   log::info("visibility: {} observations at {} receiver positions ({} SEMs), {} off the DSM",

@@ -11,7 +11,8 @@ add_library(umbra_gnss_io
   observations.cpp
   observation_csv.cpp
   gnsslogger.cpp
-  trajectory.cpp)
+  trajectory.cpp
+  observation_binary.cpp)
 target_link_libraries(umbra_gnss_io PUBLIC umbra_core Eigen3::Eigen PRIVATE umbra_options)
 
 # GNSS on the DSM: receiver placement, visibility.

@@ -35,7 +35,7 @@ seed fuzz_rinex_obs $d/rtklib_testdata/07590920.05o $d/gnss_lib_py/gnss_log_pixe
 seed fuzz_sp3 $d/multignss_orbits/*.SP3 $d/rtklib_testdata/igs15904.sp3
 seed fuzz_gnsslogger $d/android/gsdc2021_pixel4/Pixel4_GnssLog.txt \
   $d/android/gsdc2023_pixel7pro/gnss_log.txt $d/android/ucl_london/*.txt
-seed fuzz_observation_csv fuzz/seeds/observations.csv
+seed fuzz_observation_csv fuzz/seeds/observations.csv fuzz/seeds/observations.bin
 for t in "${targets[@]}"; do
   echo "fuzz: $t for ${seconds} s"
   "build-fuzz/fuzz/$t" -max_total_time="$seconds" -max_len=65536 -timeout=10 \

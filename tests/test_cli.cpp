@@ -9,6 +9,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "core/error.hpp"
+#include "gnss/observation_binary.hpp"
 #include "raster/gdal_io.hpp"
 #include "tests/test_support.hpp"
 
@@ -312,6 +314,34 @@ TEST(Cli, ObsWritesReceiversInTheCrsAsked) {
   // ETRS89 / UTM 33N of Potsdamer Platz (E 389510-389772, N 5818395-5818929 along the track).
   EXPECT_NEAR(std::stod(f[6]), 389640.0, 300.0) << line;
   EXPECT_NEAR(std::stod(f[7]), 5818660.0, 400.0) << line;
+}
+
+TEST(Cli, ObsBinaryTableHoldsTheSameRowsAsTheCsv) {
+  test::TempDir dir;
+  const std::string args =
+      "-q obs " + kBerlinObs + " --nav " + kBerlinNav + " --receiver " + kBerlinTruth + " -o ";
+  ASSERT_EQ(test::run_umbra(args + (dir / "t.csv").string()).exit_code, 0);
+  ASSERT_EQ(test::run_umbra(args + (dir / "t.bin").string()).exit_code, 0);
+  const auto csv = gnss::read_observation_table(dir / "t.csv");
+  const auto bin = gnss::read_observation_table(dir / "t.bin");
+  ASSERT_EQ(csv.size(), bin.size());
+  for (std::size_t i = 0; i < csv.size(); ++i) {
+    ASSERT_EQ(csv[i].sat, bin[i].sat);
+    ASSERT_NEAR(csv[i].time, bin[i].time, 1e-3);
+    ASSERT_NEAR(csv[i].el_deg, bin[i].el_deg, 0.005 + 1e-4);  // hundredths
+    const double daz = std::fabs(csv[i].az_deg - bin[i].az_deg);
+    ASSERT_LE(std::min(daz, 360.0 - daz), 0.005 + 1e-4);  // 359.9999 is stored as 0.00
+    ASSERT_LT((csv[i].receiver - bin[i].receiver).norm(), 1e-3);
+    ASSERT_EQ(csv[i].missing(), bin[i].missing());
+    if (!csv[i].missing()) {
+      ASSERT_NEAR(csv[i].cn0_dbhz, bin[i].cn0_dbhz, 0.005 + 1e-6);
+    }
+  }
+  const auto bytes = std::filesystem::file_size(dir / "t.bin");
+  EXPECT_LT(bytes, std::filesystem::file_size(dir / "t.csv") / 4);
+  // A truncated binary table is refused with its place.
+  std::filesystem::resize_file(dir / "t.bin", bytes - 7);
+  EXPECT_THROW(gnss::read_observation_table(dir / "t.bin"), Error);
 }
 
 TEST(CliBadInput, ObsWithoutReceiverPositionSaysHowToGiveOne) {
