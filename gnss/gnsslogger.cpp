@@ -145,6 +145,13 @@ GnssLoggerLog read_gnsslogger(const std::filesystem::path& path) {
       fail("{}:{}: a {} row before its '# {},...' header line (unknown log version?)",
            path.string(), n, type, type);
     if (f.size() < columns->count()) {
+      // A log whose app was stopped mid-write ends in a partial line: skipped and counted.
+      // A short Raw row anywhere else is a damaged file.
+      const bool last_line = in.peek() == std::ifstream::traits_type::eof();
+      if (type == "Raw" && last_line) {
+        log.truncated_last_line = n;
+        continue;
+      }
       if (type == "Raw")
         fail("{}:{}: a Raw row of {} fields, its header has {} (truncated line?)", path.string(), n,
              f.size(), columns->count());

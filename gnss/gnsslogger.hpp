@@ -55,6 +55,7 @@ struct GnssLoggerLog {
   int raw_without_gps_time = 0;  // Raw rows with no FullBiasNanos (clock not yet set): skipped
   int unreadable_rows = 0;       // Fix/Status rows with a garbled field: skipped
   int first_unreadable_line = 0;
+  int truncated_last_line = 0;  // the line number of a partial last Raw row (skipped), or 0
 };
 
 GnssLoggerLog read_gnsslogger(const std::filesystem::path& path);

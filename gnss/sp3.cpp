@@ -50,13 +50,16 @@ Sp3 Sp3::read(const std::filesystem::path& path) {
   double time_offset = 0.0;  // added to the file's epochs to get GPST
   bool header = true;
   bool have_eof = false;
+  bool have_first = false;
   while (std::getline(in, line)) {
     ++n;
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (n == 1) {
+    if (!have_first) {
+      if (line.find_first_not_of(' ') == std::string::npos) continue;  // leading blank lines
+      have_first = true;
       if (line.size() < 3 || line[0] != '#' ||
           std::string("abcd").find(line[1]) == std::string::npos)
-        fail("{}:1: not an SP3 file (it must start with #a, #b, #c or #d)", path.string());
+        fail("{}:{}: not an SP3 file (it must start with #a, #b, #c or #d)", path.string(), n);
       sp3.version_ = line[1];
       continue;
     }

@@ -182,6 +182,18 @@ TEST(GnssLogger, BadInputNamesFileAndLine) {
     text += line + "\n";
   }
   expect_log_error(text, "log.txt:" + std::to_string(raw_line) + ": a Raw row of");
+  // The same cut on the last line is how a log ends when the app is stopped: skipped.
+  test::TempDir dir;
+  const auto full = android("gsdc2023_pixel7pro/gnss_log.txt");
+  std::ifstream again(full);
+  std::string body;
+  int lines = 0;
+  while (std::getline(again, line)) body += line + "\n", ++lines;
+  body.resize(body.size() - 40);
+  std::ofstream(dir / "cut.txt") << body;
+  const auto cut = read_gnsslogger(dir / "cut.txt");
+  EXPECT_EQ(cut.truncated_last_line, lines);
+  EXPECT_EQ(cut.raw.size(), 179u);
 }
 
 }  // namespace

@@ -71,6 +71,14 @@ TEST(RinexObs, Rinex210GeonetWithHeaderPosition) {
   EXPECT_EQ(c.first.sats[0].lli[0], 0);
 }
 
+TEST(RinexObs, SecondGeonetStation) {
+  const auto path = gnss_data("rtklib_testdata/30400920.05o");
+  RinexObsReader reader(path);
+  ASSERT_TRUE(reader.header().approx_position.has_value());
+  EXPECT_NEAR(reader.header().approx_position->z(), 3649902.7667, 1e-6);
+  EXPECT_EQ(count(path).epochs, 120);
+}
+
 TEST(RinexObs, Rinex303AndroidWithS1cAndS5q) {
   const auto path = gnss_data("gnss_lib_py/gnss_log_pixel7.23o");
   RinexObsReader reader(path);

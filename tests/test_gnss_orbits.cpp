@@ -67,6 +67,8 @@ TEST(RinexNav, EverySampleFileParsesWithItsRecordCount) {
   EXPECT_EQ(read_rinex_nav(gnss_data("rtklib_testdata/07590920.05n")).kepler.size(), 162u);
   EXPECT_EQ(read_rinex_nav(gnss_data("rtklib_testdata/brdc1820.10n")).kepler.size(), 421u);
   EXPECT_EQ(read_rinex_nav(gnss_data("multignss_orbits/brdc1180.21n")).kepler.size(), 105u);
+  EXPECT_EQ(read_rinex_nav(gnss_data("rtklib_testdata/30400920.05n")).kepler.size(), 164u);
+  EXPECT_EQ(read_rinex_nav(gnss_data("android/brdc1190.21n")).kepler.size(), 106u);
   // 3.05 mixed (GLONASS with 4 orbit lines): 4 C, 38 E, 4 G, 4 J, 6 R.
   const NavFile v305 =
       read_rinex_nav(gnss_data("multignss_orbits/BRDC00WRD_S_20230730000_01D_MN.rnx"));
@@ -224,6 +226,27 @@ TEST(BroadcastOrbits, EverySystemNearCodeRapid2023) {
   ASSERT_TRUE(rms.count(System::gps));
   EXPECT_LT(rms.at(System::gps).value(), 3.0);
   for (const auto& [system, r] : rms) EXPECT_LT(r.value(), 10.0) << system_name(system);
+}
+
+// Epoch and satellite counts of every bundled SP3 file (grep -c '^\*' and the distinct P
+// records), SP3-c and -d, 32 to 116 satellites, one file with a leading blank line.
+TEST(Sp3, EverySampleFileParsesWithItsCounts) {
+  const struct {
+    const char* file;
+    std::size_t epochs, satellites;
+    char version;
+  } files[] = {{"multignss_orbits/minimal.sp3d", 1, 116, 'd'},
+               {"multignss_orbits/igs19362.sp3c", 96, 32, 'c'},
+               {"multignss_orbits/grg21553.sp3", 55, 51, 'c'},
+               {"multignss_orbits/COD0MGXFIN_20211180000_01D_05M_ORB.SP3", 73, 116, 'd'},
+               {"multignss_orbits/COD0OPSRAP_20230730000_01D_05M_ORB.SP3", 3, 78, 'c'},
+               {"rtklib_testdata/igs15904.sp3", 96, 32, 'c'}};
+  for (const auto& f : files) {
+    const Sp3 sp3 = Sp3::read(gnss_data(f.file));
+    EXPECT_EQ(sp3.epochs().size(), f.epochs) << f.file;
+    EXPECT_EQ(sp3.satellites().size(), f.satellites) << f.file;
+    EXPECT_EQ(sp3.version(), f.version) << f.file;
+  }
 }
 
 TEST(Sp3, InterpolationReproducesTheTableAndIsSmoothBetween) {
