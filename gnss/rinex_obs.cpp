@@ -150,7 +150,7 @@ namespace {
 
 // One F14.3 value with its LLI and signal-strength digits (16 columns); blank: NaN.
 void read_value(const std::string& line, std::size_t start, double& value, std::uint8_t& lli,
-                const std::function<void(const std::string&)>& bad) {
+                std::uint8_t& ssi, const std::function<void(const std::string&)>& bad) {
   const std::string field = columns(line, start, 14);
   const std::string t = trim(field);
   value = kNaN;
@@ -161,6 +161,8 @@ void read_value(const std::string& line, std::size_t start, double& value, std::
   }
   const std::string l = columns(line, start + 14, 1);
   if (!l.empty() && l[0] >= '0' && l[0] <= '9') lli = static_cast<std::uint8_t>(l[0] - '0');
+  const std::string q = columns(line, start + 15, 1);
+  ssi = !q.empty() && q[0] >= '0' && q[0] <= '9' ? static_cast<std::uint8_t>(q[0] - '0') : 0;
 }
 
 Calendar parse_epoch(const std::string& text, bool two_digit_year,
@@ -232,10 +234,11 @@ bool RinexObsReader::next_v2(ObsEpoch& epoch) {
       const std::size_t n = header_.types.at(o.sat.system).size();
       o.values.assign(n, kNaN);
       o.lli.assign(n, 0);
+      o.ssi.assign(n, 0);
       for (std::size_t k = 0; k < n; ++k) {
         if (k % 5 == 0 && !read_line(line))
           error("the file ends inside the observations of {} (truncated?)", o.sat.str());
-        read_value(line, 16 * (k % 5), o.values[k], o.lli[k], bad);
+        read_value(line, 16 * (k % 5), o.values[k], o.lli[k], o.ssi[k], bad);
       }
     }
     return true;
@@ -272,7 +275,9 @@ bool RinexObsReader::next_v3(ObsEpoch& epoch) {
       const std::size_t n = types->second.size();
       o.values.assign(n, kNaN);
       o.lli.assign(n, 0);
-      for (std::size_t k = 0; k < n; ++k) read_value(line, 3 + 16 * k, o.values[k], o.lli[k], bad);
+      o.ssi.assign(n, 0);
+      for (std::size_t k = 0; k < n; ++k)
+        read_value(line, 3 + 16 * k, o.values[k], o.lli[k], o.ssi[k], bad);
     }
     return true;
   }

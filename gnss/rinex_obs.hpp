@@ -31,6 +31,7 @@ struct SatObservation {
   SatId sat;
   std::vector<double> values;     // one per header type of the satellite's system; NaN blank
   std::vector<std::uint8_t> lli;  // loss-of-lock indicator per value (0 when blank)
+  std::vector<std::uint8_t> ssi;  // signal-strength indicator 1-9 per value (0 when blank)
 };
 
 struct ObsEpoch {

@@ -53,6 +53,8 @@ TEST(RinexObs, Rinex211MixedUbloxInBerlin) {
   EXPECT_DOUBLE_EQ(c.first.sats[0].values[0], 19834589.652);
   EXPECT_DOUBLE_EQ(c.first.sats[0].values[reader.type_index(System::gps, "S1")], 49.0);
   EXPECT_EQ(c.first.sats[18].sat.str(), "S20");
+  EXPECT_EQ(c.first.sats[0].ssi[0], 8);  // "19834589.652 8": no LLI, signal strength 8
+  EXPECT_EQ(c.first.sats[0].lli[0], 0);
   EXPECT_EQ(c.first.time, gps_from_calendar({2016, 6, 6, 11, 10, 41.7}));
 }
 
@@ -69,6 +71,8 @@ TEST(RinexObs, Rinex210GeonetWithHeaderPosition) {
   EXPECT_EQ(c.first.sats[0].sat.str(), "G03");
   EXPECT_DOUBLE_EQ(c.first.sats[0].values[0], 55923622.160);
   EXPECT_EQ(c.first.sats[0].lli[0], 0);
+  EXPECT_EQ(c.first.sats[0].lli[2], 4);  // L2 "43647388.2424": LLI 4, anti-spoofing on
+  EXPECT_EQ(c.first.sats[0].ssi[2], 0);
 }
 
 TEST(RinexObs, SecondGeonetStation) {
