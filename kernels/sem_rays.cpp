@@ -104,6 +104,12 @@ int RayTable::first_minor_outside(int azimuth, std::int64_t minor_pos, int limit
   return k;
 }
 
+int RayTable::longest() const {
+  int most = 0;
+  for (int length : lengths_) most = std::max(most, length);
+  return most;
+}
+
 int RayTable::first_outside(int azimuth, CellIndex target) const {
   const RayDirection& dir = directions_[azimuth];
   // Along the major axis the checkpoint index equals the offset.

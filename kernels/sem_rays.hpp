@@ -24,6 +24,8 @@ class RayTable {
   const RayDirection& direction(int azimuth) const { return directions_[azimuth]; }
   // Checkpoints k = 1..length(azimuth) (index 0 is the target itself, unused).
   int length(int azimuth) const { return lengths_[azimuth]; }
+  // The most checkpoints of any azimuth.
+  int longest() const;
   const std::int32_t* d_row(int azimuth) const { return &d_row_[start(azimuth)]; }
   const std::int32_t* d_col(int azimuth) const { return &d_col_[start(azimuth)]; }
   const std::int64_t* offset(int azimuth) const { return &offset_[start(azimuth)]; }

@@ -115,12 +115,7 @@ void expect_obs_error(const std::string& name, const std::string& content,
   }
 }
 
-std::string head_of(const std::filesystem::path& path, int lines) {
-  std::ifstream in(path);
-  std::string out, line;
-  for (int i = 0; i < lines && std::getline(in, line); ++i) out += line + "\n";
-  return out;
-}
+using test::head_of;
 
 TEST(RinexObs, BadInputNamesFileAndLine) {
   const auto berlin = gnss_data("smartloc_berlin/Berlin_Potsdamer_Platz.obs");

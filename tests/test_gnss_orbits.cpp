@@ -100,12 +100,7 @@ void expect_nav_error(const std::string& content, const std::string& needle) {
   }
 }
 
-std::string head_of(const std::filesystem::path& path, int lines) {
-  std::ifstream in(path);
-  std::string out, line;
-  for (int i = 0; i < lines && std::getline(in, line); ++i) out += line + "\n";
-  return out;
-}
+using test::head_of;
 
 TEST(RinexNav, BadInputNamesFileAndLine) {
   const auto gps = gnss_data("smartloc_berlin/brdc1580.16n");

@@ -40,6 +40,13 @@ raster::Raster<float> flat_dsm(std::int64_t width, std::int64_t height, float he
   return raster::Raster<float>(g, std::nullopt, height_m);
 }
 
+std::string head_of(const std::filesystem::path& path, int lines) {
+  std::ifstream in(path);
+  std::string out, line;
+  for (int i = 0; i < lines && std::getline(in, line); ++i) out += line + "\n";
+  return out;
+}
+
 void write_test_geotiff(const std::filesystem::path& path, const raster::Raster<float>& r,
                         const double gt_in[6], const std::string& crs_wkt,
                         std::optional<double> nodata) {

@@ -38,6 +38,9 @@ void write_test_geotiff(const std::filesystem::path& path, const raster::Raster<
                         std::optional<double> nodata = std::nullopt);
 void write_test_geotiff(const std::filesystem::path& path, const raster::Raster<float>& r);
 
+// The first `lines` lines of a text file, each ending in '\n' (for cutting samples short).
+std::string head_of(const std::filesystem::path& path, int lines);
+
 // Runs the umbra binary; returns the exit code and fills stdout/stderr.
 struct RunResult {
   int exit_code = -1;

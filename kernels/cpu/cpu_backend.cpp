@@ -47,7 +47,11 @@ class CpuPlan final : public SemPlan {
  public:
   CpuPlan(const HeightGrid& grid, const SemSettings& settings)
       : SemPlan(grid, settings), rays(settings, grid) {
-    if (settings.method == SemMethod::pyramid && longest_ray() >= settings.pyramid_min_ray)
+    // Bounding chunks of a ray pays only when rays are long: on shorter ones the vectorised march
+    // of every checkpoint is faster (measured on the bundled DSMs: 234- and 400-cell rays march
+    // 10-25 % faster in full, 1359-cell rays 35 % faster with the pyramid). Both give the same
+    // values bit for bit, so this only chooses the faster route.
+    if (settings.method == SemMethod::pyramid && rays.longest() >= settings.pyramid_min_ray)
       pyramid.emplace(grid.heights);
     if (settings.method == SemMethod::sweep) sweep_all_azimuths();
   }
@@ -57,16 +61,6 @@ class CpuPlan final : public SemPlan {
   std::unique_ptr<float[]> swept;
 
  private:
-  // Bounding chunks of a ray pays only when rays are long: on shorter ones the vectorised march
-  // of every checkpoint is faster (measured on the bundled DSMs: 234- and 400-cell rays march
-  // 10-25 % faster in full, 1359-cell rays 35 % faster with the pyramid). Both give the same
-  // values bit for bit, so this only chooses the faster route.
-  int longest_ray() const {
-    int longest = 0;
-    for (int a = 0; a < rays.azimuth_count(); ++a) longest = std::max(longest, rays.length(a));
-    return longest;
-  }
-
   void sweep_all_azimuths() {
     const SemSettings& s = settings();
     const std::size_t cells = static_cast<std::size_t>(grid().heights.cell_count());

@@ -157,10 +157,8 @@ VulkanPlan::VulkanPlan(VulkanBackend& backend, std::shared_ptr<gpu::Device> devi
         grid.heights.width, grid.heights.height));
   upload_grid();
   upload_rays();
-  int longest = 0;
-  for (int a = 0; a < rays_.azimuth_count(); ++a) longest = std::max(longest, rays_.length(a));
   // The CPU backend's rule (SemSettings::pyramid_min_ray); the values are the same either way.
-  if (settings.method == SemMethod::pyramid && longest >= settings.pyramid_min_ray)
+  if (settings.method == SemMethod::pyramid && rays_.longest() >= settings.pyramid_min_ray)
     upload_pyramid();
   else {  // bound but never read
     pyramid_ = device_->create_buffer(sizeof(float), "max pyramid");
@@ -188,9 +186,7 @@ void VulkanPlan::upload_grid() {
 
 void VulkanPlan::upload_rays() {
   const int azimuths = rays_.azimuth_count();
-  int longest = 0;
-  for (int a = 0; a < azimuths; ++a) longest = std::max(longest, rays_.length(a));
-  ray_stride_ = static_cast<std::uint32_t>(longest) + 1;
+  ray_stride_ = static_cast<std::uint32_t>(rays_.longest()) + 1;
   std::vector<SemCheckpoint> table(static_cast<std::size_t>(azimuths) * ray_stride_,
                                    SemCheckpoint{0, 0, 0.0f});
   std::vector<std::int32_t> lengths(static_cast<std::size_t>(azimuths));
@@ -233,7 +229,8 @@ std::size_t VulkanPlan::batch_limit(bool extras) const {
       device_->allocated_bytes() - targets_.bytes() - tangents_.bytes() - extras_.bytes();
   const std::uint64_t free =
       device_->budget_bytes() > in_use ? device_->budget_bytes() - in_use : 0;
-  // Less a little for the small buffers allocated beside the batch (the extras placeholder).
+  // Less a little for the small buffers allocated beside the batch (the 4-byte extras buffer
+  // bound when the extras are off).
   const std::uint64_t slack = 1ull << 16;
   const std::uint64_t bytes =
       std::min<std::uint64_t>(free > slack ? free - slack : 0, kMaxBatchBytes);
