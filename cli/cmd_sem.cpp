@@ -60,6 +60,7 @@ raster::SkyEpochs sky_epochs(const SemOptions& o, const raster::RasterSource& ds
   const auto [lo, hi] = dsm.min_max();
   const gnss::Vec3 centre = frame.to_ecef(g.transform.col_centre_x(g.width / 2),
                                           g.transform.row_centre_y(g.height / 2), 0.5 * (lo + hi));
+  const double convergence = gnss::dsm_grid_convergence_deg(dsm);  // masks are in grid azimuths
   raster::SkyEpochs sky;
   sky.cutoff_deg = o.sat_cutoff;
   for (gnss::GpsSeconds t = t0; t <= t1 + 1e-6; t += o.every) {
@@ -68,7 +69,8 @@ raster::SkyEpochs sky_epochs(const SemOptions& o, const raster::RasterSource& ds
       const auto p = gnss::position_seen_from(*orbits, sat, t, centre);
       if (!p) continue;
       const gnss::AzEl ae = gnss::azimuth_elevation(centre, *p);
-      if (ae.el_deg > 0) epoch.push_back({ae.az_deg, ae.el_deg});
+      const double grid_az = std::fmod(ae.az_deg - convergence + 360.0, 360.0);
+      if (ae.el_deg > 0) epoch.push_back({grid_az, ae.el_deg});
     }
     if (epoch.empty())
       fail(

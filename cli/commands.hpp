@@ -34,5 +34,7 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global);
 void add_obs_command(CLI::App& app, const GlobalOptions& global);
 void add_visibility_command(CLI::App& app, const GlobalOptions& global);
 void add_skyplot_command(CLI::App& app, const GlobalOptions& global);
+void add_simulate_command(CLI::App& app, const GlobalOptions& global);
+void add_sampling_command(CLI::App& app, const GlobalOptions& global);
 
 }  // namespace umbra::cli

@@ -38,6 +38,8 @@ int main(int argc, char** argv) {
   cli::add_obs_command(app, global);
   cli::add_visibility_command(app, global);
   cli::add_skyplot_command(app, global);
+  cli::add_simulate_command(app, global);
+  cli::add_sampling_command(app, global);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -3,6 +3,7 @@
 // OGR transformations, easting/northing order whatever the CRS's axis order).
 #include <array>
 #include <memory>
+#include <string>
 
 #include "gnss/geodesy.hpp"
 #include "raster/gdal_io.hpp"
@@ -14,13 +15,25 @@ namespace umbra::gnss {
 class EcefToDsm {
  public:
   explicit EcefToDsm(const raster::RasterSource& dsm);
+  // Any projected CRS: WKT (a vector layer's) or a code like "EPSG:27700"; `source` names the
+  // file or flag in errors.
+  EcefToDsm(const std::string& crs_wkt, const std::string& source);
   ~EcefToDsm();
   std::array<double, 2> operator()(const Vec3& ecef) const;  // x, y in the DSM's CRS
+  // x, y and the ellipsoidal height.
+  Vec3 from_ecef(const Vec3& ecef) const;
   // A DSM point (x, y in its CRS, height taken as ellipsoidal) in ECEF.
   Vec3 to_ecef(double x, double y, double height) const;
+  // Grid convergence at (x, y): the azimuth of grid north, clockwise from true north, in
+  // degrees. A true azimuth minus it is the azimuth in the grid (the SEM's).
+  double grid_convergence_deg(double x, double y) const;
 
  private:
   std::unique_ptr<OGRCoordinateTransformation> transform_, inverse_;
 };
+
+// The grid convergence at the DSM's centre (see EcefToDsm::grid_convergence_deg): one value
+// serves a DSM tile, whose extent changes it by hundredths of a degree.
+double dsm_grid_convergence_deg(const raster::RasterSource& dsm);
 
 }  // namespace umbra::gnss

@@ -175,4 +175,15 @@ std::size_t BroadcastOrbits::kept_records() const {
   return n;
 }
 
+std::optional<GpsSeconds> BroadcastOrbits::median_reference_time() const {
+  std::vector<GpsSeconds> t;
+  for (const auto& [sat, records] : kepler_)
+    for (const KeplerEphemeris& e : records) t.push_back(e.toe);
+  for (const auto& [sat, records] : glonass_)
+    for (const GlonassEphemeris& e : records) t.push_back(e.toe);
+  if (t.empty()) return std::nullopt;
+  std::nth_element(t.begin(), t.begin() + static_cast<std::ptrdiff_t>(t.size() / 2), t.end());
+  return t[t.size() / 2];
+}
+
 }  // namespace umbra::gnss

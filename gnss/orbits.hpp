@@ -38,6 +38,8 @@ class BroadcastOrbits final : public OrbitSource {
   // Satellites with at least one kept record.
   std::vector<SatId> satellites() const override;
   std::size_t kept_records() const;
+  // The median reference time (toe) of the kept records: the day a file is about.
+  std::optional<GpsSeconds> median_reference_time() const;
   // Reason -> records dropped ("unhealthy", "implausible orbit", ...).
   const std::map<std::string, int>& dropped() const { return dropped_; }
 

@@ -45,7 +45,7 @@ VisibilityResult predict_visibility(const raster::RasterSource& dsm,
 
   VisibilityResult result;
   result.positions = xy.size();
-  const int azimuths = settings.azimuth_count();
+  const double convergence = dsm_grid_convergence_deg(dsm);  // true -> grid azimuth
   std::map<SatId, SatelliteVisibility> per_sat;
   result.rows.reserve(observations.size());
   for (std::size_t i = 0; i < observations.size(); ++i) {
@@ -57,7 +57,7 @@ VisibilityResult predict_visibility(const raster::RasterSource& dsm,
       result.rows.push_back(row);
       continue;
     }
-    const int a = static_cast<int>(std::lround(o.az_deg / settings.azimuth_step_deg)) % azimuths;
+    const int a = settings.nearest_azimuth(o.az_deg - convergence);
     row.mask_deg = masks[static_cast<std::size_t>(mask_of_position[p])].elevation_deg[a];
     row.predicted = o.el_deg > row.mask_deg ? Predicted::los : Predicted::blocked;
     result.rows.push_back(row);

@@ -1,5 +1,6 @@
 #pragma once
 // Inputs and settings of the SEM kernel, shared by every backend.
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <string_view>
@@ -30,6 +31,12 @@ struct SemSettings {
 
   int azimuth_count() const;
   double azimuth_deg(int index) const { return index * azimuth_step_deg; }
+  // The mask azimuth nearest to a grid azimuth in degrees (any value; wraps).
+  int nearest_azimuth(double grid_az_deg) const {
+    const int n = azimuth_count();
+    const int a = static_cast<int>(std::lround(grid_az_deg / azimuth_step_deg)) % n;
+    return a < 0 ? a + n : a;
+  }
   // Throws umbra::Error naming the flag when a value is absurd.
   void validate() const;
 };

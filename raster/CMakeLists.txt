@@ -11,7 +11,8 @@ add_library(umbra_raster
   skyplot.cpp
   png_render.cpp
   synthetic_city.cpp
-  visible_satellites.cpp)
+  visible_satellites.cpp
+  footprints.cpp)
 target_link_libraries(umbra_raster
   PUBLIC umbra_kernels GDAL::GDAL
   PRIVATE umbra_options Eigen3::Eigen opencv_core opencv_imgproc nlohmann_json::nlohmann_json)

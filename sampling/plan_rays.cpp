@@ -1,0 +1,81 @@
+#include "sampling/plan_rays.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace umbra::sampling {
+
+PlanPolygon make_plan_polygon(const std::vector<raster::Ring>& rings) {
+  PlanPolygon p;
+  p.xmin = p.ymin = std::numeric_limits<double>::infinity();
+  p.xmax = p.ymax = -std::numeric_limits<double>::infinity();
+  for (raster::Ring r : rings) {
+    if (r.size() < 3) continue;
+    if (r.front() != r.back()) r.push_back(r.front());
+    for (const auto& v : r) {
+      p.xmin = std::min(p.xmin, v[0]), p.xmax = std::max(p.xmax, v[0]);
+      p.ymin = std::min(p.ymin, v[1]), p.ymax = std::max(p.ymax, v[1]);
+    }
+    p.rings.push_back(std::move(r));
+  }
+  return p;
+}
+
+bool contains(const PlanPolygon& polygon, double x, double y) {
+  if (x < polygon.xmin || x > polygon.xmax || y < polygon.ymin || y > polygon.ymax) return false;
+  bool inside = false;  // even-odd rule over every ring: holes count out
+  for (const raster::Ring& r : polygon.rings)
+    for (std::size_t i = 0; i + 1 < r.size(); ++i) {
+      const auto& a = r[i];
+      const auto& b = r[i + 1];
+      if ((a[1] > y) != (b[1] > y) && x < a[0] + (y - a[1]) * (b[0] - a[0]) / (b[1] - a[1]))
+        inside = !inside;
+    }
+  return inside;
+}
+
+RayHit first_entry(const PlanPolygon& polygon, double x, double y, double sin_az, double cos_az) {
+  // Quick rejection: the ray against the bounding box (slab test).
+  double t0 = 0, t1 = std::numeric_limits<double>::infinity();
+  const auto slab = [&](double origin, double direction, double lo, double hi) {
+    if (direction == 0) return origin >= lo && origin <= hi;
+    double a = (lo - origin) / direction, b = (hi - origin) / direction;
+    if (a > b) std::swap(a, b);
+    t0 = std::max(t0, a), t1 = std::min(t1, b);
+    return t0 <= t1;
+  };
+  if (!slab(x, sin_az, polygon.xmin, polygon.xmax) || !slab(y, cos_az, polygon.ymin, polygon.ymax))
+    return {};
+  if (contains(polygon, x, y)) return {RayHitKind::inside, 0};
+  double nearest = std::numeric_limits<double>::infinity();
+  for (const raster::Ring& r : polygon.rings)
+    for (std::size_t i = 0; i + 1 < r.size(); ++i) {
+      // Solve (x, y) + t (sin, cos) = a + s (b - a) for t >= 0, s in [0, 1].
+      const double ex = r[i + 1][0] - r[i][0], ey = r[i + 1][1] - r[i][1];
+      const double denom = sin_az * ey - cos_az * ex;
+      if (denom == 0) continue;  // parallel to the edge
+      const double dx = r[i][0] - x, dy = r[i][1] - y;
+      const double t = (dx * ey - dy * ex) / denom;
+      const double s = (dx * cos_az - dy * sin_az) / denom;
+      if (t >= 0 && s >= 0 && s <= 1) nearest = std::min(nearest, t);
+    }
+  if (!std::isfinite(nearest)) return {};
+  return {RayHitKind::enters, nearest};
+}
+
+double distance_to(const PlanPolygon& polygon, double x, double y) {
+  if (contains(polygon, x, y)) return 0;
+  double best = std::numeric_limits<double>::infinity();
+  for (const raster::Ring& r : polygon.rings)
+    for (std::size_t i = 0; i + 1 < r.size(); ++i) {
+      const double ex = r[i + 1][0] - r[i][0], ey = r[i + 1][1] - r[i][1];
+      const double len2 = ex * ex + ey * ey;
+      double u = len2 > 0 ? ((x - r[i][0]) * ex + (y - r[i][1]) * ey) / len2 : 0;
+      u = std::clamp(u, 0.0, 1.0);
+      best = std::min(best, std::hypot(x - (r[i][0] + u * ex), y - (r[i][1] + u * ey)));
+    }
+  return best;
+}
+
+}  // namespace umbra::sampling
