@@ -123,10 +123,22 @@ SimulationStats simulate(const raster::RasterSource& dsm, const SkyTable& sky,
 
   // The SEM marches grid azimuths; satellites come in true azimuths.
   const double convergence = gnss::dsm_grid_convergence_deg(dsm);
-  const double cos_c = std::cos(deg_to_rad(convergence)), sin_c = std::sin(deg_to_rad(convergence));
 
-  tbb::enumerable_thread_specific<std::unique_ptr<gnss::EcefToDsm>> frames(
-      [&] { return std::make_unique<gnss::EcefToDsm>(dsm); });
+  // True positions through PROJ (one transform per distinct position and thread); the reported
+  // position adds its east/north/up error in ECEF with the rotation at the DSM's centre (over a
+  // tile it turns by hundredths of a degree: micrometres on a metre-sized error).
+  struct Placement {
+    std::unique_ptr<gnss::EcefToDsm> frame;
+    double x = NAN, y = NAN, z = NAN;
+    gnss::Vec3 truth = gnss::Vec3::Zero();
+  };
+  tbb::enumerable_thread_specific<Placement> placements(
+      [&] { return Placement{std::make_unique<gnss::EcefToDsm>(dsm)}; });
+  const Eigen::Matrix3d enu_to_ecef =
+      gnss::enu_rotation(
+          gnss::geodetic_from_ecef(placements.local().frame->to_ecef(
+              g.transform.col_centre_x(g.width / 2), g.transform.row_centre_y(g.height / 2), 0.0)))
+          .transpose();
   tbb::enumerable_thread_specific<std::vector<SkyDirection>> directions;
 
   const auto run_epoch = [&](std::size_t i, std::vector<SimulatedObservation>& rows) {
@@ -163,10 +175,13 @@ SimulationStats simulate(const raster::RasterSource& dsm, const SkyTable& sky,
     const double east = sigma_h * unit_error[i][0], north = sigma_h * unit_error[i][1];
     const double up = model.position_sigma_vertical_m * unit_error[i][2];
     const double z = masks.ground[cell] + settings.sem.observer_height_m;
-    const gnss::EcefToDsm& frame = *frames.local();
-    const gnss::Vec3 truth = frame.to_ecef(e.x, e.y, z);
-    const gnss::Vec3 reported = frame.to_ecef(e.x + east * cos_c - north * sin_c,
-                                              e.y + east * sin_c + north * cos_c, z + up);
+    Placement& place = placements.local();
+    if (e.x != place.x || e.y != place.y || z != place.z) {
+      place.truth = place.frame->to_ecef(e.x, e.y, z);
+      place.x = e.x, place.y = e.y, place.z = z;
+    }
+    const gnss::Vec3 truth = place.truth;
+    const gnss::Vec3 reported = truth + enu_to_ecef * gnss::Vec3(east, north, up);
     for (std::size_t r = first; r < rows.size(); ++r) {
       rows[r].truth = truth;
       rows[r].obs.receiver = reported;
@@ -209,19 +224,27 @@ void write_simulated_csv_header(std::ostream& out) {
 
 void write_simulated_csv_rows(std::ostream& out, std::span<const SimulatedObservation> rows,
                               const ReceiverPlan& plan) {
-  fmt::memory_buffer buffer;
-  for (const SimulatedObservation& r : rows) {
-    const gnss::Observation& o = r.obs;
-    fmt::format_to(std::back_inserter(buffer), "{},{:.3f},{},{:.4f},{:.4f},",
-                   gnss::gps_week(o.time), gnss::time_of_week(o.time), o.sat.str(), o.az_deg,
-                   o.el_deg);
-    if (!o.missing()) fmt::format_to(std::back_inserter(buffer), "{:.2f}", o.cn0_dbhz);
-    fmt::format_to(std::back_inserter(buffer),
-                   ",{:.3f},{:.3f},{:.3f},{},{:.3f},{:.3f},{:.3f},{:.3f},{}\n", o.receiver.x(),
-                   o.receiver.y(), o.receiver.z(), to_string(r.state), r.truth.x(), r.truth.y(),
-                   r.truth.z(), r.mask_deg, receiver_name(plan, r.receiver));
-  }
-  out.write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+  // Formatting costs more than the simulation: chunks are formatted in parallel, written in
+  // order.
+  constexpr std::size_t kChunk = 4096;
+  std::vector<fmt::memory_buffer> chunks((rows.size() + kChunk - 1) / kChunk);
+  tbb::parallel_for(std::size_t{0}, chunks.size(), [&](std::size_t c) {
+    fmt::memory_buffer& buffer = chunks[c];
+    const auto to = std::back_inserter(buffer);
+    for (const SimulatedObservation& r :
+         rows.subspan(c * kChunk, std::min(kChunk, rows.size() - c * kChunk))) {
+      const gnss::Observation& o = r.obs;
+      fmt::format_to(to, "{},{:.3f},{},{:.4f},{:.4f},", gnss::gps_week(o.time),
+                     gnss::time_of_week(o.time), o.sat.str(), o.az_deg, o.el_deg);
+      if (!o.missing()) fmt::format_to(to, "{:.2f}", o.cn0_dbhz);
+      fmt::format_to(to, ",{:.3f},{:.3f},{:.3f},{},{:.3f},{:.3f},{:.3f},{:.3f},{}\n",
+                     o.receiver.x(), o.receiver.y(), o.receiver.z(), to_string(r.state),
+                     r.truth.x(), r.truth.y(), r.truth.z(), r.mask_deg,
+                     receiver_name(plan, r.receiver));
+    }
+  });
+  for (const fmt::memory_buffer& b : chunks)
+    out.write(b.data(), static_cast<std::streamsize>(b.size()));
 }
 
 }  // namespace umbra::sim
