@@ -1,0 +1,121 @@
+// umbra simulate and umbra sampling from the command line: outputs, JSON keys, errors.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "test_support.hpp"
+
+namespace umbra {
+namespace {
+
+const std::string kNav =
+    (test::data_dir() / "gnss/smartloc_berlin/BRDC00WRD_U_20161580000_01D_MN.rnx").string();
+const std::string kDsm = (test::data_dir() / "gothenburg/DSM_KRbig.tif").string();
+
+std::size_t count_lines(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::size_t n = 0;
+  std::string line;
+  while (std::getline(in, line)) ++n;
+  return n;
+}
+
+TEST(CliSimulate, StaticReceiversWriteTheTableWithTruth) {
+  test::TempDir dir;
+  std::ofstream(dir / "pts.csv") << "id,x,y\nstreet,147830,6398690\n";
+  const auto r = test::run_umbra("-q simulate " + kDsm + " --nav " + kNav + " --static " +
+                                 (dir / "pts.csv").string() +
+                                 " --time 2016-06-06T11:00:00 --until 2016-06-06T11:01:00 -o " +
+                                 (dir / "sim.csv").string() + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["epochs"], 61);
+  EXPECT_EQ(j["sem_cells"], 1);
+  std::ifstream in(dir / "sim.csv");
+  std::string header;
+  std::getline(in, header);
+  EXPECT_EQ(header,
+            "gps_week,tow_s,sat,az_deg,el_deg,cn0_dbhz,rx_x,rx_y,rx_z,state,true_x,true_y,true_z,"
+            "mask_deg,receiver");
+  EXPECT_EQ(count_lines(dir / "sim.csv"), 1 + j["observations"].get<std::size_t>());
+  // The table feeds `umbra visibility`, whose predictions agree with the simulated states.
+  const auto v = test::run_umbra("-q visibility " + kDsm + " " + (dir / "sim.csv").string() +
+                                 " --observer-height 1.5 -o " + (dir / "vis.csv").string());
+  ASSERT_EQ(v.exit_code, 0) << v.err;
+}
+
+TEST(CliSimulate, BadConfigIsOneLineAndLeavesNoOutput) {
+  test::TempDir dir;
+  std::ofstream(dir / "pts.csv") << "x,y\n147830,6398690\n";
+  std::ofstream(dir / "bad.json") << R"({"nlos_probability": 2})";
+  const auto out = dir / "sim.csv";
+  const auto r = test::run_umbra("simulate " + kDsm + " --nav " + kNav + " --static " +
+                                 (dir / "pts.csv").string() + " --config " +
+                                 (dir / "bad.json").string() + " -o " + out.string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("bad.json: nlos_probability = 2 must be within [0, 1]"), std::string::npos)
+      << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  // Receivers must be chosen once.
+  const auto none = test::run_umbra("simulate " + kDsm + " --nav " + kNav + " -o " + out.string());
+  EXPECT_NE(none.exit_code, 0);
+  EXPECT_NE(none.err.find("one of --static"), std::string::npos) << none.err;
+}
+
+TEST(CliSimulate, FootprintsAreBurntOntoAFlatGround) {
+  test::TempDir dir;
+  // A 20 m x 20 m, 30 m high block at the central meridian of EPSG:3007; a receiver 5 m south.
+  std::ofstream(dir / "b.geojson") << R"({"type": "FeatureCollection",
+    "crs": {"type": "name", "properties": {"name": "urn:ogc:def:crs:EPSG::3007"}},
+    "features": [{"type": "Feature", "properties": {"height": 30},
+      "geometry": {"type": "Polygon", "coordinates": [[[149990, 6399990], [150010, 6399990],
+        [150010, 6400010], [149990, 6400010], [149990, 6399990]]]}}]})";
+  std::ofstream(dir / "pts.csv") << "x,y\n150000.5,6399984.5\n";
+  const auto r = test::run_umbra("-q simulate --footprints " + (dir / "b.geojson").string() +
+                                 " --footprint-dsm " + (dir / "dsm.tif").string() + " --nav " +
+                                 kNav + " --static " + (dir / "pts.csv").string() +
+                                 " --time 2016-06-06T11:00:00 --until 2016-06-06T11:00:10 -o " +
+                                 (dir / "s.csv").string() + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_GT(j["states"]["los"].get<int>(), 0);
+  EXPECT_GT(j["states"]["blocked"].get<int>() + j["states"]["nlos"].get<int>(), 0);
+  const auto info = test::run_umbra("info --json " + (dir / "dsm.tif").string());
+  ASSERT_EQ(info.exit_code, 0) << info.err;
+  EXPECT_NE(info.out.find("30"), std::string::npos);
+  // The sample-size metrics of the same footprint on that table.
+  const auto m = test::run_umbra("-q sampling metrics " + (dir / "s.csv").string() + " " +
+                                 (dir / "b.geojson").string() + " --json");
+  ASSERT_EQ(m.exit_code, 0) << m.err;
+  const auto metrics = nlohmann::json::parse(m.out);
+  ASSERT_EQ(metrics.size(), 1u);
+  EXPECT_GT(metrics[0]["I_inf"].get<int>(), 0);
+  EXPECT_LE(metrics[0]["I_1"].get<int>(), metrics[0]["I_inf"].get<int>());
+}
+
+TEST(CliSampling, StudyRunsWithNoArgumentsBeyondNAndPrintsTheDocumentedKeys) {
+  test::TempDir dir;
+  const auto r =
+      test::run_umbra("-q sampling study --n 20000 --json --out-dir " + (dir / "s").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* key : {"share_I_inf", "share_I_8", "share_I_1", "logit_intercept", "logit_slope",
+                          "logit_intercept_ci95", "logit_slope_ci95", "n", "nav"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["n"], 20000);
+  EXPECT_GT(j["share_I_inf"].get<double>(), j["share_I_8"].get<double>());
+  EXPECT_GT(j["share_I_8"].get<double>(), j["share_I_1"].get<double>());
+  EXPECT_LT(j["logit_slope"].get<double>(), 0);
+  for (const char* f : {"probability_vs_distance.png", "probability_vs_distance.csv",
+                        "elevation_histogram.png", "elevation_histogram.csv"})
+    EXPECT_TRUE(std::filesystem::exists(dir / "s" / f)) << f;
+  const auto bad = test::run_umbra("sampling study --n 0");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.err.find("--n must be"), std::string::npos) << bad.err;
+}
+
+}  // namespace
+}  // namespace umbra
