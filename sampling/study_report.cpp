@@ -189,7 +189,7 @@ std::string study_text(const StudySettings& s, const StudyResult& r, const Study
   out += fmt::format(
       "\n  log-odds(contributes to I_inf) = {:.4f} ({:.4f} .. {:.4f}) {:+.4f} ({:.4f} .. {:.4f}) "
       "log(1 + distance)\n"
-      "  paper (eq. 6):                    0.1288 (0.120 .. 0.138) -0.846 (0.843 .. 0.849)\n",
+      "  paper (eq. 6):                    0.1288 (0.120 .. 0.138) -0.846 (-0.849 .. -0.843)\n",
       r.logit.intercept, r.logit.intercept_ci[0], r.logit.intercept_ci[1], r.logit.slope,
       r.logit.slope_ci[0], r.logit.slope_ci[1]);
   return out;

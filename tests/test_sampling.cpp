@@ -168,6 +168,7 @@ TEST(SamplingStudy, OneSatelliteDueNorthAt45DegreesGivesTheHandComputedShares) {
   const sim::SkyTable sky(orbits, site, 0, 3600, 30);
   sampling::StudySettings s;
   s.observer_epochs = 400000;
+  s.antenna_height_m = 0;  // the strips below are for a receiver on the plane
   s.start = 0;
   s.end = 3600;
   const auto r = sampling::run_sampling_study(sky, s);
