@@ -17,7 +17,7 @@ struct StudySettings {
   double building_side_m = 10;
   double building_height_m = 10;                       // the building of Table 3 and eq. 6
   std::vector<double> curve_heights_m{5, 10, 20, 40};  // Fig. 16's buildings
-  double area_side_m = 100;     // observers in this square centred on the building
+  double area_side_m = 100;       // observers in this square centred on the building
   double antenna_height_m = 1.5;  // above the plane: a handheld phone (simulate's default)
   double cutoff_deg = 0;
   double distance_bin_m = 2;
