@@ -22,17 +22,34 @@ std::size_t count_lines(const std::filesystem::path& p) {
   return n;
 }
 
+// Splits a CSV line at commas (the tables here have no quoted fields).
+std::vector<std::string> fields(const std::string& line) {
+  std::vector<std::string> f(1);
+  for (char c : line) {
+    if (c == ',')
+      f.emplace_back();
+    else
+      f.back().push_back(c);
+  }
+  return f;
+}
+
 TEST(CliSimulate, StaticReceiversWriteTheTableWithTruth) {
   test::TempDir dir;
-  std::ofstream(dir / "pts.csv") << "id,x,y\nstreet,147830,6398690\n";
-  const auto r = test::run_umbra("-q simulate " + kDsm + " --nav " + kNav + " --static " +
-                                 (dir / "pts.csv").string() +
-                                 " --time 2016-06-06T11:00:00 --until 2016-06-06T11:01:00 -o " +
-                                 (dir / "sim.csv").string() + " --json");
+  // Cell centres: the table's millimetre ECEF would move a point on a cell boundary across it.
+  std::ofstream(dir / "pts.csv") << "id,x,y\nstreet,147830.5,6398690.5\nyard,147800.5,6398650.5\n";
+  // Exact reported positions, so that `umbra visibility` sees the true receivers.
+  std::ofstream(dir / "exact.json")
+      << R"({"position_sigma_open_m": 0, "position_sigma_canyon_m": 0})";
+  const auto r =
+      test::run_umbra("-q simulate " + kDsm + " --nav " + kNav + " --static " +
+                      (dir / "pts.csv").string() + " --config " + (dir / "exact.json").string() +
+                      " --time 2016-06-06T11:00:00 --until 2016-06-06T11:01:00 -o " +
+                      (dir / "sim.csv").string() + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
-  EXPECT_EQ(j["epochs"], 61);
-  EXPECT_EQ(j["sem_cells"], 1);
+  EXPECT_EQ(j["epochs"], 122);
+  EXPECT_EQ(j["sem_cells"], 2);
   std::ifstream in(dir / "sim.csv");
   std::string header;
   std::getline(in, header);
@@ -40,10 +57,26 @@ TEST(CliSimulate, StaticReceiversWriteTheTableWithTruth) {
             "gps_week,tow_s,sat,az_deg,el_deg,cn0_dbhz,rx_x,rx_y,rx_z,state,true_x,true_y,true_z,"
             "mask_deg,receiver");
   EXPECT_EQ(count_lines(dir / "sim.csv"), 1 + j["observations"].get<std::size_t>());
-  // The table feeds `umbra visibility`, whose predictions agree with the simulated states.
+  // The table feeds `umbra visibility`, whose predictions (an independent path: ECEF back to
+  // the DSM, its own SEMs) agree with the simulated states row by row.
   const auto v = test::run_umbra("-q visibility " + kDsm + " " + (dir / "sim.csv").string() +
                                  " --observer-height 1.5 -o " + (dir / "vis.csv").string());
   ASSERT_EQ(v.exit_code, 0) << v.err;
+  std::ifstream sim_in(dir / "sim.csv"), vis_in(dir / "vis.csv");
+  std::string s_line, v_line;
+  std::getline(sim_in, s_line);
+  std::getline(vis_in, v_line);
+  std::size_t rows = 0, los = 0;
+  while (std::getline(sim_in, s_line) && std::getline(vis_in, v_line)) {
+    const auto s = fields(s_line), p = fields(v_line);
+    ASSERT_EQ(s[2], p[2]);  // same satellite, same order
+    EXPECT_EQ(s[9] == "los", p[9] == "los") << s_line << " | " << v_line;
+    los += s[9] == "los";
+    ++rows;
+  }
+  EXPECT_EQ(rows, j["observations"].get<std::size_t>());
+  EXPECT_GT(los, 0u);
+  EXPECT_LT(los, rows);
 }
 
 TEST(CliSimulate, BadConfigIsOneLineAndLeavesNoOutput) {

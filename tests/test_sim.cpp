@@ -14,6 +14,7 @@
 #include "gnss/time.hpp"
 #include "raster/sem_points.hpp"
 #include "sim/simulator.hpp"
+#include "test_backends.hpp"
 #include "test_support.hpp"
 
 namespace umbra {
@@ -262,19 +263,20 @@ TEST(Simulate, AReceiverBesideAWallLosesTheSatellitesBehindItWhereTheSemSays) {
 }
 
 std::string simulate_csv(const raster::RasterSource& dsm, const sim::ReceiverPlan& plan,
-                         std::uint64_t seed, int threads) {
+                         std::uint64_t seed, int threads, kernels::Backend* on = nullptr) {
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
   sim::SimulationSettings s;
   s.seed = seed;
   s.sem.observer_height_m = 1.5;
   s.model.position_correlation_s = 30;
   const sim::SkyTable sky = sky_for(dsm, 3600);
-  const auto backend = kernels::make_cpu_backend();
+  const auto cpu = kernels::make_cpu_backend();
   std::ostringstream out;
   sim::write_simulated_csv_header(out);
-  sim::simulate(dsm, sky, plan, s, *backend, [&](std::span<const sim::SimulatedObservation> r) {
-    sim::write_simulated_csv_rows(out, r, plan);
-  });
+  sim::simulate(dsm, sky, plan, s, on ? *on : *cpu,
+                [&](std::span<const sim::SimulatedObservation> r) {
+                  sim::write_simulated_csv_rows(out, r, plan);
+                });
   return out.str();
 }
 
@@ -293,6 +295,17 @@ TEST(Simulate, TheSameSeedGivesByteIdenticalOutputAtAnyThreadCount) {
   const std::vector<raster::WorldPoint> pts{{"a", 147830, 6398690}, {"b", 147800, 6398650}};
   const auto statics = sim::static_receivers(pts, {start_time(), start_time() + 600, 1});
   EXPECT_EQ(simulate_csv(dsm, statics, 9, 1), simulate_csv(dsm, statics, 9, 2));
+}
+
+TEST(Simulate, VulkanGivesTheSameBytes) {
+  std::unique_ptr<kernels::Backend> vulkan;
+  UMBRA_OPEN_BACKEND_OR_SKIP(vulkan, "vulkan");
+  const auto dsm = raster::RasterSource::open(test::data_dir() / "gothenburg/DSM_KRbig.tif",
+                                              raster::GridCheck::metric_north_up);
+  const auto plan = sim::random_receivers(300, {147750, 6398600, 147900, 6398750},
+                                          {start_time(), start_time() + 3600, 0}, 5,
+                                          [](double, double) { return true; });
+  EXPECT_EQ(simulate_csv(dsm, plan, 42, 2), simulate_csv(dsm, plan, 42, 2, vulkan.get()));
 }
 
 TEST(Simulate, ReportedPositionsScatterWithTheConfiguredSigma) {
