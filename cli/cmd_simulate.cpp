@@ -25,7 +25,7 @@ struct SimulateOptions {
   double cell = 1.0, ground_height = 0.0;
   std::vector<std::string> nav;
   std::string sp3;
-  std::string static_file, walk_file, box;
+  std::string static_file, walk_file, box, street;
   std::uint64_t random = 0;
   double speed = 1.4, pause = 20.0;
   std::string time, until;
@@ -95,10 +95,25 @@ sim::ReceiverPlan receiver_plan(const SimulateOptions& o, const raster::RasterSo
   const sim::Box box = sim::parse_box(o.box, "--box");
   const raster::Georef& g = dsm.georef();
   const raster::Raster<float> heights = dsm.read_all();
+  // --street: only cells within 0.5 m of the terrain model (streets and yards, not roofs).
+  raster::Raster<float> terrain;
+  if (!o.street.empty()) {
+    const auto dem = raster::RasterSource::open(o.street, raster::GridCheck::metric_north_up);
+    const raster::Georef& d = dem.georef();
+    if (d.width != g.width || d.height != g.height ||
+        std::abs(d.transform.origin_x - g.transform.origin_x) > 1e-6 ||
+        std::abs(d.transform.origin_y - g.transform.origin_y) > 1e-6 ||
+        std::abs(d.transform.cell_width_m - g.transform.cell_width_m) > 1e-9)
+      fail("--street {}: the terrain model must share the DSM's grid ({} x {} cells)", o.street,
+           g.width, g.height);
+    terrain = dem.read_all();
+  }
   const auto on_dsm = [&](double x, double y) {
     const CellIndex c = g.transform.cell_at(x, y);
-    return c.row >= 0 && c.col >= 0 && c.row < g.height && c.col < g.width &&
-           !std::isnan(heights.at(c.row, c.col));
+    if (c.row < 0 || c.col < 0 || c.row >= g.height || c.col >= g.width) return false;
+    const float h = heights.at(c.row, c.col);
+    if (std::isnan(h)) return false;
+    return terrain.data.empty() || h - terrain.at(c.row, c.col) < 0.5f;
   };
   return sim::random_receivers(o.random, box, span, o.seed, on_dsm);
 }
@@ -197,8 +212,8 @@ void add_simulate_command(CLI::App& app, const GlobalOptions& global) {
       "the reported receiver position gets a Gaussian error. Same --seed, same bytes.\n"
       "  umbra simulate data/gothenburg/DSM_KRbig.tif --nav brdc.rnx --static pts.csv \\\n"
       "      --time 2016-06-06T11:00:00 --until 2016-06-06T11:30:00 -o sim.csv\n"
-      "  umbra simulate dsm.tif --nav brdc.rnx --random 100000 --box 319500,6399700,319600,6399800 "
-      "-o r.csv\n"
+      "  umbra simulate dsm.tif --nav brdc.rnx --random 100000 \\\n"
+      "      --box 147750,6398600,147900,6398750 -o random.csv\n"
       "  umbra simulate --footprints buildings.gpkg --height-field height --nav brdc.rnx \\\n"
       "      --walk loop.csv -o walk.csv");
   cmd->add_option("dsm", o->dsm, "DSM (projected CRS in metres)");
@@ -224,6 +239,9 @@ void add_simulate_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--random", o->random,
                   "N receivers uniform in --box and in time over [--time, --until)");
   cmd->add_option("--box", o->box, "XMIN,YMIN,XMAX,YMAX in the DSM's CRS for --random");
+  cmd->add_option("--street", o->street,
+                  "With --random: a terrain model on the DSM's grid; receivers only where the "
+                  "DSM is within 0.5 m of it (streets and yards, not roofs)");
   cmd->add_option("--time", o->time,
                   "Start, GPS time (2016-06-06T11:00:00 or WEEK:TOW); default: the hour of the "
                   "nav files' median ephemeris");
@@ -242,6 +260,8 @@ void add_simulate_command(CLI::App& app, const GlobalOptions& global) {
   cmd->get_option("--observer-height")->description("Antenna height above the DSM surface (m)");
   o->sem.observer_height = 1.5;
   cmd->get_option("--observer-height")->default_str("1.5");
+  cmd->add_option("--antenna-height", o->sem.observer_height, "The same as --observer-height")
+      ->excludes("--observer-height");
   cmd->callback([o, &global] {
     apply_global_options(global);
     run_simulate(*o, global);

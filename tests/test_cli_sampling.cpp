@@ -5,6 +5,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "gnss/dsm_frame.hpp"
 #include "test_support.hpp"
 
 namespace umbra {
@@ -127,6 +128,41 @@ TEST(CliSimulate, FootprintsAreBurntOntoAFlatGround) {
   ASSERT_EQ(metrics.size(), 1u);
   EXPECT_GT(metrics[0]["I_inf"].get<int>(), 0);
   EXPECT_LE(metrics[0]["I_1"].get<int>(), metrics[0]["I_inf"].get<int>());
+}
+
+TEST(CliSimulate, StreetReceiversStandWhereTheDsmMeetsTheTerrain) {
+  test::TempDir dir;
+  const std::string dem = (test::data_dir() / "gothenburg/DEM_KRbig.tif").string();
+  const auto r = test::run_umbra(
+      "-q simulate " + kDsm + " --nav " + kNav +
+      " --random 300 --box 147700,6398560,147930,6398780 --street " + dem +
+      " --time 2016-06-06T11:00:00 --until 2016-06-06T12:00:00 -o " + (dir / "r.csv").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto dsm = raster::RasterSource::open(kDsm, raster::GridCheck::metric_north_up);
+  const auto ground = raster::RasterSource::open(dem, raster::GridCheck::metric_north_up);
+  const auto d = dsm.read_all(), t = ground.read_all();
+  const gnss::EcefToDsm frame(dsm);
+  std::ifstream in(dir / "r.csv");
+  std::string line;
+  std::getline(in, line);
+  std::size_t rows = 0;
+  while (std::getline(in, line)) {
+    const auto f = fields(line);
+    const gnss::Vec3 local =
+        frame.from_ecef({std::stod(f[10]), std::stod(f[11]), std::stod(f[12])});
+    const CellIndex c = dsm.georef().transform.cell_at(local.x(), local.y());
+    EXPECT_LT(d.at(c.row, c.col) - t.at(c.row, c.col), 0.5f) << line;
+    EXPECT_NEAR(local.z(), d.at(c.row, c.col) + 1.5, 0.01) << line;  // antenna 1.5 m up
+    ++rows;
+  }
+  EXPECT_GT(rows, 300u * 5);
+  // A terrain model on another grid is refused.
+  const auto bad = test::run_umbra("simulate " + kDsm + " --nav " + kNav +
+                                   " --random 3 --box 147700,6398560,147930,6398780 --street " +
+                                   (test::data_dir() / "athens/DSM.tif").string() + " -o " +
+                                   (dir / "x.csv").string());
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.err.find("must share the DSM's grid"), std::string::npos) << bad.err;
 }
 
 TEST(CliSampling, StudyRunsWithNoArgumentsBeyondNAndPrintsTheDocumentedKeys) {
