@@ -4,6 +4,7 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -67,6 +68,21 @@ SimulationStats simulate(const raster::RasterSource& dsm, const SkyTable& sky,
         cell_index.try_emplace(c.row * g.width + c.col, static_cast<std::uint32_t>(points.size()));
     if (fresh) points.push_back({receiver_name(plan, e.receiver), e.x, e.y});
     cell_of_epoch[i] = it->second;
+  }
+  {
+    // Cells in raster order, so that each SEM batch reads a compact band of the DSM.
+    std::vector<std::pair<std::int64_t, std::uint32_t>> by_cell;
+    by_cell.reserve(cell_index.size());
+    for (const auto& [key, index] : cell_index) by_cell.emplace_back(key, index);
+    std::sort(by_cell.begin(), by_cell.end());
+    std::vector<std::uint32_t> renumber(points.size());
+    std::vector<raster::WorldPoint> sorted(points.size());
+    for (std::uint32_t k = 0; k < by_cell.size(); ++k) {
+      renumber[by_cell[k].second] = k;
+      sorted[k] = std::move(points[by_cell[k].second]);
+    }
+    points = std::move(sorted);
+    for (std::uint32_t& c : cell_of_epoch) c = renumber[c];
   }
   CellMasks masks;
   masks.azimuths = settings.sem.azimuth_count();
