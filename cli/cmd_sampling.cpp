@@ -2,6 +2,8 @@
 // the 3D-mapping paper (seed 000, Section 4).
 #include <fmt/format.h>
 
+#include <charconv>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -116,9 +118,18 @@ void run_study(StudyOptions o) {
   o.settings.start = day;
   o.settings.end = day + gnss::kSecondsPerDay;
 
-  const auto comma = o.site.find(',');
-  if (comma == std::string::npos) fail("--site '{}': expected X,Y", o.site);
-  const double sx = std::stod(o.site.substr(0, comma)), sy = std::stod(o.site.substr(comma + 1));
+  double sx = 0, sy = 0;
+  {
+    const char* p = o.site.data();
+    const char* end = p + o.site.size();
+    auto r = std::from_chars(p, end, sx);
+    bool ok = r.ec == std::errc() && r.ptr != end && *r.ptr == ',';
+    if (ok) {
+      r = std::from_chars(r.ptr + 1, end, sy);
+      ok = r.ec == std::errc() && r.ptr == end && std::isfinite(sx) && std::isfinite(sy);
+    }
+    if (!ok) fail("--site '{}': expected X,Y in --site-crs", o.site);
+  }
   const gnss::EcefToDsm frame(o.site_crs, "--site-crs");
   const gnss::Vec3 site = frame.to_ecef(sx, sy, 0.0);
   const sim::SkyTable sky(*orbits, site, o.settings.start, o.settings.end, 30.0);

@@ -184,6 +184,9 @@ TEST(CliSampling, StudyRunsWithNoArgumentsBeyondNAndPrintsTheDocumentedKeys) {
   const auto bad = test::run_umbra("sampling study --n 0");
   EXPECT_NE(bad.exit_code, 0);
   EXPECT_NE(bad.err.find("--n must be"), std::string::npos) << bad.err;
+  const auto site = test::run_umbra("sampling study --site 1,2,3");
+  EXPECT_NE(site.exit_code, 0);
+  EXPECT_NE(site.err.find("--site '1,2,3': expected X,Y"), std::string::npos) << site.err;
 }
 
 }  // namespace
