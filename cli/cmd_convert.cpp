@@ -1,5 +1,4 @@
 // umbra convert: raster conversions (GeoTIFF/COG, colour PNG, one cube azimuth, cube to CSV).
-#include <fstream>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -56,9 +55,7 @@ void run_convert(const ConvertOptions& o) {
       std::cout << text.str();
       return;
     }
-    raster::OutputFile file(o.output);
-    std::ofstream(file.temp_path()) << text.str();
-    file.commit();
+    raster::write_text_file(o.output, [&](std::ostream& out) { out << text.str(); });
     log::info("wrote {} ({} points)", o.output, masks.size());
     return;
   }

@@ -5,7 +5,6 @@
 #include <charconv>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -73,12 +72,7 @@ void run_metrics(const MetricsOptions& o) {
     std::cout << j.dump(2) << "\n";
   }
   if (!o.output.empty()) {
-    raster::OutputFile file(o.output);
-    std::ofstream out(file.temp_path());
-    write_metrics_csv(out, metrics);
-    out.close();
-    if (!out) fail("{}: write failed", o.output);
-    file.commit();
+    raster::write_text_file(o.output, [&](std::ostream& out) { write_metrics_csv(out, metrics); });
     log::info("wrote {}", o.output);
   } else if (!o.json) {
     write_metrics_csv(std::cout, metrics);

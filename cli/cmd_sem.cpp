@@ -2,7 +2,6 @@
 #include <fmt/format.h>
 
 #include <cmath>
-#include <fstream>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -115,12 +114,7 @@ void run_point_mode(const SemOptions& o, const kernels::SemSettings& settings,
   if (o.output.empty() || o.output == "-") {
     std::cout << text.str();
   } else {
-    raster::OutputFile file(o.output);
-    std::ofstream out(file.temp_path());
-    out << text.str();
-    out.close();
-    if (!out) fail("{}: write failed", o.output);
-    file.commit();
+    raster::write_text_file(o.output, [&](std::ostream& out) { out << text.str(); });
     log::info("wrote {} ({} points x {} azimuths)", o.output, masks.size(),
               settings.azimuth_count());
   }

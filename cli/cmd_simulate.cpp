@@ -2,7 +2,6 @@
 #include <fmt/format.h>
 
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -169,17 +168,14 @@ void run_simulate(const SimulateOptions& o, const GlobalOptions& global) {
          gnss::gps_week(span.start), gnss::time_of_week(span.start), gnss::time_of_week(span.end));
 
   auto backend = make_backend(global);
-  raster::OutputFile file(o.output);
-  std::ofstream out(file.temp_path(), std::ios::binary);
-  if (!out) fail("{}: cannot write", o.output);
-  sim::write_simulated_csv_header(out);
-  const sim::SimulationStats stats = sim::simulate(
-      dsm, sky, plan, settings, *backend, [&](std::span<const sim::SimulatedObservation> rows) {
-        sim::write_simulated_csv_rows(out, rows, plan);
-      });
-  out.close();
-  if (!out) fail("{}: write failed", o.output);
-  file.commit();
+  sim::SimulationStats stats;
+  raster::write_text_file(o.output, [&](std::ostream& out) {
+    sim::write_simulated_csv_header(out);
+    stats = sim::simulate(dsm, sky, plan, settings, *backend,
+                          [&](std::span<const sim::SimulatedObservation> rows) {
+                            sim::write_simulated_csv_rows(out, rows, plan);
+                          });
+  });
   log::info(
       "simulate: {} epochs, {} observations ({} received) from {} SEMs in {:.2f} s + {:.2f} "
       "s; wrote {}",

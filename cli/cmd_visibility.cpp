@@ -1,7 +1,6 @@
 // umbra visibility: SEM-predicted line of sight against what the receiver really got.
 #include <fmt/format.h>
 
-#include <fstream>
 #include <iostream>
 #include <memory>
 
@@ -64,18 +63,6 @@ void write_table(std::ostream& out, const gnss::VisibilityResult& r) {
   }
 }
 
-template <class Write>
-void write_to(const std::string& path, Write&& write) {
-  raster::OutputFile file(path);
-  std::ofstream out(file.temp_path());
-  if (!out) fail("{}: cannot write", path);
-  write(out);
-  out.close();
-  if (!out) fail("{}: write failed", path);
-  file.commit();
-  log::info("wrote {}", path);
-}
-
 void run_visibility(const VisibilityOptions& o, const GlobalOptions& global) {
   const kernels::SemSettings settings = o.sem.settings();
   const auto dsm = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
@@ -85,11 +72,16 @@ void run_visibility(const VisibilityOptions& o, const GlobalOptions& global) {
   const gnss::VisibilityResult r = gnss::predict_visibility(dsm, observations, settings, *backend);
   log::info("visibility: {} observations at {} receiver positions ({} SEMs), {} off the DSM",
             observations.size(), r.positions, r.positions, r.outside);
-  if (!o.output.empty()) write_to(o.output, [&](std::ostream& out) { write_rows(out, r); });
-  if (!o.table.empty())
-    write_to(o.table, [&](std::ostream& out) { write_table(out, r); });
-  else
+  if (!o.output.empty()) {
+    raster::write_text_file(o.output, [&](std::ostream& out) { write_rows(out, r); });
+    log::info("wrote {}", o.output);
+  }
+  if (!o.table.empty()) {
+    raster::write_text_file(o.table, [&](std::ostream& out) { write_table(out, r); });
+    log::info("wrote {}", o.table);
+  } else {
     write_table(std::cout, r);
+  }
 }
 
 }  // namespace

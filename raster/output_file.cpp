@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <fstream>
 #include <system_error>
 
 #include "core/error.hpp"
@@ -35,6 +36,17 @@ void OutputFile::commit() {
          error.message());
   std::filesystem::remove(temp_.string() + ".aux.xml", error);
   committed_ = true;
+}
+
+void write_text_file(const std::filesystem::path& path,
+                     const std::function<void(std::ostream&)>& write) {
+  OutputFile file(path);
+  std::ofstream out(file.temp_path(), std::ios::binary);
+  if (!out) fail("{}: cannot write", path.string());
+  write(out);
+  out.close();
+  if (!out) fail("{}: write failed (disk full?)", path.string());
+  file.commit();
 }
 
 }  // namespace umbra::raster

@@ -2,6 +2,8 @@
 // Outputs are written to a temporary file beside the target and renamed into place when
 // complete, so an interrupted or failed run never leaves a truncated output.
 #include <filesystem>
+#include <functional>
+#include <ostream>
 #include <string>
 
 namespace umbra::raster {
@@ -22,5 +24,10 @@ class OutputFile {
   std::filesystem::path temp_;
   bool committed_ = false;
 };
+
+// A text output (CSV, JSON) written by `write` into the temporary file and renamed into place
+// once the stream is flushed without error; throws naming the file otherwise.
+void write_text_file(const std::filesystem::path& path,
+                     const std::function<void(std::ostream&)>& write);
 
 }  // namespace umbra::raster

@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <cmath>
-#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -35,16 +34,6 @@ std::map<char, int> satellites_per_system(const StudyContext& c) {
   return n;
 }
 
-template <class Write>
-void write_file(const std::filesystem::path& path, Write&& write) {
-  raster::OutputFile file(path);
-  std::ofstream out(file.temp_path());
-  write(out);
-  out.close();
-  if (!out) fail("{}: write failed", path.string());
-  file.commit();
-}
-
 }  // namespace
 
 void write_study_outputs(const std::filesystem::path& dir, const StudySettings& s,
@@ -56,7 +45,7 @@ void write_study_outputs(const std::filesystem::path& dir, const StudySettings& 
                                            static_cast<double>(r.bin_observations[j])
                                      : NAN;
   };
-  write_file(dir / "probability_vs_distance.csv", [&](std::ostream& out) {
+  raster::write_text_file(dir / "probability_vs_distance.csv", [&](std::ostream& out) {
     out << "distance_m,building_height_m,metric,observations,contributing,probability\n";
     for (std::size_t h = 0; h < s.curve_heights_m.size(); ++h)
       for (std::size_t j = 0; j < bins; ++j)
@@ -102,7 +91,7 @@ void write_study_outputs(const std::filesystem::path& dir, const StudySettings& 
                               r.observations),
                   panels, 2);
 
-  write_file(dir / "elevation_histogram.csv", [&](std::ostream& out) {
+  raster::write_text_file(dir / "elevation_histogram.csv", [&](std::ostream& out) {
     out << "elevation_deg_from,elevation_deg_to,observations,share\n";
     for (std::size_t e = 0; e < r.elevation_histogram.size(); ++e)
       out << fmt::format("{},{},{},{:.6f}\n", e, e + 1, r.elevation_histogram[e],
