@@ -2,7 +2,6 @@
 // the 3D-mapping paper (seed 000, Section 4).
 #include <fmt/format.h>
 
-#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -15,6 +14,7 @@
 #include "gnss/dsm_frame.hpp"
 #include "gnss/observation_binary.hpp"
 #include "raster/output_file.hpp"
+#include "raster/points.hpp"
 #include "sampling/metrics.hpp"
 #include "sampling/study.hpp"
 #include "sampling/study_report.hpp"
@@ -112,20 +112,9 @@ void run_study(StudyOptions o) {
   o.settings.start = day;
   o.settings.end = day + gnss::kSecondsPerDay;
 
-  double sx = 0, sy = 0;
-  {
-    const char* p = o.site.data();
-    const char* end = p + o.site.size();
-    auto r = std::from_chars(p, end, sx);
-    bool ok = r.ec == std::errc() && r.ptr != end && *r.ptr == ',';
-    if (ok) {
-      r = std::from_chars(r.ptr + 1, end, sy);
-      ok = r.ec == std::errc() && r.ptr == end && std::isfinite(sx) && std::isfinite(sy);
-    }
-    if (!ok) fail("--site '{}': expected X,Y in --site-crs", o.site);
-  }
+  const raster::WorldPoint at = raster::parse_point(o.site, "--site");
   const gnss::EcefToDsm frame(o.site_crs, "--site-crs");
-  const gnss::Vec3 site = frame.to_ecef(sx, sy, 0.0);
+  const gnss::Vec3 site = frame.to_ecef(at.x, at.y, 0.0);
   const sim::SkyTable sky(*orbits, site, o.settings.start, o.settings.end, 30.0);
   const sampling::StudyResult r = sampling::run_sampling_study(sky, o.settings);
 

@@ -6,25 +6,11 @@
 #include <map>
 #include <sstream>
 
+#include "core/csv.hpp"
 #include "core/error.hpp"
 
 namespace umbra::gnss {
 namespace {
-
-std::string trim(const std::string& s) {
-  const std::size_t b = s.find_first_not_of(" \t");
-  if (b == std::string::npos) return "";
-  return s.substr(b, s.find_last_not_of(" \t\r") - b + 1);
-}
-
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> f;
-  std::stringstream s(line);
-  std::string x;
-  while (std::getline(s, x, ',')) f.push_back(trim(x));
-  if (!line.empty() && line.back() == ',') f.emplace_back();
-  return f;
-}
 
 // One record type's columns, by the names of its "# Type,..." header line.
 class Columns {
@@ -125,16 +111,16 @@ GnssLoggerLog read_gnsslogger(const std::filesystem::path& path) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
     if (line[0] == '#') {
-      const std::string body = trim(line.substr(1));
-      if (body.rfind("Version:", 0) == 0) log.version = trim(body.substr(8));
-      const std::vector<std::string> names = split(body);
+      const std::string body = csv::trim(line.substr(1));
+      if (body.rfind("Version:", 0) == 0) log.version = csv::trim(body.substr(8));
+      const std::vector<std::string> names = csv::split_line(body);
       if (names.empty()) continue;
       if (names[0] == "Raw") raw.set(names), any_header = true;
       if (names[0] == "Fix") fix.set(names), any_header = true;
       if (names[0] == "Status") status.set(names), any_header = true;
       continue;
     }
-    const std::vector<std::string> f = split(line);
+    const std::vector<std::string> f = csv::split_line(line);
     const std::string& type = f[0];
     Columns* columns = type == "Raw"      ? &raw
                        : type == "Fix"    ? &fix

@@ -1,26 +1,13 @@
 #include "gnss/observation_csv.hpp"
 
-#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <map>
-#include <sstream>
 
+#include "core/csv.hpp"
 #include "core/error.hpp"
 
 namespace umbra::gnss {
-namespace {
-
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> fields;
-  std::stringstream s(line);
-  std::string f;
-  while (std::getline(s, f, ',')) fields.push_back(f);
-  if (!line.empty() && line.back() == ',') fields.emplace_back();
-  return fields;
-}
-
-}  // namespace
 
 std::vector<Observation> read_observation_csv(const std::filesystem::path& path) {
   std::ifstream in(path);
@@ -29,7 +16,7 @@ std::vector<Observation> read_observation_csv(const std::filesystem::path& path)
   if (!std::getline(in, line))
     fail("{}: empty file (an observation CSV needs a header)", path.string());
   if (!line.empty() && line.back() == '\r') line.pop_back();
-  const std::vector<std::string> header = split(line);
+  const std::vector<std::string> header = csv::split_line(line);
   std::map<std::string, std::size_t> column;
   for (std::size_t i = 0; i < header.size(); ++i) column[header[i]] = i;
   const char* needed[] = {"gps_week", "tow_s", "sat",  "az_deg", "el_deg",
@@ -44,7 +31,7 @@ std::vector<Observation> read_observation_csv(const std::filesystem::path& path)
     ++n;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
-    const std::vector<std::string> f = split(line);
+    const std::vector<std::string> f = csv::split_line(line);
     if (f.size() < header.size())
       fail("{}:{}: {} fields, the header has {}", path.string(), n, f.size(), header.size());
     const auto number = [&](const char* name, bool optional = false) -> double {
@@ -53,11 +40,9 @@ std::vector<Observation> read_observation_csv(const std::filesystem::path& path)
         if (optional) return NAN;
         fail("{}:{}: {} is empty", path.string(), n, name);
       }
-      double v = 0;
-      const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-      if (ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(v))
-        fail("{}:{}: {} '{}' is not a number", path.string(), n, name, text);
-      return v;
+      const auto v = csv::to_number(text);
+      if (!v) fail("{}:{}: {} '{}' is not a number", path.string(), n, name, text);
+      return *v;
     };
     Observation o;
     const double week = number("gps_week"), tow = number("tow_s");

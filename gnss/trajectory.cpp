@@ -1,12 +1,11 @@
 #include "gnss/trajectory.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <map>
-#include <sstream>
 
+#include "core/csv.hpp"
 #include "core/error.hpp"
 
 namespace umbra::gnss {
@@ -17,18 +16,8 @@ Trajectory Trajectory::read_csv(const std::filesystem::path& path) {
   std::string line;
   if (!std::getline(in, line))
     fail("{}: empty file (a trajectory CSV needs a header)", path.string());
-  const auto split = [](const std::string& text) {
-    std::vector<std::string> f;
-    std::stringstream s(text);
-    std::string x;
-    while (std::getline(s, x, ',')) {
-      while (!x.empty() && (x.back() == '\r' || x.back() == ' ')) x.pop_back();
-      f.push_back(x);
-    }
-    return f;
-  };
   std::map<std::string, std::size_t> col;
-  const auto header = split(line);
+  const auto header = csv::split_line(line);
   for (std::size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
   const bool ecef = col.count("x") && col.count("y") && col.count("z");
   const bool geodetic = col.count("lat_deg") && col.count("lon_deg") && col.count("height_m");
@@ -41,15 +30,13 @@ Trajectory Trajectory::read_csv(const std::filesystem::path& path) {
   while (std::getline(in, line)) {
     ++n;
     if (line.empty() || line == "\r") continue;
-    const auto f = split(line);
+    const auto f = csv::split_line(line);
     const auto number = [&](const char* name) {
       const std::size_t i = col.at(name);
-      double v = 0;
       if (i >= f.size()) fail("{}:{}: no {} value", path.string(), n, name);
-      const auto [ptr, ec] = std::from_chars(f[i].data(), f[i].data() + f[i].size(), v);
-      if (ec != std::errc() || ptr != f[i].data() + f[i].size() || !std::isfinite(v))
-        fail("{}:{}: {} '{}' is not a number", path.string(), n, name, f[i]);
-      return v;
+      const auto v = csv::to_number(f[i]);
+      if (!v) fail("{}:{}: {} '{}' is not a number", path.string(), n, name, f[i]);
+      return *v;
     };
     const double tow = number("tow_s");
     const double week = t.week_known_ ? number("gps_week") : 0.0;

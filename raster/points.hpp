@@ -12,8 +12,8 @@ struct WorldPoint {
   double y = 0.0;
 };
 
-// "X,Y" as typed on the command line.
-WorldPoint parse_point(const std::string& text);
+// "X,Y" as typed on the command line after `flag`; throws naming it.
+WorldPoint parse_point(const std::string& text, const char* flag = "--point");
 
 // A CSV with a header naming columns x and y (any order, other columns ignored; an id or name
 // column labels the points). Throws with the file and line of the first bad row.

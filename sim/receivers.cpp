@@ -1,10 +1,11 @@
 #include "sim/receivers.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
+#include <optional>
 
 #include "core/counter_rng.hpp"
+#include "core/csv.hpp"
 #include "core/error.hpp"
 
 namespace umbra::sim {
@@ -28,21 +29,12 @@ void sort_by_time(ReceiverPlan& plan) {
 }  // namespace
 
 Box parse_box(const std::string& text, const char* flag) {
-  double v[4];
-  const char* p = text.data();
-  const char* end = text.data() + text.size();
-  for (int i = 0; i < 4; ++i) {
-    const auto [ptr, ec] = std::from_chars(p, end, v[i]);
-    if (ec != std::errc() || !std::isfinite(v[i])) break;
-    p = ptr;
-    if (i < 3) {
-      if (p == end || *p != ',') break;
-      ++p;
-    } else if (p == end && v[0] < v[2] && v[1] < v[3]) {
-      return {v[0], v[1], v[2], v[3]};
-    }
-  }
-  fail("{} '{}': expected XMIN,YMIN,XMAX,YMAX with XMIN < XMAX and YMIN < YMAX", flag, text);
+  const std::vector<std::string> f = csv::split_line(text);
+  std::optional<double> v[4];
+  for (std::size_t i = 0; i < 4 && f.size() == 4; ++i) v[i] = csv::to_number(f[i]);
+  if (!v[0] || !v[1] || !v[2] || !v[3] || !(*v[0] < *v[2]) || !(*v[1] < *v[3]))
+    fail("{} '{}': expected XMIN,YMIN,XMAX,YMAX with XMIN < XMAX and YMIN < YMAX", flag, text);
+  return {*v[0], *v[1], *v[2], *v[3]};
 }
 
 ReceiverPlan static_receivers(std::span<const raster::WorldPoint> points, const TimeSpan& span) {

@@ -155,6 +155,14 @@ TEST(SkyTable, InterpolatedDirectionsMatchTheOrbits) {
   }
 }
 
+TEST(Receivers, BoxesParseStrictly) {
+  const sim::Box b = sim::parse_box("147750, 6398600,147900,6398750.5", "--box");
+  EXPECT_EQ(b.xmin, 147750);
+  EXPECT_EQ(b.ymax, 6398750.5);
+  for (const char* bad : {"1,2,3", "1,2,3,4,5", "5,2,1,4", "1,2,3,x", "1,2,3,4x", ""})
+    EXPECT_THROW(sim::parse_box(bad, "--box"), Error) << bad;
+}
+
 TEST(Receivers, WalkPausesAtEachWaypointAndLoops) {
   const std::vector<raster::WorldPoint> pts{{"a", 0, 0}, {"b", 10, 0}};
   // Pause 20 s at a, walk 10 m at 1 m/s, pause 20 s at b, walk back: a 60 s loop.

@@ -1,0 +1,17 @@
+#pragma once
+// The one CSV line splitter every table reader uses (points, observation tables, trajectories,
+// GnssLogger logs): comma-separated, double quotes protect commas, carriage returns dropped,
+// fields trimmed of spaces and tabs; and strict number parsing of a field.
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace umbra::csv {
+
+std::vector<std::string> split_line(std::string_view line);
+std::string trim(std::string_view text);
+// The whole field as a finite number; nullopt otherwise (empty, trailing text, inf, nan).
+std::optional<double> to_number(std::string_view text);
+
+}  // namespace umbra::csv
