@@ -17,8 +17,6 @@ VisibilityResult predict_visibility(const raster::RasterSource& dsm,
                                     kernels::Backend& backend) {
   settings.validate();
   const EcefToDsm to_dsm(dsm);
-  const raster::Georef& g = dsm.georef();
-  const raster::Raster<float> heights = dsm.read_all();
 
   // Receivers that repeat (a static receiver, a pause) share one SEM.
   std::map<std::array<double, 3>, std::size_t> position_index;
@@ -30,18 +28,12 @@ VisibilityResult predict_visibility(const raster::RasterSource& dsm,
     if (fresh) xy.push_back(to_dsm(r));
     of_observation[i] = it->second;
   }
-  // SEMs of the positions on valid DSM cells.
+  // SEMs of the positions (nullopt: off the DSM or on nodata), one DSM read.
   std::vector<raster::WorldPoint> points;
-  std::vector<long> mask_of_position(xy.size(), -1);
-  for (std::size_t p = 0; p < xy.size(); ++p) {
-    const CellIndex c = g.transform.cell_at(xy[p][0], xy[p][1]);
-    if (c.row < 0 || c.col < 0 || c.row >= g.height || c.col >= g.width) continue;
-    if (std::isnan(heights.at(c.row, c.col))) continue;
-    mask_of_position[p] = static_cast<long>(points.size());
+  for (std::size_t p = 0; p < xy.size(); ++p)
     points.push_back({std::to_string(p), xy[p][0], xy[p][1]});
-  }
-  std::vector<raster::PointMask> masks;
-  if (!points.empty()) masks = raster::sem_at_points(dsm, points, settings, backend);
+  const std::vector<std::optional<raster::PointMask>> masks =
+      raster::sem_at_points_or_skip(dsm, points, settings, backend);
 
   VisibilityResult result;
   result.positions = xy.size();
@@ -52,13 +44,13 @@ VisibilityResult predict_visibility(const raster::RasterSource& dsm,
     const Observation& o = observations[i];
     const std::size_t p = of_observation[i];
     VisibilityRow row{&o, xy[p][0], xy[p][1], NAN, Predicted::outside};
-    if (mask_of_position[p] < 0) {
+    if (!masks[p]) {
       ++result.outside;
       result.rows.push_back(row);
       continue;
     }
     const int a = settings.nearest_azimuth(o.az_deg - convergence);
-    row.mask_deg = masks[static_cast<std::size_t>(mask_of_position[p])].elevation_deg[a];
+    row.mask_deg = masks[p]->elevation_deg[a];
     row.predicted = o.el_deg > row.mask_deg ? Predicted::los : Predicted::blocked;
     result.rows.push_back(row);
     SatelliteVisibility& s = per_sat[o.sat];

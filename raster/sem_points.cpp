@@ -11,26 +11,34 @@
 
 namespace umbra::raster {
 
-std::vector<PointMask> sem_at_points(const RasterSource& dsm, std::span<const WorldPoint> points,
-                                     const kernels::SemSettings& settings,
-                                     kernels::Backend& backend) {
+namespace {
+
+// The masks of `points`; off-grid and nodata points are refused (throw) or left empty.
+std::vector<std::optional<PointMask>> masks_at(const RasterSource& dsm,
+                                               std::span<const WorldPoint> points,
+                                               const kernels::SemSettings& settings,
+                                               kernels::Backend& backend, bool skip_invalid) {
   settings.validate();
   const Georef& g = dsm.georef();
-  std::vector<PointMask> masks;
+  std::vector<std::optional<PointMask>> masks(points.size());
   std::int64_t r0 = g.height, r1 = -1, c0 = g.width, c1 = -1;
-  for (const WorldPoint& p : points) {
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const WorldPoint& p = points[i];
     const CellIndex cell = g.transform.cell_at(p.x, p.y);
-    if (cell.row < 0 || cell.col < 0 || cell.row >= g.height || cell.col >= g.width)
+    if (cell.row < 0 || cell.col < 0 || cell.row >= g.height || cell.col >= g.width) {
+      if (skip_invalid) continue;
       fail("{}: point {} ({}, {}) lies outside the DSM (x {} .. {}, y {} .. {})",
            dsm.path().string(), p.id, p.x, p.y, g.transform.origin_x,
            g.transform.origin_x + g.width * g.transform.cell_width_m,
            g.transform.origin_y - g.height * g.transform.cell_height_m, g.transform.origin_y);
-    masks.push_back({p, cell, 0.0, {}, {}, {}, {}});
+    }
+    masks[i] = PointMask{p, cell, 0.0, {}, {}, {}, {}};
     r0 = std::min(r0, cell.row);
     r1 = std::max(r1, cell.row);
     c0 = std::min(c0, cell.col);
     c1 = std::max(c1, cell.col);
   }
+  if (r1 < 0) return masks;  // no point on the grid
   const std::int64_t halo =
       halo_cells(g.transform, settings.max_distance_m, std::max(g.width, g.height));
   const std::int64_t wr0 = std::max<std::int64_t>(0, r0 - halo);
@@ -40,13 +48,22 @@ std::vector<PointMask> sem_at_points(const RasterSource& dsm, std::span<const Wo
   const Raster<float> window = dsm.read_window(wr0, wc0, wc1 - wc0 + 1, wr1 - wr0 + 1);
 
   std::vector<CellIndex> targets;
-  for (PointMask& m : masks) {
+  std::vector<std::size_t> of_target;
+  for (std::size_t i = 0; i < masks.size(); ++i) {
+    if (!masks[i]) continue;
+    PointMask& m = *masks[i];
     const CellIndex local{m.cell.row - wr0, m.cell.col - wc0};
     m.ground_m = window.at(local.row, local.col);
-    if (std::isnan(m.ground_m))
+    if (std::isnan(m.ground_m)) {
+      if (skip_invalid) {
+        masks[i].reset();
+        continue;
+      }
       fail("{}: point {} ({}, {}) falls on a nodata cell (row {}, col {})", dsm.path().string(),
            m.point.id, m.point.x, m.point.y, m.cell.row, m.cell.col);
+    }
     targets.push_back(local);
+    of_target.push_back(i);
   }
 
   const int azimuths = settings.azimuth_count();
@@ -57,16 +74,34 @@ std::vector<PointMask> sem_at_points(const RasterSource& dsm, std::span<const Wo
   std::vector<float> distance(n);
   const kernels::HeightGrid grid{window.view(), g.transform.cell_width_m,
                                  g.transform.cell_height_m};
-  backend.sem(grid, targets, settings, {elevation, edge, nodata, distance});
-  for (std::size_t i = 0; i < masks.size(); ++i) {
-    const auto first = static_cast<std::ptrdiff_t>(i * azimuths);
+  if (!targets.empty()) backend.sem(grid, targets, settings, {elevation, edge, nodata, distance});
+  for (std::size_t t = 0; t < targets.size(); ++t) {
+    PointMask& m = *masks[of_target[t]];
+    const auto first = static_cast<std::ptrdiff_t>(t * azimuths);
     const auto last = first + azimuths;
-    masks[i].elevation_deg.assign(elevation.begin() + first, elevation.begin() + last);
-    masks[i].edge_reached.assign(edge.begin() + first, edge.begin() + last);
-    masks[i].nodata_cells.assign(nodata.begin() + first, nodata.begin() + last);
-    masks[i].horizon_distance_m.assign(distance.begin() + first, distance.begin() + last);
+    m.elevation_deg.assign(elevation.begin() + first, elevation.begin() + last);
+    m.edge_reached.assign(edge.begin() + first, edge.begin() + last);
+    m.nodata_cells.assign(nodata.begin() + first, nodata.begin() + last);
+    m.horizon_distance_m.assign(distance.begin() + first, distance.begin() + last);
   }
   return masks;
+}
+
+}  // namespace
+
+std::vector<PointMask> sem_at_points(const RasterSource& dsm, std::span<const WorldPoint> points,
+                                     const kernels::SemSettings& settings,
+                                     kernels::Backend& backend) {
+  std::vector<PointMask> out;
+  for (auto& m : masks_at(dsm, points, settings, backend, false)) out.push_back(std::move(*m));
+  return out;
+}
+
+std::vector<std::optional<PointMask>> sem_at_points_or_skip(const RasterSource& dsm,
+                                                            std::span<const WorldPoint> points,
+                                                            const kernels::SemSettings& settings,
+                                                            kernels::Backend& backend) {
+  return masks_at(dsm, points, settings, backend, true);
 }
 
 void write_masks_csv(std::ostream& out, std::span<const PointMask> masks,

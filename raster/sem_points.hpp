@@ -1,6 +1,7 @@
 #pragma once
 // Surface elevation masks at individual points of a DSM (seed 003, Section 2).
 #include <cstdint>
+#include <optional>
 #include <ostream>
 #include <span>
 #include <vector>
@@ -25,6 +26,11 @@ struct PointMask {
 std::vector<PointMask> sem_at_points(const RasterSource& dsm, std::span<const WorldPoint> points,
                                      const kernels::SemSettings& settings,
                                      kernels::Backend& backend);
+// The same, with nullopt for the points outside the DSM or on nodata (read in the same window).
+std::vector<std::optional<PointMask>> sem_at_points_or_skip(const RasterSource& dsm,
+                                                            std::span<const WorldPoint> points,
+                                                            const kernels::SemSettings& settings,
+                                                            kernels::Backend& backend);
 
 // CSV with header point,x,y,azimuth_deg,elevation_deg,edge_reached (one row per point and
 // azimuth).

@@ -6,6 +6,8 @@
 #include <array>
 #include <fstream>
 
+#include "core/angles.hpp"
+#include "core/error.hpp"
 #include "gnss/geodesy.hpp"
 #include "gnss/observation_csv.hpp"
 #include "gnss/orbits.hpp"
@@ -46,6 +48,33 @@ void make_scene(Scene& s) {
   utm.exportToWkt(&wkt);
   test::write_test_geotiff(s.dsm_path, dsm, gt, wkt);
   CPLFree(wkt);
+}
+
+TEST(Visibility, PointsOffTheDsmOrOnNodataAreSkippedInOneRead) {
+  test::TempDir dir;
+  raster::Raster<float> r = test::flat_dsm(40, 40, 0.0f);
+  r.nodata = -9999.0;
+  r.at(10, 10) = -9999.0f;
+  for (int row = 0; row < 40; ++row) r.at(row, 30) = 20.0f;  // a wall to the east
+  test::write_test_geotiff(dir / "d.tif", r);
+  const auto dsm = raster::RasterSource::open(dir / "d.tif", raster::GridCheck::metric_north_up);
+  const auto& g = dsm.georef().transform;
+  const std::vector<raster::WorldPoint> pts{{"ok", g.col_centre_x(20), g.row_centre_y(20)},
+                                            {"nodata", g.col_centre_x(10), g.row_centre_y(10)},
+                                            {"off", g.origin_x - 5, g.origin_y + 5}};
+  kernels::SemSettings settings;
+  settings.azimuth_step_deg = 90;
+  auto backend = kernels::make_cpu_backend();
+  const auto masks = raster::sem_at_points_or_skip(dsm, pts, settings, *backend);
+  ASSERT_EQ(masks.size(), 3u);
+  ASSERT_TRUE(masks[0]);
+  EXPECT_FALSE(masks[1]);
+  EXPECT_FALSE(masks[2]);
+  // The kept point's mask is the refusing version's: atan(20 / 10) east.
+  const auto strict = raster::sem_at_points(dsm, std::span(pts).first(1), settings, *backend);
+  EXPECT_EQ(masks[0]->elevation_deg, strict[0].elevation_deg);
+  EXPECT_NEAR(masks[0]->elevation_deg[1], rad_to_deg(std::atan(20.0 / 10.0)), 0.01);
+  EXPECT_THROW(raster::sem_at_points(dsm, std::span(pts).subspan(1, 1), settings, *backend), Error);
 }
 
 TEST(Visibility, ObservationsBehindTheWallArePredictedBlocked) {
