@@ -68,8 +68,7 @@ raster::SkyEpochs sky_epochs(const SemOptions& o, const raster::RasterSource& ds
       const auto p = gnss::position_seen_from(*orbits, sat, t, centre);
       if (!p) continue;
       const gnss::AzEl ae = gnss::azimuth_elevation(centre, *p);
-      const double grid_az = std::fmod(ae.az_deg - convergence + 360.0, 360.0);
-      if (ae.el_deg > 0) epoch.push_back({grid_az, ae.el_deg});
+      if (ae.el_deg > 0) epoch.push_back({ae.az_deg - convergence, ae.el_deg});
     }
     if (epoch.empty())
       fail(

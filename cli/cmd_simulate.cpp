@@ -157,10 +157,10 @@ void run_simulate(const SimulateOptions& o, const GlobalOptions& global) {
   settings.model = model;
 
   // The sky at the DSM's centre, nodes every 30 s (or at the epochs themselves when denser).
+  // The site's height is left at 0: a few hundred metres turn a direction by 1e-5 deg.
   const raster::Georef& g = dsm.georef();
-  const auto [lo, hi] = dsm.min_max();
   const gnss::Vec3 site = gnss::EcefToDsm(dsm).to_ecef(g.transform.col_centre_x(g.width / 2),
-                                                       g.transform.row_centre_y(g.height / 2), lo);
+                                                       g.transform.row_centre_y(g.height / 2), 0);
   const double node = plan.rate_s > 0 ? std::min(30.0, plan.rate_s) : 30.0;
   const sim::SkyTable sky(*orbits, site, span.start, span.end + node, node);
   if (sky.satellites().empty())

@@ -29,6 +29,10 @@ int SemSettings::azimuth_count() const {
   return static_cast<int>(std::lround(360.0 / azimuth_step_deg));
 }
 
+int SemSettings::nearest_azimuth(double grid_az_deg) const {
+  return nearest_azimuth_index(grid_az_deg, azimuth_step_deg, azimuth_count());
+}
+
 void SemSettings::validate() const {
   if (!(azimuth_step_deg > 0.0) || azimuth_step_deg > 360.0)
     fail("--azimuth-step {} is outside (0, 360] degrees", azimuth_step_deg);

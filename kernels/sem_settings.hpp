@@ -32,14 +32,17 @@ struct SemSettings {
   int azimuth_count() const;
   double azimuth_deg(int index) const { return index * azimuth_step_deg; }
   // The mask azimuth nearest to a grid azimuth in degrees (any value; wraps).
-  int nearest_azimuth(double grid_az_deg) const {
-    const int n = azimuth_count();
-    const int a = static_cast<int>(std::lround(grid_az_deg / azimuth_step_deg)) % n;
-    return a < 0 ? a + n : a;
-  }
+  int nearest_azimuth(double grid_az_deg) const;
   // Throws umbra::Error naming the flag when a value is absurd.
   void validate() const;
 };
+
+// Index of the mask azimuth nearest to `grid_az_deg` (any value, wrapped) among `count`
+// azimuths `step_deg` apart: the one lookup every consumer of a mask uses.
+inline int nearest_azimuth_index(double grid_az_deg, double step_deg, int count) {
+  const int a = static_cast<int>(std::lround(grid_az_deg / step_deg)) % count;
+  return a < 0 ? a + count : a;
+}
 
 // Heights in metres, NaN where the DSM has nodata (nodata never blocks).
 struct HeightGrid {

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "core/angles.hpp"
+#include "kernels/sem_settings.hpp"
 
 namespace umbra::raster {
 
@@ -17,7 +18,7 @@ VisibleStats visible_satellite_stats(std::span<const float> mask, double azimuth
     Eigen::Matrix4d normal = Eigen::Matrix4d::Zero();  // G^T G of the visible set
     int visible = 0;
     for (const auto& [az, el] : epoch) {
-      const int k = static_cast<int>(std::lround(az / azimuth_step_deg)) % azimuths;
+      const int k = kernels::nearest_azimuth_index(az, azimuth_step_deg, azimuths);
       const double m = std::isnan(mask[k]) ? 0.0 : static_cast<double>(mask[k]);
       if (el <= std::max(m, sky.cutoff_deg)) continue;
       ++visible;

@@ -7,7 +7,7 @@
 
 namespace umbra::raster {
 
-// Satellite directions (azimuth, elevation in degrees) per epoch. One set serves every cell of
+// Satellite directions (grid azimuth, elevation in degrees) per epoch. One set serves every cell of
 // a DSM: 10 km of baseline turns a direction by 0.03 deg at GNSS ranges.
 struct SkyEpochs {
   std::vector<std::vector<std::array<double, 2>>> directions;

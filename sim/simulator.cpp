@@ -253,10 +253,13 @@ void write_simulated_csv_rows(std::ostream& out, std::span<const SimulatedObserv
       fmt::format_to(to, "{},{:.3f},{},{:.4f},{:.4f},", gnss::gps_week(o.time),
                      gnss::time_of_week(o.time), o.sat.str(), o.az_deg, o.el_deg);
       if (!o.missing()) fmt::format_to(to, "{:.2f}", o.cn0_dbhz);
-      fmt::format_to(to, ",{:.3f},{:.3f},{:.3f},{},{:.3f},{:.3f},{:.3f},{:.3f},{}\n",
-                     o.receiver.x(), o.receiver.y(), o.receiver.z(), to_string(r.state),
-                     r.truth.x(), r.truth.y(), r.truth.z(), r.mask_deg,
-                     receiver_name(plan, r.receiver));
+      fmt::format_to(to, ",{:.3f},{:.3f},{:.3f},{},{:.3f},{:.3f},{:.3f},{:.3f},", o.receiver.x(),
+                     o.receiver.y(), o.receiver.z(), to_string(r.state), r.truth.x(), r.truth.y(),
+                     r.truth.z(), r.mask_deg);
+      if (r.receiver < plan.names.size())
+        fmt::format_to(to, "{}\n", plan.names[r.receiver]);
+      else
+        fmt::format_to(to, "{}\n", r.receiver);  // random receivers: their number
     }
   });
   for (const fmt::memory_buffer& b : chunks)
