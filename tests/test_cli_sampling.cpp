@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "gnss/dsm_frame.hpp"
+#include "raster/gdal_io.hpp"
 #include "test_support.hpp"
 
 namespace umbra {
@@ -117,9 +118,20 @@ TEST(CliSimulate, FootprintsAreBurntOntoAFlatGround) {
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_GT(j["states"]["los"].get<int>(), 0);
   EXPECT_GT(j["states"]["blocked"].get<int>() + j["states"]["nlos"].get<int>(), 0);
-  const auto info = test::run_umbra("info --json " + (dir / "dsm.tif").string());
-  ASSERT_EQ(info.exit_code, 0) << info.err;
-  EXPECT_NE(info.out.find("30"), std::string::npos);
+  // The burnt DSM: 30 m on the 20 x 20 cells whose centres the footprint covers, 0 elsewhere.
+  const auto burnt =
+      raster::RasterSource::open(dir / "dsm.tif", raster::GridCheck::metric_north_up);
+  const auto heights = burnt.read_all();
+  const auto& bt = burnt.georef().transform;
+  std::size_t roof_cells = 0;
+  for (std::int64_t row = 0; row < heights.height(); ++row)
+    for (std::int64_t col = 0; col < heights.width(); ++col) {
+      const double x = bt.col_centre_x(col), y = bt.row_centre_y(row);
+      const bool inside = x > 149990 && x < 150010 && y > 6399990 && y < 6400010;
+      ASSERT_EQ(heights.at(row, col), inside ? 30.0f : 0.0f) << row << "," << col;
+      roof_cells += inside;
+    }
+  EXPECT_EQ(roof_cells, 400u);
   // The sample-size metrics of the same footprint on that table.
   const auto m = test::run_umbra("-q sampling metrics " + (dir / "s.csv").string() + " " +
                                  (dir / "b.geojson").string() + " --json");
@@ -175,9 +187,18 @@ TEST(CliSampling, StudyRunsWithNoArgumentsBeyondNAndPrintsTheDocumentedKeys) {
                           "logit_intercept_ci95", "logit_slope_ci95", "n", "nav"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["n"], 20000);
-  EXPECT_GT(j["share_I_inf"].get<double>(), j["share_I_8"].get<double>());
-  EXPECT_GT(j["share_I_8"].get<double>(), j["share_I_1"].get<double>());
-  EXPECT_LT(j["logit_slope"].get<double>(), 0);
+  // The targets against the paper (Table 3: 7.0, 3.8, 0.4 %; eq. 6 slope -0.846): the
+  // shares within a factor of 1.5, the slope within 30 %.
+  const auto within = [](double v, double paper, double factor) {
+    return v >= paper / factor && v <= paper * factor;
+  };
+  EXPECT_TRUE(within(j["share_I_inf"].get<double>(), 0.070, 1.5)) << j["share_I_inf"];
+  EXPECT_TRUE(within(j["share_I_8"].get<double>(), 0.038, 1.5)) << j["share_I_8"];
+  EXPECT_TRUE(within(j["share_I_1"].get<double>(), 0.004, 1.5)) << j["share_I_1"];
+  EXPECT_NEAR(j["logit_slope"].get<double>(), -0.846, 0.3 * 0.846);
+  const auto ci = j["logit_slope_ci95"];
+  EXPECT_LT(ci[0].get<double>(), j["logit_slope"].get<double>());
+  EXPECT_GT(ci[1].get<double>(), j["logit_slope"].get<double>());
   for (const char* f : {"probability_vs_distance.png", "probability_vs_distance.csv",
                         "elevation_histogram.png", "elevation_histogram.csv"})
     EXPECT_TRUE(std::filesystem::exists(dir / "s" / f)) << f;

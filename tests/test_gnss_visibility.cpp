@@ -1,4 +1,5 @@
 // Predicted visibility: observations against the SEM at their receiver, on a DSM in UTM.
+#include <fmt/format.h>
 #include <gdal_priv.h>
 #include <gtest/gtest.h>
 #include <ogr_spatialref.h>
@@ -8,6 +9,7 @@
 
 #include "core/angles.hpp"
 #include "core/error.hpp"
+#include "gnss/dsm_frame.hpp"
 #include "gnss/geodesy.hpp"
 #include "gnss/observation_csv.hpp"
 #include "gnss/orbits.hpp"
@@ -223,32 +225,46 @@ TEST(VisibleSatellites, BulkRasterCountsTheSatellitesAboveEachCellsMask) {
       test::run_umbra("-q sem " + s.dsm_path.string() + " --all --visible-count " + out.string() +
                       " --nav " + nav + " --time 2016-06-06T11:10:00 --sat-cutoff 5");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  // Brute force at the receiver cell (the DSM's centre, where the directions are computed).
+  // Brute force over cells on both sides of the wall and along it: each cell's own mask, the
+  // satellites' directions from the DSM's centre (the receiver), turned into grid azimuths by
+  // the transverse-Mercator convergence gamma = atan(tan(lon - 15) sin(lat)) of UTM 33.
   gnss::BroadcastOrbits orbits;
   orbits.add(gnss::read_rinex_nav(nav));
   orbits.finish();
   const auto dsm = raster::RasterSource::open(s.dsm_path, raster::GridCheck::metric_north_up);
   const auto& g = dsm.georef().transform;
-  const raster::WorldPoint at{"rx", g.col_centre_x(50), g.row_centre_y(50)};
+  const double gamma =
+      rad_to_deg(std::atan(std::tan(deg_to_rad(13.3762 - 15.0)) * std::sin(deg_to_rad(52.5096))));
+  EXPECT_NEAR(gnss::dsm_grid_convergence_deg(dsm), gamma, 0.01);
+  const GpsSeconds t = gps_from_calendar({2016, 6, 6, 11, 10, 0.0});
+  std::vector<AzEl> sky;
+  for (const SatId& sat : orbits.satellites())
+    if (const auto p = position_seen_from(orbits, sat, t, s.receiver))
+      sky.push_back(azimuth_elevation(s.receiver, *p));
+  std::vector<raster::WorldPoint> cells;
+  for (int row : {30, 50, 70})
+    for (int col : {0, 20, 40, 50, 55, 59, 61, 65, 80, 100})
+      cells.push_back({fmt::format("{}_{}", row, col), g.col_centre_x(col), g.row_centre_y(row)});
   kernels::SemSettings settings;
   auto backend = kernels::make_cpu_backend();
-  const auto mask = raster::sem_at_points(dsm, std::span(&at, 1), settings, *backend)[0];
-  const GpsSeconds t = gps_from_calendar({2016, 6, 6, 11, 10, 0.0});
-  int expected = 0, open_sky = 0;
-  for (const SatId& sat : orbits.satellites()) {
-    const auto p = position_seen_from(orbits, sat, t, s.receiver);
-    if (!p) continue;
-    const AzEl ae = azimuth_elevation(s.receiver, *p);
-    const int a = static_cast<int>(std::lround(ae.az_deg)) % 360;
-    expected += ae.el_deg > std::max(5.0, static_cast<double>(mask.elevation_deg[a]));
-    open_sky += ae.el_deg > 5.0;
-  }
+  const auto masks = raster::sem_at_points(dsm, cells, settings, *backend);
   const auto visible = raster::RasterSource::open(out, raster::GridCheck::any);
   EXPECT_EQ(visible.band_count(), 3);
-  EXPECT_EQ(visible.read_window(50, 50, 1, 1, 1).data[0], static_cast<float>(expected));
-  // Far from the wall (west edge, the mask is 0 where nothing rises): every satellite above 5.
-  EXPECT_EQ(visible.read_window(50, 0, 1, 1, 1).data[0], static_cast<float>(open_sky));
-  EXPECT_LT(expected, open_sky);  // the wall hides some
+  int open_sky = 0;
+  for (const AzEl& ae : sky) open_sky += ae.el_deg > 5.0;
+  int hidden = 0;
+  for (const auto& m : masks) {
+    int expected = 0;
+    for (const AzEl& ae : sky) {
+      const int a = static_cast<int>(std::lround(ae.az_deg - gamma + 360.0)) % 360;
+      expected += ae.el_deg > std::max(5.0, static_cast<double>(m.elevation_deg[a]));
+    }
+    hidden += open_sky - expected;
+    EXPECT_EQ(visible.read_window(m.cell.row, m.cell.col, 1, 1, 1).data[0],
+              static_cast<float>(expected))
+        << "cell " << m.point.id;
+  }
+  EXPECT_GT(hidden, 0);  // the wall hides some satellites from some cells
 }
 
 }  // namespace
