@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -24,7 +25,14 @@ double share(const StudyResult& r, std::size_t k) {
   return static_cast<double>(r.counts[k]) / static_cast<double>(r.observations);
 }
 // Indices into kIntersectionDistances (1, 2, 4, 8, 16, inf).
-constexpr std::size_t kI1 = 0, kI8 = 3, kIinf = 5;
+constexpr std::size_t metric_index(double d) {
+  std::size_t k = 0;
+  while (k + 1 < kIntersectionDistances.size() && kIntersectionDistances[k] != d) ++k;
+  return k;
+}
+constexpr std::size_t kI1 = metric_index(1), kI8 = metric_index(8),
+                      kIinf = metric_index(std::numeric_limits<double>::infinity());
+static_assert(kIntersectionDistances[kI1] == 1 && kIntersectionDistances[kI8] == 8);
 
 std::string metric_label(double d) { return std::isinf(d) ? "I_inf" : fmt::format("I_{:g}", d); }
 
