@@ -6,7 +6,7 @@
 #include "cli/commands.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
-#include "raster/output_file.hpp"
+#include "core/output_file.hpp"
 #include "raster/png_render.hpp"
 #include "raster/sem_cube.hpp"
 
@@ -32,6 +32,9 @@ std::string extension_of(const std::string& path) {
 }
 
 void run_convert(const ConvertOptions& o) {
+  const NamedPath inputs[] = {{"INPUT", o.input}, {"--points", o.points_file}};
+  const NamedPath outputs[] = {{"OUTPUT", o.output}};
+  check_outputs_distinct(inputs, outputs);
   const std::string ext = o.output == "-" ? ".csv" : extension_of(o.output);
   const auto source = raster::RasterSource::open(o.input, raster::GridCheck::any);
   const auto cube = raster::read_cube_info(source);
@@ -51,12 +54,8 @@ void run_convert(const ConvertOptions& o) {
     const auto masks = raster::cube_masks_at(source, *cube, points);
     std::ostringstream text;
     raster::write_masks_csv(text, masks, cube->settings);
-    if (o.output == "-") {
-      std::cout << text.str();
-      return;
-    }
-    raster::write_text_file(o.output, [&](std::ostream& out) { out << text.str(); });
-    log::info("wrote {} ({} points)", o.output, masks.size());
+    write_text_file(o.output, [&](std::ostream& out) { out << text.str(); });
+    if (o.output != "-") log::info("wrote {} ({} points)", o.output, masks.size());
     return;
   }
 

@@ -16,7 +16,7 @@
 #include "gnss/rinex_nav.hpp"
 #include "gnss/sp3.hpp"
 #include "gnss/trajectory.hpp"
-#include "raster/output_file.hpp"
+#include "core/output_file.hpp"
 
 namespace umbra::cli {
 namespace {
@@ -109,12 +109,19 @@ void run_obs(const ObsOptions& o) {
   }
   for (const std::string& input : o.inputs)
     if (!std::filesystem::exists(input)) fail("{}: no such file", input);
+  {
+    std::vector<NamedPath> inputs{{"--sp3", o.sp3}, {"--truth", o.truth}};
+    for (const auto& input : o.inputs) inputs.push_back({"INPUT", input});
+    for (const auto& nav : o.nav) inputs.push_back({"--nav", nav});
+    const NamedPath outputs[] = {{"-o", o.output}};
+    check_outputs_distinct(inputs, outputs);
+  }
   const auto orbits = load_orbits(o.nav, o.sp3, "obs");
 
-  std::optional<raster::OutputFile> file;
+  std::optional<OutputFile> file;
   std::ofstream out_file;
-  if (!o.summary && !o.output.empty()) {
-    file.emplace(o.output);
+  if (!o.summary && !o.output.empty() && o.output != "-") {
+    file.emplace(o.output, OutputMedium::text);
     out_file.open(file->temp_path(), std::ios::binary);
     if (!out_file) fail("{}: cannot write", o.output);
   }

@@ -13,7 +13,7 @@
 #include "core/log.hpp"
 #include "gnss/dsm_frame.hpp"
 #include "gnss/observation_binary.hpp"
-#include "raster/output_file.hpp"
+#include "core/output_file.hpp"
 #include "raster/points.hpp"
 #include "sampling/metrics.hpp"
 #include "sampling/study.hpp"
@@ -46,6 +46,9 @@ void write_metrics_csv(std::ostream& out, const std::vector<sampling::FootprintM
 }
 
 void run_metrics(const MetricsOptions& o) {
+  const NamedPath inputs[] = {{"OBSERVATIONS", o.observations}, {"FOOTPRINTS", o.footprints}};
+  const NamedPath outputs[] = {{"-o", o.output}};
+  check_outputs_distinct(inputs, outputs);
   raster::FootprintFields fields;
   fields.height = o.height_field;
   fields.base = o.base_field;
@@ -72,8 +75,8 @@ void run_metrics(const MetricsOptions& o) {
     std::cout << j.dump(2) << "\n";
   }
   if (!o.output.empty()) {
-    raster::write_text_file(o.output, [&](std::ostream& out) { write_metrics_csv(out, metrics); });
-    log::info("wrote {}", o.output);
+    write_text_file(o.output, [&](std::ostream& out) { write_metrics_csv(out, metrics); });
+    if (o.output != "-") log::info("wrote {}", o.output);
   } else if (!o.json) {
     write_metrics_csv(std::cout, metrics);
   }

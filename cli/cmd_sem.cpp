@@ -4,6 +4,7 @@
 #include <cmath>
 #include <iostream>
 #include <optional>
+#include <set>
 #include <sstream>
 
 #include "cli/commands.hpp"
@@ -12,10 +13,11 @@
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "gnss/dsm_frame.hpp"
-#include "raster/output_file.hpp"
+#include "core/output_file.hpp"
 #include "raster/sem_bulk.hpp"
 #include "raster/sem_points.hpp"
 #include "raster/skyplot.hpp"
+#include "raster/tile_window.hpp"
 
 namespace umbra::cli {
 namespace {
@@ -34,6 +36,7 @@ struct SemOptions {
   double cutoff = 15.0;
   std::string compress = "deflate";
   std::int64_t tile = 128;
+  std::string memory;
   // --visible-count
   std::string visible;
   std::vector<std::string> nav;
@@ -85,13 +88,35 @@ std::optional<std::filesystem::path> optional_path(const std::string& s) {
   return s.empty() ? std::nullopt : std::optional<std::filesystem::path>(s);
 }
 
-std::filesystem::path skyplot_path(const std::string& base, const std::string& id, bool many) {
-  if (!many) return base;
-  std::filesystem::path p(base);
-  return p.parent_path() / (p.stem().string() + "_" + id + p.extension().string());
+std::vector<NamedPath> input_paths(const SemOptions& o) {
+  std::vector<NamedPath> inputs{{"DSM", o.dsm}, {"--points", o.points_file}, {"--mask", o.mask},
+                                {"--sp3", o.sp3}};
+  for (const auto& nav : o.nav) inputs.push_back({"--nav", nav});
+  return inputs;
 }
 
-void run_point_mode(const SemOptions& o, const kernels::SemSettings& settings,
+// One skyplot per point: BASE_ID.png with the id made safe as a file name (no separators, no
+// ".."), numbered _2, _3, ... where two ids give the same name.
+std::vector<std::filesystem::path> skyplot_paths(const std::string& base,
+                                                 const std::vector<raster::WorldPoint>& points) {
+  std::vector<std::filesystem::path> paths;
+  if (base.empty()) return paths;
+  if (points.size() == 1) return {base};
+  const std::filesystem::path p(base);
+  std::set<std::string> used;
+  for (const auto& point : points) {
+    const std::string stem = p.stem().string() + "_" + safe_file_stem(point.id);
+    std::string name = stem;
+    for (int n = 2; !used.insert(name).second; ++n) name = fmt::format("{}_{}", stem, n);
+    if (name != stem)
+      log::info("--skyplot: point id '{}' is used twice; its plot is {}{}", point.id, name,
+                p.extension().string());
+    paths.push_back(p.parent_path() / (name + p.extension().string()));
+  }
+  return paths;
+}
+
+void run_point_mode(const SemOptions& o, const kernels::SemSettings& requested,
                     kernels::Backend& backend) {
   std::vector<raster::WorldPoint> points;
   for (std::size_t i = 0; i < o.points.size(); ++i) {
@@ -101,8 +126,13 @@ void run_point_mode(const SemOptions& o, const kernels::SemSettings& settings,
   }
   if (!o.points_file.empty())
     for (auto& p : raster::read_points_csv(o.points_file)) points.push_back(std::move(p));
+  const auto skyplots = skyplot_paths(o.skyplot, points);
+  std::vector<NamedPath> outputs{{"-o", o.output}};
+  for (const auto& path : skyplots) outputs.push_back({"--skyplot", path.string()});
+  check_outputs_distinct(input_paths(o), outputs);
   const auto dsm = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
   if (dsm.band_count() != 1) log::warn("{}: {} bands; using band 1", o.dsm, dsm.band_count());
+  const kernels::SemSettings settings = raster::clamp_max_distance(requested, dsm.georef());
   const auto masks = raster::sem_at_points(dsm, points, settings, backend);
 
   std::ostringstream text;
@@ -113,7 +143,7 @@ void run_point_mode(const SemOptions& o, const kernels::SemSettings& settings,
   if (o.output.empty() || o.output == "-") {
     std::cout << text.str();
   } else {
-    raster::write_text_file(o.output, [&](std::ostream& out) { out << text.str(); });
+    write_text_file(o.output, [&](std::ostream& out) { out << text.str(); });
     log::info("wrote {} ({} points x {} azimuths)", o.output, masks.size(),
               settings.azimuth_count());
   }
@@ -123,21 +153,26 @@ void run_point_mode(const SemOptions& o, const kernels::SemSettings& settings,
     if (nodata > 0)
       log::info("point {}: {} nodata cells crossed (they never block)", m.point.id, nodata);
   }
-  if (!o.skyplot.empty())
-    for (const auto& m : masks) {
-      const auto path = skyplot_path(o.skyplot, m.point.id, masks.size() > 1);
-      raster::write_skyplot_png(
+  for (std::size_t i = 0; i < skyplots.size(); ++i) {
+    const auto& m = masks[i];
+    const auto& path = skyplots[i];
+    raster::write_skyplot_png(
           path, m.elevation_deg, settings.azimuth_step_deg,
           {640, fmt::format("SEM at point {} ({:.1f}, {:.1f}), ground {:.1f} m", m.point.id,
                             m.point.x, m.point.y, m.ground_m)});
       log::info("wrote {}", path.string());
-    }
+  }
 }
 
-void run_bulk_mode(const SemOptions& o, const kernels::SemSettings& settings,
+void run_bulk_mode(const SemOptions& o, const kernels::SemSettings& requested,
                    kernels::Backend& backend) {
+  const std::vector<NamedPath> outputs_named{{"-o", o.output},         {"--svf", o.svf},
+                                             {"--vsf", o.vsf},         {"--mean-mask", o.mean_mask},
+                                             {"--open-sky", o.open_sky}, {"--visible-count", o.visible}};
+  check_outputs_distinct(input_paths(o), outputs_named);
   const auto dsm = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
   if (dsm.band_count() != 1) log::warn("{}: {} bands; using band 1", o.dsm, dsm.band_count());
+  const kernels::SemSettings settings = raster::clamp_max_distance(requested, dsm.georef());
   const raster::TargetMask targets =
       o.all ? raster::TargetMask::all() : raster::TargetMask::open(o.mask, dsm.georef());
   raster::BulkOutputs outputs;
@@ -150,6 +185,8 @@ void run_bulk_mode(const SemOptions& o, const kernels::SemSettings& settings,
   outputs.open_sky_cutoff_deg = o.cutoff;
   outputs.compression = raster::parse_compression(o.compress);
   outputs.tile_size = o.tile;
+  if (!o.memory.empty()) outputs.memory_budget = parse_memory_size(o.memory, "--memory");
+  raster::check_bulk_plan(dsm, settings, outputs);
   if (!o.visible.empty()) {
     outputs.visible = o.visible;
     outputs.sky = sky_epochs(o, dsm);
@@ -228,7 +265,10 @@ void add_sem_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--compress", o.compress, "GeoTIFF compression: deflate or zstd")
       ->check(CLI::IsMember({"deflate", "zstd"}))
       ->capture_default_str();
-  cmd->add_option("--tile", o.tile, "Bulk: tile size in cells")->capture_default_str();
+  cmd->add_option("--tile", o.tile, "Bulk: tile size in cells (16 .. 8192)")->capture_default_str();
+  cmd->add_option("--memory", o.memory,
+                  "Bulk: working-memory budget, e.g. 4G (default: 3/4 of the physical memory); "
+                  "a run that needs more is refused before it starts");
   cmd->add_option("--visible-count", o.visible,
                   "Bulk: 3-band raster of the mean number of satellites above the mask, and the "
                   "mean GDOP and PDOP of that set, over --time .. --until");

@@ -12,7 +12,7 @@
 #include "core/log.hpp"
 #include "gnss/dsm_frame.hpp"
 #include "raster/footprints.hpp"
-#include "raster/output_file.hpp"
+#include "core/output_file.hpp"
 #include "sim/simulator.hpp"
 
 namespace umbra::cli {
@@ -127,6 +127,13 @@ void run_simulate(const SimulateOptions& o, const GlobalOptions& global) {
   if (std::filesystem::path(o.output).extension() != ".csv")
     fail("simulate: -o {}: the simulated table is CSV (its truth columns have no binary form)",
          o.output);
+  std::vector<NamedPath> inputs{{"DSM", o.dsm},     {"--footprints", o.footprints},
+                                {"--ground", o.ground}, {"--sp3", o.sp3},
+                                {"--static", o.static_file}, {"--walk", o.walk_file},
+                                {"--street", o.street},     {"--config", o.config}};
+  for (const auto& nav : o.nav) inputs.push_back({"--nav", nav});
+  const NamedPath outputs[] = {{"-o", o.output}, {"--footprint-dsm", o.footprint_dsm}};
+  check_outputs_distinct(inputs, outputs);
   DsmChoice choice;
   choose_dsm(o, choice);
   const auto dsm = raster::RasterSource::open(choice.path, raster::GridCheck::metric_north_up);
@@ -169,7 +176,7 @@ void run_simulate(const SimulateOptions& o, const GlobalOptions& global) {
 
   auto backend = make_backend(global);
   sim::SimulationStats stats;
-  raster::write_text_file(o.output, [&](std::ostream& out) {
+  write_text_file(o.output, [&](std::ostream& out) {
     sim::write_simulated_csv_header(out);
     stats = sim::simulate(dsm, sky, plan, settings, *backend,
                           [&](std::span<const sim::SimulatedObservation> rows) {

@@ -8,6 +8,7 @@
 #include "cli/commands.hpp"
 #include "cli/sem_flags.hpp"
 #include "core/error.hpp"
+#include "core/output_file.hpp"
 #include "core/log.hpp"
 #include "gnss/dsm_frame.hpp"
 #include "gnss/observation_binary.hpp"
@@ -26,6 +27,9 @@ struct SkyplotOptions {
 
 void run_skyplot(const SkyplotOptions& o, const GlobalOptions& global) {
   const kernels::SemSettings settings = o.sem.settings();
+  const NamedPath inputs[] = {{"DSM", o.dsm}, {"OBSERVATIONS", o.observations}};
+  const NamedPath outputs[] = {{"-o", o.output}};
+  check_outputs_distinct(inputs, outputs);
   const auto dsm = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
   const auto all = gnss::read_observation_table(o.observations);
   std::vector<const gnss::Observation*> chosen;

@@ -10,7 +10,7 @@
 #include "core/log.hpp"
 #include "gnss/observation_binary.hpp"
 #include "gnss/visibility.hpp"
-#include "raster/output_file.hpp"
+#include "core/output_file.hpp"
 
 namespace umbra::cli {
 namespace {
@@ -65,6 +65,9 @@ void write_table(std::ostream& out, const gnss::VisibilityResult& r) {
 
 void run_visibility(const VisibilityOptions& o, const GlobalOptions& global) {
   const kernels::SemSettings settings = o.sem.settings();
+  const NamedPath inputs[] = {{"DSM", o.dsm}, {"OBSERVATIONS", o.observations}};
+  const NamedPath outputs[] = {{"-o", o.output}, {"--table", o.table}};
+  check_outputs_distinct(inputs, outputs);
   const auto dsm = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
   dsm.min_max();
   const std::vector<gnss::Observation> observations = gnss::read_observation_table(o.observations);
@@ -73,12 +76,12 @@ void run_visibility(const VisibilityOptions& o, const GlobalOptions& global) {
   log::info("visibility: {} observations at {} receiver positions ({} SEMs), {} off the DSM",
             observations.size(), r.positions, r.positions, r.outside);
   if (!o.output.empty()) {
-    raster::write_text_file(o.output, [&](std::ostream& out) { write_rows(out, r); });
-    log::info("wrote {}", o.output);
+    write_text_file(o.output, [&](std::ostream& out) { write_rows(out, r); });
+    if (o.output != "-") log::info("wrote {}", o.output);
   }
   if (!o.table.empty()) {
-    raster::write_text_file(o.table, [&](std::ostream& out) { write_table(out, r); });
-    log::info("wrote {}", o.table);
+    write_text_file(o.table, [&](std::ostream& out) { write_table(out, r); });
+    if (o.table != "-") log::info("wrote {}", o.table);
   } else {
     write_table(std::cout, r);
   }

@@ -38,7 +38,7 @@ std::uint64_t parse_memory_size(const std::string& text, const char* flag) {
     fail("{} '{}': unknown unit '{}' (K, M, G or T)", flag, text, unit);
   const double bytes = value * scale;
   if (!std::isfinite(bytes) || bytes < 16.0 * 1048576.0 || bytes > 1e15)
-    fail("{} '{}' is not a plausible device memory budget (at least 16M)", flag, text);
+    fail("{} '{}' is not a plausible memory budget (16M .. 1000T)", flag, text);
   return static_cast<std::uint64_t>(bytes);
 }
 

@@ -34,8 +34,8 @@ int SemSettings::nearest_azimuth(double grid_az_deg) const {
 }
 
 void SemSettings::validate() const {
-  if (!(azimuth_step_deg > 0.0) || azimuth_step_deg > 360.0)
-    fail("--azimuth-step {} is outside (0, 360] degrees", azimuth_step_deg);
+  if (!(azimuth_step_deg >= kMinAzimuthStepDeg) || azimuth_step_deg > 360.0)
+    fail("--azimuth-step {} is outside [{}, 360] degrees", azimuth_step_deg, kMinAzimuthStepDeg);
   const double count = 360.0 / azimuth_step_deg;
   if (std::fabs(count - std::round(count)) > 1e-9 * count)
     fail("--azimuth-step {} does not divide 360 degrees (try 0.5, 1, 2, 5, ...)", azimuth_step_deg);

@@ -19,6 +19,9 @@ enum class SemMethod {
 SemMethod parse_sem_method(std::string_view name);
 std::string_view to_string(SemMethod method);
 
+// 36 000 azimuths: finer steps are below any DSM's angular resolution and only grow the cube.
+inline constexpr double kMinAzimuthStepDeg = 0.01;
+
 struct SemSettings {
   double azimuth_step_deg = 1.0;  // must divide 360
   double max_distance_m = std::numeric_limits<double>::infinity();

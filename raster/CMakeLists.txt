@@ -1,11 +1,11 @@
 add_library(umbra_raster
-  output_file.cpp
   gdal_io.cpp
   points.cpp
   sem_products.cpp
   sem_points.cpp
   target_mask.cpp
   sem_bulk.cpp
+  bulk_budget.cpp
   bulk_writers.cpp
   sem_cube.cpp
   skyplot.cpp

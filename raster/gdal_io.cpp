@@ -54,6 +54,10 @@ void ensure_gdal_registered() {
     // GDAL's default block cache is 5 % of RAM and keeps written blocks: bound it so that bulk
     // runs stay bounded by their tile size, unless the user chose a size.
     if (CPLGetConfigOption("GDAL_CACHEMAX", nullptr) == nullptr) GDALSetCacheMax64(64ll << 20);
+    // Reading must not write: no .aux.xml side-cars beside inputs (a VRT's sources included).
+    // umbra's own GeoTIFFs keep their metadata inside the file.
+    if (CPLGetConfigOption("GDAL_PAM_ENABLED", nullptr) == nullptr)
+      CPLSetConfigOption("GDAL_PAM_ENABLED", "NO");
   });
 }
 
@@ -184,12 +188,20 @@ Raster<float> RasterSource::read_window(std::int64_t row, std::int64_t col, std:
           static_cast<int>(height), GDT_Float32, 0, 0, nullptr) != CE_None)
     fail("{}: read failed in band {} at rows {}..{} ({}); the file may be truncated",
          path_.string(), band, row, row + height - 1, last_gdal_message());
-  if (nodata_value) {
-    // Compare in float: that is how the nodata value reads back from a float band.
-    const float nd = static_cast<float>(*nodata_value);
-    for (float& h : out.data)
-      if (h == nd) h = std::numeric_limits<float>::quiet_NaN();
+  // Compare in float: that is how the nodata value reads back from a float band.
+  const float nd = nodata_value ? static_cast<float>(*nodata_value)
+                                : std::numeric_limits<float>::quiet_NaN();
+  std::int64_t infinite = 0;
+  for (float& h : out.data) {
+    if (std::isinf(h) && h != nd) {
+      ++infinite;
+      h = std::numeric_limits<float>::quiet_NaN();  // one +inf cell would make 90° masks
+    }
+    if (h == nd) h = std::numeric_limits<float>::quiet_NaN();
   }
+  if (infinite > 0 && !warned_infinite_.exchange(true))
+    log::warn("{}: {} infinite values in band {} rows {}..{} are treated as nodata",
+              path_.string(), infinite, band, row, row + height - 1);
   out.nodata = std::numeric_limits<float>::quiet_NaN();
   return out;
 }
@@ -222,7 +234,43 @@ std::pair<double, double> RasterSource::min_max(int band) const {
     fail("{}: band {} could not be read ({}); the file may be truncated or damaged", path_.string(),
          band, message);
   }
+  if (std::isinf(range[0]) || std::isinf(range[1])) return min_max_[band] = finite_min_max(band);
   return min_max_[band] = {range[0], range[1]};
+}
+
+std::pair<double, double> RasterSource::finite_min_max(int band) const {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  std::uint64_t infinite = 0;
+  const std::optional<double> nd = nodata(band);
+  const float nodata_value = nd ? static_cast<float>(*nd) : std::numeric_limits<float>::quiet_NaN();
+  constexpr std::int64_t kStrip = 256;
+  for (std::int64_t row = 0; row < georef_.height; row += kStrip) {
+    const std::int64_t rows = std::min(kStrip, georef_.height - row);
+    std::vector<float> strip(static_cast<std::size_t>(rows * georef_.width));
+    if (dataset_->GetRasterBand(band)->RasterIO(GF_Read, 0, static_cast<int>(row),
+                                                static_cast<int>(georef_.width),
+                                                static_cast<int>(rows), strip.data(),
+                                                static_cast<int>(georef_.width),
+                                                static_cast<int>(rows), GDT_Float32, 0, 0,
+                                                nullptr) != CE_None)
+      fail("{}: read failed in band {} at rows {}..{} ({}); the file may be truncated",
+           path_.string(), band, row, row + rows - 1, last_gdal_message());
+    for (float v : strip) {
+      if (std::isnan(v) || v == nodata_value) continue;
+      if (std::isinf(v)) {
+        ++infinite;
+        continue;
+      }
+      lo = std::min(lo, static_cast<double>(v));
+      hi = std::max(hi, static_cast<double>(v));
+    }
+  }
+  warned_infinite_ = true;
+  log::warn("{}: {} infinite values in band {} are treated as nodata", path_.string(), infinite,
+            band);
+  if (!std::isfinite(lo))
+    fail("{}: band {} has no valid cell (every cell is nodata or infinite)", path_.string(), band);
+  return {lo, hi};
 }
 
 std::optional<std::pair<double, double>> RasterSource::min_max_all_bands() const {
@@ -286,7 +334,11 @@ GeoTiffWriter::GeoTiffWriter(const std::filesystem::path& path, const Georef& ge
 }
 
 GeoTiffWriter::~GeoTiffWriter() {
-  if (dataset_ != nullptr) GDALClose(dataset_);
+  if (dataset_ == nullptr) return;
+  // Not committed: an error is unwinding. Close without flushing the remaining (empty) tiles;
+  // OutputFile then removes the temporary file.
+  dataset_->MarkSuppressOnClose();
+  GDALClose(dataset_);
 }
 
 void GeoTiffWriter::set_metadata(const std::string& key, const std::string& value) {

@@ -1,6 +1,7 @@
 #pragma once
 // GDAL at the edge: reading any single-band raster GDAL opens, writing tiled compressed
 // GeoTIFFs. Nothing beyond raster/ sees a GDAL type.
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -9,7 +10,7 @@
 #include <string>
 #include <utility>
 
-#include "raster/output_file.hpp"
+#include "core/output_file.hpp"
 #include "raster/raster.hpp"
 
 class GDALDataset;
@@ -60,7 +61,9 @@ class RasterSource {
   std::filesystem::path path_;
   GDALDataset* dataset_ = nullptr;
   Georef georef_;
+  std::pair<double, double> finite_min_max(int band) const;  // a band holding ±inf
   mutable std::map<int, std::pair<double, double>> min_max_;
+  mutable std::atomic<bool> warned_infinite_{false};
 };
 
 // Reads the georeference of a raster and throws the one-line refusal for rotated grids and

@@ -10,6 +10,7 @@
 
 #include "core/error.hpp"
 #include "core/progress.hpp"
+#include "raster/bulk_budget.hpp"
 #include "raster/bulk_writers.hpp"
 #include "raster/sem_products.hpp"
 #include "raster/tile_window.hpp"
@@ -66,11 +67,20 @@ void prepare_tile(TileBuffers& tile, const BulkWriters& writers, bool float_cube
 
 }  // namespace
 
+void check_bulk_plan(const RasterSource& dsm, const kernels::SemSettings& settings,
+                     const BulkOutputs& outputs) {
+  settings.validate();
+  if (outputs.tile_size < 16 || outputs.tile_size > 8192)
+    fail("--tile {} is outside 16 .. 8192 cells", outputs.tile_size);
+  const Georef& g = dsm.georef();
+  const std::int64_t whole = std::max(g.width, g.height);
+  check_bulk_budget(g, settings, outputs, halo_cells(g.transform, settings.max_distance_m, whole));
+}
+
 BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
                          const kernels::SemSettings& settings, const BulkOutputs& outputs,
                          kernels::Backend& backend) {
-  settings.validate();
-  if (outputs.tile_size < 16) fail("--tile {} is too small (at least 16 cells)", outputs.tile_size);
+  check_bulk_plan(dsm, settings, outputs);
   const Georef& g = dsm.georef();
   const int azimuths = settings.azimuth_count();
   const GeoTransform& t = g.transform;

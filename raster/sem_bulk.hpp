@@ -24,6 +24,7 @@ struct BulkOutputs {
   std::optional<std::filesystem::path> visible;
   SkyEpochs sky;
   Compression compression = Compression::deflate;
+  std::uint64_t memory_budget = 0;  // working-memory bytes (--memory); 0: 3/4 of physical memory
   std::int64_t tile_size = 128;  // cells; a multiple of the cube's 128-cell GeoTIFF block keeps
                                  // writes whole
 };
@@ -37,6 +38,11 @@ struct BulkSummary {
   double products_seconds = 0.0;  // quantisation and derived rasters
   double write_seconds = 0.0;     // waiting for GeoTIFF writes (they run beside the kernel)
 };
+
+// Refuses absurd settings and a plan that cannot fit the memory budget or the disk, before any
+// pixel is read (run_bulk_sem calls it too).
+void check_bulk_plan(const RasterSource& dsm, const kernels::SemSettings& settings,
+                     const BulkOutputs& outputs);
 
 BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
                          const kernels::SemSettings& settings, const BulkOutputs& outputs,

@@ -4,7 +4,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
+#include "core/log.hpp"
+#include "kernels/sem_settings.hpp"
 #include "raster/raster.hpp"
 
 namespace umbra::raster {
@@ -14,7 +17,26 @@ namespace umbra::raster {
 inline std::int64_t halo_cells(const GeoTransform& t, double max_distance_m, std::int64_t whole) {
   if (!std::isfinite(max_distance_m)) return whole;
   const double cells = std::ceil(max_distance_m / std::min(t.cell_width_m, t.cell_height_m));
+  if (!(cells < static_cast<double>(whole))) return whole;  // no overflow for 1e300
   return std::min<std::int64_t>(whole, static_cast<std::int64_t>(cells) + 1);
+}
+
+// The grid's diagonal in metres: no ray is longer.
+inline double grid_diagonal_m(const Georef& g) {
+  return std::hypot(static_cast<double>(g.width) * g.transform.cell_width_m,
+                    static_cast<double>(g.height) * g.transform.cell_height_m);
+}
+
+// A --max-distance beyond the grid's diagonal reaches the edge anyway: the same masks as an
+// unlimited one, said in a note (and no overflow in the halo arithmetic).
+inline kernels::SemSettings clamp_max_distance(kernels::SemSettings s, const Georef& g) {
+  const double diagonal = grid_diagonal_m(g);
+  if (std::isfinite(s.max_distance_m) && s.max_distance_m > diagonal) {
+    log::info("--max-distance {:g} m is beyond the DSM's diagonal ({:.0f} m): rays run to the edge",
+              s.max_distance_m, diagonal);
+    s.max_distance_m = std::numeric_limits<double>::infinity();
+  }
+  return s;
 }
 
 struct TileWindow {

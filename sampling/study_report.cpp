@@ -10,7 +10,7 @@
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "gnss/time.hpp"
-#include "raster/output_file.hpp"
+#include "core/output_file.hpp"
 #include "sampling/charts.hpp"
 #include "sampling/metrics.hpp"
 
@@ -53,7 +53,7 @@ void write_study_outputs(const std::filesystem::path& dir, const StudySettings& 
                                            static_cast<double>(r.bin_observations[j])
                                      : NAN;
   };
-  raster::write_text_file(dir / "probability_vs_distance.csv", [&](std::ostream& out) {
+  write_text_file(dir / "probability_vs_distance.csv", [&](std::ostream& out) {
     out << "distance_m,building_height_m,metric,observations,contributing,probability\n";
     for (std::size_t h = 0; h < s.curve_heights_m.size(); ++h)
       for (std::size_t j = 0; j < bins; ++j)
@@ -99,7 +99,7 @@ void write_study_outputs(const std::filesystem::path& dir, const StudySettings& 
                               r.observations),
                   panels, 2);
 
-  raster::write_text_file(dir / "elevation_histogram.csv", [&](std::ostream& out) {
+  write_text_file(dir / "elevation_histogram.csv", [&](std::ostream& out) {
     out << "elevation_deg_from,elevation_deg_to,observations,share\n";
     for (std::size_t e = 0; e < r.elevation_histogram.size(); ++e)
       out << fmt::format("{},{},{},{:.6f}\n", e, e + 1, r.elevation_histogram[e],
