@@ -12,6 +12,7 @@
 #include <optional>
 
 #include "cli/commands.hpp"
+#include "cli/number_checks.hpp"
 #include "cli/sem_flags.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
@@ -243,7 +244,8 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("dsm", o->dsm, "DSM to time on (default: a synthetic city of --size)");
   cmd->add_option("--size", o->size, "Synthetic city: cells on a side")->capture_default_str();
   cmd->add_option("--cell-size", o->cell_size, "Synthetic city: cell size in metres")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0.01, 1000, "m"));
   cmd->add_option("--seed", o->seed, "Synthetic city: random seed")->capture_default_str();
   cmd->add_option("--backends", o->backends,
                   "Comma-separated backends (default: every one that runs here; one named here "

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "cli/number_checks.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/output_file.hpp"
@@ -111,10 +112,13 @@ void add_convert_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--colormap", o.colormap,
                   "PNG colour map: viridis, magma, inferno, plasma, turbo, gray")
       ->capture_default_str();
-  cmd->add_option("--min", o.min, "PNG: value at the bottom of the colour scale");
-  cmd->add_option("--max", o.max, "PNG: value at the top of the colour scale");
+  cmd->add_option("--min", o.min, "PNG: value at the bottom of the colour scale")
+      ->check(finite_in(-1e30, 1e30));
+  cmd->add_option("--max", o.max, "PNG: value at the top of the colour scale")
+      ->check(finite_in(-1e30, 1e30));
   cmd->add_option("--label", o.label, "PNG: legend title");
-  cmd->add_option("--azimuth", o.azimuth, "Cube: the azimuth band to extract (degrees)");
+  cmd->add_option("--azimuth", o.azimuth, "Cube: the azimuth band to extract (degrees)")
+      ->check(finite_in(0, 360, "deg"));
   auto* point = cmd->add_option("--point", o.points, "Cube to CSV: a point X,Y (repeatable)");
   auto* points = cmd->add_option("--points", o.points_file, "Cube to CSV: CSV of points (x,y)");
   cmd->get_option("--azimuth")->excludes(point)->excludes(points);

@@ -8,15 +8,16 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "cli/number_checks.hpp"
 #include "cli/orbit_loading.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "core/output_file.hpp"
 #include "gnss/observation_binary.hpp"
 #include "gnss/observations.hpp"
 #include "gnss/rinex_nav.hpp"
 #include "gnss/sp3.hpp"
 #include "gnss/trajectory.hpp"
-#include "core/output_file.hpp"
 
 namespace umbra::cli {
 namespace {
@@ -200,7 +201,8 @@ void add_obs_command(CLI::App& app, const GlobalOptions& global) {
                   "Write rx_x,rx_y,rx_z in this CRS (e.g. EPSG:25833; default ECEF metres). "
                   "umbra visibility and skyplot read ECEF tables");
   cmd->add_option("--cutoff", o->cutoff, "Elevation cut-off for missing rows, degrees")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(-5, 89.9, "deg"));
   cmd->add_option("-o,--output", o->output,
                   "CSV (gps_week,tow_s,sat,az_deg,el_deg,cn0_dbhz,rx_x,rx_y,rx_z; default stdout); "
                   "a name ending in .bin writes the compact binary form (docs/gnss.md)");

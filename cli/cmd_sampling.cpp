@@ -8,12 +8,13 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/number_checks.hpp"
 #include "cli/orbit_loading.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "core/output_file.hpp"
 #include "gnss/dsm_frame.hpp"
 #include "gnss/observation_binary.hpp"
-#include "core/output_file.hpp"
 #include "raster/points.hpp"
 #include "sampling/metrics.hpp"
 #include "sampling/study.hpp"
@@ -165,7 +166,8 @@ void add_sampling_command(CLI::App& app, const GlobalOptions& global) {
       ->add_option("--ground", m->ground,
                    "Ground elevation of every building without "
                    "--base-field (m)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(-1000, 10000, "m"));
   metrics->add_option("-o,--output", m->output, "CSV instead of stdout");
   metrics->add_flag("--json", m->json, "JSON on stdout");
   metrics->callback([m, &global] {
@@ -192,23 +194,30 @@ void add_sampling_command(CLI::App& app, const GlobalOptions& global) {
   study->add_option("--n", s->settings.observer_epochs, "Observer-epochs (random place and time)")
       ->capture_default_str();
   study->add_option("--height", s->settings.building_height_m, "Building height (m)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0.1, 1000, "m"));
   study->add_option("--side", s->settings.building_side_m, "Building side (m)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0.1, 10000, "m"));
   study->add_option("--area", s->settings.area_side_m, "Side of the observation square (m)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(1, 100000, "m"));
   study
       ->add_option("--curve-heights", s->settings.curve_heights_m,
                    "Building heights of the probability curves (Fig. 16)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0.1, 1000, "m"));
   study
       ->add_option("--antenna-height", s->settings.antenna_height_m,
                    "Receiver height above the plane (m)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0, 100, "m"));
   study->add_option("--cutoff", s->settings.cutoff_deg, "Elevation cut-off (deg)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0, 89.9, "deg"));
   study->add_option("--bin", s->settings.distance_bin_m, "Distance bin of the curves (m)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0.01, 1000, "m"));
   study->add_option("--site", s->site, "Where the building stands, X,Y in --site-crs")
       ->capture_default_str();
   study->add_option("--site-crs", s->site_crs, "CRS of --site")->capture_default_str();

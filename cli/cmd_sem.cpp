@@ -8,12 +8,13 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "cli/number_checks.hpp"
 #include "cli/orbit_loading.hpp"
 #include "cli/sem_flags.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
-#include "gnss/dsm_frame.hpp"
 #include "core/output_file.hpp"
+#include "gnss/dsm_frame.hpp"
 #include "raster/sem_bulk.hpp"
 #include "raster/sem_points.hpp"
 #include "raster/skyplot.hpp"
@@ -89,8 +90,8 @@ std::optional<std::filesystem::path> optional_path(const std::string& s) {
 }
 
 std::vector<NamedPath> input_paths(const SemOptions& o) {
-  std::vector<NamedPath> inputs{{"DSM", o.dsm}, {"--points", o.points_file}, {"--mask", o.mask},
-                                {"--sp3", o.sp3}};
+  std::vector<NamedPath> inputs{
+      {"DSM", o.dsm}, {"--points", o.points_file}, {"--mask", o.mask}, {"--sp3", o.sp3}};
   for (const auto& nav : o.nav) inputs.push_back({"--nav", nav});
   return inputs;
 }
@@ -156,19 +157,19 @@ void run_point_mode(const SemOptions& o, const kernels::SemSettings& requested,
   for (std::size_t i = 0; i < skyplots.size(); ++i) {
     const auto& m = masks[i];
     const auto& path = skyplots[i];
-    raster::write_skyplot_png(
-          path, m.elevation_deg, settings.azimuth_step_deg,
-          {640, fmt::format("SEM at point {} ({:.1f}, {:.1f}), ground {:.1f} m", m.point.id,
-                            m.point.x, m.point.y, m.ground_m)});
-      log::info("wrote {}", path.string());
+    raster::write_skyplot_png(path, m.elevation_deg, settings.azimuth_step_deg,
+                              {640, fmt::format("SEM at point {} ({:.1f}, {:.1f}), ground {:.1f} m",
+                                                m.point.id, m.point.x, m.point.y, m.ground_m)});
+    log::info("wrote {}", path.string());
   }
 }
 
 void run_bulk_mode(const SemOptions& o, const kernels::SemSettings& requested,
                    kernels::Backend& backend) {
-  const std::vector<NamedPath> outputs_named{{"-o", o.output},         {"--svf", o.svf},
-                                             {"--vsf", o.vsf},         {"--mean-mask", o.mean_mask},
-                                             {"--open-sky", o.open_sky}, {"--visible-count", o.visible}};
+  const std::vector<NamedPath> outputs_named{
+      {"-o", o.output},           {"--svf", o.svf},
+      {"--vsf", o.vsf},           {"--mean-mask", o.mean_mask},
+      {"--open-sky", o.open_sky}, {"--visible-count", o.visible}};
   check_outputs_distinct(input_paths(o), outputs_named);
   const auto dsm = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
   if (dsm.band_count() != 1) log::warn("{}: {} bands; using band 1", o.dsm, dsm.band_count());
@@ -258,8 +259,8 @@ void add_sem_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--mean-mask", o.mean_mask, "Bulk: mean mask elevation raster (degrees)");
   cmd->add_option("--open-sky", o.open_sky, "Bulk: share of azimuths whose mask is below --cutoff");
   cmd->add_option("--cutoff", o.cutoff, "Cut-off elevation for --open-sky in degrees")
-      ->check(CLI::Range(-90.0, 90.0))
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(-90, 90, "deg"));
   cmd->add_option("--skyplot", o.skyplot,
                   "Point mode: skyplot PNG (one per point, suffixed _ID, when several)");
   cmd->add_option("--compress", o.compress, "GeoTIFF compression: deflate or zstd")
@@ -277,10 +278,12 @@ void add_sem_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--time", o.time, "--visible-count: GPS time YYYY-MM-DDTHH:MM:SS or WEEK:TOW");
   cmd->add_option("--until", o.until, "--visible-count: end of the span (default: --time only)");
   cmd->add_option("--every", o.every, "--visible-count: seconds between epochs")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(1, 604800, "s"));
   cmd->add_option("--sat-cutoff", o.sat_cutoff,
                   "--visible-count: satellites below this elevation never count, degrees")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0, 89.9, "deg"));
   cmd->callback([options, &global] {
     apply_global_options(global);
     const SemOptions& opt = *options;

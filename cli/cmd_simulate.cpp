@@ -6,13 +6,14 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/number_checks.hpp"
 #include "cli/orbit_loading.hpp"
 #include "cli/sem_flags.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "core/output_file.hpp"
 #include "gnss/dsm_frame.hpp"
 #include "raster/footprints.hpp"
-#include "core/output_file.hpp"
 #include "sim/simulator.hpp"
 
 namespace umbra::cli {
@@ -127,10 +128,10 @@ void run_simulate(const SimulateOptions& o, const GlobalOptions& global) {
   if (std::filesystem::path(o.output).extension() != ".csv")
     fail("simulate: -o {}: the simulated table is CSV (its truth columns have no binary form)",
          o.output);
-  std::vector<NamedPath> inputs{{"DSM", o.dsm},     {"--footprints", o.footprints},
-                                {"--ground", o.ground}, {"--sp3", o.sp3},
-                                {"--static", o.static_file}, {"--walk", o.walk_file},
-                                {"--street", o.street},     {"--config", o.config}};
+  std::vector<NamedPath> inputs{
+      {"DSM", o.dsm},         {"--footprints", o.footprints}, {"--ground", o.ground},
+      {"--sp3", o.sp3},       {"--static", o.static_file},    {"--walk", o.walk_file},
+      {"--street", o.street}, {"--config", o.config}};
   for (const auto& nav : o.nav) inputs.push_back({"--nav", nav});
   const NamedPath outputs[] = {{"-o", o.output}, {"--footprint-dsm", o.footprint_dsm}};
   check_outputs_distinct(inputs, outputs);
@@ -227,9 +228,11 @@ void add_simulate_command(CLI::App& app, const GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--ground", o->ground, "Ground DEM the footprints stand on (its grid is used)");
   cmd->add_option("--ground-height", o->ground_height, "Flat ground height without --ground (m)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(-1000, 10000, "m"));
   cmd->add_option("--cell", o->cell, "Cell size of the footprint DSM without --ground (m)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0.01, 1000, "m"));
   cmd->add_option("--footprint-dsm", o->footprint_dsm, "Keep the footprint DSM at this path");
   cmd->add_option("--nav", o->nav, "RINEX navigation file(s) (broadcast orbits)");
   cmd->add_option("--sp3", o->sp3, "SP3 precise orbits instead of --nav");
@@ -237,8 +240,12 @@ void add_simulate_command(CLI::App& app, const GlobalOptions& global) {
                   "CSV of static receivers: columns x,y in the DSM's CRS (id or name optional)");
   cmd->add_option("--walk", o->walk_file,
                   "CSV of waypoints x,y walked as a loop, pausing --pause s at each");
-  cmd->add_option("--speed", o->speed, "Walking speed (m/s)")->capture_default_str();
-  cmd->add_option("--pause", o->pause, "Pause at each waypoint (s)")->capture_default_str();
+  cmd->add_option("--speed", o->speed, "Walking speed (m/s)")
+      ->capture_default_str()
+      ->check(finite_in(0.01, 1000, "m/s"));
+  cmd->add_option("--pause", o->pause, "Pause at each waypoint (s)")
+      ->capture_default_str()
+      ->check(finite_in(0, 86400, "s"));
   cmd->add_option("--random", o->random,
                   "N receivers uniform in --box and in time over [--time, --until)");
   cmd->add_option("--box", o->box, "XMIN,YMIN,XMAX,YMAX in the DSM's CRS for --random");
@@ -250,9 +257,11 @@ void add_simulate_command(CLI::App& app, const GlobalOptions& global) {
                   "nav files' median ephemeris");
   cmd->add_option("--until", o->until, "End (default: --time + 30 min)");
   cmd->add_option("--rate", o->rate, "Epoch spacing of static and walking receivers (s)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0.01, 86400, "s"));
   cmd->add_option("--cutoff", o->cutoff, "Satellites below this elevation are left out (deg)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0, 89.9, "deg"));
   cmd->add_option("--seed", o->seed, "Random seed (noise, NLOS draws, position errors, --random)")
       ->capture_default_str();
   cmd->add_option("--config", o->config, "Signal-model JSON (keys in docs/simulate.md)");

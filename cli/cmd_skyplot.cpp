@@ -6,10 +6,11 @@
 #include <memory>
 
 #include "cli/commands.hpp"
+#include "cli/number_checks.hpp"
 #include "cli/sem_flags.hpp"
 #include "core/error.hpp"
-#include "core/output_file.hpp"
 #include "core/log.hpp"
+#include "core/output_file.hpp"
 #include "gnss/dsm_frame.hpp"
 #include "gnss/observation_binary.hpp"
 #include "raster/sem_points.hpp"
@@ -87,8 +88,10 @@ void add_skyplot_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("observations", o->observations, "Observation CSV as `umbra obs` writes it")
       ->required();
   cmd->add_option("-o,--output", o->output, "PNG")->required();
-  cmd->add_option("--from", o->from_tow, "First GPS time of week to draw, s (default: all)");
-  cmd->add_option("--until", o->until_tow, "Last GPS time of week to draw, s");
+  cmd->add_option("--from", o->from_tow, "First GPS time of week to draw, s (default: all)")
+      ->check(finite_in(-1, 604800, "s"));
+  cmd->add_option("--until", o->until_tow, "Last GPS time of week to draw, s")
+      ->check(finite_in(-1, 604800, "s"));
   cmd->add_option("--sat", o->satellites, "Only these satellites (G05,E11,...)")->delimiter(',');
   add_sem_flags(cmd, o->sem);
   cmd->callback([o, &global] {

@@ -8,9 +8,9 @@
 #include "cli/sem_flags.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "core/output_file.hpp"
 #include "gnss/observation_binary.hpp"
 #include "gnss/visibility.hpp"
-#include "core/output_file.hpp"
 
 namespace umbra::cli {
 namespace {

@@ -4,6 +4,7 @@
 
 #include "cli/commands.hpp"
 #include "core/error.hpp"
+#include "core/printable.hpp"
 
 int main(int argc, char** argv) {
   using namespace umbra;
@@ -42,13 +43,21 @@ int main(int argc, char** argv) {
   cli::add_sampling_command(app, global);
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // One line, like every other error; CLI11's exit code says which kind of usage error.
+    std::fprintf(stderr, "umbra: error: %s (see --help)\n", printable(e.what()).c_str());
+    return e.get_exit_code();
   } catch (const Error& e) {
-    std::fprintf(stderr, "umbra: error: %s\n", e.what());
+    std::fprintf(stderr, "umbra: error: %s\n", printable(e.what()).c_str());
     return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "umbra: unexpected error: %s\n", e.what());
+    std::fprintf(stderr, "umbra: unexpected error: %s\n", printable(e.what()).c_str());
     return 2;
   }
   return 0;

@@ -1,5 +1,9 @@
 #include "cli/sem_flags.hpp"
 
+#include <limits>
+
+#include "cli/number_checks.hpp"
+
 namespace umbra::cli {
 
 kernels::SemSettings SemFlags::settings() const {
@@ -14,13 +18,16 @@ kernels::SemSettings SemFlags::settings() const {
 
 void add_sem_flags(CLI::App* cmd, SemFlags& flags) {
   cmd->add_option("--azimuth-step", flags.azimuth_step, "Azimuth step in degrees; must divide 360")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(kernels::kMinAzimuthStepDeg, 360, "deg"));
   cmd->add_option("--max-distance", flags.max_distance,
                   "Horizontal search radius in metres (default: to the DSM edge). Bulk memory "
-                  "is bounded by the tile plus this halo");
+                  "is bounded by the tile plus this halo")
+      ->check(finite_in(0.001, std::numeric_limits<double>::max(), "m"));
   cmd->add_option("--observer-height", flags.observer_height,
                   "Observer (antenna) height above the DSM surface in metres")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(-10000, 10000, "m"));
   cmd->add_option("--method", flags.method,
                   "naive: march every checkpoint; pyramid: the same result, skipping what a "
                   "max-height pyramid proves cannot raise the mask; sweep: convex-hull sweep "

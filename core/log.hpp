@@ -4,6 +4,8 @@
 
 #include <cstdio>
 
+#include "core/printable.hpp"
+
 namespace umbra::log {
 
 void set_quiet(bool quiet);
@@ -12,12 +14,13 @@ bool quiet();
 template <class... Args>
 void info(fmt::format_string<Args...> format, Args&&... args) {
   if (quiet()) return;
-  fmt::print(stderr, "umbra: {}\n", fmt::format(format, std::forward<Args>(args)...));
+  fmt::print(stderr, "umbra: {}\n", printable(fmt::format(format, std::forward<Args>(args)...)));
 }
 
 template <class... Args>
 void warn(fmt::format_string<Args...> format, Args&&... args) {
-  fmt::print(stderr, "umbra: warning: {}\n", fmt::format(format, std::forward<Args>(args)...));
+  fmt::print(stderr, "umbra: warning: {}\n",
+             printable(fmt::format(format, std::forward<Args>(args)...)));
 }
 
 }  // namespace umbra::log

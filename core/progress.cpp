@@ -13,19 +13,24 @@ Progress::Progress(std::string label, std::uint64_t total)
     : label_(std::move(label)),
       total_(total == 0 ? 1 : total),
       enabled_(!log::quiet() && isatty(fileno(stderr)) != 0),
-      start_(std::chrono::steady_clock::now()),
-      last_draw_(start_) {}
+      start_(std::chrono::steady_clock::now()) {}
+
+std::int64_t Progress::elapsed_ns() const {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() -
+                                                              start_)
+      .count();
+}
 
 Progress::~Progress() { finish(); }
 
 void Progress::advance(std::uint64_t amount) {
   const std::uint64_t done = done_.fetch_add(amount) + amount;
   if (!enabled_) return;
-  const auto now = std::chrono::steady_clock::now();
-  if (now - last_draw_ < std::chrono::milliseconds(100) && done < total_) return;
+  const std::int64_t now = elapsed_ns();
+  if (now - last_draw_ns_.load(std::memory_order_relaxed) < 100'000'000 && done < total_) return;
   std::unique_lock lock(draw_mutex_, std::try_to_lock);
   if (!lock.owns_lock()) return;
-  last_draw_ = now;
+  last_draw_ns_.store(now, std::memory_order_relaxed);
   draw(done);
 }
 

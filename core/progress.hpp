@@ -29,7 +29,9 @@ class Progress {
   bool finished_ = false;
   std::mutex draw_mutex_;
   std::chrono::steady_clock::time_point start_;
-  std::chrono::steady_clock::time_point last_draw_;
+  // Nanoseconds since start_ of the last draw: read by every advance() without the lock.
+  std::atomic<std::int64_t> last_draw_ns_{0};
+  std::int64_t elapsed_ns() const;
 };
 
 }  // namespace umbra

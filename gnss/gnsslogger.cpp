@@ -8,6 +8,7 @@
 
 #include "core/csv.hpp"
 #include "core/error.hpp"
+#include "core/line_reader.hpp"
 
 namespace umbra::gnss {
 namespace {
@@ -106,7 +107,7 @@ GnssLoggerLog read_gnsslogger(const std::filesystem::path& path) {
   std::string line;
   int n = 0;
   bool any_header = false;
-  while (std::getline(in, line)) {
+  while (getline_capped(in, line, path.string(), n + 1)) {
     ++n;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;

@@ -6,6 +6,7 @@
 
 #include "core/csv.hpp"
 #include "core/error.hpp"
+#include "core/line_reader.hpp"
 
 namespace umbra::gnss {
 
@@ -13,8 +14,8 @@ std::vector<Observation> read_observation_csv(const std::filesystem::path& path)
   std::ifstream in(path);
   if (!in) fail("{}: cannot open", path.string());
   std::string line;
-  if (!std::getline(in, line))
-    fail("{}: empty file (an observation CSV needs a header)", path.string());
+  LineReader lines(in, path.string());
+  if (!lines.next(line)) fail("{}: empty file (an observation CSV needs a header)", path.string());
   if (!line.empty() && line.back() == '\r') line.pop_back();
   const std::vector<std::string> header = csv::split_line(line);
   std::map<std::string, std::size_t> column;
@@ -27,7 +28,7 @@ std::vector<Observation> read_observation_csv(const std::filesystem::path& path)
            path.string(), name);
   std::vector<Observation> rows;
   int n = 1;
-  while (std::getline(in, line)) {
+  while (lines.next(line)) {
     ++n;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "core/error.hpp"
+#include "core/line_reader.hpp"
 #include "gnss/gnsslogger.hpp"
 #include "gnss/rinex_obs.hpp"
 #include "gnss/trajectory.hpp"
@@ -227,7 +228,8 @@ bool is_gnsslogger_log(const std::filesystem::path& path) {
   std::ifstream in(path);
   std::string line;
   // Its comment header comes first; a RINEX file's first line is its version line.
-  for (int i = 0; i < 1000 && std::getline(in, line) && line.rfind("#", 0) == 0; ++i)
+  for (int i = 0;
+       i < 1000 && getline_capped(in, line, path.string(), i + 1) && line.rfind("#", 0) == 0; ++i)
     if (line.rfind("# Raw,", 0) == 0 || line.rfind("# Version", 0) == 0) return true;
   return false;
 }

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "core/error.hpp"
+#include "core/line_reader.hpp"
 
 namespace umbra::gnss {
 namespace {
@@ -17,7 +18,7 @@ class NavReader {
   }
 
   bool next(std::string& line) {
-    if (!std::getline(in_, line)) return false;
+    if (!getline_capped(in_, line, path_.string(), line_number_ + 1)) return false;
     ++line_number_;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     return true;

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "core/error.hpp"
+#include "core/line_reader.hpp"
 
 namespace umbra::gnss {
 namespace {
@@ -37,7 +38,7 @@ RinexObsReader::RinexObsReader(const std::filesystem::path& path) : path_(path),
          path.string());
   if (name.ends_with(".crx") || name.ends_with("d") || name.ends_with("D")) {
     std::string first;
-    std::getline(in_, first);
+    getline_capped(in_, first, path.string(), 1);
     if (first.find("CRINEX") != std::string::npos)
       fail("{}: Hatanaka-compressed RINEX (CRINEX); convert it with crx2rnx first", path.string());
     in_.seekg(0);
@@ -46,7 +47,7 @@ RinexObsReader::RinexObsReader(const std::filesystem::path& path) : path_(path),
 }
 
 bool RinexObsReader::read_line(std::string& line) {
-  if (!std::getline(in_, line)) return false;
+  if (!getline_capped(in_, line, path_.string(), line_ + 1)) return false;
   ++line_;
   if (!line.empty() && line.back() == '\r') line.pop_back();
   return true;

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/error.hpp"
+#include "core/line_reader.hpp"
 
 namespace umbra::gnss {
 namespace {
@@ -51,7 +52,7 @@ Sp3 Sp3::read(const std::filesystem::path& path) {
   bool header = true;
   bool have_eof = false;
   bool have_first = false;
-  while (std::getline(in, line)) {
+  while (getline_capped(in, line, path.string(), n + 1)) {
     ++n;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (!have_first) {

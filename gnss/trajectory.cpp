@@ -7,6 +7,7 @@
 
 #include "core/csv.hpp"
 #include "core/error.hpp"
+#include "core/line_reader.hpp"
 
 namespace umbra::gnss {
 
@@ -14,8 +15,8 @@ Trajectory Trajectory::read_csv(const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in) fail("{}: cannot open", path.string());
   std::string line;
-  if (!std::getline(in, line))
-    fail("{}: empty file (a trajectory CSV needs a header)", path.string());
+  LineReader lines(in, path.string());
+  if (!lines.next(line)) fail("{}: empty file (a trajectory CSV needs a header)", path.string());
   std::map<std::string, std::size_t> col;
   const auto header = csv::split_line(line);
   for (std::size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
@@ -27,7 +28,7 @@ Trajectory Trajectory::read_csv(const std::filesystem::path& path) {
   Trajectory t;
   t.week_known_ = col.count("gps_week") > 0;
   int n = 1;
-  while (std::getline(in, line)) {
+  while (lines.next(line)) {
     ++n;
     if (line.empty() || line == "\r") continue;
     const auto f = csv::split_line(line);

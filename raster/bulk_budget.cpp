@@ -25,15 +25,16 @@ std::string format_bytes(double bytes) {
 
 std::uint64_t physical_memory_bytes() {
   const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
-  return pages > 0 && page > 0 ? static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(page)
-                               : 0;
+  return pages > 0 && page > 0
+             ? static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(page)
+             : 0;
 }
 
 BulkBudget estimate_bulk_budget(const Georef& g, const kernels::SemSettings& settings,
                                 const BulkOutputs& outputs, std::int64_t halo) {
   const double azimuths = settings.azimuth_count();
-  const double tile = static_cast<double>(std::min<std::int64_t>(
-      outputs.tile_size, std::max(g.width, g.height)));
+  const double tile =
+      static_cast<double>(std::min<std::int64_t>(outputs.tile_size, std::max(g.width, g.height)));
   const double window_w = std::min(static_cast<double>(g.width), tile + 2.0 * halo);
   const double window_h = std::min(static_cast<double>(g.height), tile + 2.0 * halo);
   BulkBudget b;
@@ -94,9 +95,10 @@ void check_bulk_budget(const Georef& g, const kernels::SemSettings& settings,
           "another folder",
           dir, format_bytes(bytes), format_bytes(bytes / 4.0), format_bytes(free));
     if (bytes > free)
-      log::warn("the outputs in {} need up to {} uncompressed and {} is free: they fit only if "
-                "they compress",
-                dir, format_bytes(bytes), format_bytes(free));
+      log::warn(
+          "the outputs in {} need up to {} uncompressed and {} is free: they fit only if "
+          "they compress",
+          dir, format_bytes(bytes), format_bytes(free));
   }
 }
 

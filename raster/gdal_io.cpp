@@ -189,8 +189,8 @@ Raster<float> RasterSource::read_window(std::int64_t row, std::int64_t col, std:
     fail("{}: read failed in band {} at rows {}..{} ({}); the file may be truncated",
          path_.string(), band, row, row + height - 1, last_gdal_message());
   // Compare in float: that is how the nodata value reads back from a float band.
-  const float nd = nodata_value ? static_cast<float>(*nodata_value)
-                                : std::numeric_limits<float>::quiet_NaN();
+  const float nd =
+      nodata_value ? static_cast<float>(*nodata_value) : std::numeric_limits<float>::quiet_NaN();
   std::int64_t infinite = 0;
   for (float& h : out.data) {
     if (std::isinf(h) && h != nd) {
@@ -200,8 +200,8 @@ Raster<float> RasterSource::read_window(std::int64_t row, std::int64_t col, std:
     if (h == nd) h = std::numeric_limits<float>::quiet_NaN();
   }
   if (infinite > 0 && !warned_infinite_.exchange(true))
-    log::warn("{}: {} infinite values in band {} rows {}..{} are treated as nodata",
-              path_.string(), infinite, band, row, row + height - 1);
+    log::warn("{}: {} infinite values in band {} rows {}..{} are treated as nodata", path_.string(),
+              infinite, band, row, row + height - 1);
   out.nodata = std::numeric_limits<float>::quiet_NaN();
   return out;
 }
@@ -247,12 +247,10 @@ std::pair<double, double> RasterSource::finite_min_max(int band) const {
   for (std::int64_t row = 0; row < georef_.height; row += kStrip) {
     const std::int64_t rows = std::min(kStrip, georef_.height - row);
     std::vector<float> strip(static_cast<std::size_t>(rows * georef_.width));
-    if (dataset_->GetRasterBand(band)->RasterIO(GF_Read, 0, static_cast<int>(row),
-                                                static_cast<int>(georef_.width),
-                                                static_cast<int>(rows), strip.data(),
-                                                static_cast<int>(georef_.width),
-                                                static_cast<int>(rows), GDT_Float32, 0, 0,
-                                                nullptr) != CE_None)
+    if (dataset_->GetRasterBand(band)->RasterIO(
+            GF_Read, 0, static_cast<int>(row), static_cast<int>(georef_.width),
+            static_cast<int>(rows), strip.data(), static_cast<int>(georef_.width),
+            static_cast<int>(rows), GDT_Float32, 0, 0, nullptr) != CE_None)
       fail("{}: read failed in band {} at rows {}..{} ({}); the file may be truncated",
            path_.string(), band, row, row + rows - 1, last_gdal_message());
     for (float v : strip) {

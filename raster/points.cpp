@@ -8,6 +8,7 @@
 
 #include "core/csv.hpp"
 #include "core/error.hpp"
+#include "core/line_reader.hpp"
 
 namespace umbra::raster {
 namespace {
@@ -33,8 +34,8 @@ std::vector<WorldPoint> read_points_csv(const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in) fail("{}: cannot open the points file", path.string());
   std::string line;
-  if (!std::getline(in, line))
-    fail("{}: empty file; expected a header with columns x,y", path.string());
+  LineReader lines(in, path.string());
+  if (!lines.next(line)) fail("{}: empty file; expected a header with columns x,y", path.string());
   const auto header = csv::split_line(line);
   int col_x = -1, col_y = -1, col_id = -1;
   for (int i = 0; i < static_cast<int>(header.size()); ++i) {
@@ -49,7 +50,7 @@ std::vector<WorldPoint> read_points_csv(const std::filesystem::path& path) {
   if (col_x < 0 || col_y < 0) fail("{}:1: header '{}' has no x and y columns", path.string(), line);
   std::vector<WorldPoint> points;
   int line_number = 1;
-  while (std::getline(in, line)) {
+  while (lines.next(line)) {
     ++line_number;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const auto fields = csv::split_line(line);

@@ -25,8 +25,8 @@ struct BulkOutputs {
   SkyEpochs sky;
   Compression compression = Compression::deflate;
   std::uint64_t memory_budget = 0;  // working-memory bytes (--memory); 0: 3/4 of physical memory
-  std::int64_t tile_size = 128;  // cells; a multiple of the cube's 128-cell GeoTIFF block keeps
-                                 // writes whole
+  std::int64_t tile_size = 128;     // cells; a multiple of the cube's 128-cell GeoTIFF block keeps
+                                    // writes whole
 };
 
 struct BulkSummary {

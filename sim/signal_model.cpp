@@ -87,6 +87,8 @@ SignalModel read_signal_model(const std::filesystem::path& path) {
     doc = nlohmann::json::parse(in);
   } catch (const nlohmann::json::parse_error& e) {
     fail("{}: not valid JSON (byte {}): {}", path.string(), e.byte, e.what());
+  } catch (const nlohmann::json::exception& e) {  // out_of_range: a number such as 1e999
+    fail("{}: {} (numbers must be finite)", path.string(), e.what());
   }
   if (!doc.is_object()) fail("{}: the signal-model config must be a JSON object", path.string());
   SignalModel model;

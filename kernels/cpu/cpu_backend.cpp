@@ -1,5 +1,6 @@
 // The CPU (TBB) backend: the reference implementation of every kernel.
 #include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -85,7 +86,12 @@ class CpuBackend final : public Backend {
  public:
   std::string name() const override { return "cpu"; }
   std::string device_name() const override {
-    return fmt::format("CPU, {} threads (TBB)", tbb::this_task_arena::max_concurrency());
+    // The arena's concurrency ignores --threads (a tbb::global_control): report the smaller.
+    const auto limit =
+        tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism);
+    const auto threads = std::min<std::size_t>(
+        limit, static_cast<std::size_t>(tbb::this_task_arena::max_concurrency()));
+    return fmt::format("CPU, {} thread{} (TBB)", threads, threads == 1 ? "" : "s");
   }
 
   std::unique_ptr<SemPlan> prepare_sem(const HeightGrid& grid,
