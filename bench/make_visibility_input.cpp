@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
       o.az_deg = static_cast<double>(rng() % 3600) / 10.0;
       o.el_deg = 5.0 + static_cast<double>(rng() % 850) / 10.0;
       o.cn0_dbhz = rng() % 4 == 0 ? NAN : 20.0 + static_cast<double>(rng() % 300) / 10.0;
+      o.received = !std::isnan(o.cn0_dbhz);
       o.receiver = gnss::Vec3(x, y, z);
       gnss::write_observation_csv_row(out, o);
     }

@@ -1,6 +1,6 @@
 // umbra obs: GNSS observation files -> the observation table (CSV), or a summary of them.
 #include <fmt/format.h>
-#include <ogr_spatialref.h>
+#include <fmt/ranges.h>
 
 #include <fstream>
 #include <iostream>
@@ -13,6 +13,7 @@
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/output_file.hpp"
+#include "gnss/dsm_frame.hpp"
 #include "gnss/observation_binary.hpp"
 #include "gnss/observations.hpp"
 #include "gnss/rinex_nav.hpp"
@@ -62,10 +63,13 @@ void print_summary(const std::string& input, const gnss::ObservationStats& s) {
   for (const auto& [system, count] : satellites) {
     const std::uint64_t rx = s.received.count(system) ? s.received.at(system) : 0;
     const std::uint64_t miss = s.missing.count(system) ? s.missing.at(system) : 0;
-    const std::string cn0 = rx > 0 ? fmt::format("{:.1f} / {:.1f} / {:.1f}",
-                                                 s.cn0_sum.at(system) / static_cast<double>(rx),
-                                                 s.cn0_min.at(system), s.cn0_max.at(system))
-                                   : "-";
+    const std::uint64_t no_cn0 =
+        s.received_without_cn0.count(system) ? s.received_without_cn0.at(system) : 0;
+    const std::string cn0 =
+        rx > no_cn0 ? fmt::format("{:.1f} / {:.1f} / {:.1f}",
+                                  s.cn0_sum.at(system) / static_cast<double>(rx - no_cn0),
+                                  s.cn0_min.at(system), s.cn0_max.at(system))
+                    : "-";
     std::cout << fmt::format("  {:<8} {:>5} {:>9} {:>9} {:>7.1f}% {:>14}\n",
                              gnss::system_name(system), count, rx, miss,
                              100.0 * static_cast<double>(miss) /
@@ -79,7 +83,10 @@ void print_summary(const std::string& input, const gnss::ObservationStats& s) {
     std::cout << fmt::format("  {} received signals have no orbit in the navigation data\n",
                              s.no_orbit);
   for (const std::string& system : s.systems_without_cn0)
-    std::cout << fmt::format("  {}: the file records no C/N0 (S observable)\n", system);
+    std::cout << fmt::format(
+        "  {}: the file records no C/N0 (S observable): its rows are received=1 with an empty "
+        "cn0_dbhz\n",
+        system);
 }
 
 void run_obs(const ObsOptions& o) {
@@ -96,18 +103,11 @@ void run_obs(const ObsOptions& o) {
     truth = gnss::Trajectory::read_csv(o.truth);
     options.trajectory = &*truth;
   }
-  // --crs: receiver columns in another CRS (ECEF, EPSG:4978, by default).
-  std::unique_ptr<OGRCoordinateTransformation> to_crs;
-  if (!o.crs.empty()) {
-    OGRSpatialReference ecef, target;
-    ecef.importFromEPSG(4978);
-    if (target.SetFromUserInput(o.crs.c_str()) != OGRERR_NONE)
-      fail("--crs '{}' is not a CRS GDAL knows (e.g. EPSG:25833)", o.crs);
-    ecef.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-    target.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-    to_crs.reset(OGRCreateCoordinateTransformation(&ecef, &target));
-    if (!to_crs) fail("--crs '{}': no transformation from ECEF", o.crs);
-  }
+  // --crs: receiver columns in a map CRS (ECEF by default), read back by every table reader.
+  std::optional<gnss::EcefToDsm> to_crs;
+  if (!o.crs.empty() && o.output.ends_with(".bin"))
+    fail("--crs: the binary table keeps receivers in ECEF; write CSV for a map CRS");
+  if (!o.crs.empty()) to_crs.emplace(o.crs, "--crs");
   for (const std::string& input : o.inputs)
     if (!std::filesystem::exists(input)) fail("{}: no such file", input);
   {
@@ -138,7 +138,7 @@ void run_obs(const ObsOptions& o) {
       if (binary)
         binary_writer.emplace(out);
       else
-        gnss::write_observation_csv_header(out);
+        gnss::write_observation_csv_header(out, o.crs);
     }
     header_written = true;
   };
@@ -148,22 +148,35 @@ void run_obs(const ObsOptions& o) {
     else
       gnss::write_observation_csv_row(out, obs);
   };
+  std::uint64_t total_rows = 0;
   for (const std::string& input : o.inputs) {
     const auto write_row = [&](const gnss::Observation& obs) {
       if (o.summary) return;
       header_once();
       if (!to_crs) return write_one(obs);
       gnss::Observation moved = obs;
-      double x = obs.receiver.x(), y = obs.receiver.y(), z = obs.receiver.z();
-      if (!to_crs->Transform(1, &x, &y, &z)) fail("--crs: a receiver cannot be transformed");
-      moved.receiver = gnss::Vec3(x, y, z);
+      moved.receiver = to_crs->from_ecef(obs.receiver);
+      if (!moved.receiver.allFinite()) fail("--crs: a receiver cannot be transformed");
       write_one(moved);
     };
     const auto stats = gnss::is_gnsslogger_log(input)
                            ? gnss::observations_from_gnsslogger(input, *orbits, options, write_row)
                            : gnss::observations_from_rinex(input, *orbits, options, write_row);
     if (o.summary) print_summary(input, stats);
+    if (stats.no_orbit > 0)
+      log::warn("{}: {} received signals dropped: no orbit covers them at their epoch", input,
+                stats.no_orbit);
+    if (!o.summary && !stats.systems_without_cn0.empty())
+      log::warn("{}: no C/N0 recorded for {}: rows are kept with an empty cn0_dbhz (received=1)",
+                input, fmt::join(stats.systems_without_cn0, ", "));
+    std::uint64_t rows = 0;
+    for (const auto& [system, n] : stats.received) rows += n;
+    for (const auto& [system, n] : stats.missing) rows += n;
+    total_rows += rows;
   }
+  if (!o.summary && total_rows == 0)
+    fail("obs: no observation rows from {} (no satellite above --cutoff {} with an orbit)",
+         fmt::join(o.inputs, ", "), o.cutoff);
   if (!o.summary) header_once();
   if (binary_writer) binary_writer->finish();
   if (file) {
@@ -197,9 +210,11 @@ void add_obs_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--truth", o->truth,
                   "Receiver trajectory CSV (tow_s [gps_week] with x,y,z ECEF m or lat_deg,"
                   "lon_deg,height_m), interpolated per epoch; epochs outside it are skipped");
-  cmd->add_option("--crs", o->crs,
-                  "Write rx_x,rx_y,rx_z in this CRS (e.g. EPSG:25833; default ECEF metres). "
-                  "umbra visibility and skyplot read ECEF tables");
+  cmd->add_option(
+      "--crs", o->crs,
+      "Receivers as rx_e,rx_n,rx_h (easting, northing, ellipsoidal height) in this CRS, "
+      "e.g. EPSG:25833, under a '# receiver_crs=' first line (default: rx_x,rx_y,rx_z "
+      "in ECEF metres); every umbra command reads both");
   cmd->add_option("--cutoff", o->cutoff, "Elevation cut-off for missing rows, degrees")
       ->capture_default_str()
       ->check(finite_in(-5, 89.9, "deg"));

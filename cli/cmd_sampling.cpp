@@ -55,7 +55,7 @@ void run_metrics(const MetricsOptions& o) {
   fields.base = o.base_field;
   fields.ground_m = o.ground;
   const raster::FootprintSet footprints = raster::read_footprints(o.footprints, fields);
-  const std::vector<gnss::Observation> obs = gnss::read_observation_table(o.observations);
+  const std::vector<gnss::Observation> obs = gnss::read_observations(o.observations);
   const auto metrics = sampling::sampling_metrics(obs, footprints, o.footprints);
   log::info("sampling metrics: {} observations, {} footprints", obs.size(), metrics.size());
   if (o.json) {

@@ -32,7 +32,7 @@ void run_skyplot(const SkyplotOptions& o, const GlobalOptions& global) {
   const NamedPath outputs[] = {{"-o", o.output}};
   check_outputs_distinct(inputs, outputs);
   const auto dsm = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
-  const auto all = gnss::read_observation_table(o.observations);
+  const auto all = gnss::read_observations(o.observations);
   std::vector<const gnss::Observation*> chosen;
   for (const auto& obs : all) {
     const double tow = gnss::time_of_week(obs.time);
@@ -62,7 +62,7 @@ void run_skyplot(const SkyplotOptions& o, const GlobalOptions& global) {
   for (const auto* obs : chosen) {
     raster::SkyTrack& t = tracks[obs->sat];
     t.label = obs->sat.str();
-    t.points.push_back({obs->az_deg, obs->el_deg, obs->cn0_dbhz});
+    t.points.push_back({obs->az_deg, obs->el_deg, obs->cn0_dbhz, obs->received});
   }
   std::vector<raster::SkyTrack> list;
   for (auto& [sat, t] : tracks) list.push_back(std::move(t));

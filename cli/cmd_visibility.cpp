@@ -9,6 +9,7 @@
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/output_file.hpp"
+#include "gnss/dsm_frame.hpp"
 #include "gnss/observation_binary.hpp"
 #include "gnss/visibility.hpp"
 
@@ -40,7 +41,7 @@ void write_rows(std::ostream& out, const gnss::VisibilityResult& r) {
     const gnss::Observation& o = *row.obs;
     out << fmt::format("{},{:.3f},{},{:.4f},{:.4f},{},{:.3f},{:.3f},{},{},{}\n",
                        gnss::gps_week(o.time), gnss::time_of_week(o.time), o.sat.str(), o.az_deg,
-                       o.el_deg, o.missing() ? "" : fmt::format("{:.2f}", o.cn0_dbhz), row.x, row.y,
+                       o.el_deg, o.has_cn0() ? fmt::format("{:.2f}", o.cn0_dbhz) : "", row.x, row.y,
                        std::isnan(row.mask_deg) ? "" : fmt::format("{:.3f}", row.mask_deg),
                        name(row.predicted), o.missing() ? 0 : 1);
   }
@@ -58,8 +59,8 @@ void write_table(std::ostream& out, const gnss::VisibilityResult& r) {
     out << fmt::format("{},{},{},{:.1f},{:.1f},{},{},{}\n", s.sat.str(), s.rows, s.received,
                        100.0 * static_cast<double>(s.received) / n,
                        100.0 * static_cast<double>(s.below_mask) / n, s.received_below,
-                       mean_or_empty(s.cn0_sum_above, s.received - s.received_below),
-                       mean_or_empty(s.cn0_sum_below, s.received_below));
+                       mean_or_empty(s.cn0_sum_above, s.cn0_above),
+                       mean_or_empty(s.cn0_sum_below, s.cn0_below));
   }
 }
 
@@ -70,7 +71,7 @@ void run_visibility(const VisibilityOptions& o, const GlobalOptions& global) {
   check_outputs_distinct(inputs, outputs);
   const auto dsm = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
   dsm.min_max();
-  const std::vector<gnss::Observation> observations = gnss::read_observation_table(o.observations);
+  const std::vector<gnss::Observation> observations = gnss::read_observations(o.observations);
   auto backend = make_backend(global);
   const gnss::VisibilityResult r = gnss::predict_visibility(dsm, observations, settings, *backend);
   log::info("visibility: {} observations at {} receiver positions ({} SEMs), {} off the DSM",

@@ -59,4 +59,16 @@ double dsm_grid_convergence_deg(const raster::RasterSource& dsm) {
       g.transform.origin_y - 0.5 * g.height * g.transform.cell_height_m);
 }
 
+std::vector<Vec3> map_receivers_to_ecef(const std::string& crs, const std::vector<Vec3>& enh) {
+  const EcefToDsm frame(crs, "receiver_crs");
+  std::vector<Vec3> ecef;
+  ecef.reserve(enh.size());
+  for (const Vec3& p : enh) ecef.push_back(frame.to_ecef(p.x(), p.y(), p.z()));
+  return ecef;
+}
+
+std::vector<Observation> read_observations(const std::filesystem::path& path) {
+  return read_observation_table(path, map_receivers_to_ecef);
+}
+
 }  // namespace umbra::gnss

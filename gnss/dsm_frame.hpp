@@ -6,6 +6,7 @@
 #include <string>
 
 #include "gnss/geodesy.hpp"
+#include "gnss/observation_binary.hpp"
 #include "raster/gdal_io.hpp"
 
 class OGRCoordinateTransformation;
@@ -31,6 +32,13 @@ class EcefToDsm {
  private:
   std::unique_ptr<OGRCoordinateTransformation> transform_, inverse_;
 };
+
+// Converts the receivers of a table in a map CRS (rx_e,rx_n,rx_h) back to ECEF; every reader
+// of observation tables passes it to read_observation_table.
+std::vector<Vec3> map_receivers_to_ecef(const std::string& crs, const std::vector<Vec3>& enh);
+
+// The observation table in either form and either receiver frame, receivers in ECEF.
+std::vector<Observation> read_observations(const std::filesystem::path& path);
 
 // The grid convergence at the DSM's centre (see EcefToDsm::grid_convergence_deg): one value
 // serves a DSM tile, whose extent changes it by hundredths of a degree.

@@ -17,6 +17,8 @@ static_assert(std::endian::native == std::endian::little,
 namespace {
 
 constexpr std::int16_t kMissingCn0 = std::numeric_limits<std::int16_t>::min();
+// Format 3: received, but the file recorded no C/N0.
+constexpr std::int16_t kUnknownCn0 = std::numeric_limits<std::int16_t>::min() + 1;
 
 template <class T>
 void put(std::ostream& out, T v) {
@@ -62,7 +64,7 @@ void ObservationBinaryWriter::flush() {
     put(out_, static_cast<std::uint16_t>(o.sat.prn));
     put(out_, static_cast<std::uint16_t>(std::lround(o.az_deg * 100.0) % 36000));
     put(out_, hundredths(o.el_deg));
-    put(out_, o.missing() ? kMissingCn0 : hundredths(o.cn0_dbhz));
+    put(out_, o.missing() ? kMissingCn0 : o.has_cn0() ? hundredths(o.cn0_dbhz) : kUnknownCn0);
   }
   epoch_.clear();
 }
@@ -81,8 +83,8 @@ std::vector<Observation> read_observation_binary(const std::filesystem::path& pa
   if (!in.read(magic, 8) || std::memcmp(magic, kObservationMagic, 8) != 0 || !take(in, format) ||
       !take(in, reserved))
     fail("{}: not a binary observation table (no UMBRAOBS header)", path.string());
-  if (format != kObservationFormat)
-    fail("{}: binary observation table format {}; this umbra reads format {}", path.string(),
+  if (format != kObservationFormat && format != 2)  // 2: no unknown-C/N0 rows yet
+    fail("{}: binary observation table format {}; this umbra reads formats 2 and {}", path.string(),
          format, kObservationFormat);
   std::vector<Observation> rows;
   std::uint64_t epochs = 0;
@@ -109,8 +111,9 @@ std::vector<Observation> read_observation_binary(const std::filesystem::path& pa
                       {*system, prn},
                       az / 100.0,
                       el / 100.0,
-                      cn0 == kMissingCn0 ? NAN : cn0 / 100.0,
-                      receiver});
+                      cn0 == kMissingCn0 || cn0 == kUnknownCn0 ? NAN : cn0 / 100.0,
+                      receiver,
+                      cn0 != kMissingCn0});
     }
     ++epochs;
   }
@@ -118,8 +121,10 @@ std::vector<Observation> read_observation_binary(const std::filesystem::path& pa
   return rows;
 }
 
-std::vector<Observation> read_observation_table(const std::filesystem::path& path) {
-  return is_observation_binary(path) ? read_observation_binary(path) : read_observation_csv(path);
+std::vector<Observation> read_observation_table(const std::filesystem::path& path,
+                                                const ReceiverToEcef& to_ecef) {
+  return is_observation_binary(path) ? read_observation_binary(path)
+                                     : read_observation_csv(path, to_ecef);
 }
 
 }  // namespace umbra::gnss

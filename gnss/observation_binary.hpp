@@ -9,12 +9,13 @@
 #include <ostream>
 #include <vector>
 
+#include "gnss/observation_csv.hpp"
 #include "gnss/observations.hpp"
 
 namespace umbra::gnss {
 
 inline constexpr char kObservationMagic[8] = {'U', 'M', 'B', 'R', 'A', 'O', 'B', 'S'};
-inline constexpr std::uint32_t kObservationFormat = 2;
+inline constexpr std::uint32_t kObservationFormat = 3;
 
 // Rows must arrive epoch by epoch (as observations_from_* give them).
 class ObservationBinaryWriter {
@@ -34,6 +35,7 @@ bool is_observation_binary(const std::filesystem::path& path);
 std::vector<Observation> read_observation_binary(const std::filesystem::path& path);
 
 // Either form, by its first bytes.
-std::vector<Observation> read_observation_table(const std::filesystem::path& path);
+std::vector<Observation> read_observation_table(const std::filesystem::path& path,
+                                                const ReceiverToEcef& to_ecef = {});
 
 }  // namespace umbra::gnss

@@ -10,27 +10,43 @@
 
 namespace umbra::gnss {
 
-std::vector<Observation> read_observation_csv(const std::filesystem::path& path) {
+std::vector<Observation> read_observation_csv(const std::filesystem::path& path,
+                                              const ReceiverToEcef& to_ecef) {
   std::ifstream in(path);
   if (!in) fail("{}: cannot open", path.string());
   std::string line;
   LineReader lines(in, path.string());
   if (!lines.next(line)) fail("{}: empty file (an observation CSV needs a header)", path.string());
-  if (!line.empty() && line.back() == '\r') line.pop_back();
+  std::string receiver_crs;
+  if (line.rfind(kReceiverCrsComment, 0) == 0) {
+    receiver_crs = csv::trim(line.substr(std::string_view(kReceiverCrsComment).size()));
+    if (receiver_crs.empty()) fail("{}:1: '# receiver_crs=' names no CRS", path.string());
+    if (!lines.next(line)) fail("{}: no header after the receiver_crs line", path.string());
+  }
   const std::vector<std::string> header = csv::split_line(line);
+  const std::int64_t header_line = lines.line_number();
   std::map<std::string, std::size_t> column;
   for (std::size_t i = 0; i < header.size(); ++i) column[header[i]] = i;
-  const char* needed[] = {"gps_week", "tow_s", "sat",  "az_deg", "el_deg",
-                          "cn0_dbhz", "rx_x",  "rx_y", "rx_z"};
+  const bool map_frame = column.count("rx_e") > 0;
+  if (map_frame && receiver_crs.empty())
+    fail("{}:{}: rx_e,rx_n,rx_h columns without the '# receiver_crs=CRS' line that says their CRS",
+         path.string(), header_line);
+  if (!map_frame && !receiver_crs.empty())
+    fail("{}:{}: a receiver_crs line, but the receiver columns are not rx_e,rx_n,rx_h",
+         path.string(), header_line);
+  const char* rx[3] = {"rx_x", "rx_y", "rx_z"};
+  if (map_frame) rx[0] = "rx_e", rx[1] = "rx_n", rx[2] = "rx_h";
+  const char* needed[] = {"gps_week", "tow_s", "sat", "az_deg", "el_deg",
+                          "cn0_dbhz", rx[0],   rx[1], rx[2]};
   for (const char* name : needed)
     if (!column.count(name))
-      fail("{}:1: no '{}' column (an observation CSV as `umbra obs` writes it is expected)",
-           path.string(), name);
+      fail("{}:{}: no '{}' column (an observation CSV as `umbra obs` writes it is expected)",
+           path.string(), header_line, name);
+  const bool has_received = column.count("received") > 0;
   std::vector<Observation> rows;
-  int n = 1;
+  std::vector<std::int64_t> row_lines;
   while (lines.next(line)) {
-    ++n;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::int64_t n = lines.line_number();
     if (line.empty()) continue;
     const std::vector<std::string> f = csv::split_line(line);
     if (f.size() < header.size())
@@ -59,10 +75,41 @@ std::vector<Observation> read_observation_csv(const std::filesystem::path& path)
     if (o.az_deg < 0 || o.az_deg >= 360 || o.el_deg < -90 || o.el_deg > 90)
       fail("{}:{}: azimuth {} / elevation {} out of range", path.string(), n, o.az_deg, o.el_deg);
     o.cn0_dbhz = number("cn0_dbhz", true);
-    o.receiver = Vec3(number("rx_x"), number("rx_y"), number("rx_z"));
+    if (has_received) {
+      const std::string& r = f[column.at("received")];
+      if (r != "0" && r != "1") fail("{}:{}: received '{}' is not 0 or 1", path.string(), n, r);
+      o.received = r == "1";
+      if (!o.received && !std::isnan(o.cn0_dbhz))
+        fail("{}:{}: a C/N0 on a row that was not received", path.string(), n);
+    } else {
+      o.received = !std::isnan(o.cn0_dbhz);  // tables before the received column
+    }
+    o.receiver = Vec3(number(rx[0]), number(rx[1]), number(rx[2]));
+    if (!map_frame && (o.receiver.norm() < 6.0e6 || o.receiver.norm() > 6.5e6))
+      fail(
+          "{}:{}: rx_x,rx_y,rx_z ({:.0f}, {:.0f}, {:.0f}) are not ECEF metres (a table in a map "
+          "CRS names its columns rx_e,rx_n,rx_h under a '# receiver_crs=' line, as `umbra obs "
+          "--crs` writes it)",
+          path.string(), n, o.receiver.x(), o.receiver.y(), o.receiver.z());
     rows.push_back(o);
+    row_lines.push_back(n);
   }
   if (rows.empty()) fail("{}: no observations after the header", path.string());
+  if (map_frame) {
+    if (!to_ecef)
+      fail("{}: receivers in {} (rx_e,rx_n,rx_h); this reader takes ECEF tables only",
+           path.string(), receiver_crs);
+    std::vector<Vec3> enh;
+    enh.reserve(rows.size());
+    for (const auto& o : rows) enh.push_back(o.receiver);
+    const std::vector<Vec3> ecef = to_ecef(receiver_crs, enh);
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      if (!ecef[i].allFinite())
+        fail("{}:{}: the receiver cannot be transformed from {}", path.string(), row_lines[i],
+             receiver_crs);
+      rows[i].receiver = ecef[i];
+    }
+  }
   return rows;
 }
 

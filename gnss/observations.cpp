@@ -44,7 +44,8 @@ class EpochEmitter {
       }
       received_.insert(sat);
       const AzEl ae = azimuth_elevation(receiver, *p);
-      const Observation o{t, sat, ae.az_deg, ae.el_deg, cn0 > 0 ? cn0 : NAN, receiver};
+      // A received signal without a C/N0 (the file records none) stays received.
+      const Observation o{t, sat, ae.az_deg, ae.el_deg, cn0 > 0 ? cn0 : NAN, receiver, true};
       sink_(o);
       count(o);
     }
@@ -54,7 +55,7 @@ class EpochEmitter {
       if (!p) continue;
       const AzEl ae = azimuth_elevation(receiver, *p);
       if (ae.el_deg < options_.cutoff_deg) continue;
-      const Observation o{t, sat, ae.az_deg, ae.el_deg, NAN, receiver};
+      const Observation o{t, sat, ae.az_deg, ae.el_deg, NAN, receiver, false};
       sink_(o);
       count(o);
     }
@@ -69,6 +70,10 @@ class EpochEmitter {
       return;
     }
     ++stats_.received[system];
+    if (!o.has_cn0()) {
+      ++stats_.received_without_cn0[system];
+      return;
+    }
     auto [lo, fresh_lo] = stats_.cn0_min.try_emplace(system, o.cn0_dbhz);
     if (!fresh_lo) lo->second = std::min(lo->second, o.cn0_dbhz);
     auto [hi, fresh_hi] = stats_.cn0_max.try_emplace(system, o.cn0_dbhz);
@@ -127,11 +132,9 @@ ObservationStats observations_from_rinex(const std::filesystem::path& rinex,
         header.version >= 3.0 || header.system == 'M' || static_cast<char>(system) == header.system;
     if (!recorded) continue;
     const std::string t = reader.cn0_type(system);
-    if (t.empty()) {
-      stats.systems_without_cn0.push_back(std::string(system_name(system)));
-      continue;
-    }
-    cn0_index[system] = reader.type_index(system, t);
+    // Without a C/N0 observable the epochs still say which satellites were received.
+    if (t.empty()) stats.systems_without_cn0.push_back(std::string(system_name(system)));
+    cn0_index[system] = t.empty() ? -1 : reader.type_index(system, t);
     tracked.insert(system);
   }
   EpochEmitter emitter(orbits, options, sink, stats);
@@ -143,7 +146,8 @@ ObservationStats observations_from_rinex(const std::filesystem::path& rinex,
     for (const SatObservation& s : epoch.sats) {
       auto index = cn0_index.find(s.sat.system);
       if (index != cn0_index.end())
-        signals.emplace_back(s.sat, s.values[static_cast<std::size_t>(index->second)]);
+        signals.emplace_back(
+            s.sat, index->second < 0 ? NAN : s.values[static_cast<std::size_t>(index->second)]);
     }
     std::optional<Vec3> at = receiver;
     if (options.trajectory) {
@@ -234,15 +238,20 @@ bool is_gnsslogger_log(const std::filesystem::path& path) {
   return false;
 }
 
-void write_observation_csv_header(std::ostream& out) {
-  out << "gps_week,tow_s,sat,az_deg,el_deg,cn0_dbhz,rx_x,rx_y,rx_z\n";
+void write_observation_csv_header(std::ostream& out, const std::string& receiver_crs) {
+  if (receiver_crs.empty()) {
+    out << "gps_week,tow_s,sat,az_deg,el_deg,cn0_dbhz,rx_x,rx_y,rx_z,received\n";
+    return;
+  }
+  out << kReceiverCrsComment << receiver_crs << "\n"
+      << "gps_week,tow_s,sat,az_deg,el_deg,cn0_dbhz,rx_e,rx_n,rx_h,received\n";
 }
 
 void write_observation_csv_row(std::ostream& out, const Observation& o) {
-  out << fmt::format("{},{:.3f},{},{:.4f},{:.4f},{},{:.3f},{:.3f},{:.3f}\n", gps_week(o.time),
+  out << fmt::format("{},{:.3f},{},{:.4f},{:.4f},{},{:.3f},{:.3f},{:.3f},{}\n", gps_week(o.time),
                      time_of_week(o.time), o.sat.str(), o.az_deg, o.el_deg,
-                     o.missing() ? std::string() : fmt::format("{:.2f}", o.cn0_dbhz),
-                     o.receiver.x(), o.receiver.y(), o.receiver.z());
+                     o.has_cn0() ? fmt::format("{:.2f}", o.cn0_dbhz) : std::string(),
+                     o.receiver.x(), o.receiver.y(), o.receiver.z(), o.received ? 1 : 0);
 }
 
 }  // namespace umbra::gnss

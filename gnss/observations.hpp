@@ -19,9 +19,11 @@ struct Observation {
   SatId sat;
   double az_deg = 0;
   double el_deg = 0;
-  double cn0_dbhz = NAN;         // NaN: the signal was missing
+  double cn0_dbhz = NAN;         // NaN: missing, or received by a file that records no C/N0
   Vec3 receiver = Vec3::Zero();  // ECEF m
-  bool missing() const { return std::isnan(cn0_dbhz); }
+  bool received = true;          // false: predicted above the cut-off, not received
+  bool missing() const { return !received; }
+  bool has_cn0() const { return received && std::isfinite(cn0_dbhz); }
 };
 
 class Trajectory;
@@ -42,7 +44,11 @@ struct ObservationStats {
   std::uint64_t no_orbit = 0;  // received signals of satellites the orbits do not cover
   std::uint64_t epochs_without_position = 0;  // outside the trajectory: skipped
   std::vector<std::string> systems_without_cn0;
+  std::map<System, std::uint64_t> received_without_cn0;  // received, C/N0 unknown
 };
+
+// The first line of a CSV observation table in a map CRS.
+inline constexpr const char* kReceiverCrsComment = "# receiver_crs=";
 
 // Streams the observation table of a RINEX observation file to `sink`, epoch by epoch.
 ObservationStats observations_from_rinex(const std::filesystem::path& rinex,
@@ -59,9 +65,11 @@ ObservationStats observations_from_gnsslogger(const std::filesystem::path& path,
 // True for a GnssLogger log (a "# Version" or "# Raw," line among the first ones).
 bool is_gnsslogger_log(const std::filesystem::path& path);
 
-// CSV with the header gps_week,tow_s,sat,az_deg,el_deg,cn0_dbhz,rx_x,rx_y,rx_z (cn0 empty for a
-// missing signal, receiver in ECEF metres).
-void write_observation_csv_header(std::ostream& out);
+// CSV with the header gps_week,tow_s,sat,az_deg,el_deg,cn0_dbhz,rx_x,rx_y,rx_z,received (cn0
+// empty for a missing signal or an unknown C/N0, received 1 or 0, receiver in ECEF metres).
+// A table in a map CRS (`umbra obs --crs`) starts with the line "# receiver_crs=CRS" and names
+// its receiver columns rx_e,rx_n,rx_h (easting, northing, ellipsoidal height).
+void write_observation_csv_header(std::ostream& out, const std::string& receiver_crs = "");
 void write_observation_csv_row(std::ostream& out, const Observation& o);
 
 }  // namespace umbra::gnss

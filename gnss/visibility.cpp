@@ -60,11 +60,10 @@ VisibilityResult predict_visibility(const raster::RasterSource& dsm,
     s.below_mask += blocked;
     if (!o.missing()) {
       ++s.received;
-      if (blocked) {
-        ++s.received_below;
-        s.cn0_sum_below += o.cn0_dbhz;
-      } else {
-        s.cn0_sum_above += o.cn0_dbhz;
+      if (blocked) ++s.received_below;
+      if (o.has_cn0()) {
+        (blocked ? s.cn0_sum_below : s.cn0_sum_above) += o.cn0_dbhz;
+        ++(blocked ? s.cn0_below : s.cn0_above);
       }
     }
   }

@@ -31,6 +31,7 @@ struct SatelliteVisibility {
   std::uint64_t below_mask = 0;      // epochs predicted blocked
   std::uint64_t received_below = 0;  // received although predicted blocked (diffraction, NLOS)
   double cn0_sum_above = 0, cn0_sum_below = 0;
+  std::uint64_t cn0_above = 0, cn0_below = 0;  // received rows with a C/N0 (the means' counts)
 };
 
 struct VisibilityResult {

@@ -52,8 +52,10 @@ void draw_tracks(cv::Mat& image, cv::Point2d centre, double radius,
       if (p.el_deg < 0) continue;
       const cv::Point2d at = sky_point(centre, radius, p.az_deg, p.el_deg);
       const cv::Point c(static_cast<int>(std::lround(at.x)), static_cast<int>(std::lround(at.y)));
-      if (std::isnan(p.cn0_dbhz))
+      if (!p.received)
         cv::drawMarker(image, c, missing, cv::MARKER_TILTED_CROSS, 5, 1, cv::LINE_AA);
+      else if (std::isnan(p.cn0_dbhz))  // received, no C/N0 in the file: a ring
+        cv::circle(image, c, 3, text, 1, cv::LINE_AA);
       else
         cv::circle(image, c, 3, cn0_colour(p.cn0_dbhz), cv::FILLED, cv::LINE_AA);
     }

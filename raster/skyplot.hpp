@@ -18,7 +18,8 @@ struct SkyplotStyle {
 // missing ones (NaN C/N0) marked in grey.
 struct SkyTrackPoint {
   double az_deg = 0, el_deg = 0;
-  double cn0_dbhz = 0;  // NaN: the signal was missing
+  double cn0_dbhz = 0;  // NaN: missing, or received with no C/N0 recorded
+  bool received = true;
 };
 struct SkyTrack {
   std::string label;  // "G05"

@@ -179,6 +179,7 @@ SimulationStats simulate(const raster::RasterSource& dsm, const SkyTable& sky,
       row.obs.az_deg = d.az_deg;
       row.obs.el_deg = d.el_deg;
       row.obs.cn0_dbhz = out.cn0_dbhz;
+      row.obs.received = !std::isnan(out.cn0_dbhz);  // below the floor: not received
       row.state = out.state;
       row.mask_deg = masks.elevation[k];
       row.receiver = e.receiver;
