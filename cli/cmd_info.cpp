@@ -1,7 +1,5 @@
 // umbra info: what a raster or SEM cube holds.
 #include <fmt/format.h>
-#include <gdal.h>
-#include <ogr_spatialref.h>
 
 #include <cmath>
 #include <iostream>
@@ -15,18 +13,6 @@
 namespace umbra::cli {
 namespace {
 
-std::string crs_name(const std::string& wkt) {
-  if (wkt.empty()) return "none";
-  OGRSpatialReference srs;
-  if (srs.importFromWkt(wkt.c_str()) != OGRERR_NONE) return "unparsed";
-  const char* name = srs.GetName();
-  const char* authority = srs.GetAuthorityName(nullptr);
-  const char* code = srs.GetAuthorityCode(nullptr);
-  std::string text = name != nullptr ? name : "unnamed";
-  if (authority != nullptr && code != nullptr) text += fmt::format(" ({}:{})", authority, code);
-  return text;
-}
-
 void run_info(const std::string& path, bool json) {
   const auto source = raster::RasterSource::open(path, raster::GridCheck::any);
   const auto& g = source.georef();
@@ -37,8 +23,11 @@ void run_info(const std::string& path, bool json) {
   doc["height"] = g.height;
   doc["bands"] = source.band_count();
   doc["data_type"] = source.data_type_name();
-  doc["crs"] = crs_name(g.crs_wkt);
+  doc["crs"] = raster::crs_name(g.crs_wkt);
+  // The key keeps its name (scripts read it); the unit says what the numbers are in.
+  const std::string unit = raster::crs_linear_unit(g.crs_wkt);
   doc["cell_size_m"] = {g.transform.cell_width_m, g.transform.cell_height_m};
+  doc["cell_size_unit"] = unit;
   doc["extent"] = {g.transform.origin_x,
                    g.transform.origin_y - g.height * g.transform.cell_height_m,
                    g.transform.origin_x + g.width * g.transform.cell_width_m, g.transform.origin_y};
@@ -78,8 +67,8 @@ void run_info(const std::string& path, bool json) {
   std::cout << fmt::format("size:       {} x {} cells, {} band(s), {}\n", g.width, g.height,
                            source.band_count(), source.data_type_name());
   std::cout << fmt::format("crs:        {}\n", doc["crs"].get<std::string>());
-  std::cout << fmt::format("cell size:  {:g} x {:g} m\n", g.transform.cell_width_m,
-                           g.transform.cell_height_m);
+  std::cout << fmt::format("cell size:  {:g} x {:g} {}\n", g.transform.cell_width_m,
+                           g.transform.cell_height_m, unit);
   std::cout << fmt::format("extent:     {:.3f} {:.3f} {:.3f} {:.3f} (xmin ymin xmax ymax)\n",
                            doc["extent"][0].get<double>(), doc["extent"][1].get<double>(),
                            doc["extent"][2].get<double>(), doc["extent"][3].get<double>());

@@ -14,6 +14,7 @@
 #include "core/log.hpp"
 #include "core/output_file.hpp"
 #include "gnss/dsm_frame.hpp"
+#include "gnss/gsdc.hpp"
 #include "gnss/observation_binary.hpp"
 #include "gnss/observations.hpp"
 #include "gnss/rinex_nav.hpp"
@@ -79,6 +80,10 @@ void print_summary(const std::string& input, const gnss::ObservationStats& s) {
   if (s.epochs_without_position > 0)
     std::cout << fmt::format("  {} epochs outside the --truth trajectory were skipped\n",
                              s.epochs_without_position);
+  if (s.rows_skipped > 0)
+    std::cout << fmt::format(
+        "  {} rows skipped as damaged (extra or missing fields), the first at line {}\n",
+        s.rows_skipped, s.first_skipped_line);
   if (s.no_orbit > 0)
     std::cout << fmt::format("  {} received signals have no orbit in the navigation data\n",
                              s.no_orbit);
@@ -97,7 +102,13 @@ void run_obs(const ObsOptions& o) {
     fail("--cutoff {} is not an elevation in degrees", o.cutoff);
   gnss::ObservationOptions options;
   options.cutoff_deg = o.cutoff;
-  if (!o.receiver.empty()) options.receiver = parse_receiver(o.receiver);
+  // "wls": the receiver positions a GSDC device_gnss.csv carries (its default anyway).
+  if (!o.receiver.empty() && o.receiver != "wls") options.receiver = parse_receiver(o.receiver);
+  if (o.receiver == "wls")
+    for (const auto& input : o.inputs)
+      if (!gnss::is_gsdc_device_gnss(input))
+        fail("--receiver wls: {} is not a GSDC device_gnss.csv (the only input with WLS fixes)",
+             input);
   std::optional<gnss::Trajectory> truth;
   if (!o.truth.empty()) {
     truth = gnss::Trajectory::read_csv(o.truth);
@@ -161,8 +172,13 @@ void run_obs(const ObsOptions& o) {
     };
     const auto stats = gnss::is_gnsslogger_log(input)
                            ? gnss::observations_from_gnsslogger(input, *orbits, options, write_row)
+                       : gnss::is_gsdc_device_gnss(input)
+                           ? gnss::observations_from_gsdc(input, *orbits, options, write_row)
                            : gnss::observations_from_rinex(input, *orbits, options, write_row);
     if (o.summary) print_summary(input, stats);
+    if (stats.rows_skipped > 0)
+      log::warn("{}: {} damaged rows skipped (extra or missing fields), the first at line {}",
+                input, stats.rows_skipped, stats.first_skipped_line);
     if (stats.no_orbit > 0)
       log::warn("{}: {} received signals dropped: no orbit covers them at their epoch", input,
                 stats.no_orbit);
@@ -199,14 +215,17 @@ void add_obs_command(CLI::App& app, const GlobalOptions& global) {
       "  umbra obs rover.obs --nav brdc1580.16n -o obs.csv\n"
       "  umbra obs rover.obs --nav brdc1580.16n --summary");
   cmd->add_option("inputs", o->inputs,
-                  "RINEX observation files (2.10, 2.11, 3.0x) or Android GnssLogger logs (v1.4, "
-                  "v2.0.x, v3.0.x)")
+                  "RINEX observation files (2.10, 2.11, 3.0x), Android GnssLogger logs (v1.4, "
+                  "v2.0.x, v3.0.x) or GSDC 2022/2023 device_gnss.csv tables")
       ->required();
   cmd->add_option("--nav", o->nav, "RINEX navigation files (2.x GPS/GLONASS, 3.0x mixed)");
-  cmd->add_option("--sp3", o->sp3, "SP3-c/d precise orbits instead of broadcast ones");
+  cmd->add_option("--sp3", o->sp3,
+                  "SP3-c/d precise orbits (with --nav: broadcast orbits where the SP3 has no "
+                  "epochs around the time; without: such signals are dropped and counted)");
   cmd->add_option("--receiver", o->receiver,
-                  "Receiver position X,Y,Z in ECEF metres (default: the RINEX header's APPROX "
-                  "POSITION, or a GnssLogger log's nearest Fix)");
+                  "Receiver position X,Y,Z in ECEF metres, or wls for a GSDC device_gnss.csv's "
+                  "own fixes (default: the RINEX header's APPROX POSITION, a GnssLogger log's "
+                  "nearest Fix, a device_gnss.csv's WLS position)");
   cmd->add_option("--truth", o->truth,
                   "Receiver trajectory CSV (tow_s [gps_week] with x,y,z ECEF m or lat_deg,"
                   "lon_deg,height_m), interpolated per epoch; epochs outside it are skipped");

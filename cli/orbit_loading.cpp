@@ -9,7 +9,7 @@ namespace umbra::cli {
 
 std::unique_ptr<gnss::OrbitSource> load_orbits(const std::vector<std::string>& nav,
                                                const std::string& sp3, const char* command) {
-  if (!sp3.empty()) return std::make_unique<gnss::Sp3>(gnss::Sp3::read(sp3));
+  if (!sp3.empty() && nav.empty()) return std::make_unique<gnss::Sp3>(gnss::Sp3::read(sp3));
   if (nav.empty())
     fail("{}: give the orbits with --nav NAV (RINEX navigation) or --sp3 SP3", command);
   auto orbits = std::make_unique<gnss::BroadcastOrbits>();
@@ -22,6 +22,11 @@ std::unique_ptr<gnss::OrbitSource> load_orbits(const std::vector<std::string>& n
   orbits->finish();
   for (const auto& [reason, count] : orbits->dropped())
     log::info("orbits: dropped {} records: {}", count, reason);
+  if (!sp3.empty()) {
+    log::info("orbits: {} first, broadcast ones where it has no epochs", sp3);
+    return std::make_unique<gnss::OrbitsWithFallback>(
+        std::make_unique<gnss::Sp3>(gnss::Sp3::read(sp3)), std::move(orbits));
+  }
   return orbits;
 }
 

@@ -9,6 +9,8 @@ add_library(umbra_gnss_io
   sp3.cpp
   rinex_obs.cpp
   observations.cpp
+  epoch_emitter.cpp
+  gsdc.cpp
   observation_csv.cpp
   gnsslogger.cpp
   trajectory.cpp

@@ -1,5 +1,6 @@
 #include "gnss/gnsslogger.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -131,6 +132,13 @@ GnssLoggerLog read_gnsslogger(const std::filesystem::path& path) {
     if (!columns->known())
       fail("{}:{}: a {} row before its '# {},...' header line (unknown log version?)",
            path.string(), n, type, type);
+    if (f.size() > columns->count() &&
+        std::any_of(f.begin() + static_cast<long>(columns->count()), f.end(),
+                    [](const std::string& x) { return !x.empty(); })) {
+      // An extra comma shifts every later field: no value of the row can be trusted.
+      if (log.extra_field_rows++ == 0) log.first_extra_field_line = n;
+      continue;
+    }
     if (f.size() < columns->count()) {
       // A log whose app was stopped mid-write ends in a partial line: skipped and counted.
       // A short Raw row anywhere else is a damaged file.

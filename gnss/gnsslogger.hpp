@@ -56,6 +56,8 @@ struct GnssLoggerLog {
   int unreadable_rows = 0;       // Fix/Status rows with a garbled field: skipped
   int first_unreadable_line = 0;
   int truncated_last_line = 0;  // the line number of a partial last Raw row (skipped), or 0
+  int extra_field_rows = 0;     // rows with more fields than their header (shifted): skipped
+  int first_extra_field_line = 0;
 };
 
 GnssLoggerLog read_gnsslogger(const std::filesystem::path& path);

@@ -8,109 +8,12 @@
 
 #include "core/error.hpp"
 #include "core/line_reader.hpp"
+#include "gnss/epoch_emitter.hpp"
 #include "gnss/gnsslogger.hpp"
 #include "gnss/rinex_obs.hpp"
 #include "gnss/trajectory.hpp"
 
 namespace umbra::gnss {
-
-namespace {
-
-// Turns one epoch's received signals into rows, adds the missing rows and keeps the stats.
-class EpochEmitter {
- public:
-  EpochEmitter(const OrbitSource& orbits, const ObservationOptions& options,
-               const std::function<void(const Observation&)>& sink, ObservationStats& stats)
-      : orbits_(orbits), options_(options), sink_(sink), stats_(stats) {}
-
-  // Satellites that can be missing: those of the systems the receiver records.
-  void track(const std::set<System>& systems) {
-    for (const SatId& sat : orbits_.satellites())
-      if (systems.count(sat.system)) candidates_.push_back(sat);
-  }
-
-  void epoch(GpsSeconds t, const Vec3& receiver,
-             const std::vector<std::pair<SatId, double>>& signals) {
-    if (stats_.epochs == 0) stats_.first = t;
-    stats_.last = t;
-    ++stats_.epochs;
-    received_.clear();
-    for (const auto& [sat, cn0] : signals) {
-      if (received_.count(sat)) continue;  // one row per satellite and epoch
-      const auto p = position_seen_from(orbits_, sat, t, receiver);
-      if (!p) {
-        ++stats_.no_orbit;
-        continue;
-      }
-      received_.insert(sat);
-      const AzEl ae = azimuth_elevation(receiver, *p);
-      // A received signal without a C/N0 (the file records none) stays received.
-      const Observation o{t, sat, ae.az_deg, ae.el_deg, cn0 > 0 ? cn0 : NAN, receiver, true};
-      sink_(o);
-      count(o);
-    }
-    for (const SatId& sat : candidates_) {
-      if (received_.count(sat)) continue;
-      const auto p = position_seen_from(orbits_, sat, t, receiver);
-      if (!p) continue;
-      const AzEl ae = azimuth_elevation(receiver, *p);
-      if (ae.el_deg < options_.cutoff_deg) continue;
-      const Observation o{t, sat, ae.az_deg, ae.el_deg, NAN, receiver, false};
-      sink_(o);
-      count(o);
-    }
-  }
-
- private:
-  void count(const Observation& o) {
-    const System system = o.sat.system;
-    ++stats_.rows_per_satellite[o.sat];
-    if (o.missing()) {
-      ++stats_.missing[system];
-      return;
-    }
-    ++stats_.received[system];
-    if (!o.has_cn0()) {
-      ++stats_.received_without_cn0[system];
-      return;
-    }
-    auto [lo, fresh_lo] = stats_.cn0_min.try_emplace(system, o.cn0_dbhz);
-    if (!fresh_lo) lo->second = std::min(lo->second, o.cn0_dbhz);
-    auto [hi, fresh_hi] = stats_.cn0_max.try_emplace(system, o.cn0_dbhz);
-    if (!fresh_hi) hi->second = std::max(hi->second, o.cn0_dbhz);
-    stats_.cn0_sum[system] += o.cn0_dbhz;
-  }
-
-  const OrbitSource& orbits_;
-  const ObservationOptions& options_;
-  const std::function<void(const Observation&)>& sink_;
-  ObservationStats& stats_;
-  std::vector<SatId> candidates_;
-  std::set<SatId> received_;
-};
-
-// L1-band signals (GPS L1, Galileo E1, QZSS L1, SBAS L1, BeiDou B1I/B1C, GLONASS G1): the
-// C/N0 that the table reports when a phone logs several bands. Carrier 0: not logged (v1.4).
-bool l1_band(double carrier_hz) {
-  return carrier_hz == 0 || std::fabs(carrier_hz - 1575.42e6) < 10e6 ||
-         std::fabs(carrier_hz - 1561.098e6) < 5e6 || (carrier_hz > 1592e6 && carrier_hz < 1610e6);
-}
-
-// Signals received but not one of them with an orbit: the navigation data are for another
-// time (or other systems).
-void require_orbit_coverage(const std::filesystem::path& input, const ObservationStats& stats) {
-  std::uint64_t rows = 0;
-  for (const auto& [system, n] : stats.received) rows += n;
-  if (rows == 0 && stats.no_orbit > 0) {
-    const Calendar c = calendar_from_gps(stats.first);
-    fail(
-        "{}: the orbits cover none of its {} signals (first epoch {:04d}-{:02d}-{:02d} "
-        "{:02d}:{:02d} GPST); give navigation data of that day and of its systems",
-        input.string(), stats.no_orbit, c.year, c.month, c.day, c.hour, c.minute);
-  }
-}
-
-}  // namespace
 
 ObservationStats observations_from_rinex(const std::filesystem::path& rinex,
                                          const OrbitSource& orbits,
@@ -202,6 +105,12 @@ ObservationStats observations_from_gnsslogger(const std::filesystem::path& path,
     return best->second;
   };
   ObservationStats stats;
+  stats.rows_skipped = static_cast<std::uint64_t>(log.extra_field_rows + log.unreadable_rows +
+                                                  (log.truncated_last_line > 0 ? 1 : 0));
+  stats.first_skipped_line =
+      std::min({log.first_extra_field_line > 0 ? log.first_extra_field_line : INT32_MAX,
+                log.first_unreadable_line > 0 ? log.first_unreadable_line : INT32_MAX,
+                log.truncated_last_line > 0 ? log.truncated_last_line : INT32_MAX});
   std::set<System> tracked;
   for (const GnssLoggerRaw& r : log.raw)
     if (r.sat) tracked.insert(r.sat->system);

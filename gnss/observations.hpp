@@ -43,6 +43,8 @@ struct ObservationStats {
   std::map<SatId, std::uint64_t> rows_per_satellite;
   std::uint64_t no_orbit = 0;  // received signals of satellites the orbits do not cover
   std::uint64_t epochs_without_position = 0;  // outside the trajectory: skipped
+  std::uint64_t rows_skipped = 0;  // input rows that could not be read (damaged), skipped
+  std::int64_t first_skipped_line = 0;
   std::vector<std::string> systems_without_cn0;
   std::map<System, std::uint64_t> received_without_cn0;  // received, C/N0 unknown
 };

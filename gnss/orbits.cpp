@@ -186,4 +186,17 @@ std::optional<GpsSeconds> BroadcastOrbits::median_reference_time() const {
   return t[t.size() / 2];
 }
 
+std::optional<Vec3> OrbitsWithFallback::position(const SatId& sat, GpsSeconds t) const {
+  if (auto p = primary_->position(sat, t)) return p;
+  return fallback_->position(sat, t);
+}
+
+std::vector<SatId> OrbitsWithFallback::satellites() const {
+  std::vector<SatId> all = primary_->satellites();
+  for (const SatId& sat : fallback_->satellites())
+    if (std::find(all.begin(), all.end(), sat) == all.end()) all.push_back(sat);
+  std::sort(all.begin(), all.end());
+  return all;
+}
+
 }  // namespace umbra::gnss

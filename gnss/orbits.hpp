@@ -3,6 +3,7 @@
 // that drop bad records (and count why), the choice of the ephemeris valid at an epoch, and
 // satellite positions at signal transmission for a receiver.
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -25,6 +26,19 @@ class OrbitSource {
 // iterated), in the ECEF frame of t_rx (the Earth's rotation during the flight applied).
 std::optional<Vec3> position_seen_from(const OrbitSource& orbits, const SatId& sat, GpsSeconds t_rx,
                                        const Vec3& rx);
+
+// Precise orbits where they cover the time, broadcast ones elsewhere (an SP3 file with gaps,
+// or a satellite it lacks): `umbra obs --sp3 S --nav N`.
+class OrbitsWithFallback final : public OrbitSource {
+ public:
+  OrbitsWithFallback(std::unique_ptr<OrbitSource> primary, std::unique_ptr<OrbitSource> fallback)
+      : primary_(std::move(primary)), fallback_(std::move(fallback)) {}
+  std::optional<Vec3> position(const SatId& sat, GpsSeconds t) const override;
+  std::vector<SatId> satellites() const override;  // both sets
+
+ private:
+  std::unique_ptr<OrbitSource> primary_, fallback_;
+};
 
 class BroadcastOrbits final : public OrbitSource {
  public:

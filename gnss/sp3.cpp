@@ -114,6 +114,7 @@ Sp3 Sp3::read(const std::filesystem::path& path) {
   }
   if (sp3.epochs_.empty()) fail("{}: no epoch records (truncated file?)", path.string());
   if (!have_eof) fail("{}:{}: the file ends without its EOF line (truncated?)", path.string(), n);
+  sp3.index_runs();
   return sp3;
 }
 
@@ -130,6 +131,23 @@ std::optional<Vec3> Sp3::at_epoch(const SatId& sat, std::size_t i) const {
   return it->second[i];
 }
 
+void Sp3::index_runs() {
+  const int count = static_cast<int>(epochs_.size());
+  std::vector<double> steps;
+  for (int i = 1; i < count; ++i) steps.push_back(epochs_[i] - epochs_[i - 1]);
+  if (!steps.empty()) {
+    std::nth_element(steps.begin(), steps.begin() + static_cast<long>(steps.size() / 2),
+                     steps.end());
+    interval_ = steps[steps.size() / 2];
+  }
+  run_first_.assign(static_cast<std::size_t>(count), 0);
+  run_last_.assign(static_cast<std::size_t>(count), count - 1);
+  for (int i = 1; i < count; ++i)
+    run_first_[i] = epochs_[i] - epochs_[i - 1] > 1.5 * interval_ ? i : run_first_[i - 1];
+  for (int i = count - 2; i >= 0; --i)
+    run_last_[i] = epochs_[i + 1] - epochs_[i] > 1.5 * interval_ ? i : run_last_[i + 1];
+}
+
 std::optional<Vec3> Sp3::position(const SatId& sat, GpsSeconds t) const {
   auto it = positions_.find(sat);
   if (it == positions_.end() || epochs_.empty() || t < epochs_.front() || t > epochs_.back())
@@ -137,10 +155,15 @@ std::optional<Vec3> Sp3::position(const SatId& sat, GpsSeconds t) const {
   const std::vector<Vec3>& track = it->second;
   const int count = static_cast<int>(epochs_.size());
   const int points = std::min(kLagrangePoints, count);
-  // The window of `points` epochs centred on t.
   const int after =
       static_cast<int>(std::upper_bound(epochs_.begin(), epochs_.end(), t) - epochs_.begin());
-  const int first = std::clamp(after - points / 2, 0, count - points);
+  // The run of evenly spaced epochs holding t: t at or after epoch `after - 1`, before `after`.
+  const int at = std::max(after - 1, 0);
+  if (after < count && run_first_[after] == after && t > epochs_[at]) return std::nullopt;  // gap
+  const int run_first = run_first_[at], run_last = run_last_[at];
+  if (run_last - run_first + 1 < points) return std::nullopt;
+  // The window of `points` epochs centred on t, inside the run.
+  const int first = std::clamp(after - points / 2, run_first, run_last - points + 1);
   Vec3 sum = Vec3::Zero();
   for (int j = first; j < first + points; ++j) {
     if (static_cast<std::size_t>(j) >= track.size() || std::isnan(track[j].x()))

@@ -448,4 +448,27 @@ void translate_to_geotiff(const std::filesystem::path& input, const std::filesys
   file.commit();
 }
 
+std::string crs_name(const std::string& wkt) {
+  if (wkt.empty()) return "none";
+  OGRSpatialReference srs;
+  if (srs.importFromWkt(wkt.c_str()) != OGRERR_NONE) return "unparsed";
+  const char* name = srs.GetName();
+  const char* authority = srs.GetAuthorityName(nullptr);
+  const char* code = srs.GetAuthorityCode(nullptr);
+  std::string text = name != nullptr ? name : "unnamed";
+  if (authority != nullptr && code != nullptr) text += fmt::format(" ({}:{})", authority, code);
+  return text;
+}
+
+std::string crs_linear_unit(const std::string& wkt) {
+  if (wkt.empty()) return "unknown";
+  OGRSpatialReference srs;
+  if (srs.importFromWkt(wkt.c_str()) != OGRERR_NONE) return "unknown";
+  if (srs.IsGeographic()) return "deg";
+  const char* name = nullptr;
+  const double to_metre = srs.GetLinearUnits(&name);
+  if (std::fabs(to_metre - 1.0) < 1e-12) return "m";
+  return name != nullptr ? std::string(name) : fmt::format("{:g} m", to_metre);
+}
+
 }  // namespace umbra::raster

@@ -66,6 +66,11 @@ class RasterSource {
   mutable std::atomic<bool> warned_infinite_{false};
 };
 
+// "ETRS89 / UTM zone 33N (EPSG:25833)"; "none" without a CRS.
+std::string crs_name(const std::string& crs_wkt);
+// The unit of the CRS's x and y: "m", "deg", "ft", ...; "unknown" without a CRS.
+std::string crs_linear_unit(const std::string& crs_wkt);
+
 // Reads the georeference of a raster and throws the one-line refusal for rotated grids and
 // geographic or non-metric CRSs.
 void check_metric_north_up(const std::filesystem::path& path, const double gdal_transform[6],
