@@ -4,6 +4,7 @@
 #include <gdal_priv.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -30,6 +31,17 @@ int line_count(const std::string& text) {
 void expect_clear_error(const std::string& args, const std::string& needle) {
   const auto r = test::run_umbra(args);
   EXPECT_EQ(r.exit_code, 1) << args << "\n" << r.err;
+  EXPECT_EQ(line_count(r.err), 1) << args << "\n" << r.err;
+  EXPECT_EQ(r.err.rfind("umbra: error: ", 0), 0u) << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << "expected '" << needle << "' in: " << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+}
+
+// A flag outside its range: one line naming the flag, CLI11's non-zero usage exit code.
+void expect_usage_error(const std::string& args, const std::string& needle) {
+  const auto r = test::run_umbra(args);
+  EXPECT_NE(r.exit_code, 0) << args;
+  EXPECT_NE(r.exit_code, 1) << args << ": a usage error, not a run-time one";
   EXPECT_EQ(line_count(r.err), 1) << args << "\n" << r.err;
   EXPECT_EQ(r.err.rfind("umbra: error: ", 0), 0u) << r.err;
   EXPECT_NE(r.err.find(needle), std::string::npos) << "expected '" << needle << "' in: " << r.err;
@@ -225,17 +237,18 @@ TEST(Cli, VulkanPointModeEqualsCpuByteForByte) {
 }
 
 TEST(Cli, BenchTableAndJsonReportTimesThroughputAndParity) {
-  const std::string args = "bench --size 64 --azimuth-step 30 --repeat 2 --warmup 0";
+  const std::string args = "bench --size 64 --azimuth-step 30 --repeat 2 --warmup 0 --targets 0";
   const auto table = test::run_umbra("-q " + args + " --backends cpu");
   ASSERT_EQ(table.exit_code, 0) << table.err;
   EXPECT_NE(table.out.find("cell-az/s"), std::string::npos) << table.out;
   const auto r = test::run_umbra("-q " + args + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto doc = nlohmann::json::parse(r.out);
-  EXPECT_EQ(doc["input"]["cell_azimuths"].get<double>(), 64.0 * 64.0 * 12.0);
+  EXPECT_EQ(doc["input"]["targets"].get<double>(), 64.0 * 64.0);
   ASSERT_GE(doc["results"].size(), 1u);
   for (const auto& result : doc["results"]) {
     const auto& sec = result["seconds"];
+    EXPECT_EQ(result["cell_azimuths"].get<double>(), 64.0 * 64.0 * 12.0);
     EXPECT_LE(sec["min"].get<double>(), sec["median"].get<double>());
     EXPECT_LE(sec["median"].get<double>(), sec["max"].get<double>());
     EXPECT_NEAR(result["cell_azimuths_per_second"].get<double>(),
@@ -245,6 +258,21 @@ TEST(Cli, BenchTableAndJsonReportTimesThroughputAndParity) {
   }
   EXPECT_EQ(doc["results"][0]["backend"], "cpu");
   EXPECT_EQ(doc["results"][0]["speedup_vs_cpu"].get<double>(), 1.0);
+}
+
+// Without --targets a probe sizes each backend's input to the --seconds budget: a 2000-cell
+// city (4 M targets, minutes per run) is cut down so that the whole bench stays near the budget.
+TEST(Cli, BenchWithoutTargetsStaysWithinItsTimeBudget) {
+  const auto r = test::run_umbra(
+      "-q bench --size 2000 --azimuth-step 2 --repeat 1 --warmup 0 --seconds 1 --backends cpu "
+      "--json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto doc = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(doc["input"]["targets"].is_null());
+  EXPECT_EQ(doc["seconds_budget"].get<double>(), 1.0);
+  const auto reached = doc["results"][0]["targets"].get<double>();
+  EXPECT_GE(reached, doc["input"]["checked_targets"].get<double>());
+  EXPECT_LT(reached, 2000.0 * 2000.0);  // the whole city would take far longer than 1 s
 }
 
 TEST(CliBadInput, GpuMemoryThatIsNotASize) {
@@ -277,15 +305,16 @@ TEST(Cli, ObsWritesTheObservationTableWithMissingRows) {
   std::ifstream in(out);
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line, "gps_week,tow_s,sat,az_deg,el_deg,cn0_dbhz,rx_x,rx_y,rx_z");
+  EXPECT_EQ(line, "gps_week,tow_s,sat,az_deg,el_deg,cn0_dbhz,rx_x,rx_y,rx_z,received");
   int rows = 0, missing = 0;
   while (std::getline(in, line)) {
     ++rows;
     std::stringstream s(line);
-    std::string f[9];
+    std::string f[10];
     for (auto& x : f) std::getline(s, x, ',');
     EXPECT_EQ(f[0], "1900");
     EXPECT_EQ(f[2][0], 'G');
+    EXPECT_EQ(f[9], f[5].empty() ? "0" : "1") << line;  // this log records every C/N0
     if (f[5].empty()) {
       ++missing;
       EXPECT_GE(std::stod(f[4]), 10.0) << line;
@@ -307,6 +336,9 @@ TEST(Cli, ObsWritesReceiversInTheCrsAsked) {
   std::istringstream in(r.out);
   std::string line;
   std::getline(in, line);
+  EXPECT_EQ(line, "# receiver_crs=EPSG:25833");
+  std::getline(in, line);
+  EXPECT_EQ(line, "gps_week,tow_s,sat,az_deg,el_deg,cn0_dbhz,rx_e,rx_n,rx_h,received");
   std::getline(in, line);
   std::stringstream s(line);
   std::string f[9];
@@ -432,8 +464,8 @@ TEST(CliBadInput, StepThatDoesNotDivide360) {
 }
 
 TEST(CliBadInput, NegativeMaxDistance) {
-  expect_clear_error("sem " + kDsm + " --point " + kPoint + " --max-distance -5",
-                     "--max-distance -5");
+  expect_usage_error("sem " + kDsm + " --point " + kPoint + " --max-distance -5",
+                     "--max-distance: '-5' is outside 0.001 ..");
 }
 
 TEST(CliBadInput, BadPointsFileNamesTheLine) {

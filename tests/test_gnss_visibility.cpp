@@ -86,8 +86,8 @@ TEST(Visibility, ObservationsBehindTheWallArePredictedBlocked) {
   std::vector<Observation> obs = {
       {100.0, {System::gps, 1}, 90.0, 30.0, 35.0, s.receiver},   // behind the wall, received
       {100.0, {System::gps, 2}, 270.0, 30.0, 45.0, s.receiver},  // open sky to the west
-      {100.0, {System::gps, 3}, 90.0, 70.0, NAN, s.receiver},    // above the wall, missing
-      {101.0, {System::gps, 1}, 91.0, 29.0, NAN, s.receiver},    // behind the wall, missing
+      {100.0, {System::gps, 3}, 90.0, 70.0, NAN, s.receiver, false},  // above the wall, missing
+      {101.0, {System::gps, 1}, 91.0, 29.0, NAN, s.receiver, false},  // behind the wall, missing
       {101.0, {System::gps, 2}, 270.0, 30.0, 44.0, far_away},    // off the DSM
   };
   const auto dsm = raster::RasterSource::open(s.dsm_path, raster::GridCheck::metric_north_up);
@@ -134,7 +134,8 @@ TEST(Visibility, CliWritesRowsAndTheSatelliteTable) {
                                       90.0,
                                       20.0 + 5.0 * k,
                                       k % 2 ? NAN : 40.0,
-                                      s.receiver});
+                                      s.receiver,
+                                      k % 2 == 0});
   }
   ASSERT_EQ(read_observation_csv(csv).size(), 10u);
   const auto table = s.dir / "sats.csv";
@@ -177,7 +178,7 @@ TEST(Visibility, SkyplotDrawsTracksColouredByCn0AndMarksMissingEpochs) {
     write_observation_csv_row(
         out, {gps_from_week_tow(1900, 10.0), {System::gps, 2}, 270.0, 30.0, 45.0, s.receiver});
     write_observation_csv_row(
-        out, {gps_from_week_tow(1900, 10.0), {System::gps, 3}, 0.0, 90.0, NAN, s.receiver});
+        out, {gps_from_week_tow(1900, 10.0), {System::gps, 3}, 0.0, 90.0, NAN, s.receiver, false});
   }
   const auto png = s.dir / "sky.png";
   const auto r = test::run_umbra("-q skyplot " + s.dsm_path.string() + " " + csv.string() + " -o " +
