@@ -131,6 +131,7 @@ void run_point_mode(const SemOptions& o, const kernels::SemSettings& requested,
   std::vector<NamedPath> outputs{{"-o", o.output}};
   for (const auto& path : skyplots) outputs.push_back({"--skyplot", path.string()});
   check_outputs_distinct(input_paths(o), outputs);
+  for (const auto& path : skyplots) check_seekable_output(path.string(), "--skyplot");
   const auto dsm = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
   if (dsm.band_count() != 1) log::warn("{}: {} bands; using band 1", o.dsm, dsm.band_count());
   const kernels::SemSettings settings = raster::clamp_max_distance(requested, dsm.georef());
@@ -171,6 +172,7 @@ void run_bulk_mode(const SemOptions& o, const kernels::SemSettings& requested,
       {"--vsf", o.vsf},           {"--mean-mask", o.mean_mask},
       {"--open-sky", o.open_sky}, {"--visible-count", o.visible}};
   check_outputs_distinct(input_paths(o), outputs_named);
+  for (const auto& out : outputs_named) check_seekable_output(out.path, out.flag);
   const auto dsm = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
   if (dsm.band_count() != 1) log::warn("{}: {} bands; using band 1", o.dsm, dsm.band_count());
   const kernels::SemSettings settings = raster::clamp_max_distance(requested, dsm.georef());

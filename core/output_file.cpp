@@ -173,6 +173,16 @@ void OutputFile::commit() {
   committed_ = true;
 }
 
+void check_seekable_output(const std::string& path, const std::string& flag) {
+  if (path.empty()) return;
+  std::error_code error;
+  if (path == "-" || is_special(std::filesystem::status(path, error)))
+    fail(
+        "{} {}: a GeoTIFF or PNG output needs a regular file (it cannot go to stdout, a FIFO or "
+        "a device)",
+        flag, path);
+}
+
 void write_text_file(const std::filesystem::path& path,
                      const std::function<void(std::ostream&)>& write) {
   OutputFile file(path, OutputMedium::text);

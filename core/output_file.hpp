@@ -41,6 +41,10 @@ class OutputFile {
   bool committed_ = false;
 };
 
+// Refuses "-", a FIFO or a device as a GeoTIFF/PNG output, before any work (OutputFile would
+// refuse it only when the output is opened).
+void check_seekable_output(const std::string& path, const std::string& flag);
+
 // A text output (CSV, JSON) written by `write` and moved into place once the stream is flushed
 // without error; throws naming the file otherwise. "-" writes to stdout.
 void write_text_file(const std::filesystem::path& path,

@@ -176,9 +176,10 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
   }
   progress.finish();
   if (summary.targets == 0 && summary.nodata_targets == 0)
-    fail("--mask: 0 target cells ({}): the mask selects no cell of the DSM (does it overlap the "
-         "DSM, in the same CRS?)",
-         targets.describe());
+    fail(
+        "--mask: 0 target cells ({}): the mask selects no cell of the DSM (does it overlap the "
+        "DSM, in the same CRS?)",
+        targets.describe());
   const auto finish_start = std::chrono::steady_clock::now();
   async.finish();
   writers.commit();

@@ -4,7 +4,9 @@
 #include <gdal_priv.h>
 #include <ogrsf_frmts.h>
 
+#include <algorithm>
 #include <cmath>
+#include <memory>
 #include <optional>
 
 #include "core/error.hpp"
@@ -22,6 +24,47 @@ struct TargetMask::Impl {
     if (vector != nullptr) GDALClose(vector);
   }
 };
+
+namespace {
+
+// Refuses, before any work, a layer whose features all lie outside the DSM (in the DSM's CRS):
+// a layer in another place or with a wrong CRS would give an all-nodata output.
+void require_overlap(GDALDataset& vector, const std::filesystem::path& path, const Georef& dsm) {
+  OGRSpatialReference dsm_srs;
+  const bool have_dsm_srs =
+      !dsm.crs_wkt.empty() && dsm_srs.importFromWkt(dsm.crs_wkt.c_str()) == OGRERR_NONE;
+  dsm_srs.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+  const double x0 = dsm.transform.origin_x, y1 = dsm.transform.origin_y;
+  const double x1 = x0 + dsm.width * dsm.transform.cell_width_m;
+  const double y0 = y1 - dsm.height * dsm.transform.cell_height_m;
+  std::string extents;
+  for (int i = 0; i < vector.GetLayerCount(); ++i) {
+    OGRLayer* layer = vector.GetLayer(i);
+    OGREnvelope e;
+    if (layer->GetExtent(&e, TRUE) != OGRERR_NONE) continue;  // an empty layer
+    const OGRSpatialReference* srs = layer->GetSpatialRef();
+    if (srs != nullptr && have_dsm_srs && !srs->IsSame(&dsm_srs)) {
+      OGRSpatialReference from(*srs);
+      from.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+      std::unique_ptr<OGRCoordinateTransformation> to_dsm(
+          OGRCreateCoordinateTransformation(&from, &dsm_srs));
+      if (!to_dsm) return;  // GDALRasterizeLayers reports it
+      double xs[4] = {e.MinX, e.MaxX, e.MinX, e.MaxX}, ys[4] = {e.MinY, e.MinY, e.MaxY, e.MaxY};
+      if (!to_dsm->Transform(4, xs, ys)) return;
+      e.MinX = *std::min_element(xs, xs + 4), e.MaxX = *std::max_element(xs, xs + 4);
+      e.MinY = *std::min_element(ys, ys + 4), e.MaxY = *std::max_element(ys, ys + 4);
+    }
+    if (e.MaxX >= x0 && e.MinX <= x1 && e.MaxY >= y0 && e.MinY <= y1) return;
+    extents += fmt::format("{}{:.1f} {:.1f} {:.1f} {:.1f}", extents.empty() ? "" : "; ", e.MinX,
+                           e.MinY, e.MaxX, e.MaxY);
+  }
+  fail(
+      "--mask {}: 0 target cells: its features (extent {}) lie outside the DSM (extent {:.1f} "
+      "{:.1f} {:.1f} {:.1f}); is the layer's CRS right?",
+      path.string(), extents.empty() ? "empty" : extents, x0, y0, x1, y1);
+}
+
+}  // namespace
 
 TargetMask::TargetMask() : impl_(std::make_unique<Impl>()) {}
 TargetMask::~TargetMask() = default;
@@ -64,6 +107,7 @@ TargetMask TargetMask::open(const std::filesystem::path& path, const Georef& dsm
   if (mask.impl_->vector == nullptr || mask.impl_->vector->GetLayerCount() == 0)
     fail("{}: neither a raster nor a vector layer GDAL/OGR can read", path.string());
   mask.impl_->kind = Impl::Kind::vector;
+  require_overlap(*mask.impl_->vector, path, dsm);
   return mask;
 }
 
