@@ -5,4 +5,3 @@ add_executable(umbra main.cpp global_options.cpp cmd_sem.cpp cmd_convert.cpp cmd
 target_link_libraries(umbra PRIVATE umbra_raster umbra_gnss umbra_sim umbra_sampling CLI11::CLI11 nlohmann_json::nlohmann_json
                                     umbra_options)
 set_target_properties(umbra PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-target_compile_definitions(umbra PRIVATE UMBRA_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

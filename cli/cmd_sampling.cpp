@@ -10,6 +10,7 @@
 #include "cli/commands.hpp"
 #include "cli/number_checks.hpp"
 #include "cli/orbit_loading.hpp"
+#include "core/data_dir.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/output_file.hpp"
@@ -94,7 +95,7 @@ struct StudyOptions {
 
 // The bundled multi-GNSS nav file the study uses by default.
 std::string default_nav() {
-  return std::string(UMBRA_DATA_DIR) + "/gnss/smartloc_berlin/BRDC00WRD_U_20161580000_01D_MN.rnx";
+  return (data_dir() / "gnss/smartloc_berlin/BRDC00WRD_U_20161580000_01D_MN.rnx").string();
 }
 
 void run_study(StudyOptions o) {

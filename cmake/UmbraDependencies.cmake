@@ -6,7 +6,6 @@ find_package(GDAL REQUIRED)
 # OpenCV draws (imgproc); PNGs are written through GDAL, which keeps imgcodecs and its ~26
 # extra shared libraries out of every umbra process start.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
-find_package(octomap REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 if(UMBRA_VULKAN)

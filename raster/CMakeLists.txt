@@ -14,6 +14,7 @@ add_library(umbra_raster
   visible_satellites.cpp
   footprints.cpp)
 target_link_libraries(umbra_raster
-  PUBLIC umbra_kernels GDAL::GDAL
+  PUBLIC umbra_kernels
+  PRIVATE GDAL::GDAL
   PRIVATE umbra_options Eigen3::Eigen opencv_core opencv_imgproc nlohmann_json::nlohmann_json)
 target_include_directories(umbra_raster PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -8,8 +8,10 @@ cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DUMBRA_WERROR=ON -DUMBR
 cmake --build build -j 2
 ctest --test-dir build -j 2 --output-on-failure
 if [ "${UMBRA_SANITIZE:-0}" = 1 ]; then
+  # The sanitizer build is also the build without Vulkan (the Release one covers the Vulkan path),
+  # so that UMBRA_VULKAN=OFF keeps compiling without a third full build.
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DUMBRA_WERROR=ON \
-    -DUMBRA_SANITIZE=ON -DUMBRA_BUILD_BENCH=OFF -DUMBRA_VULKAN=ON >/dev/null
+    -DUMBRA_SANITIZE=ON -DUMBRA_BUILD_BENCH=OFF -DUMBRA_VULKAN=OFF >/dev/null
   cmake --build build-asan -j 2
   # GDAL and TBB keep process-lifetime allocations; leaks are not what this run looks for.
   ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1 \

@@ -4,13 +4,19 @@ target_compile_definitions(umbra_test_support PUBLIC
   UMBRA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" UMBRA_BINARY="$<TARGET_FILE:umbra>")
 
 include(GoogleTest)
-# One executable per area; ctest labels: unit, golden, cli, parity (CPU vs Vulkan).
+# One executable per area; ctest labels: unit, golden, cli, and parity on every test case that
+# runs the Vulkan backend wherever it sits (by name: *Parity*, *Vulkan*, or a /vulkan backend
+# parameter), so that `ctest -L parity` is the GPU check.
+set(UMBRA_PARITY_FILTER "*Parity*:*Vulkan*:*vulkan*")
 function(umbra_test name label)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE umbra_test_support umbra_options GTest::gtest_main
                                         nlohmann_json::nlohmann_json)
   add_dependencies(${name} umbra)
-  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} TEST_FILTER "-${UMBRA_PARITY_FILTER}"
+                       PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} TEST_FILTER "${UMBRA_PARITY_FILTER}"
+                       PROPERTIES LABELS "parity;${label}" DISCOVERY_TIMEOUT 60)
 endfunction()
 
 umbra_test(test_sem_analytic unit)
