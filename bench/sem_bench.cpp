@@ -66,7 +66,7 @@ void BM_Sem(benchmark::State& state, int dataset, Variant variant) {
         }
       });
     } else {
-      backend->sem(grid, l.targets, s, {elevation, edge, {}, {}});
+      backend->get<kernels::SemKernel>().run(grid, l.targets, s, {elevation, edge, {}, {}});
     }
     benchmark::DoNotOptimize(elevation.data());
   }

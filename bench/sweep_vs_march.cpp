@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
     out.resize(n);
     std::vector<std::uint8_t> edge(n);
     const auto t0 = std::chrono::steady_clock::now();
-    backend->sem(grid, targets, s, {out, edge, {}, {}});
+    backend->get<kernels::SemKernel>().run(grid, targets, s, {out, edge, {}, {}});
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
   std::vector<float> march, sweep;

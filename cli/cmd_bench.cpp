@@ -75,16 +75,17 @@ double time_run(kernels::Backend& backend, const kernels::HeightGrid& grid,
                 std::span<const CellIndex> targets, const kernels::SemSettings& settings,
                 std::size_t checked, std::uint64_t* checksum) {
   const std::size_t azimuths = static_cast<std::size_t>(settings.azimuth_count());
-  const std::size_t batch = (backend.preferred_batch_targets(settings.azimuth_count()) + 7) / 8 * 8;
+  kernels::SemKernel& sem = backend.get<kernels::SemKernel>();
+  const std::size_t batch = (sem.preferred_batch_targets(settings.azimuth_count()) + 7) / 8 * 8;
   std::vector<float> masks(std::min(batch, targets.size()) * azimuths);
   std::uint64_t hash = 14695981039346656037ull;
   double hashing = 0.0;
   const auto start = std::chrono::steady_clock::now();
-  const auto plan = backend.prepare_sem(grid, settings);
+  const auto plan = sem.prepare(grid, settings);
   for (std::size_t first = 0; first < targets.size(); first += batch) {
     const std::size_t count = std::min(batch, targets.size() - first);
     const std::span<float> out(masks.data(), count * azimuths);
-    backend.sem(*plan, targets.subspan(first, count), {out, {}, {}, {}});
+    sem.run(*plan, targets.subspan(first, count), {out, {}, {}, {}});
     if (checksum != nullptr && first < checked) {
       const auto hash_start = std::chrono::steady_clock::now();
       for (const float v : out.first(std::min(count, checked - first) * azimuths)) {

@@ -1,69 +1,44 @@
 #pragma once
-// The kernel interface every backend implements. The CPU backend is the reference; a GPU
-// backend must give the same answers (tests/test_sem_parity.cpp). Callers own the output buffers so
-// that batches reuse them.
+// Backends and how one is chosen. The kernels themselves are families with an interface each
+// (kernel_family.hpp); the CPU backend implements every family and is the reference.
 #include <cstdint>
 #include <memory>
 #include <span>
 #include <string>
 #include <string_view>
 
-#include "core/grid_view.hpp"
-#include "kernels/sem_settings.hpp"
+#include "kernels/kernel_family.hpp"
+#include "kernels/sem_kernel.hpp"
 
 namespace umbra::kernels {
 
-// Output of the SEM kernel for T targets and A azimuths, target-major (index t * A + a).
-struct SemOutput {
-  std::span<float> elevation_deg;         // mask elevation; -90 when the ray has no checkpoint;
-                                          // NaN when the target cell is nodata
-  std::span<std::uint8_t> edge_reached;   // optional: 1 where the DSM edge came before the max
-                                          // distance, so the mask is a lower bound of the true one
-  std::span<std::uint32_t> nodata_cells;  // optional (empty: not counted): nodata checkpoints
-                                          // within the max distance
-  std::span<float> horizon_distance_m;    // optional: distance of the march checkpoint that sets
-                                          // the mask (NaN when the ray has none, and with the
-                                          // sweep, which does not track it)
-};
-
-// A grid made ready for SEM queries by one backend (ray tables, max pyramid; on a GPU the
-// uploaded heights). The grid's heights must outlive it and stay unchanged.
-class SemPlan {
- public:
-  virtual ~SemPlan() = default;
-  const HeightGrid& grid() const { return grid_; }
-  const SemSettings& settings() const { return settings_; }
-
- protected:
-  SemPlan(const HeightGrid& grid, const SemSettings& settings) : grid_(grid), settings_(settings) {}
-
- private:
-  HeightGrid grid_;
-  SemSettings settings_;
-};
-
+// A compute backend: a device (the CPU's cores, one Vulkan device) and the kernel families it
+// implements there.
 class Backend {
  public:
   virtual ~Backend() = default;
   virtual std::string name() const = 0;         // "cpu", "vulkan"
   virtual std::string device_name() const = 0;  // what it runs on, for logs and benchmarks
 
-  // Validates the settings (throws umbra::Error naming the flag) and prepares the grid.
-  virtual std::unique_ptr<SemPlan> prepare_sem(const HeightGrid& grid,
-                                               const SemSettings& settings) = 0;
-  // Surface elevation mask of every target cell (grid coordinates) at every azimuth.
-  virtual void sem(const SemPlan& plan, std::span<const CellIndex> targets,
-                   const SemOutput& output) = 0;
-
-  // Targets per sem() call that keep this backend busy without huge output buffers (bulk mode
-  // and `umbra bench` batch by it). The CPU's 8192 keeps a batch's masks in cache.
-  virtual std::size_t preferred_batch_targets(int /*azimuths*/) const { return 8192; }
-
-  // prepare_sem + sem, for a single batch.
-  void sem(const HeightGrid& grid, std::span<const CellIndex> targets, const SemSettings& settings,
-           const SemOutput& output) {
-    sem(*prepare_sem(grid, settings), targets, output);
+  // This backend's implementation of a family (SemKernel, ...), or nullptr when it has none.
+  template <class Family>
+  Family* find() {
+    return static_cast<Family*>(implementation(Family::kFamily));
   }
+  // The same, or umbra::Error naming the backend and the family.
+  template <class Family>
+  Family& get() {
+    Family* f = find<Family>();
+    if (f == nullptr) missing(Family::kFamily);
+    return *f;
+  }
+
+ protected:
+  // The object behind find<F>() for F::kFamily (a pointer to an F), or nullptr.
+  virtual void* implementation(KernelFamily family) = 0;
+
+ private:
+  [[noreturn]] void missing(KernelFamily family) const;
 };
 
 std::unique_ptr<Backend> make_cpu_backend();

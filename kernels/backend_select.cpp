@@ -8,6 +8,10 @@
 
 namespace umbra::kernels {
 
+void Backend::missing(KernelFamily family) const {
+  fail("the {} backend ({}) has no {} kernel", name(), device_name(), family_name(family));
+}
+
 bool vulkan_built() {
 #ifdef UMBRA_HAVE_VULKAN
   return true;

@@ -14,14 +14,7 @@
 // operations below are single IEEE multiplies and subtractions, correctly rounded on every
 // conforming Vulkan device; `precise` keeps a shader compiler from fusing or reordering them.
 
-#ifdef UMBRA_GLSL
-#define UMBRA_INLINE
-#define UMBRA_PRECISE precise
-#else
-#include <math.h>
-#define UMBRA_INLINE inline
-#define UMBRA_PRECISE
-#endif
+#include "kernels/glsl_prelude.h"
 
 #ifndef UMBRA_GLSL
 // Host-side only: ray tables and inverse distances are built in double on the host and uploaded.

@@ -88,6 +88,7 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
   const std::int64_t halo = halo_cells(t, settings.max_distance_m, whole);
   dsm.min_max();  // refuses a DSM that is nodata everywhere before any output is created
 
+  kernels::SemKernel& sem = backend.get<kernels::SemKernel>();
   BulkWriters writers(g, settings, outputs);
   AsyncTileWriter async(writers);
 
@@ -99,12 +100,11 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
   std::unique_ptr<kernels::SemPlan> whole_plan;
   if (whole_window) {
     whole_dsm = dsm.read_all();
-    whole_plan =
-        backend.prepare_sem({whole_dsm->view(), t.cell_width_m, t.cell_height_m}, settings);
+    whole_plan = sem.prepare({whole_dsm->view(), t.cell_width_m, t.cell_height_m}, settings);
   }
 
   // A multiple of 8 keeps the CPU backend's row groups of eight whole.
-  const std::size_t batch_targets = (backend.preferred_batch_targets(azimuths) + 7) / 8 * 8;
+  const std::size_t batch_targets = (sem.preferred_batch_targets(azimuths) + 7) / 8 * 8;
   std::vector<CellIndex> cells;         // tile cells in tile coordinates
   std::vector<CellIndex> window_cells;  // the same in window coordinates
   std::vector<float> elevation;
@@ -144,7 +144,7 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
                    cells.size() != static_cast<std::size_t>(w * h));
       std::unique_ptr<kernels::SemPlan> tile_plan;
       if (!whole_window && !cells.empty())
-        tile_plan = backend.prepare_sem({window.view(), t.cell_width_m, t.cell_height_m}, settings);
+        tile_plan = sem.prepare({window.view(), t.cell_width_m, t.cell_height_m}, settings);
       const kernels::SemPlan* plan = whole_window ? whole_plan.get() : tile_plan.get();
 
       for (std::size_t first = 0; first < cells.size(); first += batch_targets) {
@@ -153,8 +153,8 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
         elevation.resize(n);
         const auto start = std::chrono::steady_clock::now();
         // No edge flags: the cube does not store them (they follow from the geometry).
-        backend.sem(*plan, std::span<const CellIndex>(window_cells).subspan(first, count),
-                    {std::span<float>(elevation.data(), n), {}, {}, {}});
+        sem.run(*plan, std::span<const CellIndex>(window_cells).subspan(first, count),
+                {std::span<float>(elevation.data(), n), {}, {}, {}});
         summary.seconds += seconds_since(start);
         const auto products_start = std::chrono::steady_clock::now();
         tbb::parallel_for(std::size_t{0}, count, [&](std::size_t i) {

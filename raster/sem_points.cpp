@@ -74,7 +74,9 @@ std::vector<std::optional<PointMask>> masks_at(const RasterSource& dsm,
   std::vector<float> distance(n);
   const kernels::HeightGrid grid{window.view(), g.transform.cell_width_m,
                                  g.transform.cell_height_m};
-  if (!targets.empty()) backend.sem(grid, targets, settings, {elevation, edge, nodata, distance});
+  if (!targets.empty())
+    backend.get<kernels::SemKernel>().run(grid, targets, settings,
+                                          {elevation, edge, nodata, distance});
   for (std::size_t t = 0; t < targets.size(); ++t) {
     PointMask& m = *masks[of_target[t]];
     const auto first = static_cast<std::ptrdiff_t>(t * azimuths);

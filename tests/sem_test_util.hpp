@@ -19,8 +19,9 @@ inline SemRun run_sem(const raster::Raster<float>& dsm, const std::vector<CellIn
   const std::size_t n = targets.size() * static_cast<std::size_t>(settings.azimuth_count());
   SemRun run{std::vector<float>(n), std::vector<std::uint8_t>(n),
              std::vector<std::uint32_t>(count_nodata ? n : 0)};
-  backend.sem({dsm.view(), dsm.georef.transform.cell_width_m, dsm.georef.transform.cell_height_m},
-              targets, settings, {run.elevation_deg, run.edge_reached, run.nodata_cells, {}});
+  backend.get<kernels::SemKernel>().run(
+      {dsm.view(), dsm.georef.transform.cell_width_m, dsm.georef.transform.cell_height_m}, targets,
+      settings, {run.elevation_deg, run.edge_reached, run.nodata_cells, {}});
   return run;
 }
 

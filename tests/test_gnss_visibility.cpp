@@ -84,11 +84,11 @@ TEST(Visibility, ObservationsBehindTheWallArePredictedBlocked) {
   make_scene(s);
   const Vec3 far_away = ecef_from_geodetic({52.6, 13.5, 40.0});
   std::vector<Observation> obs = {
-      {100.0, {System::gps, 1}, 90.0, 30.0, 35.0, s.receiver},   // behind the wall, received
-      {100.0, {System::gps, 2}, 270.0, 30.0, 45.0, s.receiver},  // open sky to the west
+      {100.0, {System::gps, 1}, 90.0, 30.0, 35.0, s.receiver},        // behind the wall, received
+      {100.0, {System::gps, 2}, 270.0, 30.0, 45.0, s.receiver},       // open sky to the west
       {100.0, {System::gps, 3}, 90.0, 70.0, NAN, s.receiver, false},  // above the wall, missing
       {101.0, {System::gps, 1}, 91.0, 29.0, NAN, s.receiver, false},  // behind the wall, missing
-      {101.0, {System::gps, 2}, 270.0, 30.0, 44.0, far_away},    // off the DSM
+      {101.0, {System::gps, 2}, 270.0, 30.0, 44.0, far_away},         // off the DSM
   };
   const auto dsm = raster::RasterSource::open(s.dsm_path, raster::GridCheck::metric_north_up);
   kernels::SemSettings settings;

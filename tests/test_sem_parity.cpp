@@ -37,9 +37,9 @@ FullRun run_all_outputs(kernels::Backend& backend, const raster::Raster<float>& 
   const std::size_t n = targets.size() * static_cast<std::size_t>(s.azimuth_count());
   FullRun run{std::vector<float>(n), std::vector<std::uint8_t>(n),
               std::vector<std::uint32_t>(extras ? n : 0), std::vector<float>(extras ? n : 0)};
-  backend.sem({dsm.view(), dsm.georef.transform.cell_width_m, dsm.georef.transform.cell_height_m},
-              targets, s,
-              {run.elevation_deg, run.edge_reached, run.nodata_cells, run.horizon_distance_m});
+  backend.get<kernels::SemKernel>().run(
+      {dsm.view(), dsm.georef.transform.cell_width_m, dsm.georef.transform.cell_height_m}, targets,
+      s, {run.elevation_deg, run.edge_reached, run.nodata_cells, run.horizon_distance_m});
   return run;
 }
 

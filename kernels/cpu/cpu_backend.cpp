@@ -82,26 +82,15 @@ class CpuPlan final : public SemPlan {
   }
 };
 
-class CpuBackend final : public Backend {
+class CpuSemKernel final : public SemKernel {
  public:
-  std::string name() const override { return "cpu"; }
-  std::string device_name() const override {
-    // The arena's concurrency ignores --threads (a tbb::global_control): report the smaller.
-    const auto limit =
-        tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism);
-    const auto threads = std::min<std::size_t>(
-        limit, static_cast<std::size_t>(tbb::this_task_arena::max_concurrency()));
-    return fmt::format("CPU, {} thread{} (TBB)", threads, threads == 1 ? "" : "s");
-  }
-
-  std::unique_ptr<SemPlan> prepare_sem(const HeightGrid& grid,
-                                       const SemSettings& settings) override {
+  std::unique_ptr<SemPlan> prepare(const HeightGrid& grid, const SemSettings& settings) override {
     settings.validate();
     return std::make_unique<CpuPlan>(grid, settings);
   }
 
-  using Backend::sem;
-  void sem(const SemPlan& base_plan, std::span<const CellIndex> targets,
+  using SemKernel::run;
+  void run(const SemPlan& base_plan, std::span<const CellIndex> targets,
            const SemOutput& output) override {
     const auto& plan = dynamic_cast<const CpuPlan&>(base_plan);
     const HeightGrid& grid = plan.grid();
@@ -172,6 +161,31 @@ class CpuBackend final : public Backend {
           }
         });
   }
+};
+
+class CpuBackend final : public Backend {
+ public:
+  std::string name() const override { return "cpu"; }
+  std::string device_name() const override {
+    // The arena's concurrency ignores --threads (a tbb::global_control): report the smaller.
+    const auto limit =
+        tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism);
+    const auto threads = std::min<std::size_t>(
+        limit, static_cast<std::size_t>(tbb::this_task_arena::max_concurrency()));
+    return fmt::format("CPU, {} thread{} (TBB)", threads, threads == 1 ? "" : "s");
+  }
+
+ protected:
+  void* implementation(KernelFamily family) override {
+    switch (family) {
+      case KernelFamily::sem:
+        return &sem_;
+    }
+    return nullptr;
+  }
+
+ private:
+  CpuSemKernel sem_;
 };
 
 }  // namespace

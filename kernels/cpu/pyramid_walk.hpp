@@ -3,18 +3,12 @@
 #include <algorithm>
 
 #include "kernels/max_pyramid.hpp"
+#include "kernels/pyramid_walk_common.h"
 #include "kernels/sem_common.h"
 #include "kernels/sem_rays.hpp"
 
 namespace umbra::kernels::cpu {
 
-// Chunks of 2^L consecutive checkpoints, L from kFirstLevel up: a chunk of one target spans at
-// most 2^L cells on each axis, so a few level-L blocks cover it.
-inline constexpr int kFirstLevel = 3;
-// Where bounds keep failing (near the target, among buildings) checking costs more than
-// marching: after each failure at the finest level the walk marches twice as far before the
-// next check, up to kMaxBackoff chunks; a skip resets it.
-inline constexpr int kMaxBackoff = 8;
 
 // Walks checkpoints [begin, end) of `azimuth` for `width` targets side by side in one row,
 // starting at `first`, observers no lower than h0_low. A chunk is skipped when the bound of its

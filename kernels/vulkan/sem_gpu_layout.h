@@ -4,14 +4,7 @@
 // -DUMBRA_GLSL). Members are 4-byte scalars only, so C++ and the std430 / push-constant rules
 // give the same offsets and sizes; tests/test_gpu_layout.cpp pins them.
 
-#ifdef UMBRA_GLSL
-#define UMBRA_U32 uint
-#define UMBRA_I32 int
-#else
-#include <cstdint>
-#define UMBRA_U32 std::uint32_t
-#define UMBRA_I32 std::int32_t
-#endif
+#include "kernels/glsl_prelude.h"
 
 // One target cell; observer_height is computed on the host exactly as the CPU backend does
 // (+infinity for a nodata target, whose mask the host writes as NaN).

@@ -16,9 +16,10 @@
 #include "kernels/sem_elevation.hpp"
 #include "kernels/sem_rays.hpp"
 #include "kernels/sem_request.hpp"
+#include "kernels/vulkan/fallback_rule.hpp"
 #include "kernels/vulkan/gpu.hpp"
 #include "kernels/vulkan/sem_gpu_layout.h"
-#include "kernels/vulkan/shaders.hpp"
+#include "sem_march_spirv.hpp"
 
 namespace umbra::kernels {
 namespace {
@@ -29,11 +30,11 @@ constexpr std::uint32_t kBindings = 8;
 // staging buffer in a few chunks and the rest of the budget is left for the grid.
 constexpr std::uint64_t kMaxBatchBytes = 256ull << 20;
 
-class VulkanBackend;
+class VulkanSemKernel;
 
 class VulkanPlan final : public SemPlan {
  public:
-  VulkanPlan(VulkanBackend& backend, std::shared_ptr<gpu::Device> device, const HeightGrid& grid,
+  VulkanPlan(VulkanSemKernel& kernel, std::shared_ptr<gpu::Device> device, const HeightGrid& grid,
              const SemSettings& settings);
   void run(std::span<const CellIndex> targets, const SemOutput& output) const;
 
@@ -44,7 +45,7 @@ class VulkanPlan final : public SemPlan {
   void ensure_batch(std::size_t count, bool extras) const;
   std::size_t batch_limit(bool extras) const;
 
-  VulkanBackend& backend_;
+  VulkanSemKernel& kernel_;
   std::shared_ptr<gpu::Device> device_;  // first: destroyed after the buffers
   RayTable rays_;
   std::uint32_t ray_stride_ = 1;
@@ -60,57 +61,46 @@ class VulkanPlan final : public SemPlan {
   mutable std::vector<std::uint32_t> extras_scratch_;
 };
 
-class VulkanBackend final : public Backend {
+class VulkanSemKernel final : public SemKernel {
  public:
-  VulkanBackend(std::shared_ptr<gpu::Device> device, std::unique_ptr<Backend> fallback)
-      : device_(std::move(device)), fallback_(std::move(fallback)) {}
+  VulkanSemKernel(std::shared_ptr<gpu::Device> device, gpu::FallbackRule& fallback)
+      : device_(std::move(device)), fallback_(fallback) {}
 
-  std::string name() const override { return fallen_back_ ? fallback_->name() : "vulkan"; }
-  std::string device_name() const override {
-    const gpu::DeviceInfo& info = device_->info();
-    return fmt::format("{} [{}, #{}]", info.name, info.type, info.index);
-  }
-
-  std::unique_ptr<SemPlan> prepare_sem(const HeightGrid& grid,
-                                       const SemSettings& settings) override {
+  std::unique_ptr<SemPlan> prepare(const HeightGrid& grid, const SemSettings& settings) override {
     settings.validate();
-    if (fallen_back_) return fallback_->prepare_sem(grid, settings);
-    if (settings.method == SemMethod::sweep) {
-      if (!fallback_)
+    const auto on_cpu = [&](Backend& cpu) { return cpu.get<SemKernel>().prepare(grid, settings); };
+    if (!fallback_.fallen_back() && settings.method == SemMethod::sweep) {
+      if (!fallback_.has_fallback())
         fail(
             "--method sweep runs on the cpu backend only; use --method pyramid (the same "
             "values as naive, faster) with --backend vulkan, or --backend cpu");
-      fall_back("--method sweep runs on the cpu backend only");
-      return fallback_->prepare_sem(grid, settings);
+      fallback_.give_up("--method sweep runs on the cpu backend only");
     }
-    try {
-      return std::make_unique<VulkanPlan>(*this, device_, grid, settings);
-    } catch (const gpu::Unavailable& e) {
-      if (!fallback_) throw;
-      fall_back(e.what());
-      return fallback_->prepare_sem(grid, settings);
-    }
+    return fallback_.run(
+        [&]() -> std::unique_ptr<SemPlan> {
+          return std::make_unique<VulkanPlan>(*this, device_, grid, settings);
+        },
+        on_cpu);
   }
 
   // A GPU wants millions of invocations per dispatch: 2^25 target-azimuths (128 MiB of masks).
   std::size_t preferred_batch_targets(int azimuths) const override {
-    if (fallen_back_) return fallback_->preferred_batch_targets(azimuths);
+    if (fallback_.fallen_back())
+      return fallback_.fallback().get<SemKernel>().preferred_batch_targets(azimuths);
     return std::clamp<std::size_t>((std::size_t{1} << 25) / static_cast<std::size_t>(azimuths),
                                    8192, std::size_t{1} << 20);
   }
 
-  using Backend::sem;
-  void sem(const SemPlan& plan, std::span<const CellIndex> targets,
+  using SemKernel::run;
+  void run(const SemPlan& plan, std::span<const CellIndex> targets,
            const SemOutput& output) override {
     const auto* gpu_plan = dynamic_cast<const VulkanPlan*>(&plan);
-    if (gpu_plan == nullptr) return fallback_->sem(plan, targets, output);
-    try {
-      gpu_plan->run(targets, output);
-    } catch (const gpu::Unavailable& e) {
-      if (!fallback_) throw;
-      fall_back(e.what());
-      fallback_->sem(plan.grid(), targets, plan.settings(), output);
-    }
+    if (gpu_plan == nullptr)  // a plan the fallback prepared
+      return fallback_.fallback().get<SemKernel>().run(plan, targets, output);
+    fallback_.run([&] { gpu_plan->run(targets, output); },
+                  [&](Backend& cpu) {
+                    cpu.get<SemKernel>().run(plan.grid(), targets, plan.settings(), output);
+                  });
   }
 
   // Pipelines are compiled once per azimuth count and variant, then shared by every plan.
@@ -131,23 +121,44 @@ class VulkanBackend final : public Backend {
   }
 
  private:
-  void fall_back(const std::string& why) {
-    log::warn("{}; falling back to the cpu backend", why);
-    fallen_back_ = true;
-  }
-
   std::shared_ptr<gpu::Device> device_;
-  std::unique_ptr<Backend> fallback_;
-  bool fallen_back_ = false;
+  gpu::FallbackRule& fallback_;
   std::map<std::pair<int, bool>, gpu::Pipeline> pipelines_;
 };
 
-VulkanPlan::VulkanPlan(VulkanBackend& backend, std::shared_ptr<gpu::Device> device,
+// The device, the fallback rule and one implementation per family the GPU has; a family it
+// lacks is served by the fallback (saying so once) or is missing.
+class VulkanBackend final : public Backend {
+ public:
+  VulkanBackend(std::shared_ptr<gpu::Device> device, std::unique_ptr<Backend> fallback)
+      : device_(std::move(device)), fallback_(std::move(fallback)), sem_(device_, fallback_) {}
+
+  std::string name() const override {
+    return fallback_.fallen_back() ? fallback_.fallback().name() : "vulkan";
+  }
+  std::string device_name() const override {
+    const gpu::DeviceInfo& info = device_->info();
+    return fmt::format("{} [{}, #{}]", info.name, info.type, info.index);
+  }
+
+ protected:
+  void* implementation(KernelFamily family) override {
+    switch (family) {
+      case KernelFamily::sem:
+        return &sem_;
+    }
+    return nullptr;
+  }
+
+ private:
+  std::shared_ptr<gpu::Device> device_;
+  gpu::FallbackRule fallback_;
+  VulkanSemKernel sem_;
+};
+
+VulkanPlan::VulkanPlan(VulkanSemKernel& kernel, std::shared_ptr<gpu::Device> device,
                        const HeightGrid& grid, const SemSettings& settings)
-    : SemPlan(grid, settings),
-      backend_(backend),
-      device_(std::move(device)),
-      rays_(settings, grid) {
+    : SemPlan(grid, settings), kernel_(kernel), device_(std::move(device)), rays_(settings, grid) {
   const std::uint64_t cells = static_cast<std::uint64_t>(grid.heights.cell_count());
   if (cells >= (1ull << 32) || grid.heights.width >= (1ll << 31) ||
       grid.heights.height >= (1ll << 31))
@@ -263,7 +274,7 @@ void VulkanPlan::ensure_batch(std::size_t count, bool extras) const {
   const gpu::Buffer* buffers[kBindings] = {&heights_, &checkpoints_, &ray_lengths_, &targets_,
                                            &pyramid_, &levels_,      &tangents_,    &extras_};
   bindings_ =
-      device_->create_bindings(backend_.pipeline(static_cast<int>(azimuths), extras), buffers);
+      device_->create_bindings(kernel_.pipeline(static_cast<int>(azimuths), extras), buffers);
 }
 
 void VulkanPlan::run(std::span<const CellIndex> targets, const SemOutput& output) const {
@@ -272,7 +283,7 @@ void VulkanPlan::run(std::span<const CellIndex> targets, const SemOutput& output
   check_sem_request(g, s, targets, output);
   const bool extras = !output.nodata_cells.empty() || !output.horizon_distance_m.empty();
   const std::size_t azimuths = static_cast<std::size_t>(s.azimuth_count());
-  const gpu::Pipeline& pipeline = backend_.pipeline(static_cast<int>(azimuths), extras);
+  const gpu::Pipeline& pipeline = kernel_.pipeline(static_cast<int>(azimuths), extras);
   const std::size_t limit = batch_limit(extras);
 
   for (std::size_t first = 0; first < targets.size(); first += limit) {

@@ -3,6 +3,7 @@
 // float maths (kernels/sem_common.h) and the same exact max-pyramid early termination as the CPU
 // backend, so the best tangent is bit-identical. The host turns tangents into degrees.
 #extension GL_GOOGLE_include_directive : require
+#include "kernels/pyramid_walk_common.h"
 #include "kernels/sem_common.h"
 #include "kernels/vulkan/sem_gpu_layout.h"
 
@@ -22,10 +23,6 @@ layout(std430, binding = 5) readonly buffer Levels { SemPyramidLevel levels[]; }
 layout(std430, binding = 6) writeonly buffer Tangents { float best_tangent[]; };
 layout(std430, binding = 7) writeonly buffer Extras { uvec2 extras[]; };  // (argmax k, nodata)
 
-// Tuning of the pyramid walk (kernels/cpu/pyramid_walk.hpp explains it); it changes only the
-// speed, never the values.
-const int kFirstLevel = 3;
-const int kMaxBackoff = 8;
 
 float negative_infinity() { return uintBitsToFloat(0xff800000u); }
 
