@@ -3,10 +3,15 @@
 #   #include "NAME_spirv.hpp"   ->   std::span<const std::uint32_t> umbra::kernels::gpu::NAME_spirv()
 # glslc sees the same headers as the C++ (kernels/*_common.h, kernels/glsl_prelude.h) with
 # UMBRA_GLSL defined. A new kernel's shader is one line in kernels/CMakeLists.txt.
+# SOURCE path.comp takes the shader from elsewhere (a test's own shader).
 function(umbra_add_shader target name)
+  cmake_parse_arguments(PARSE_ARGV 2 arg "" "SOURCE" "")
   set(dir ${CMAKE_CURRENT_BINARY_DIR}/shaders)
   file(MAKE_DIRECTORY ${dir})
   set(source ${PROJECT_SOURCE_DIR}/kernels/vulkan/shaders/${name}.comp)
+  if(arg_SOURCE)
+    set(source ${arg_SOURCE})
+  endif()
   set(words ${dir}/${name}.spv.inc)
   add_custom_command(
     OUTPUT ${words}

@@ -100,6 +100,37 @@ using FillChunk = std::function<void(std::byte* staging, std::uint64_t first, st
 using ReadChunk =
     std::function<void(const std::byte* staging, std::uint64_t first, std::uint64_t bytes)>;
 
+// Steps recorded into one submission and run in order by Device::run(): dispatches, buffer
+// fills and barriers. A multi-pass kernel (a voxel update: accumulate, then apply) records its
+// passes with a barrier between them and waits once.
+class Commands {
+ public:
+  static constexpr std::uint64_t kWholeBuffer = ~std::uint64_t{0};
+  // Sets `bytes` bytes of `buffer` from `offset` (both multiples of 4) to the 32-bit `value`.
+  Commands& fill(const Buffer& buffer, std::uint32_t value, std::uint64_t offset = 0,
+                 std::uint64_t bytes = kWholeBuffer);
+  Commands& dispatch(const Pipeline& pipeline, const Bindings& bindings, const void* push_constants,
+                     std::uint32_t push_constant_bytes, std::uint32_t groups_x,
+                     std::uint32_t groups_y = 1);
+  // Every write recorded before it is visible to every read and write recorded after it.
+  Commands& barrier();
+  std::size_t size() const { return steps_.size(); }
+
+ private:
+  friend class Device;
+  struct Step {
+    enum class Kind { fill, dispatch, barrier } kind = Kind::barrier;
+    const Buffer* buffer = nullptr;
+    std::uint32_t value = 0;
+    std::uint64_t offset = 0, bytes = 0;
+    const Pipeline* pipeline = nullptr;
+    const Bindings* bindings = nullptr;
+    std::vector<std::uint8_t> push;
+    std::uint32_t groups_x = 0, groups_y = 0;
+  };
+  std::vector<Step> steps_;
+};
+
 class Device {
  public:
   // index: a position in list_devices(), or -1 for preferred_device(). budget_bytes bounds the
@@ -128,6 +159,8 @@ class Device {
   // Runs groups_x x groups_y workgroups and waits for them.
   void dispatch(const Pipeline& pipeline, const Bindings& bindings, const void* push_constants,
                 std::uint32_t push_constant_bytes, std::uint32_t groups_x, std::uint32_t groups_y);
+  // Runs every recorded step in one submission, in order, and waits for them.
+  void run(const Commands& commands);
 
  private:
   Device();

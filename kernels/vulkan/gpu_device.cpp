@@ -454,28 +454,107 @@ Bindings Device::create_bindings(const Pipeline& pipeline, std::span<const Buffe
   });
 }
 
+Commands& Commands::fill(const Buffer& buffer, std::uint32_t value, std::uint64_t offset,
+                         std::uint64_t bytes) {
+  Step step;
+  step.kind = Step::Kind::fill;
+  step.buffer = &buffer;
+  step.value = value;
+  step.offset = offset;
+  step.bytes = bytes;
+  steps_.push_back(std::move(step));
+  return *this;
+}
+
+Commands& Commands::dispatch(const Pipeline& pipeline, const Bindings& bindings,
+                             const void* push_constants, std::uint32_t push_constant_bytes,
+                             std::uint32_t groups_x, std::uint32_t groups_y) {
+  Step step;
+  step.kind = Step::Kind::dispatch;
+  step.pipeline = &pipeline;
+  step.bindings = &bindings;
+  const auto* bytes = static_cast<const std::uint8_t*>(push_constants);
+  step.push.assign(bytes, bytes + push_constant_bytes);
+  step.groups_x = groups_x;
+  step.groups_y = groups_y;
+  steps_.push_back(std::move(step));
+  return *this;
+}
+
+Commands& Commands::barrier() {
+  Step step;
+  step.kind = Step::Kind::barrier;
+  steps_.push_back(std::move(step));
+  return *this;
+}
+
 void Device::dispatch(const Pipeline& pipeline, const Bindings& bindings,
                       const void* push_constants, std::uint32_t push_constant_bytes,
                       std::uint32_t groups_x, std::uint32_t groups_y) {
+  run(Commands().dispatch(pipeline, bindings, push_constants, push_constant_bytes, groups_x,
+                          groups_y));
+}
+
+void Device::run(const Commands& list) {
   Impl& d = *impl_;
-  const Pipeline::Impl& p = *pipeline.impl_;
-  if (push_constant_bytes != p.push_constant_bytes)
-    throw Error(fmt::format("internal: {} push-constant bytes for a pipeline of {}",
-                            push_constant_bytes, p.push_constant_bytes));
-  if (groups_x > d.info.max_workgroup_count_x || groups_y > d.info.max_workgroup_count_y)
-    throw Error(fmt::format("internal: dispatch of {} x {} workgroups exceeds the device's {} x {}",
-                            groups_x, groups_y, d.info.max_workgroup_count_x,
-                            d.info.max_workgroup_count_y));
+  for (const Commands::Step& step : list.steps_) {
+    if (step.kind == Commands::Step::Kind::dispatch) {
+      const Pipeline::Impl& p = *step.pipeline->impl_;
+      if (step.push.size() != p.push_constant_bytes)
+        throw Error(fmt::format("internal: {} push-constant bytes for a pipeline of {}",
+                                step.push.size(), p.push_constant_bytes));
+      if (step.groups_x > d.info.max_workgroup_count_x ||
+          step.groups_y > d.info.max_workgroup_count_y)
+        throw Error(fmt::format(
+            "internal: dispatch of {} x {} workgroups exceeds the device's {} x {}", step.groups_x,
+            step.groups_y, d.info.max_workgroup_count_x, d.info.max_workgroup_count_y));
+    }
+    if (step.kind == Commands::Step::Kind::fill) {
+      const std::uint64_t size = step.buffer->impl_->bytes;
+      const std::uint64_t bytes =
+          step.bytes == Commands::kWholeBuffer ? size - std::min(size, step.offset) : step.bytes;
+      if (step.offset % 4 != 0 || bytes % 4 != 0 || step.offset + bytes > size)
+        throw Error(fmt::format("internal: fill of bytes {}..{} of a {}-byte buffer", step.offset,
+                                step.offset + bytes, size));
+    }
+  }
   guarded("running a kernel", [&] {
     d.submit([&] {
-      d.commands.bindPipeline(vk::PipelineBindPoint::eCompute, *p.pipeline);
-      const vk::DescriptorSet set = *bindings.impl_->set;
-      d.commands.bindDescriptorSets(vk::PipelineBindPoint::eCompute, *p.layout, 0, set, {});
-      d.commands.pushConstants<std::uint8_t>(
-          *p.layout, vk::ShaderStageFlagBits::eCompute, 0,
-          vk::ArrayProxy<const std::uint8_t>(push_constant_bytes,
-                                             static_cast<const std::uint8_t*>(push_constants)));
-      d.commands.dispatch(groups_x, groups_y, 1);
+      for (const Commands::Step& step : list.steps_) {
+        switch (step.kind) {
+          case Commands::Step::Kind::fill: {
+            const std::uint64_t size = step.buffer->impl_->bytes;
+            const std::uint64_t bytes =
+                step.bytes == Commands::kWholeBuffer ? size - step.offset : step.bytes;
+            if (bytes > 0)
+              d.commands.fillBuffer(*step.buffer->impl_->buffer, step.offset, bytes, step.value);
+            break;
+          }
+          case Commands::Step::Kind::barrier: {
+            const vk::MemoryBarrier all(
+                vk::AccessFlagBits::eShaderWrite | vk::AccessFlagBits::eTransferWrite,
+                vk::AccessFlagBits::eShaderRead | vk::AccessFlagBits::eShaderWrite |
+                    vk::AccessFlagBits::eTransferRead | vk::AccessFlagBits::eTransferWrite);
+            const auto stages =
+                vk::PipelineStageFlagBits::eComputeShader | vk::PipelineStageFlagBits::eTransfer;
+            d.commands.pipelineBarrier(stages, stages, {}, all, {}, {});
+            break;
+          }
+          case Commands::Step::Kind::dispatch: {
+            const Pipeline::Impl& p = *step.pipeline->impl_;
+            d.commands.bindPipeline(vk::PipelineBindPoint::eCompute, *p.pipeline);
+            const vk::DescriptorSet set = *step.bindings->impl_->set;
+            d.commands.bindDescriptorSets(vk::PipelineBindPoint::eCompute, *p.layout, 0, set, {});
+            if (!step.push.empty())
+              d.commands.pushConstants<std::uint8_t>(
+                  *p.layout, vk::ShaderStageFlagBits::eCompute, 0,
+                  vk::ArrayProxy<const std::uint8_t>(static_cast<std::uint32_t>(step.push.size()),
+                                                     step.push.data()));
+            d.commands.dispatch(step.groups_x, step.groups_y, 1);
+            break;
+          }
+        }
+      }
     });
   });
 }
