@@ -3,9 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <cstring>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -17,6 +15,7 @@
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "raster/gdal_io.hpp"
+#include "raster/kernel_bench.hpp"
 #include "raster/synthetic_city.hpp"
 
 namespace umbra::cli {
@@ -36,95 +35,6 @@ struct BenchOptions {
   int warmup = 1;
   bool json = false;
 };
-
-// Every target cell in one order, whole rows spread over the grid (van der Corput order of the
-// rows), so that the first N serve any size and every backend's first N are the same cells.
-std::vector<CellIndex> ordered_targets(std::int64_t width, std::int64_t height) {
-  std::vector<std::int64_t> rows;
-  std::vector<bool> taken(static_cast<std::size_t>(height), false);
-  for (std::uint32_t i = 0; static_cast<std::int64_t>(rows.size()) < height; ++i) {
-    double v = 0, base = 0.5;
-    for (std::uint32_t k = i; k != 0; k >>= 1, base *= 0.5)
-      if (k & 1) v += base;
-    const auto row =
-        std::min(height - 1, static_cast<std::int64_t>(v * static_cast<double>(height)));
-    if (taken[static_cast<std::size_t>(row)]) continue;
-    taken[static_cast<std::size_t>(row)] = true;
-    rows.push_back(row);
-  }
-  std::vector<CellIndex> targets;
-  targets.reserve(static_cast<std::size_t>(width * height));
-  for (const std::int64_t row : rows)
-    for (std::int64_t c = 0; c < width; ++c) targets.push_back({row, c});
-  return targets;
-}
-
-struct Measurement {
-  std::string kernel, backend, device;
-  std::size_t targets = 0;      // the size timed (reached within the budget, or fixed)
-  std::vector<double> seconds;  // timed runs
-  std::uint64_t checksum = 0;   // FNV-1a of the masks' bits of the first `checked` targets
-};
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-// One run over targets [0, count): seconds, and the checksum of the first `checked` targets.
-double time_run(kernels::Backend& backend, const kernels::HeightGrid& grid,
-                std::span<const CellIndex> targets, const kernels::SemSettings& settings,
-                std::size_t checked, std::uint64_t* checksum) {
-  const std::size_t azimuths = static_cast<std::size_t>(settings.azimuth_count());
-  kernels::SemKernel& sem = backend.get<kernels::SemKernel>();
-  const std::size_t batch = (sem.preferred_batch_targets(settings.azimuth_count()) + 7) / 8 * 8;
-  std::vector<float> masks(std::min(batch, targets.size()) * azimuths);
-  std::uint64_t hash = 14695981039346656037ull;
-  double hashing = 0.0;
-  const auto start = std::chrono::steady_clock::now();
-  const auto plan = sem.prepare(grid, settings);
-  for (std::size_t first = 0; first < targets.size(); first += batch) {
-    const std::size_t count = std::min(batch, targets.size() - first);
-    const std::span<float> out(masks.data(), count * azimuths);
-    sem.run(*plan, targets.subspan(first, count), {out, {}, {}, {}});
-    if (checksum != nullptr && first < checked) {
-      const auto hash_start = std::chrono::steady_clock::now();
-      for (const float v : out.first(std::min(count, checked - first) * azimuths)) {
-        std::uint32_t bits;
-        std::memcpy(&bits, &v, sizeof bits);
-        hash = (hash ^ bits) * 1099511628211ull;
-      }
-      hashing += seconds_since(hash_start);
-    }
-  }
-  if (checksum != nullptr) *checksum = hash;
-  return seconds_since(start) - hashing;
-}
-
-// A probe run on the first `checked` targets (it also gives the parity checksum), then, unless
-// the size is fixed, as many targets as the budget allows for the warm-up and timed runs.
-Measurement measure(kernels::Backend& backend, const kernels::HeightGrid& grid,
-                    std::span<const CellIndex> all, const kernels::SemSettings& settings,
-                    std::size_t checked, const BenchOptions& o) {
-  Measurement m{"sem", backend.name(), backend.device_name(), 0, {}, 0};
-  const double probe = time_run(backend, grid, all.first(checked), settings, checked, &m.checksum);
-  std::size_t size = all.size();
-  if (!o.targets) {
-    const double per_target = std::max(probe, 1e-6) / static_cast<double>(checked);
-    const double fit = o.seconds / (o.warmup + o.repeat) / per_target;
-    size = std::clamp<std::size_t>(static_cast<std::size_t>(fit), checked, all.size());
-  }
-  m.targets = size;
-  log::info("bench: {} on {}: probe of {} targets in {:.3f} s; timing {} targets", m.kernel,
-            m.backend, checked, probe, size);
-  for (int run = 0; run < o.warmup + o.repeat; ++run) {
-    const double seconds = time_run(backend, grid, all.first(size), settings, 0, nullptr);
-    if (run >= o.warmup) m.seconds.push_back(seconds);
-    log::info("bench: {} on {}: {} {}/{}: {:.3f} s", m.kernel, m.backend,
-              run < o.warmup ? "warm-up" : "run", run < o.warmup ? run + 1 : run - o.warmup + 1,
-              run < o.warmup ? o.warmup : o.repeat, seconds);
-  }
-  return m;
-}
 
 std::vector<std::unique_ptr<kernels::Backend>> open_backends(const BenchOptions& o,
                                                              const GlobalOptions& global) {
@@ -154,8 +64,12 @@ double median(std::vector<double> v) {
 void run_bench(const BenchOptions& o, const GlobalOptions& global) {
   if (o.repeat < 1 || o.repeat > 1000 || o.warmup < 0 || o.warmup > 100)
     fail("bench: --repeat must be 1..1000 and --warmup 0..100");
-  for (const std::string& k : o.kernels)
-    if (k != "sem") fail("bench: --kernel '{}' is unknown (kernels so far: sem)", k);
+  for (const std::string& k : o.kernels) {
+    bool known = false;
+    for (const kernels::KernelFamily family : kernels::kAllFamilies)
+      known = known || kernels::family_name(family) == k;
+    if (!known) fail("bench: --kernel '{}' is unknown (kernels so far: sem)", k);
+  }
   const kernels::SemSettings settings = o.sem.settings();
 
   raster::Raster<float> dsm;
@@ -173,37 +87,48 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
     input = fmt::format("{} ({}x{} at {:g} m)", o.dsm, dsm.width(), dsm.height(),
                         dsm.georef.transform.cell_width_m);
   }
-  const kernels::HeightGrid grid{dsm.view(), dsm.georef.transform.cell_width_m,
-                                 dsm.georef.transform.cell_height_m};
-  std::vector<CellIndex> targets = ordered_targets(dsm.width(), dsm.height());
-  if (o.targets && *o.targets > 0 && static_cast<std::size_t>(*o.targets) < targets.size())
-    targets.resize(static_cast<std::size_t>(*o.targets));
-  // The parity checksum covers the same first cells on every backend: all of them when the size
-  // is fixed, else a probe of a few rows.
-  const std::size_t checked =
-      o.targets ? targets.size()
-                : std::min<std::size_t>(targets.size(), static_cast<std::size_t>(dsm.width()) * 4);
+  raster::BenchBudget budget;
+  budget.items = o.targets;
+  budget.seconds = o.seconds;
+  budget.repeat = o.repeat;
+  budget.warmup = o.warmup;
+  // Every family of the registry that --kernel names.
+  std::vector<std::unique_ptr<raster::FamilyBench>> benches;
+  for (const kernels::KernelFamily family : kernels::kAllFamilies) {
+    if (std::find(o.kernels.begin(), o.kernels.end(), kernels::family_name(family)) ==
+        o.kernels.end())
+      continue;
+    switch (family) {
+      case kernels::KernelFamily::sem:
+        benches.push_back(raster::make_sem_bench(dsm, settings, budget));
+        break;
+    }
+  }
   log::info("bench: {}, {} azimuths, method {}, {}", input, settings.azimuth_count(), o.sem.method,
-            o.targets ? fmt::format("{} targets", targets.size())
+            o.targets ? fmt::format("{} targets", benches.front()->checked())
                       : fmt::format("targets sized to --seconds {:g} per backend", o.seconds));
 
   auto backends = open_backends(o, global);
-  std::vector<Measurement> results;
-  for (auto& backend : backends) {
-    if (settings.method == kernels::SemMethod::sweep && backend->name() != "cpu") {
-      log::warn("bench: skipping {}: --method sweep runs on the cpu backend only", backend->name());
-      continue;
+  std::vector<raster::BenchMeasurement> results;
+  for (auto& bench : benches)
+    for (auto& backend : backends) {
+      if (const auto why = bench->skip_reason(*backend)) {
+        log::warn("bench: skipping {} on {}: {}", kernels::family_name(bench->family()),
+                  backend->name(), *why);
+        continue;
+      }
+      results.push_back(bench->measure(*backend));
     }
-    results.push_back(measure(*backend, grid, targets, settings, checked, o));
-  }
+  const std::size_t checked = benches.front()->checked();
+  const std::size_t fixed_targets = checked;
 
   std::optional<double> cpu_median;
   double cpu_rate = 0;  // cell-azimuths per second
   std::optional<std::uint64_t> cpu_checksum;
-  for (const Measurement& m : results)
+  for (const raster::BenchMeasurement& m : results)
     if (m.backend == "cpu" && !cpu_median) {
       cpu_median = median(m.seconds);
-      cpu_rate = static_cast<double>(m.targets) * settings.azimuth_count() / *cpu_median;
+      cpu_rate = m.work / *cpu_median;
       cpu_checksum = m.checksum;
     }
   nlohmann::json doc;
@@ -211,7 +136,7 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
       {"description", input},
       {"width", dsm.width()},
       {"height", dsm.height()},
-      {"targets", o.targets ? nlohmann::json(targets.size()) : nlohmann::json(nullptr)},
+      {"targets", o.targets ? nlohmann::json(fixed_targets) : nlohmann::json(nullptr)},
       {"available_targets", dsm.width() * dsm.height()},
       {"checked_targets", checked},
       {"azimuths", settings.azimuth_count()},
@@ -222,14 +147,13 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
   doc["repeat"] = o.repeat;
   doc["warmup"] = o.warmup;
   doc["results"] = nlohmann::json::array();
-  for (const Measurement& m : results) {
+  for (const raster::BenchMeasurement& m : results) {
     const double med = median(m.seconds);
-    const double cell_azimuths =
-        static_cast<double>(m.targets) * static_cast<double>(settings.azimuth_count());
+    const double cell_azimuths = m.work;
     nlohmann::json r = {
-        {"targets", m.targets},
+        {"targets", m.items},
         {"cell_azimuths", cell_azimuths},
-        {"kernel", m.kernel},
+        {"kernel", m.family},
         {"backend", m.backend},
         {"device", m.device},
         {"seconds",
@@ -254,7 +178,7 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
       "input: {}\n{} azimuths, method {}; {} timed runs after {} warm-up; {}; parity over the "
       "first {} targets\n\n",
       input, settings.azimuth_count(), o.sem.method, o.repeat, o.warmup,
-      o.targets ? fmt::format("{} targets", targets.size())
+      o.targets ? fmt::format("{} targets", fixed_targets)
                 : fmt::format("targets sized to about {:g} s per backend (--seconds)", o.seconds),
       checked);
   std::cout << fmt::format("{:<6} {:<7} {:<40} {:>9} {:>8} {:>8} {:>8} {:>11} {:>8} {:>6}\n",

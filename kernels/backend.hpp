@@ -25,6 +25,7 @@ class Backend {
   Family* find() {
     return static_cast<Family*>(implementation(Family::kFamily));
   }
+  bool has(KernelFamily family) { return implementation(family) != nullptr; }
   // The same, or umbra::Error naming the backend and the family.
   template <class Family>
   Family& get() {

@@ -6,6 +6,7 @@ add_library(umbra_raster
   target_mask.cpp
   sem_bulk.cpp
   bulk_budget.cpp
+  kernel_bench.cpp
   bulk_writers.cpp
   sem_cube.cpp
   skyplot.cpp
