@@ -5,6 +5,7 @@ add_library(umbra_raster
   sem_points.cpp
   target_mask.cpp
   sem_bulk.cpp
+  sem_batches.cpp
   bulk_budget.cpp
   kernel_bench.cpp
   bulk_writers.cpp

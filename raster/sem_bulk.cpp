@@ -9,9 +9,9 @@
 #include <vector>
 
 #include "core/error.hpp"
-#include "core/progress.hpp"
 #include "raster/bulk_budget.hpp"
 #include "raster/bulk_writers.hpp"
+#include "raster/sem_batches.hpp"
 #include "raster/sem_products.hpp"
 #include "raster/tile_window.hpp"
 
@@ -77,104 +77,73 @@ void check_bulk_plan(const RasterSource& dsm, const kernels::SemSettings& settin
   check_bulk_budget(g, settings, outputs, halo_cells(g.transform, settings.max_distance_m, whole));
 }
 
+// The GeoTIFF outputs of `umbra sem --all|--mask` as a consumer of the batch iteration: masks
+// into tile buffers (quantised cube, derived rasters), tiles to the asynchronous writer.
+class BulkOutputConsumer final : public SemBatchConsumer {
+ public:
+  BulkOutputConsumer(const BulkWriters& writers, AsyncTileWriter& async, const BulkOutputs& outputs,
+                     const kernels::SemSettings& settings, BulkSummary& summary)
+      : writers_(writers),
+        async_(async),
+        outputs_(outputs),
+        settings_(settings),
+        azimuths_(settings.azimuth_count()),
+        summary_(summary) {}
+
+  void begin_tile(const TileWindow& tw, std::size_t targets) override {
+    buffers_ = async_.acquire();
+    buffers_.row = tw.row;
+    buffers_.col = tw.col;
+    buffers_.width = tw.width;
+    buffers_.height = tw.height;
+    prepare_tile(buffers_, writers_, outputs_.float_cube, azimuths_,
+                 targets != static_cast<std::size_t>(tw.width * tw.height));
+  }
+
+  void batch(const SemBatch& b) override {
+    const auto start = std::chrono::steady_clock::now();
+    tbb::parallel_for(std::size_t{0}, b.cells.size(), [&](std::size_t i) {
+      const CellIndex cell = b.cells[i];
+      fill_outputs(buffers_, static_cast<std::size_t>(cell.row * b.tile.width + cell.col),
+                   b.elevation.subspan(i * static_cast<std::size_t>(azimuths_),
+                                       static_cast<std::size_t>(azimuths_)),
+                   writers_, outputs_, settings_.azimuth_step_deg);
+    });
+    summary_.products_seconds += seconds_since(start);
+  }
+
+  void end_tile(const TileWindow&) override {
+    const auto start = std::chrono::steady_clock::now();
+    async_.submit(std::move(buffers_));
+    summary_.write_seconds += seconds_since(start);
+  }
+
+ private:
+  const BulkWriters& writers_;
+  AsyncTileWriter& async_;
+  const BulkOutputs& outputs_;
+  const kernels::SemSettings& settings_;
+  int azimuths_;
+  BulkSummary& summary_;
+  TileBuffers buffers_;
+};
+
 BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
                          const kernels::SemSettings& settings, const BulkOutputs& outputs,
                          kernels::Backend& backend) {
   check_bulk_plan(dsm, settings, outputs);
-  const Georef& g = dsm.georef();
-  const int azimuths = settings.azimuth_count();
-  const GeoTransform& t = g.transform;
-  const std::int64_t whole = std::max(g.width, g.height);
-  const std::int64_t halo = halo_cells(t, settings.max_distance_m, whole);
   dsm.min_max();  // refuses a DSM that is nodata everywhere before any output is created
-
-  kernels::SemKernel& sem = backend.get<kernels::SemKernel>();
-  BulkWriters writers(g, settings, outputs);
+  BulkWriters writers(dsm.georef(), settings, outputs);
   AsyncTileWriter async(writers);
-
-  const std::int64_t tile = outputs.tile_size;
-  const std::int64_t tiles_x = (g.width + tile - 1) / tile;
-  const std::int64_t tiles_y = (g.height + tile - 1) / tile;
-  const bool whole_window = halo >= whole;
-  std::optional<Raster<float>> whole_dsm;
-  std::unique_ptr<kernels::SemPlan> whole_plan;
-  if (whole_window) {
-    whole_dsm = dsm.read_all();
-    whole_plan = sem.prepare({whole_dsm->view(), t.cell_width_m, t.cell_height_m}, settings);
-  }
-
-  // A multiple of 8 keeps the CPU backend's row groups of eight whole.
-  const std::size_t batch_targets = (sem.preferred_batch_targets(azimuths) + 7) / 8 * 8;
-  std::vector<CellIndex> cells;         // tile cells in tile coordinates
-  std::vector<CellIndex> window_cells;  // the same in window coordinates
-  std::vector<float> elevation;
   BulkSummary summary;
-  Progress progress("sem", static_cast<std::uint64_t>(g.width * g.height));
-
-  for (std::int64_t ty = 0; ty < tiles_y; ++ty) {
-    for (std::int64_t tx = 0; tx < tiles_x; ++tx) {
-      const TileWindow tw = tile_window(g, ty * tile, tx * tile, tile, halo);
-      const std::int64_t w = tw.width, h = tw.height;
-      std::optional<Raster<float>> window_storage;
-      if (!whole_window)
-        window_storage =
-            dsm.read_window(tw.window_row, tw.window_col, tw.window_width, tw.window_height);
-      const Raster<float>& window = whole_window ? *whole_dsm : *window_storage;
-
-      const std::vector<std::uint8_t> selected = targets.read(tw.row, tw.col, w, h);
-      cells.clear();
-      window_cells.clear();
-      for (std::int64_t r = 0; r < h; ++r)
-        for (std::int64_t c = 0; c < w; ++c) {
-          if (selected[r * w + c] == 0) continue;
-          const CellIndex in_window = tw.to_window(r, c);  // the whole DSM: the window starts at 0
-          if (std::isnan(window.at(in_window.row, in_window.col))) {
-            ++summary.nodata_targets;
-            continue;
-          }
-          cells.push_back({r, c});
-          window_cells.push_back(in_window);
-        }
-      TileBuffers buffers = async.acquire();
-      buffers.row = tw.row;
-      buffers.col = tw.col;
-      buffers.width = w;
-      buffers.height = h;
-      prepare_tile(buffers, writers, outputs.float_cube, azimuths,
-                   cells.size() != static_cast<std::size_t>(w * h));
-      std::unique_ptr<kernels::SemPlan> tile_plan;
-      if (!whole_window && !cells.empty())
-        tile_plan = sem.prepare({window.view(), t.cell_width_m, t.cell_height_m}, settings);
-      const kernels::SemPlan* plan = whole_window ? whole_plan.get() : tile_plan.get();
-
-      for (std::size_t first = 0; first < cells.size(); first += batch_targets) {
-        const std::size_t count = std::min(batch_targets, cells.size() - first);
-        const std::size_t n = count * static_cast<std::size_t>(azimuths);
-        elevation.resize(n);
-        const auto start = std::chrono::steady_clock::now();
-        // No edge flags: the cube does not store them (they follow from the geometry).
-        sem.run(*plan, std::span<const CellIndex>(window_cells).subspan(first, count),
-                {std::span<float>(elevation.data(), n), {}, {}, {}});
-        summary.seconds += seconds_since(start);
-        const auto products_start = std::chrono::steady_clock::now();
-        tbb::parallel_for(std::size_t{0}, count, [&](std::size_t i) {
-          const CellIndex cell = cells[first + i];
-          fill_outputs(buffers, static_cast<std::size_t>(cell.row * w + cell.col),
-                       std::span<const float>(&elevation[i * azimuths], azimuths), writers, outputs,
-                       settings.azimuth_step_deg);
-        });
-        summary.products_seconds += seconds_since(products_start);
-      }
-      summary.targets += cells.size();
-      summary.cell_azimuths += cells.size() * static_cast<std::size_t>(azimuths);
-      ++summary.tiles;
-      const auto submit_start = std::chrono::steady_clock::now();
-      async.submit(std::move(buffers));
-      summary.write_seconds += seconds_since(submit_start);
-      progress.advance(static_cast<std::uint64_t>(w * h));
-    }
-  }
-  progress.finish();
+  BulkOutputConsumer consumer(writers, async, outputs, settings, summary);
+  const SemIteration it =
+      for_each_sem_batch(dsm, targets, settings, outputs.tile_size, backend, consumer);
+  summary.targets = it.targets;
+  summary.nodata_targets = it.nodata_targets;
+  summary.cell_azimuths = it.cell_azimuths;
+  summary.tiles = it.tiles;
+  summary.seconds = it.kernel_seconds;
   if (summary.targets == 0 && summary.nodata_targets == 0)
     fail(
         "--mask: 0 target cells ({}): the mask selects no cell of the DSM (does it overlap the "
