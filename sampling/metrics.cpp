@@ -6,7 +6,7 @@
 #include <cmath>
 
 #include "core/angles.hpp"
-#include "gnss/dsm_frame.hpp"
+#include "gnss/map_observations.hpp"
 #include "sampling/plan_rays.hpp"
 
 namespace umbra::sampling {
@@ -24,25 +24,18 @@ void fill_metrics(std::vector<double> d, FootprintMetrics& m) {
 std::vector<FootprintMetrics> sampling_metrics(std::span<const gnss::Observation> observations,
                                                const raster::FootprintSet& footprints,
                                                const std::string& source) {
-  // Receivers in the footprints' CRS: repeated positions converted once.
-  const gnss::EcefToDsm frame(footprints.crs_wkt, source);
+  // Receivers in the footprints' CRS, azimuths from its grid north (convergence at each
+  // receiver).
+  const gnss::MapObservations map =
+      gnss::place_observations(observations, footprints.crs_wkt, source);
   struct Placed {
     double x, y, h, sin_az, cos_az, tan_el;
   };
-  std::vector<Placed> placed(observations.size());
-  gnss::Vec3 last_ecef = gnss::Vec3::Constant(NAN), last_local = gnss::Vec3::Zero();
-  double convergence = 0;
-  for (std::size_t i = 0; i < observations.size(); ++i) {
-    const gnss::Observation& o = observations[i];
-    if (o.receiver != last_ecef) {
-      last_ecef = o.receiver;
-      last_local = frame.from_ecef(o.receiver);
-      // Grid azimuth: the footprints' CRS north differs from true north by the convergence.
-      convergence = frame.grid_convergence_deg(last_local.x(), last_local.y());
-    }
-    const double az = deg_to_rad(o.az_deg - convergence);
-    placed[i] = {last_local.x(), last_local.y(), last_local.z(),
-                 std::sin(az),   std::cos(az),   std::tan(deg_to_rad(o.el_deg))};
+  std::vector<Placed> placed(map.size());
+  for (std::size_t i = 0; i < map.size(); ++i) {
+    const double az = deg_to_rad(map.grid_az_deg[i]);
+    placed[i] = {map.receiver_x(i), map.receiver_y(i), map.receiver_z(i),
+                 std::sin(az),      std::cos(az),      map.tan_el[i]};
   }
   std::vector<FootprintMetrics> out(footprints.footprints.size());
   tbb::parallel_for(std::size_t{0}, out.size(), [&](std::size_t f) {

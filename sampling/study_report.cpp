@@ -9,8 +9,8 @@
 
 #include "core/error.hpp"
 #include "core/log.hpp"
-#include "gnss/time.hpp"
 #include "core/output_file.hpp"
+#include "gnss/time.hpp"
 #include "sampling/charts.hpp"
 #include "sampling/metrics.hpp"
 

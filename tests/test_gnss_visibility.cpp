@@ -11,6 +11,7 @@
 #include "core/error.hpp"
 #include "gnss/dsm_frame.hpp"
 #include "gnss/geodesy.hpp"
+#include "gnss/map_observations.hpp"
 #include "gnss/observation_csv.hpp"
 #include "gnss/orbits.hpp"
 #include "gnss/rinex_nav.hpp"
@@ -266,6 +267,39 @@ TEST(VisibleSatellites, BulkRasterCountsTheSatellitesAboveEachCellsMask) {
         << "cell " << m.point.id;
   }
   EXPECT_GT(hidden, 0);  // the wall hides some satellites from some cells
+}
+
+// The map-frame table: UTM 33N (central meridian 15 E). On the central meridian grid north is
+// true north; 3 degrees east of it at 52 N the convergence is close to the spherical
+// approximation atan(tan(dlon) sin(lat)) = 2.365 deg, so a satellite due true north stands at
+// grid azimuth 360 - 2.365.
+TEST(MapObservations, ReceiversInTheCrsAndAzimuthsFromGridNorth) {
+  const Vec3 on_meridian = ecef_from_geodetic({52.0, 15.0, 40.0});
+  const Vec3 east = ecef_from_geodetic({52.0, 18.0, 40.0});
+  std::vector<Observation> obs{
+      {100.0, {System::gps, 1}, 0.0, 45.0, 40.0, on_meridian, true},
+      {100.0, {System::gps, 2}, 90.0, 30.0, NAN, on_meridian, true},  // received, no C/N0
+      {100.0, {System::gps, 3}, 0.0, 60.0, NAN, east, false},         // missing
+      {101.0, {System::gps, 1}, 0.0, 45.0, 41.0, on_meridian, true}};
+  const MapObservations m = place_observations(obs, "EPSG:32633", "test");
+  ASSERT_EQ(m.size(), 4u);
+  ASSERT_EQ(m.positions(), 2u);  // the repeated receiver once
+  EXPECT_EQ(m.receiver, (std::vector<std::uint32_t>{0, 0, 1, 0}));
+  EXPECT_NEAR(m.x[0], 500000.0, 1e-3);  // the false easting
+  EXPECT_NEAR(m.z[0], 40.0, 1e-3);      // ellipsoidal height kept
+  EXPECT_NEAR(m.convergence_deg[0], 0.0, 1e-9);
+  const double expected =
+      rad_to_deg(std::atan(std::tan(deg_to_rad(3.0)) * std::sin(deg_to_rad(52.0))));
+  EXPECT_NEAR(m.convergence_deg[1], expected, 0.01);
+  EXPECT_NEAR(m.grid_az_deg[2], 360.0 - m.convergence_deg[1], 1e-12);
+  EXPECT_NEAR(m.grid_az_deg[1], 90.0, 1e-9);
+  EXPECT_NEAR(m.tan_el[0], 1.0, 1e-12);
+  EXPECT_EQ(m.received, (std::vector<std::uint8_t>{1, 1, 0, 1}));
+  EXPECT_TRUE(std::isnan(m.cn0_dbhz[1]));
+  EXPECT_DOUBLE_EQ(m.cn0_dbhz[3], 41.0);
+  // A fixed convergence (a DSM tile's) applies to every receiver.
+  const MapObservations fixed = place_observations(obs, "EPSG:32633", "test", 1.5);
+  EXPECT_DOUBLE_EQ(fixed.grid_az_deg[2], 358.5);
 }
 
 }  // namespace
