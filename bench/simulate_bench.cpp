@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
   const auto backend = kernels::make_cpu_backend();
 
   auto t = Clock::now();
-  const sim::SkyTable sky(orbits, site, start, start + seconds + 30, 30);
+  const gnss::SkyTable sky(orbits, site, start, start + seconds + 30, 30);
   const double sky_s = since(t);
   std::printf("Gothenburg %lld x %lld, %d static receivers x %.0f epochs (1 Hz), %zu satellites\n",
               static_cast<long long>(g.width), static_cast<long long>(g.height), receivers, seconds,

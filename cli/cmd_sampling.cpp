@@ -120,7 +120,7 @@ void run_study(StudyOptions o) {
   const raster::WorldPoint at = raster::parse_point(o.site, "--site");
   const gnss::EcefToDsm frame(o.site_crs, "--site-crs");
   const gnss::Vec3 site = frame.to_ecef(at.x, at.y, 0.0);
-  const sim::SkyTable sky(*orbits, site, o.settings.start, o.settings.end, 30.0);
+  const gnss::SkyTable sky(*orbits, site, o.settings.start, o.settings.end, 30.0);
   const sampling::StudyResult r = sampling::run_sampling_study(sky, o.settings);
 
   sampling::StudyContext context;

@@ -15,6 +15,7 @@
 #include "core/log.hpp"
 #include "core/output_file.hpp"
 #include "gnss/dsm_frame.hpp"
+#include "gnss/sky_table.hpp"
 #include "raster/sem_bulk.hpp"
 #include "raster/sem_points.hpp"
 #include "raster/skyplot.hpp"
@@ -64,16 +65,16 @@ raster::SkyEpochs sky_epochs(const SemOptions& o, const raster::RasterSource& ds
   const gnss::Vec3 centre = frame.to_ecef(g.transform.col_centre_x(g.width / 2),
                                           g.transform.row_centre_y(g.height / 2), 0.5 * (lo + hi));
   const double convergence = gnss::dsm_grid_convergence_deg(dsm);  // masks are in grid azimuths
+  // The sky at every epoch: nodes at the epochs themselves, so no direction is interpolated.
+  const gnss::SkyTable table(*orbits, centre, t0, t1, o.every);
   raster::SkyEpochs sky;
   sky.cutoff_deg = o.sat_cutoff;
+  std::vector<gnss::SkyDirection> directions;
   for (gnss::GpsSeconds t = t0; t <= t1 + 1e-6; t += o.every) {
     auto& epoch = sky.directions.emplace_back();
-    for (const gnss::SatId& sat : orbits->satellites()) {
-      const auto p = gnss::position_seen_from(*orbits, sat, t, centre);
-      if (!p) continue;
-      const gnss::AzEl ae = gnss::azimuth_elevation(centre, *p);
-      if (ae.el_deg > 0) epoch.push_back({ae.az_deg - convergence, ae.el_deg});
-    }
+    table.directions_at(std::min(t, table.end()), 0.0, directions);
+    for (const gnss::SkyDirection& d : directions)
+      if (d.el_deg > 0) epoch.push_back({d.az_deg - convergence, d.el_deg});
     if (epoch.empty())
       fail(
           "--visible-count: the orbits cover no satellite at week {} tow {:.0f} (check --time "

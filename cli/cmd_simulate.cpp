@@ -170,7 +170,7 @@ void run_simulate(const SimulateOptions& o, const GlobalOptions& global) {
   const gnss::Vec3 site = gnss::EcefToDsm(dsm).to_ecef(g.transform.col_centre_x(g.width / 2),
                                                        g.transform.row_centre_y(g.height / 2), 0);
   const double node = plan.rate_s > 0 ? std::min(30.0, plan.rate_s) : 30.0;
-  const sim::SkyTable sky(*orbits, site, span.start, span.end + node, node);
+  const gnss::SkyTable sky(*orbits, site, span.start, span.end + node, node);
   if (sky.satellites().empty())
     fail("simulate: the orbits cover no satellite between week {} tow {:.0f} and tow {:.0f}",
          gnss::gps_week(span.start), gnss::time_of_week(span.start), gnss::time_of_week(span.end));

@@ -14,7 +14,8 @@ add_library(umbra_gnss_io
   observation_csv.cpp
   gnsslogger.cpp
   trajectory.cpp
-  observation_binary.cpp)
+  observation_binary.cpp
+  sky_table.cpp)
 target_link_libraries(umbra_gnss_io PUBLIC umbra_core Eigen3::Eigen PRIVATE umbra_options)
 
 # GNSS on the DSM: receiver placement, visibility.

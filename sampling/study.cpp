@@ -43,7 +43,7 @@ struct Accumulator {
 
 }  // namespace
 
-StudyResult run_sampling_study(const sim::SkyTable& sky, const StudySettings& s) {
+StudyResult run_sampling_study(const gnss::SkyTable& sky, const StudySettings& s) {
   validate(s);
   const double half = s.building_side_m / 2, area_half = s.area_side_m / 2;
   const PlanPolygon building =
@@ -66,7 +66,7 @@ StudyResult run_sampling_study(const sim::SkyTable& sky, const StudySettings& s)
     Accumulator acc;
     acc.bin_observations.assign(bins, 0);
     acc.bin_contributing.assign(heights, std::vector<std::array<std::uint64_t, 4>>(bins));
-    std::vector<sim::SkyDirection> dirs;
+    std::vector<gnss::SkyDirection> dirs;
     const std::uint64_t first = b * kBlock, last = std::min(first + kBlock, s.observer_epochs);
     for (std::uint64_t i = first; i < last; ++i) {
       double x = 0, y = 0;
@@ -81,7 +81,7 @@ StudyResult run_sampling_study(const sim::SkyTable& sky, const StudySettings& s)
       const std::size_t bin =
           std::min(bins - 1, static_cast<std::size_t>(distance / s.distance_bin_m));
       std::uint32_t hits = 0;
-      for (const sim::SkyDirection& d : dirs) {
+      for (const gnss::SkyDirection& d : dirs) {
         ++acc.elevation[std::min(89, static_cast<int>(d.el_deg))];
         ++acc.bin_observations[bin];
         const double az = deg_to_rad(d.az_deg);

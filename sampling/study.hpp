@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "sampling/logistic.hpp"
-#include "sim/sky_table.hpp"
+#include "gnss/sky_table.hpp"
 
 namespace umbra::sampling {
 
@@ -43,6 +43,6 @@ struct StudyResult {
   std::array<std::uint64_t, 90> elevation_histogram{};  // 1-degree bins, Fig. 15
 };
 
-StudyResult run_sampling_study(const sim::SkyTable& sky, const StudySettings& settings);
+StudyResult run_sampling_study(const gnss::SkyTable& sky, const StudySettings& settings);
 
 }  // namespace umbra::sampling

@@ -41,7 +41,7 @@ std::string receiver_name(const ReceiverPlan& plan, std::uint32_t r) {
 
 }  // namespace
 
-SimulationStats simulate(const raster::RasterSource& dsm, const SkyTable& sky,
+SimulationStats simulate(const raster::RasterSource& dsm, const gnss::SkyTable& sky,
                          const ReceiverPlan& plan, const SimulationSettings& settings,
                          kernels::Backend& backend,
                          const std::function<void(std::span<const SimulatedObservation>)>& sink) {
@@ -155,16 +155,16 @@ SimulationStats simulate(const raster::RasterSource& dsm, const SkyTable& sky,
           gnss::geodetic_from_ecef(placements.local().frame->to_ecef(
               g.transform.col_centre_x(g.width / 2), g.transform.row_centre_y(g.height / 2), 0.0)))
           .transpose();
-  tbb::enumerable_thread_specific<std::vector<SkyDirection>> directions;
+  tbb::enumerable_thread_specific<std::vector<gnss::SkyDirection>> directions;
 
   const auto run_epoch = [&](std::size_t i, std::vector<SimulatedObservation>& rows) {
     const ReceiverEpoch& e = plan.epochs[i];
     const std::uint32_t cell = cell_of_epoch[i];
-    std::vector<SkyDirection>& dirs = directions.local();
+    std::vector<gnss::SkyDirection>& dirs = directions.local();
     sky.directions_at(e.time, settings.cutoff_deg, dirs);
     const std::size_t first = rows.size();
     std::size_t not_los = 0;
-    for (const SkyDirection& d : dirs) {
+    for (const gnss::SkyDirection& d : dirs) {
       const int a = settings.sem.nearest_azimuth(d.az_deg - convergence);
       const std::size_t k = static_cast<std::size_t>(cell) * masks.azimuths + a;
       const SignalDraws draws{rng.uniform(kNlosStream, e.receiver, e.step, d.satellite),

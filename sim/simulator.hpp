@@ -9,11 +9,11 @@
 #include <span>
 
 #include "gnss/observations.hpp"
+#include "gnss/sky_table.hpp"
 #include "kernels/backend.hpp"
 #include "raster/gdal_io.hpp"
 #include "sim/receivers.hpp"
 #include "sim/signal_model.hpp"
-#include "sim/sky_table.hpp"
 
 namespace umbra::sim {
 
@@ -41,7 +41,7 @@ struct SimulationStats {
 
 // Runs the plan and hands the rows to `sink` in order (by epoch, then satellite), block by
 // block; the output depends on the seed only, not on the thread count.
-SimulationStats simulate(const raster::RasterSource& dsm, const SkyTable& sky,
+SimulationStats simulate(const raster::RasterSource& dsm, const gnss::SkyTable& sky,
                          const ReceiverPlan& plan, const SimulationSettings& settings,
                          kernels::Backend& backend,
                          const std::function<void(std::span<const SimulatedObservation>)>& sink);

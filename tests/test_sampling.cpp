@@ -165,7 +165,7 @@ class FixedSky final : public gnss::OrbitSource {
 TEST(SamplingStudy, OneSatelliteDueNorthAt45DegreesGivesTheHandComputedShares) {
   const gnss::Vec3 site = gnss::ecef_from_geodetic({51.5, 0.0, 0.0});
   const FixedSky orbits(site, 0.0, 45.0);
-  const sim::SkyTable sky(orbits, site, 0, 3600, 30);
+  const gnss::SkyTable sky(orbits, site, 0, 3600, 30);
   sampling::StudySettings s;
   s.observer_epochs = 400000;
   s.antenna_height_m = 0;  // the strips below are for a receiver on the plane

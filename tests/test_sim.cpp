@@ -36,18 +36,18 @@ const gnss::BroadcastOrbits& orbits() {
 gnss::GpsSeconds start_time() { return gnss::parse_gps_time("2016-06-06T11:00:00", "test"); }
 
 // The DSM centre's sky over [t0, t0 + seconds].
-sim::SkyTable sky_for(const raster::RasterSource& dsm, double seconds) {
+gnss::SkyTable sky_for(const raster::RasterSource& dsm, double seconds) {
   const raster::Georef& g = dsm.georef();
   const gnss::Vec3 site = gnss::EcefToDsm(dsm).to_ecef(g.transform.col_centre_x(g.width / 2),
                                                        g.transform.row_centre_y(g.height / 2), 0);
-  return sim::SkyTable(orbits(), site, start_time(), start_time() + seconds + 30, 30);
+  return gnss::SkyTable(orbits(), site, start_time(), start_time() + seconds + 30, 30);
 }
 
 std::vector<sim::SimulatedObservation> run(const raster::RasterSource& dsm,
                                            const sim::ReceiverPlan& plan,
                                            const sim::SimulationSettings& settings,
                                            double seconds) {
-  const sim::SkyTable sky = sky_for(dsm, seconds);
+  const gnss::SkyTable sky = sky_for(dsm, seconds);
   const auto backend = kernels::make_cpu_backend();
   std::vector<sim::SimulatedObservation> rows;
   sim::simulate(dsm, sky, plan, settings, *backend,
@@ -138,12 +138,12 @@ TEST(SignalModel, ConfigOverlaysTheDefaults) {
 
 TEST(SkyTable, InterpolatedDirectionsMatchTheOrbits) {
   const gnss::Vec3 site = gnss::ecef_from_geodetic({57.7, 11.97, 20});
-  const sim::SkyTable sky(orbits(), site, start_time(), start_time() + 600, 30);
-  std::vector<sim::SkyDirection> dirs;
+  const gnss::SkyTable sky(orbits(), site, start_time(), start_time() + 600, 30);
+  std::vector<gnss::SkyDirection> dirs;
   const gnss::GpsSeconds t = start_time() + 317.25;  // between nodes
   sky.directions_at(t, 5.0, dirs);
   ASSERT_GE(dirs.size(), 15u);
-  for (const sim::SkyDirection& d : dirs) {
+  for (const gnss::SkyDirection& d : dirs) {
     const auto p = gnss::position_seen_from(orbits(), sky.satellites()[d.satellite], t, site);
     ASSERT_TRUE(p);
     const gnss::AzEl direct = gnss::azimuth_elevation(site, *p);
@@ -277,7 +277,7 @@ std::string simulate_csv(const raster::RasterSource& dsm, const sim::ReceiverPla
   s.seed = seed;
   s.sem.observer_height_m = 1.5;
   s.model.position_correlation_s = 30;
-  const sim::SkyTable sky = sky_for(dsm, 3600);
+  const gnss::SkyTable sky = sky_for(dsm, 3600);
   const auto cpu = kernels::make_cpu_backend();
   std::ostringstream out;
   sim::write_simulated_csv_header(out);

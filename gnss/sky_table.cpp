@@ -1,4 +1,4 @@
-#include "sim/sky_table.hpp"
+#include "gnss/sky_table.hpp"
 
 #include <tbb/parallel_for.h>
 
@@ -7,19 +7,19 @@
 #include "core/angles.hpp"
 #include "core/error.hpp"
 
-namespace umbra::sim {
+namespace umbra::gnss {
 
-SkyTable::SkyTable(const gnss::OrbitSource& orbits, const gnss::Vec3& site_ecef,
-                   gnss::GpsSeconds start, gnss::GpsSeconds end, double node_step_s)
+SkyTable::SkyTable(const OrbitSource& orbits, const Vec3& site_ecef, GpsSeconds start,
+                   GpsSeconds end, double node_step_s)
     : start_(start), node_step_(node_step_s) {
   if (!(node_step_s > 0) || !(end >= start)) fail("sky table: empty time span");
   nodes_ = static_cast<std::size_t>(std::ceil((end - start) / node_step_s - 1e-9)) + 1;
   const Eigen::Matrix3d to_enu = gnss::enu_rotation(gnss::geodetic_from_ecef(site_ecef));
-  const std::vector<gnss::SatId> all = orbits.satellites();
+  const std::vector<SatId> all = orbits.satellites();
   const std::size_t n = all.size();
-  std::vector<gnss::Vec3> enu(nodes_ * n, gnss::Vec3::Constant(NAN));
+  std::vector<Vec3> enu(nodes_ * n, Vec3::Constant(NAN));
   tbb::parallel_for(std::size_t{0}, nodes_, [&](std::size_t k) {
-    const gnss::GpsSeconds t = start_ + node_step_ * static_cast<double>(k);
+    const GpsSeconds t = start_ + node_step_ * static_cast<double>(k);
     for (std::size_t s = 0; s < n; ++s) {
       const auto p = gnss::position_seen_from(orbits, all[s], t, site_ecef);
       if (p) enu[k * n + s] = (to_enu * (*p - site_ecef)).normalized();
@@ -39,7 +39,7 @@ SkyTable::SkyTable(const gnss::OrbitSource& orbits, const gnss::Vec3& site_ecef,
     for (std::size_t i = 0; i < kept.size(); ++i) enu_[k * kept.size() + i] = enu[k * n + kept[i]];
 }
 
-void SkyTable::directions_at(gnss::GpsSeconds t, double cutoff_deg,
+void SkyTable::directions_at(GpsSeconds t, double cutoff_deg,
                              std::vector<SkyDirection>& out) const {
   out.clear();
   const double u = (t - start_) / node_step_;
@@ -51,10 +51,10 @@ void SkyTable::directions_at(gnss::GpsSeconds t, double cutoff_deg,
   const std::size_t n = satellites_.size();
   const double sin_cutoff = std::sin(deg_to_rad(cutoff_deg));
   for (std::size_t s = 0; s < n; ++s) {
-    const gnss::Vec3& a = enu_[k * n + s];
-    const gnss::Vec3& b = enu_[k1 * n + s];
+    const Vec3& a = enu_[k * n + s];
+    const Vec3& b = enu_[k1 * n + s];
     if (std::isnan(a.x()) || std::isnan(b.x())) continue;
-    const gnss::Vec3 v = ((1.0 - w) * a + w * b).normalized();
+    const Vec3 v = ((1.0 - w) * a + w * b).normalized();
     if (v.z() < sin_cutoff) continue;
     double az = rad_to_deg(std::atan2(v.x(), v.y()));
     if (az < 0) az += 360.0;
@@ -63,4 +63,4 @@ void SkyTable::directions_at(gnss::GpsSeconds t, double cutoff_deg,
   }
 }
 
-}  // namespace umbra::sim
+}  // namespace umbra::gnss

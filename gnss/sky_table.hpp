@@ -8,7 +8,7 @@
 #include "gnss/geodesy.hpp"
 #include "gnss/orbits.hpp"
 
-namespace umbra::sim {
+namespace umbra::gnss {
 
 struct SkyDirection {
   std::uint32_t satellite = 0;  // index into SkyTable::satellites()
@@ -19,23 +19,23 @@ struct SkyDirection {
 class SkyTable {
  public:
   // Nodes cover [start, end] (end included); satellites the orbits never cover are left out.
-  SkyTable(const gnss::OrbitSource& orbits, const gnss::Vec3& site_ecef, gnss::GpsSeconds start,
-           gnss::GpsSeconds end, double node_step_s);
+  SkyTable(const OrbitSource& orbits, const Vec3& site_ecef, GpsSeconds start, GpsSeconds end,
+           double node_step_s);
 
-  const std::vector<gnss::SatId>& satellites() const { return satellites_; }
-  gnss::GpsSeconds start() const { return start_; }
-  gnss::GpsSeconds end() const { return start_ + node_step_ * (nodes_ - 1); }
+  const std::vector<SatId>& satellites() const { return satellites_; }
+  GpsSeconds start() const { return start_; }
+  GpsSeconds end() const { return start_ + node_step_ * (nodes_ - 1); }
   // Satellites at or above `cutoff_deg` at time t (within [start, end]), by satellite index.
   // A satellite whose orbit is missing at either neighbouring node is left out.
-  void directions_at(gnss::GpsSeconds t, double cutoff_deg, std::vector<SkyDirection>& out) const;
+  void directions_at(GpsSeconds t, double cutoff_deg, std::vector<SkyDirection>& out) const;
 
  private:
-  std::vector<gnss::SatId> satellites_;
-  gnss::GpsSeconds start_ = 0;
+  std::vector<SatId> satellites_;
+  GpsSeconds start_ = 0;
   double node_step_ = 1;
   std::size_t nodes_ = 0;
   // Per node, per satellite: ENU unit vector, NaN where the orbit does not cover the node.
-  std::vector<gnss::Vec3> enu_;
+  std::vector<Vec3> enu_;
 };
 
-}  // namespace umbra::sim
+}  // namespace umbra::gnss
