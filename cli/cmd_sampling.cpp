@@ -32,21 +32,6 @@ struct MetricsOptions {
   bool json = false;
 };
 
-std::string metric_name(double d) { return std::isinf(d) ? "I_inf" : fmt::format("I_{:g}", d); }
-
-void write_metrics_csv(std::ostream& out, const std::vector<sampling::FootprintMetrics>& ms) {
-  out << "footprint,height_m,roof_m,receivers_inside";
-  for (double d : sampling::kIntersectionDistances) out << "," << metric_name(d);
-  for (auto n : sampling::kWindowCounts) out << ",W_" << n;
-  out << "\n";
-  for (const auto& m : ms) {
-    out << fmt::format("{},{:.3f},{:.3f},{}", m.id, m.height_m, m.roof_m, m.receivers_inside);
-    for (auto i : m.intersections) out << "," << i;
-    for (const auto& w : m.windows) out << "," << (w ? fmt::format("{:.3f}", *w) : "");
-    out << "\n";
-  }
-}
-
 void run_metrics(const MetricsOptions& o) {
   const NamedPath inputs[] = {{"OBSERVATIONS", o.observations}, {"FOOTPRINTS", o.footprints}};
   const NamedPath outputs[] = {{"-o", o.output}};
@@ -68,7 +53,7 @@ void run_metrics(const MetricsOptions& o) {
       f["roof_m"] = m.roof_m;
       f["receivers_inside"] = m.receivers_inside;
       for (std::size_t k = 0; k < m.intersections.size(); ++k)
-        f[metric_name(sampling::kIntersectionDistances[k])] = m.intersections[k];
+        f[sampling::metric_name(sampling::kIntersectionDistances[k])] = m.intersections[k];
       for (std::size_t k = 0; k < m.windows.size(); ++k)
         f[fmt::format("W_{}", sampling::kWindowCounts[k])] =
             m.windows[k] ? nlohmann::ordered_json(*m.windows[k]) : nlohmann::ordered_json();
@@ -77,10 +62,11 @@ void run_metrics(const MetricsOptions& o) {
     std::cout << j.dump(2) << "\n";
   }
   if (!o.output.empty()) {
-    write_text_file(o.output, [&](std::ostream& out) { write_metrics_csv(out, metrics); });
+    write_text_file(o.output,
+                    [&](std::ostream& out) { sampling::write_metrics_csv(out, metrics); });
     if (o.output != "-") log::info("wrote {}", o.output);
   } else if (!o.json) {
-    write_metrics_csv(std::cout, metrics);
+    sampling::write_metrics_csv(std::cout, metrics);
   }
 }
 

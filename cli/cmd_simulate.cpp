@@ -93,29 +93,12 @@ sim::ReceiverPlan receiver_plan(const SimulateOptions& o, const raster::RasterSo
   }
   if (o.box.empty()) fail("--random needs --box XMIN,YMIN,XMAX,YMAX (DSM CRS)");
   const sim::Box box = sim::parse_box(o.box, "--box");
-  const raster::Georef& g = dsm.georef();
-  const raster::Raster<float> heights = dsm.read_all();
-  // --street: only cells within 0.5 m of the terrain model (streets and yards, not roofs).
-  raster::Raster<float> terrain;
-  if (!o.street.empty()) {
-    const auto dem = raster::RasterSource::open(o.street, raster::GridCheck::metric_north_up);
-    const raster::Georef& d = dem.georef();
-    if (d.width != g.width || d.height != g.height ||
-        std::abs(d.transform.origin_x - g.transform.origin_x) > 1e-6 ||
-        std::abs(d.transform.origin_y - g.transform.origin_y) > 1e-6 ||
-        std::abs(d.transform.cell_width_m - g.transform.cell_width_m) > 1e-9)
-      fail("--street {}: the terrain model must share the DSM's grid ({} x {} cells)", o.street,
-           g.width, g.height);
-    terrain = dem.read_all();
-  }
-  const auto on_dsm = [&](double x, double y) {
-    const CellIndex c = g.transform.cell_at(x, y);
-    if (c.row < 0 || c.col < 0 || c.row >= g.height || c.col >= g.width) return false;
-    const float h = heights.at(c.row, c.col);
-    if (std::isnan(h)) return false;
-    return terrain.data.empty() || h - terrain.at(c.row, c.col) < 0.5f;
-  };
-  return sim::random_receivers(o.random, box, span, o.seed, on_dsm);
+  std::optional<raster::RasterSource> street;
+  if (!o.street.empty())
+    street = raster::RasterSource::open(o.street, raster::GridCheck::metric_north_up);
+  const sim::GroundFilter on_dsm(dsm, street ? &*street : nullptr);
+  return sim::random_receivers(o.random, box, span, o.seed,
+                               [&](double x, double y) { return on_dsm(x, y); });
 }
 
 void run_simulate(const SimulateOptions& o, const GlobalOptions& global) {

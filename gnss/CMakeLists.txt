@@ -19,5 +19,6 @@ add_library(umbra_gnss_io
 target_link_libraries(umbra_gnss_io PUBLIC umbra_core Eigen3::Eigen PRIVATE umbra_options)
 
 # GNSS on the DSM: receiver placement, visibility.
-add_library(umbra_gnss dsm_frame.cpp map_observations.cpp visibility.cpp)
+add_library(umbra_gnss dsm_frame.cpp map_observations.cpp visibility.cpp
+                       visibility_csv.cpp)
 target_link_libraries(umbra_gnss PUBLIC umbra_gnss_io umbra_raster PRIVATE umbra_options GDAL::GDAL)

@@ -1,9 +1,11 @@
 #include "sampling/metrics.hpp"
 
+#include <fmt/format.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
+#include <ostream>
 
 #include "core/angles.hpp"
 #include "gnss/map_observations.hpp"
@@ -53,6 +55,21 @@ std::vector<FootprintMetrics> sampling_metrics(std::span<const gnss::Observation
     fill_metrics(std::move(vertical), m);
   });
   return out;
+}
+
+std::string metric_name(double d) { return std::isinf(d) ? "I_inf" : fmt::format("I_{:g}", d); }
+
+void write_metrics_csv(std::ostream& out, const std::vector<FootprintMetrics>& ms) {
+  out << "footprint,height_m,roof_m,receivers_inside";
+  for (double d : kIntersectionDistances) out << "," << metric_name(d);
+  for (auto n : kWindowCounts) out << ",W_" << n;
+  out << "\n";
+  for (const auto& m : ms) {
+    out << fmt::format("{},{:.3f},{:.3f},{}", m.id, m.height_m, m.roof_m, m.receivers_inside);
+    for (auto i : m.intersections) out << "," << i;
+    for (const auto& w : m.windows) out << "," << (w ? fmt::format("{:.3f}", *w) : "");
+    out << "\n";
+  }
 }
 
 }  // namespace umbra::sampling

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <ostream>
 #include <span>
 #include <string>
 #include <vector>
@@ -41,5 +42,10 @@ void fill_metrics(std::vector<double> vertical_distances, FootprintMetrics& m);
 std::vector<FootprintMetrics> sampling_metrics(std::span<const gnss::Observation> observations,
                                                const raster::FootprintSet& footprints,
                                                const std::string& source);
+
+// "I_1", "I_inf": the column and JSON key of I_d.
+std::string metric_name(double d);
+// The metrics CSV (docs/formats.md): footprint,height_m,roof_m,receivers_inside,I_...,W_...
+void write_metrics_csv(std::ostream& out, const std::vector<FootprintMetrics>& metrics);
 
 }  // namespace umbra::sampling

@@ -121,4 +121,26 @@ ReceiverPlan random_receivers(std::uint64_t count, const Box& box, const TimeSpa
   return plan;
 }
 
+GroundFilter::GroundFilter(const raster::RasterSource& dsm, const raster::RasterSource* terrain)
+    : georef_(dsm.georef()), heights_(dsm.read_all()) {
+  if (terrain == nullptr) return;
+  const raster::Georef& d = terrain->georef();
+  const raster::Georef& g = georef_;
+  if (d.width != g.width || d.height != g.height ||
+      std::abs(d.transform.origin_x - g.transform.origin_x) > 1e-6 ||
+      std::abs(d.transform.origin_y - g.transform.origin_y) > 1e-6 ||
+      std::abs(d.transform.cell_width_m - g.transform.cell_width_m) > 1e-9)
+    fail("--street {}: the terrain model must share the DSM's grid ({} x {} cells)",
+         terrain->path().string(), g.width, g.height);
+  terrain_ = terrain->read_all();
+}
+
+bool GroundFilter::operator()(double x, double y) const {
+  const CellIndex c = georef_.transform.cell_at(x, y);
+  if (c.row < 0 || c.col < 0 || c.row >= georef_.height || c.col >= georef_.width) return false;
+  const float h = heights_.at(c.row, c.col);
+  if (std::isnan(h)) return false;
+  return terrain_.data.empty() || h - terrain_.at(c.row, c.col) < 0.5f;
+}
+
 }  // namespace umbra::sim

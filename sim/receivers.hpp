@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "gnss/time.hpp"
+#include "raster/gdal_io.hpp"
 #include "raster/points.hpp"
 
 namespace umbra::sim {
@@ -45,6 +46,19 @@ ReceiverPlan static_receivers(std::span<const raster::WorldPoint> points, const 
 // at `speed_mps` in a straight line, back to the first after the last, for the whole span.
 ReceiverPlan walking_receiver(std::span<const raster::WorldPoint> waypoints, const TimeSpan& span,
                               double speed_mps, double pause_s);
+
+// Where a random receiver may stand: on a valid DSM cell, and with a terrain model (--street,
+// on the DSM's grid) only where the DSM is within 0.5 m of the terrain (streets and yards, not
+// roofs).
+class GroundFilter {
+ public:
+  GroundFilter(const raster::RasterSource& dsm, const raster::RasterSource* terrain);
+  bool operator()(double x, double y) const;
+
+ private:
+  raster::Georef georef_;
+  raster::Raster<float> heights_, terrain_;
+};
 
 // `count` receivers, each at one time uniform in [start, end) and one place uniform in the box;
 // places where `accept` is false (off the DSM, nodata) are drawn again (up to 1000 times).
