@@ -14,7 +14,8 @@ add_library(umbra_raster
   png_render.cpp
   synthetic_city.cpp
   visible_satellites.cpp
-  footprints.cpp)
+  footprints.cpp
+  footprint_geometry.cpp)
 target_link_libraries(umbra_raster
   PUBLIC umbra_kernels
   PRIVATE GDAL::GDAL

@@ -9,7 +9,7 @@
 
 #include "core/angles.hpp"
 #include "gnss/map_observations.hpp"
-#include "sampling/plan_rays.hpp"
+#include "raster/footprint_geometry.hpp"
 
 namespace umbra::sampling {
 
@@ -42,14 +42,14 @@ std::vector<FootprintMetrics> sampling_metrics(std::span<const gnss::Observation
   std::vector<FootprintMetrics> out(footprints.footprints.size());
   tbb::parallel_for(std::size_t{0}, out.size(), [&](std::size_t f) {
     const raster::Footprint& fp = footprints.footprints[f];
-    const PlanPolygon polygon = make_plan_polygon(fp.rings);
+    const raster::PlanPolygon polygon = raster::make_plan_polygon(fp.rings);
     FootprintMetrics& m = out[f];
     m.id = fp.id, m.height_m = fp.height_m, m.roof_m = fp.roof_m;
     std::vector<double> vertical;
     for (const Placed& p : placed) {
-      const RayHit hit = first_entry(polygon, p.x, p.y, p.sin_az, p.cos_az);
-      if (hit.kind == RayHitKind::inside) ++m.receivers_inside;
-      if (hit.kind != RayHitKind::enters) continue;
+      const raster::RayHit hit = raster::first_entry(polygon, p.x, p.y, p.sin_az, p.cos_az);
+      if (hit.kind == raster::RayHitKind::inside) ++m.receivers_inside;
+      if (hit.kind != raster::RayHitKind::enters) continue;
       vertical.push_back(std::abs(p.h + hit.distance_m * p.tan_el - fp.roof_m));
     }
     fill_metrics(std::move(vertical), m);

@@ -9,8 +9,8 @@
 #include "core/counter_rng.hpp"
 #include "core/error.hpp"
 #include "core/progress.hpp"
+#include "raster/footprint_geometry.hpp"
 #include "sampling/metrics.hpp"
-#include "sampling/plan_rays.hpp"
 
 namespace umbra::sampling {
 namespace {
@@ -46,8 +46,8 @@ struct Accumulator {
 StudyResult run_sampling_study(const gnss::SkyTable& sky, const StudySettings& s) {
   validate(s);
   const double half = s.building_side_m / 2, area_half = s.area_side_m / 2;
-  const PlanPolygon building =
-      make_plan_polygon({{{-half, -half}, {half, -half}, {half, half}, {-half, half}}});
+  const raster::PlanPolygon building =
+      raster::make_plan_polygon({{{-half, -half}, {half, -half}, {half, half}, {-half, half}}});
   const std::size_t bins =
       static_cast<std::size_t>(std::ceil(std::hypot(area_half, area_half) / s.distance_bin_m));
   const CounterRng rng(s.seed);
@@ -73,11 +73,11 @@ StudyResult run_sampling_study(const gnss::SkyTable& sky, const StudySettings& s
       for (std::uint64_t attempt = 0;; ++attempt) {  // uniform outside the building
         x = -area_half + s.area_side_m * rng.uniform(kPlaceStream, i, attempt, 0);
         y = -area_half + s.area_side_m * rng.uniform(kPlaceStream, i, attempt, 1);
-        if (!contains(building, x, y)) break;
+        if (!raster::contains(building, x, y)) break;
       }
       const double t = s.start + (s.end - s.start) * rng.uniform(kTimeStream, i);
       sky.directions_at(t, s.cutoff_deg, dirs);
-      const double distance = distance_to(building, x, y);
+      const double distance = raster::distance_to(building, x, y);
       const std::size_t bin =
           std::min(bins - 1, static_cast<std::size_t>(distance / s.distance_bin_m));
       std::uint32_t hits = 0;
@@ -85,8 +85,8 @@ StudyResult run_sampling_study(const gnss::SkyTable& sky, const StudySettings& s
         ++acc.elevation[std::min(89, static_cast<int>(d.el_deg))];
         ++acc.bin_observations[bin];
         const double az = deg_to_rad(d.az_deg);
-        const RayHit hit = first_entry(building, x, y, std::sin(az), std::cos(az));
-        if (hit.kind != RayHitKind::enters) continue;
+        const raster::RayHit hit = raster::first_entry(building, x, y, std::sin(az), std::cos(az));
+        if (hit.kind != raster::RayHitKind::enters) continue;
         ++hits;
         const double z = s.antenna_height_m + hit.distance_m * std::tan(deg_to_rad(d.el_deg));
         const double dz = std::abs(z - s.building_height_m);

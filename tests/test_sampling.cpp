@@ -8,52 +8,64 @@
 #include "core/angles.hpp"
 #include "core/error.hpp"
 #include "gnss/dsm_frame.hpp"
+#include "raster/footprint_geometry.hpp"
 #include "sampling/logistic.hpp"
 #include "sampling/metrics.hpp"
-#include "sampling/plan_rays.hpp"
 #include "sampling/study.hpp"
 #include "test_support.hpp"
 
 namespace umbra {
 namespace {
 
-sampling::PlanPolygon unit_square(double half) {
-  return sampling::make_plan_polygon(
-      {{{-half, -half}, {half, -half}, {half, half}, {-half, half}}});
+raster::PlanPolygon unit_square(double half) {
+  return raster::make_plan_polygon({{{-half, -half}, {half, -half}, {half, half}, {-half, half}}});
 }
 
-TEST(PlanRays, FirstEntryIntoASquare) {
+TEST(FootprintGeometry, FirstEntryIntoASquare) {
   const auto sq = unit_square(5);
   // From 20 m south looking north: enters the south wall 15 m away.
-  auto hit = sampling::first_entry(sq, 0, -20, 0, 1);
-  EXPECT_EQ(hit.kind, sampling::RayHitKind::enters);
+  auto hit = raster::first_entry(sq, 0, -20, 0, 1);
+  EXPECT_EQ(hit.kind, raster::RayHitKind::enters);
   EXPECT_NEAR(hit.distance_m, 15, 1e-12);
+  // The south wall is edge 0 of the ring (-5,-5) -> (5,-5): crossed at its middle, 5 m along.
+  EXPECT_EQ(hit.ring, 0u);
+  EXPECT_EQ(hit.wall, 0u);
+  EXPECT_NEAR(hit.perimeter_m, 5, 1e-12);
+  // From the east, looking west at y = 2: the east wall (edge 1, from (5,-5)), 10 + 7 m along.
+  hit = raster::first_entry(sq, 30, 2, -1, 0);
+  EXPECT_EQ(hit.wall, 1u);
+  EXPECT_NEAR(hit.perimeter_m, 17, 1e-12);
+  EXPECT_NEAR(hit.distance_m, 25, 1e-12);
   // Looking south: misses.
-  EXPECT_EQ(sampling::first_entry(sq, 0, -20, 0, -1).kind, sampling::RayHitKind::miss);
+  EXPECT_EQ(raster::first_entry(sq, 0, -20, 0, -1).kind, raster::RayHitKind::miss);
   // At 45 deg (north-east) from (-10, -20): x = -10 + t/sqrt2, y = -20 + t/sqrt2 reaches y = -5
   // at t = 15 sqrt2, where x = 5: the corner.
   const double s = std::sqrt(0.5);
-  hit = sampling::first_entry(sq, -10, -20, s, s);
-  EXPECT_EQ(hit.kind, sampling::RayHitKind::enters);
+  hit = raster::first_entry(sq, -10, -20, s, s);
+  EXPECT_EQ(hit.kind, raster::RayHitKind::enters);
   EXPECT_NEAR(hit.distance_m, 15 * std::sqrt(2.0), 1e-9);
   // Shifted 0.1 m east, the path x - y = 10.1 passes beside the corner.
-  EXPECT_EQ(sampling::first_entry(sq, -9.9, -20, s, s).kind, sampling::RayHitKind::miss);
+  EXPECT_EQ(raster::first_entry(sq, -9.9, -20, s, s).kind, raster::RayHitKind::miss);
   // From inside.
-  EXPECT_EQ(sampling::first_entry(sq, 1, 1, 0, 1).kind, sampling::RayHitKind::inside);
+  EXPECT_EQ(raster::first_entry(sq, 1, 1, 0, 1).kind, raster::RayHitKind::inside);
   // Distances.
-  EXPECT_NEAR(sampling::distance_to(sq, 0, -20), 15, 1e-12);
-  EXPECT_NEAR(sampling::distance_to(sq, 8, 9), 5, 1e-12);  // to the corner (5, 5): 3-4-5
-  EXPECT_EQ(sampling::distance_to(sq, 2, 2), 0);
+  EXPECT_NEAR(raster::distance_to(sq, 0, -20), 15, 1e-12);
+  EXPECT_NEAR(raster::distance_to(sq, 8, 9), 5, 1e-12);  // to the corner (5, 5): 3-4-5
+  EXPECT_EQ(raster::distance_to(sq, 2, 2), 0);
 }
 
-TEST(PlanRays, HolesAreOutside) {
+TEST(FootprintGeometry, HolesAreOutside) {
   // A courtyard: 20 m square with a 10 m hole; a receiver in the hole is outside the building.
   const auto ring = [](double h) { return raster::Ring{{-h, -h}, {h, -h}, {h, h}, {-h, h}}; };
-  const auto courtyard = sampling::make_plan_polygon({ring(10), ring(5)});
-  EXPECT_FALSE(sampling::contains(courtyard, 0, 0));
-  const auto hit = sampling::first_entry(courtyard, 0, 0, 0, 1);  // north from the yard
-  EXPECT_EQ(hit.kind, sampling::RayHitKind::enters);
+  const auto courtyard = raster::make_plan_polygon({ring(10), ring(5)});
+  EXPECT_FALSE(raster::contains(courtyard, 0, 0));
+  const auto hit = raster::first_entry(courtyard, 0, 0, 0, 1);  // north from the yard
+  EXPECT_EQ(hit.kind, raster::RayHitKind::enters);
   EXPECT_NEAR(hit.distance_m, 5, 1e-12);
+  // The courtyard's own wall: ring 1, its north edge (5,5) -> (-5,5) = edge 2, 25 m along.
+  EXPECT_EQ(hit.ring, 1u);
+  EXPECT_EQ(hit.wall, 2u);
+  EXPECT_NEAR(hit.perimeter_m, 25, 1e-12);
 }
 
 TEST(Metrics, WindowAndIntersectionCountsOfAHandList) {

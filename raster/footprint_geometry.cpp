@@ -1,16 +1,16 @@
-#include "sampling/plan_rays.hpp"
+#include "raster/footprint_geometry.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-namespace umbra::sampling {
+namespace umbra::raster {
 
-PlanPolygon make_plan_polygon(const std::vector<raster::Ring>& rings) {
+PlanPolygon make_plan_polygon(const std::vector<Ring>& rings) {
   PlanPolygon p;
   p.xmin = p.ymin = std::numeric_limits<double>::infinity();
   p.xmax = p.ymax = -std::numeric_limits<double>::infinity();
-  for (raster::Ring r : rings) {
+  for (Ring r : rings) {
     if (r.size() < 3) continue;
     if (r.front() != r.back()) r.push_back(r.front());
     for (const auto& v : r) {
@@ -25,7 +25,7 @@ PlanPolygon make_plan_polygon(const std::vector<raster::Ring>& rings) {
 bool contains(const PlanPolygon& polygon, double x, double y) {
   if (x < polygon.xmin || x > polygon.xmax || y < polygon.ymin || y > polygon.ymax) return false;
   bool inside = false;  // even-odd rule over every ring: holes count out
-  for (const raster::Ring& r : polygon.rings)
+  for (const Ring& r : polygon.rings)
     for (std::size_t i = 0; i + 1 < r.size(); ++i) {
       const auto& a = r[i];
       const auto& b = r[i + 1];
@@ -47,27 +47,36 @@ RayHit first_entry(const PlanPolygon& polygon, double x, double y, double sin_az
   };
   if (!slab(x, sin_az, polygon.xmin, polygon.xmax) || !slab(y, cos_az, polygon.ymin, polygon.ymax))
     return {};
-  if (contains(polygon, x, y)) return {RayHitKind::inside, 0};
+  if (contains(polygon, x, y)) return {RayHitKind::inside, 0, 0, 0, 0};
+  RayHit hit;
   double nearest = std::numeric_limits<double>::infinity();
-  for (const raster::Ring& r : polygon.rings)
+  for (std::size_t k = 0; k < polygon.rings.size(); ++k) {
+    const Ring& r = polygon.rings[k];
+    double along = 0;  // perimeter up to vertex i
     for (std::size_t i = 0; i + 1 < r.size(); ++i) {
       // Solve (x, y) + t (sin, cos) = a + s (b - a) for t >= 0, s in [0, 1].
       const double ex = r[i + 1][0] - r[i][0], ey = r[i + 1][1] - r[i][1];
+      const double length = std::hypot(ex, ey);
       const double denom = sin_az * ey - cos_az * ex;
-      if (denom == 0) continue;  // parallel to the edge
-      const double dx = r[i][0] - x, dy = r[i][1] - y;
-      const double t = (dx * ey - dy * ex) / denom;
-      const double s = (dx * cos_az - dy * sin_az) / denom;
-      if (t >= 0 && s >= 0 && s <= 1) nearest = std::min(nearest, t);
+      if (denom != 0) {  // else parallel to the edge
+        const double dx = r[i][0] - x, dy = r[i][1] - y;
+        const double t = (dx * ey - dy * ex) / denom;
+        const double s = (dx * cos_az - dy * sin_az) / denom;
+        if (t >= 0 && s >= 0 && s <= 1 && t < nearest) {
+          nearest = t;
+          hit = {RayHitKind::enters, t, k, i, along + s * length};
+        }
+      }
+      along += length;
     }
-  if (!std::isfinite(nearest)) return {};
-  return {RayHitKind::enters, nearest};
+  }
+  return std::isfinite(nearest) ? hit : RayHit{};
 }
 
 double distance_to(const PlanPolygon& polygon, double x, double y) {
   if (contains(polygon, x, y)) return 0;
   double best = std::numeric_limits<double>::infinity();
-  for (const raster::Ring& r : polygon.rings)
+  for (const Ring& r : polygon.rings)
     for (std::size_t i = 0; i + 1 < r.size(); ++i) {
       const double ex = r[i + 1][0] - r[i][0], ey = r[i + 1][1] - r[i][1];
       const double len2 = ex * ex + ey * ey;
@@ -78,4 +87,4 @@ double distance_to(const PlanPolygon& polygon, double x, double y) {
   return best;
 }
 
-}  // namespace umbra::sampling
+}  // namespace umbra::raster

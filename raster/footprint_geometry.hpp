@@ -1,20 +1,22 @@
 #pragma once
 // Signal paths against a building footprint in plan (2D): where the horizontal projection of the
-// path from a receiver towards a satellite first crosses into the footprint, and how far a
-// receiver is from it. The 3D-mapping paper's "intersection height" is the height of the signal
-// path at that crossing (the wall plane it would hit).
+// path from a receiver towards a satellite first crosses into the footprint (which wall, how far
+// along the footprint's perimeter, how far from the receiver), and how far a receiver is from
+// it. The 3D-mapping paper's "intersection height" is the height of the signal path at that
+// crossing; its composite images put the crossing's perimeter position on their x axis. Used by
+// the sample-size metrics and the study; next by building heights and road-side cuboids.
 #include <optional>
 #include <vector>
 
 #include "raster/footprints.hpp"
 
-namespace umbra::sampling {
+namespace umbra::raster {
 
 struct PlanPolygon {
-  std::vector<raster::Ring> rings;  // each closed (last point repeats the first)
+  std::vector<Ring> rings;  // each closed (last point repeats the first)
   double xmin = 0, ymin = 0, xmax = 0, ymax = 0;
 };
-PlanPolygon make_plan_polygon(const std::vector<raster::Ring>& rings);
+PlanPolygon make_plan_polygon(const std::vector<Ring>& rings);
 
 enum class RayHitKind {
   miss,    // the path never passes over the footprint
@@ -24,6 +26,11 @@ enum class RayHitKind {
 struct RayHit {
   RayHitKind kind = RayHitKind::miss;
   double distance_m = 0;  // horizontal distance from the receiver to the crossing (enters only)
+  // The wall crossed (enters only): ring index (0 the outer ring, as given), edge index in the
+  // ring (edge k runs from vertex k to k + 1), and the crossing's distance along the ring's
+  // perimeter from its first vertex, in metres.
+  std::size_t ring = 0, wall = 0;
+  double perimeter_m = 0;
 };
 
 // The path from (x, y) towards azimuth (clockwise from the grid's north) given by its sine and
@@ -34,4 +41,4 @@ bool contains(const PlanPolygon& polygon, double x, double y);
 // Euclidean distance to the nearest point of the footprint (0 inside).
 double distance_to(const PlanPolygon& polygon, double x, double y);
 
-}  // namespace umbra::sampling
+}  // namespace umbra::raster
