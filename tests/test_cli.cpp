@@ -431,12 +431,7 @@ TEST(CliBadInput, GeographicCrs) {
   test::TempDir dir;
   const auto dsm = test::flat_dsm(20, 20, 1.0f);
   const double gt[6] = {11.96, 0.0001, 0, 57.70, 0, -0.0001};
-  OGRSpatialReference wgs84;
-  wgs84.importFromEPSG(4326);
-  char* wkt = nullptr;
-  wgs84.exportToWkt(&wkt);
-  test::write_test_geotiff(dir / "geo.tif", dsm, gt, wkt);
-  CPLFree(wkt);
+  test::write_test_geotiff(dir / "geo.tif", dsm, gt, test::wgs84_wkt());
   expect_clear_error("sem " + (dir / "geo.tif").string() + " --point 11.961,57.699",
                      "gdalwarp -t_srs EPSG:32632");
 }

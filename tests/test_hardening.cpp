@@ -513,12 +513,7 @@ TEST(Hardening, InfoWritesNothingBesideItsInputsAndNamesGeographicUnits) {
 
   raster::Raster<float> r = test::flat_dsm(10, 10, 1.0f);
   const double gt[6] = {11.9, 0.001, 0, 57.7, 0, -0.001};
-  OGRSpatialReference wgs84;
-  wgs84.importFromEPSG(4326);
-  char* wkt = nullptr;
-  wgs84.exportToWkt(&wkt);
-  test::write_test_geotiff(dir / "geo.tif", r, gt, wkt);
-  CPLFree(wkt);
+  test::write_test_geotiff(dir / "geo.tif", r, gt, test::wgs84_wkt());
   const auto text = test::run_umbra("info " + (dir / "geo.tif").string());
   EXPECT_NE(text.out.find("cell size:  0.001 x 0.001 deg"), std::string::npos) << text.out;
   const auto json =

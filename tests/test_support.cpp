@@ -24,15 +24,20 @@ TempDir::~TempDir() {
   std::filesystem::remove_all(path_, ignored);
 }
 
-std::string metric_crs_wkt() {
+namespace {
+std::string epsg_wkt(int code) {
   OGRSpatialReference srs;
-  srs.importFromEPSG(3007);
+  srs.importFromEPSG(code);
   char* wkt = nullptr;
   srs.exportToWkt(&wkt);
   std::string text = wkt;
   CPLFree(wkt);
   return text;
 }
+}  // namespace
+
+std::string metric_crs_wkt() { return epsg_wkt(3007); }
+std::string wgs84_wkt() { return epsg_wkt(4326); }
 
 raster::Raster<float> flat_dsm(std::int64_t width, std::int64_t height, float height_m,
                                double cell_m) {

@@ -30,6 +30,8 @@ class TempDir {
 
 // EPSG:3007 (SWEREF99 12 00), the bundled Gothenburg DSM's CRS.
 std::string metric_crs_wkt();
+// EPSG:4326 (WGS 84, geographic degrees).
+std::string wgs84_wkt();
 raster::Raster<float> flat_dsm(std::int64_t width, std::int64_t height, float height_m,
                                double cell_m = 1.0);
 // Writes a raster as a GeoTIFF with the given raw GDAL geotransform and CRS.
