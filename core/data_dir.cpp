@@ -9,15 +9,15 @@ namespace umbra {
 
 std::filesystem::path data_dir() {
   namespace fs = std::filesystem;
-  if (const char* env = std::getenv("UMBRA_DATA_DIR"); env != nullptr && *env != '\0')
-    return env;
+  if (const char* env = std::getenv("UMBRA_DATA_DIR"); env != nullptr && *env != '\0') return env;
   std::error_code error;
   const fs::path exe = fs::read_symlink("/proc/self/exe", error);
   if (!error) {
     const fs::path dir = exe.parent_path();
     for (const fs::path& candidate :
          {dir / "../share/umbra/data", dir / "../data", dir / "data", dir / "../../data"})
-      if (fs::is_directory(candidate / "gnss", error)) return fs::weakly_canonical(candidate, error);
+      if (fs::is_directory(candidate / "gnss", error))
+        return fs::weakly_canonical(candidate, error);
   }
 #ifdef UMBRA_SOURCE_DATA_DIR
   return UMBRA_SOURCE_DATA_DIR;

@@ -37,6 +37,21 @@ class Backend {
  protected:
   // The object behind find<F>() for F::kFamily (a pointer to an F), or nullptr.
   virtual void* implementation(KernelFamily family) = 0;
+  // For a backend that hands families it lacks to another one (the Vulkan backend's fallback).
+  static void* implementation_in(Backend& other, KernelFamily family) {
+    return other.implementation(family);
+  }
+  // implementation() of a backend that holds one object per family it implements:
+  // `return implementation_among(family, sem_, voxel_rays_, ...);`
+  template <class... Implementations>
+  static void* implementation_among(KernelFamily family, Implementations&... implementations) {
+    void* found = nullptr;
+    ((found = found != nullptr                     ? found
+              : family == Implementations::kFamily ? static_cast<void*>(&implementations)
+                                                   : nullptr),
+     ...);
+    return found;
+  }
 
  private:
   [[noreturn]] void missing(KernelFamily family) const;

@@ -36,7 +36,6 @@ std::vector<CellIndex> ordered_targets(std::int64_t width, std::int64_t height) 
   return targets;
 }
 
-
 // One run over targets [0, count): seconds, and the checksum of the first `checked` targets.
 double time_run(kernels::Backend& backend, const kernels::HeightGrid& grid,
                 std::span<const CellIndex> targets, const kernels::SemSettings& settings,

@@ -7,8 +7,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "sampling/logistic.hpp"
 #include "gnss/sky_table.hpp"
+#include "sampling/logistic.hpp"
 
 namespace umbra::sampling {
 

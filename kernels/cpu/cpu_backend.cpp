@@ -176,13 +176,7 @@ class CpuBackend final : public Backend {
   }
 
  protected:
-  void* implementation(KernelFamily family) override {
-    switch (family) {
-      case KernelFamily::sem:
-        return &sem_;
-    }
-    return nullptr;
-  }
+  void* implementation(KernelFamily family) override { return implementation_among(family, sem_); }
 
  private:
   CpuSemKernel sem_;

@@ -9,7 +9,6 @@
 
 namespace umbra::kernels::cpu {
 
-
 // Walks checkpoints [begin, end) of `azimuth` for `width` targets side by side in one row,
 // starting at `first`, observers no lower than h0_low. A chunk is skipped when the bound of its
 // pyramid blocks cannot beat lowest_best(), the smallest running maximum of the targets (the

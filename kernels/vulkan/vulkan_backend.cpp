@@ -7,6 +7,7 @@
 #include <cstring>
 #include <limits>
 #include <map>
+#include <set>
 #include <vector>
 
 #include "core/error.hpp"
@@ -142,18 +143,21 @@ class VulkanBackend final : public Backend {
   }
 
  protected:
+  // A family without a GPU implementation goes to the fallback, said once per family.
   void* implementation(KernelFamily family) override {
-    switch (family) {
-      case KernelFamily::sem:
-        return &sem_;
-    }
-    return nullptr;
+    if (void* gpu = implementation_among(family, sem_)) return gpu;
+    if (!fallback_.has_fallback()) return nullptr;
+    if (handed_over_.insert(family).second)
+      log::info("{} kernel: no vulkan implementation; it runs on {}", family_name(family),
+                fallback_.fallback().name());
+    return implementation_in(fallback_.fallback(), family);
   }
 
  private:
   std::shared_ptr<gpu::Device> device_;
   gpu::FallbackRule fallback_;
   VulkanSemKernel sem_;
+  std::set<KernelFamily> handed_over_;
 };
 
 VulkanPlan::VulkanPlan(VulkanSemKernel& kernel, std::shared_ptr<gpu::Device> device,
