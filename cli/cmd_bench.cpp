@@ -119,8 +119,8 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
       }
       results.push_back(bench->measure(*backend));
     }
+  // With a fixed size every target is checked, so `checked` is also the size timed.
   const std::size_t checked = benches.front()->checked();
-  const std::size_t fixed_targets = checked;
 
   std::optional<double> cpu_median;
   double cpu_rate = 0;  // cell-azimuths per second
@@ -136,7 +136,7 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
       {"description", input},
       {"width", dsm.width()},
       {"height", dsm.height()},
-      {"targets", o.targets ? nlohmann::json(fixed_targets) : nlohmann::json(nullptr)},
+      {"targets", o.targets ? nlohmann::json(checked) : nlohmann::json(nullptr)},
       {"available_targets", dsm.width() * dsm.height()},
       {"checked_targets", checked},
       {"azimuths", settings.azimuth_count()},
@@ -178,7 +178,7 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
       "input: {}\n{} azimuths, method {}; {} timed runs after {} warm-up; {}; parity over the "
       "first {} targets\n\n",
       input, settings.azimuth_count(), o.sem.method, o.repeat, o.warmup,
-      o.targets ? fmt::format("{} targets", fixed_targets)
+      o.targets ? fmt::format("{} targets", checked)
                 : fmt::format("targets sized to about {:g} s per backend (--seconds)", o.seconds),
       checked);
   std::cout << fmt::format("{:<6} {:<7} {:<40} {:>9} {:>8} {:>8} {:>8} {:>11} {:>8} {:>6}\n",

@@ -143,13 +143,11 @@ void run_point_mode(const SemOptions& o, const kernels::SemSettings& requested,
     raster::write_masks_json(text, masks, settings, o.dsm);
   else
     raster::write_masks_csv(text, masks, settings);
-  if (o.output.empty() || o.output == "-") {
-    std::cout << text.str();
-  } else {
-    write_text_file(o.output, [&](std::ostream& out) { out << text.str(); });
-    log::info("wrote {} ({} points x {} azimuths)", o.output, masks.size(),
-              settings.azimuth_count());
-  }
+  // No -o is stdout, like -o - (which write_text_file handles with every other output).
+  const std::string output = o.output.empty() ? "-" : o.output;
+  write_text_file(output, [&](std::ostream& out) { out << text.str(); });
+  if (output != "-")
+    log::info("wrote {} ({} points x {} azimuths)", output, masks.size(), settings.azimuth_count());
   for (const auto& m : masks) {
     std::uint64_t nodata = 0;
     for (auto n : m.nodata_cells) nodata += n;

@@ -117,18 +117,14 @@ bool is_special(const std::filesystem::file_status& s) {
 OutputFile::OutputFile(std::filesystem::path target, OutputMedium medium)
     : target_(std::move(target)) {
   namespace fs = std::filesystem;
+  if (medium == OutputMedium::seekable) check_seekable_output(target_.string(), "output");
   if (target_ == "-") {
-    if (medium == OutputMedium::seekable)
-      fail("-: this output is a GeoTIFF or PNG and cannot go to stdout; give a file name");
     to_stdout_ = direct_ = true;
     return;
   }
   std::error_code error;
   const fs::file_status status = fs::status(target_, error);  // follows links
   if (is_special(status)) {
-    if (medium == OutputMedium::seekable)
-      fail("{}: a GeoTIFF or PNG output needs a regular file, not a FIFO or device",
-           target_.string());
     temp_ = target_;
     direct_ = true;
     return;

@@ -136,7 +136,7 @@ GnssLoggerLog read_gnsslogger(const std::filesystem::path& path) {
         std::any_of(f.begin() + static_cast<long>(columns->count()), f.end(),
                     [](const std::string& x) { return !x.empty(); })) {
       // An extra comma shifts every later field: no value of the row can be trusted.
-      if (log.extra_field_rows++ == 0) log.first_extra_field_line = n;
+      if (log.unreadable_rows++ == 0) log.first_unreadable_line = n;
       continue;
     }
     if (f.size() < columns->count()) {

@@ -53,11 +53,11 @@ struct GnssLoggerLog {
   std::vector<GnssLoggerFix> fixes;
   std::vector<GnssLoggerStatus> status;
   int raw_without_gps_time = 0;  // Raw rows with no FullBiasNanos (clock not yet set): skipped
-  int unreadable_rows = 0;       // Fix/Status rows with a garbled field: skipped
+  // Rows skipped as damaged: Fix/Status rows with a garbled field, any row with more fields
+  // than its header (an extra comma shifts every later field).
+  int unreadable_rows = 0;
   int first_unreadable_line = 0;
   int truncated_last_line = 0;  // the line number of a partial last Raw row (skipped), or 0
-  int extra_field_rows = 0;     // rows with more fields than their header (shifted): skipped
-  int first_extra_field_line = 0;
 };
 
 GnssLoggerLog read_gnsslogger(const std::filesystem::path& path);

@@ -105,12 +105,11 @@ ObservationStats observations_from_gnsslogger(const std::filesystem::path& path,
     return best->second;
   };
   ObservationStats stats;
-  stats.rows_skipped = static_cast<std::uint64_t>(log.extra_field_rows + log.unreadable_rows +
-                                                  (log.truncated_last_line > 0 ? 1 : 0));
+  // The truncated last line comes after every other line.
+  stats.rows_skipped =
+      static_cast<std::uint64_t>(log.unreadable_rows) + (log.truncated_last_line > 0 ? 1 : 0);
   stats.first_skipped_line =
-      std::min({log.first_extra_field_line > 0 ? log.first_extra_field_line : INT32_MAX,
-                log.first_unreadable_line > 0 ? log.first_unreadable_line : INT32_MAX,
-                log.truncated_last_line > 0 ? log.truncated_last_line : INT32_MAX});
+      log.unreadable_rows > 0 ? log.first_unreadable_line : log.truncated_last_line;
   std::set<System> tracked;
   for (const GnssLoggerRaw& r : log.raw)
     if (r.sat) tracked.insert(r.sat->system);

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
+#include <span>
 #include <vector>
 
 #include "core/error.hpp"
@@ -238,11 +239,35 @@ std::pair<double, double> RasterSource::min_max(int band) const {
   return min_max_[band] = {range[0], range[1]};
 }
 
-std::pair<double, double> RasterSource::finite_min_max(int band) const {
+namespace {
+
+// Folds a strip of values into [lo, hi], skipping NaN and nodata, counting infinities apart.
+struct FiniteRange {
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   std::uint64_t infinite = 0;
-  const std::optional<double> nd = nodata(band);
-  const float nodata_value = nd ? static_cast<float>(*nd) : std::numeric_limits<float>::quiet_NaN();
+  void add(std::span<const float> values, float nodata_value) {
+    for (float v : values) {
+      if (std::isnan(v) || v == nodata_value) continue;
+      if (std::isinf(v)) {
+        ++infinite;
+        continue;
+      }
+      lo = std::min(lo, static_cast<double>(v));
+      hi = std::max(hi, static_cast<double>(v));
+    }
+  }
+  bool empty() const { return !std::isfinite(lo); }
+};
+
+float nodata_as_float(const std::optional<double>& nd) {
+  return nd ? static_cast<float>(*nd) : std::numeric_limits<float>::quiet_NaN();
+}
+
+}  // namespace
+
+std::pair<double, double> RasterSource::finite_min_max(int band) const {
+  FiniteRange range;
+  const float nodata_value = nodata_as_float(nodata(band));
   constexpr std::int64_t kStrip = 256;
   for (std::int64_t row = 0; row < georef_.height; row += kStrip) {
     const std::int64_t rows = std::min(kStrip, georef_.height - row);
@@ -253,39 +278,26 @@ std::pair<double, double> RasterSource::finite_min_max(int band) const {
             static_cast<int>(rows), GDT_Float32, 0, 0, nullptr) != CE_None)
       fail("{}: read failed in band {} at rows {}..{} ({}); the file may be truncated",
            path_.string(), band, row, row + rows - 1, last_gdal_message());
-    for (float v : strip) {
-      if (std::isnan(v) || v == nodata_value) continue;
-      if (std::isinf(v)) {
-        ++infinite;
-        continue;
-      }
-      lo = std::min(lo, static_cast<double>(v));
-      hi = std::max(hi, static_cast<double>(v));
-    }
+    range.add(strip, nodata_value);
   }
   warned_infinite_ = true;
-  log::warn("{}: {} infinite values in band {} are treated as nodata", path_.string(), infinite,
-            band);
-  if (!std::isfinite(lo))
+  log::warn("{}: {} infinite values in band {} are treated as nodata", path_.string(),
+            range.infinite, band);
+  if (range.empty())
     fail("{}: band {} has no valid cell (every cell is nodata or infinite)", path_.string(), band);
-  return {lo, hi};
+  return {range.lo, range.hi};
 }
 
 std::optional<std::pair<double, double>> RasterSource::min_max_all_bands() const {
-  const std::optional<double> nd = nodata(1);
-  const float nodata_value = nd ? static_cast<float>(*nd) : std::numeric_limits<float>::quiet_NaN();
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  const float nodata_value = nodata_as_float(nodata(1));
+  FiniteRange range;
   constexpr std::int64_t kStrip = 128;
   for (std::int64_t row = 0; row < georef_.height; row += kStrip) {
     const std::int64_t rows = std::min(kStrip, georef_.height - row);
-    for (float v : read_window_all_bands(row, 0, georef_.width, rows)) {
-      if (std::isnan(v) || v == nodata_value) continue;
-      lo = std::min(lo, static_cast<double>(v));
-      hi = std::max(hi, static_cast<double>(v));
-    }
+    range.add(read_window_all_bands(row, 0, georef_.width, rows), nodata_value);
   }
-  if (!std::isfinite(lo)) return std::nullopt;
-  return std::make_pair(lo, hi);
+  if (range.empty()) return std::nullopt;
+  return std::make_pair(range.lo, range.hi);
 }
 
 Compression parse_compression(const std::string& name) {
