@@ -79,16 +79,12 @@ struct StudyOptions {
   sampling::StudySettings settings;
 };
 
-// The bundled multi-GNSS nav file the study uses by default.
-std::string default_nav() {
-  return (data_dir() / "gnss/smartloc_berlin/BRDC00WRD_U_20161580000_01D_MN.rnx").string();
-}
-
 void run_study(StudyOptions o) {
   if (o.nav.empty()) {
-    o.nav.push_back(default_nav());
-    if (!std::filesystem::exists(o.nav.front()))
-      fail("sampling study: the bundled nav file {} is missing; give --nav", o.nav.front());
+    // The bundled multi-GNSS nav file of 2016-06-06.
+    o.nav.push_back(
+        bundled_file("gnss/smartloc_berlin/BRDC00WRD_U_20161580000_01D_MN.rnx", "give --nav")
+            .string());
   }
   const auto orbits = load_orbits(o.nav, "", "sampling study");
   const auto* broadcast = dynamic_cast<const gnss::BroadcastOrbits*>(orbits.get());

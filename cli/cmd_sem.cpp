@@ -207,12 +207,12 @@ void run_bulk_mode(const SemOptions& o, const kernels::SemSettings& requested,
   log::info(
       "{} target cells ({} on nodata, left as nodata), {:.3g} cell-azimuths in {:.2f} s "
       "({:.3g} per second)",
-      s.targets, s.nodata_targets, static_cast<double>(s.cell_azimuths), s.seconds,
-      s.seconds > 0 ? static_cast<double>(s.cell_azimuths) / s.seconds : 0.0);
+      s.targets, s.nodata_targets, static_cast<double>(s.cell_azimuths), s.kernel_seconds,
+      s.kernel_seconds > 0 ? static_cast<double>(s.cell_azimuths) / s.kernel_seconds : 0.0);
   log::info(
       "time: kernel {:.2f} s, quantisation and derived rasters {:.2f} s, waiting for "
       "GeoTIFF writes {:.2f} s",
-      s.seconds, s.products_seconds, s.write_seconds);
+      s.kernel_seconds, s.products_seconds, s.write_seconds);
   for (const auto& path :
        {outputs.cube, outputs.svf, outputs.vsf, outputs.mean_mask, outputs.open_sky})
     if (path) log::info("wrote {}", path->string());

@@ -26,11 +26,13 @@ std::filesystem::path data_dir() {
 #endif
 }
 
-std::filesystem::path bundled_file(const std::string& relative) {
+std::filesystem::path bundled_file(const std::string& relative, const std::string& alternative) {
   const std::filesystem::path path = data_dir() / relative;
   if (!std::filesystem::exists(path))
-    fail("{}: the bundled sample file is missing (set UMBRA_DATA_DIR to umbra's data/ folder)",
-         path.string());
+    fail(
+        "{}: the bundled sample file is missing (set UMBRA_DATA_DIR to umbra's data/ folder, or "
+        "{})",
+        path.string(), alternative);
   return path;
 }
 

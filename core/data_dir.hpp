@@ -9,7 +9,8 @@ namespace umbra {
 
 std::filesystem::path data_dir();
 
-// data_dir() / relative, with an error naming what to set when it is missing.
-std::filesystem::path bundled_file(const std::string& relative);
+// data_dir() / relative, with an error naming what to set (or `alternative`, the flag that
+// does without it) when it is missing.
+std::filesystem::path bundled_file(const std::string& relative, const std::string& alternative);
 
 }  // namespace umbra

@@ -137,13 +137,8 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
   AsyncTileWriter async(writers);
   BulkSummary summary;
   BulkOutputConsumer consumer(writers, async, outputs, settings, summary);
-  const SemIteration it =
+  static_cast<SemIteration&>(summary) =
       for_each_sem_batch(dsm, targets, settings, outputs.tile_size, backend, consumer);
-  summary.targets = it.targets;
-  summary.nodata_targets = it.nodata_targets;
-  summary.cell_azimuths = it.cell_azimuths;
-  summary.tiles = it.tiles;
-  summary.seconds = it.kernel_seconds;
   if (summary.targets == 0 && summary.nodata_targets == 0)
     fail(
         "--mask: 0 target cells ({}): the mask selects no cell of the DSM (does it overlap the "

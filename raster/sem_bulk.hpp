@@ -7,6 +7,7 @@
 
 #include "kernels/backend.hpp"
 #include "raster/gdal_io.hpp"
+#include "raster/sem_batches.hpp"
 #include "raster/target_mask.hpp"
 #include "raster/visible_satellites.hpp"
 
@@ -29,12 +30,9 @@ struct BulkOutputs {
                                     // writes whole
 };
 
-struct BulkSummary {
-  std::uint64_t targets = 0;         // cells computed
-  std::uint64_t nodata_targets = 0;  // target cells on DSM nodata (written as nodata)
-  std::uint64_t cell_azimuths = 0;
-  std::uint64_t tiles = 0;
-  double seconds = 0.0;           // kernel time
+// The iteration's counts and kernel time (nodata targets are written as nodata), and the
+// consumer's time.
+struct BulkSummary : SemIteration {
   double products_seconds = 0.0;  // quantisation and derived rasters
   double write_seconds = 0.0;     // waiting for GeoTIFF writes (they run beside the kernel)
 };

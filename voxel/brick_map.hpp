@@ -24,7 +24,6 @@ class BrickMap {
 
   std::size_t known_voxels() const { return known_; }
   std::size_t bricks() const { return bricks_.size(); }
-  std::size_t bytes() const { return bricks_.size() * (sizeof(Brick) + sizeof(void*) * 2); }
 
   // f(key, log_odds) for every known voxel, brick by brick.
   template <class F>
