@@ -17,6 +17,7 @@
 #include "raster/gdal_io.hpp"
 #include "raster/kernel_bench.hpp"
 #include "raster/synthetic_city.hpp"
+#include "voxel/voxel_bench.hpp"
 
 namespace umbra::cli {
 namespace {
@@ -68,7 +69,7 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
     bool known = false;
     for (const kernels::KernelFamily family : kernels::kAllFamilies)
       known = known || kernels::family_name(family) == k;
-    if (!known) fail("bench: --kernel '{}' is unknown (kernels so far: sem)", k);
+    if (!known) fail("bench: --kernel '{}' is unknown (kernels: sem, voxel_rays)", k);
   }
   const kernels::SemSettings settings = o.sem.settings();
 
@@ -101,6 +102,9 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
     switch (family) {
       case kernels::KernelFamily::sem:
         benches.push_back(raster::make_sem_bench(dsm, settings, budget));
+        break;
+      case kernels::KernelFamily::voxel_rays:
+        benches.push_back(voxel::make_voxel_bench(budget));
         break;
     }
   }

@@ -7,7 +7,10 @@ add_library(umbra_kernels
   cpu/sem_march.cpp
   cpu/sem_march_group.cpp
   cpu/sem_sweep.cpp
+  cpu/voxel_rays.cpp
   cpu/cpu_backend.cpp)
+# The voxel maths must be the shader's bit for bit: no fused multiply-adds on any -march.
+set_source_files_properties(cpu/voxel_rays.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_link_libraries(umbra_kernels PUBLIC umbra_core TBB::tbb PRIVATE umbra_options)
 
 if(UMBRA_VULKAN)

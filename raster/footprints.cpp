@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "core/error.hpp"
+#include "core/output_file.hpp"
 #include "raster/gdal_io.hpp"
 
 namespace umbra::raster {
@@ -78,13 +79,14 @@ FootprintSet read_footprints(const std::filesystem::path& path, const FootprintF
     set.crs_wkt = wkt;
     CPLFree(wkt);
   }
-  const int height_index = field_index(layer, fields.height, path);
+  const int height_index = fields.height.empty() ? -1 : field_index(layer, fields.height, path);
   const int base_index = fields.base.empty() ? -1 : field_index(layer, fields.base, path);
   layer.ResetReading();
   for (auto& feature : layer) {
     Footprint fp;
     fp.id = std::to_string(feature->GetFID());
-    fp.height_m = number_field(*feature, height_index, fields.height, path);
+    fp.height_m =
+        height_index >= 0 ? number_field(*feature, height_index, fields.height, path) : 0.0;
     if (fp.height_m < 0 || fp.height_m > 1000)
       fail("{}: feature {}: height {} m is not a building height", path.string(), fp.id,
            fp.height_m);
@@ -168,6 +170,59 @@ void write_footprint_dsm(const std::filesystem::path& footprints, const Footprin
     fail("{}: rasterising the footprints failed ({})", footprints.string(), CPLGetLastErrorMsg());
   for (std::size_t i = 0; i < dsm.data.size(); ++i) dsm.data[i] += burnt[i];
   write_geotiff(output, dsm);
+}
+
+}  // namespace umbra::raster
+
+namespace umbra::raster {
+
+void annotate_footprints(const std::filesystem::path& input, const std::filesystem::path& output,
+                         const std::vector<std::string>& names,
+                         const std::vector<std::vector<double>>& values) {
+  DatasetPtr in = open_vector(input);
+  OGRLayer& source = *in->GetLayer(0);
+  GDALDriver* driver = GetGDALDriverManager()->GetDriverByName("GeoJSON");
+  if (driver == nullptr) fail("{}: this GDAL has no GeoJSON driver", output.string());
+  OutputFile file(output);
+  {
+    DatasetPtr out(driver->Create(file.temp_path().c_str(), 0, 0, 0, GDT_Unknown, nullptr));
+    if (!out) fail("{}: cannot create the GeoJSON file", output.string());
+    OGRLayer* layer =
+        out->CreateLayer(source.GetName(), source.GetSpatialRef(), source.GetGeomType(), nullptr);
+    if (layer == nullptr) fail("{}: cannot create its layer", output.string());
+    OGRFeatureDefn* defn = source.GetLayerDefn();
+    for (int f = 0; f < defn->GetFieldCount(); ++f)
+      if (layer->CreateField(defn->GetFieldDefn(f)) != OGRERR_NONE)
+        fail("{}: cannot copy the field {}", output.string(), defn->GetFieldDefn(f)->GetNameRef());
+    std::vector<int> index;
+    for (const std::string& name : names) {
+      if (defn->GetFieldIndex(name.c_str()) >= 0)
+        fail("{}: already has a field \"{}\", which this output would replace", input.string(),
+             name);
+      OGRFieldDefn field(name.c_str(), OFTReal);
+      if (layer->CreateField(&field) != OGRERR_NONE)
+        fail("{}: cannot add the field {}", output.string(), name);
+      index.push_back(layer->GetLayerDefn()->GetFieldIndex(name.c_str()));
+    }
+    source.ResetReading();
+    std::size_t i = 0;
+    for (auto& feature : source) {
+      if (i >= values.size()) fail("{}: has more features than were read", input.string());
+      OGRFeature copy(layer->GetLayerDefn());
+      copy.SetFrom(feature.get());
+      for (std::size_t k = 0; k < names.size(); ++k) {
+        const double v = values[i][k];
+        if (std::isfinite(v))
+          copy.SetField(index[k], v);
+        else
+          copy.SetFieldNull(index[k]);
+      }
+      if (layer->CreateFeature(&copy) != OGRERR_NONE)
+        fail("{}: cannot write feature {}", output.string(), feature->GetFID());
+      ++i;
+    }
+  }
+  file.commit();
 }
 
 }  // namespace umbra::raster

@@ -13,7 +13,7 @@
 namespace umbra::raster {
 
 struct FootprintFields {
-  std::string height = "height";  // building height above the ground, m
+  std::string height = "height";  // building height above the ground, m (empty: none read)
   std::string base;               // optional: ground elevation of the building, m
   double ground_m = 0.0;          // ground elevation when there is no base field
 };
@@ -35,6 +35,13 @@ struct FootprintSet {
 // Polygons and multipolygons of the first layer; throws naming the file and the feature for a
 // missing or non-numeric height, a non-polygon geometry or a geographic CRS.
 FootprintSet read_footprints(const std::filesystem::path& path, const FootprintFields& fields);
+
+// Copies every feature of the first layer of `input` (geometry and fields) to the GeoJSON
+// `output`, adding the real fields `names` with values[feature][name] (NaN: null), features in
+// the order read_footprints lists them.
+void annotate_footprints(const std::filesystem::path& input, const std::filesystem::path& output,
+                         const std::vector<std::string>& names,
+                         const std::vector<std::vector<double>>& values);
 
 // The grid of a footprint DSM: the ground raster's, or `cell_m` cells over the footprints'
 // extent plus `margin_m`.

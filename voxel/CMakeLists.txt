@@ -1,6 +1,20 @@
-# The voxel module: the sparse brick map, OctoMap-compatible keys and traversal, the update
-# rules. OctoMap is needed only here: as the oracle of the `octomap` mode in the tests, and next
-# for .bt/.ot I/O.
+# The voxel module: the sparse brick map, OctoMap-compatible keys and traversal, sensor models,
+# ray accumulation through the kernel registry, OctoMap I/O (the only place that includes
+# OctoMap), height rasters and per-footprint heights.
 find_package(octomap REQUIRED)
-add_library(umbra_voxel octomap_ray.cpp brick_map.cpp)
-target_link_libraries(umbra_voxel PUBLIC umbra_core PRIVATE umbra_options)
+add_library(umbra_voxel
+  octomap_ray.cpp
+  brick_map.cpp
+  map_volume.cpp
+  voxel_map.cpp
+  sensor_model.cpp
+  rays.cpp
+  accumulate.cpp
+  octomap_io.cpp
+  height_raster.cpp
+  footprint_heights.cpp
+  voxel_job.cpp
+  voxel_bench.cpp)
+target_link_libraries(umbra_voxel PUBLIC umbra_core umbra_kernels umbra_raster umbra_gnss
+  PRIVATE umbra_options ${OCTOMAP_LIBRARIES} nlohmann_json::nlohmann_json)
+target_include_directories(umbra_voxel SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})

@@ -25,26 +25,70 @@ VoxelKey BrickMap::brick_origin(std::uint64_t b) {
   return {axis(b & kAxisMask), axis((b >> 21) & kAxisMask), axis((b >> 42) & kAxisMask)};
 }
 
-const float* BrickMap::find(const VoxelKey& key) const {
-  const auto it = bricks_.find(brick_key(key));
-  if (it == bricks_.end()) return nullptr;
-  const int i = voxel_index(key);
-  if (((it->second->known[static_cast<std::size_t>(i >> 6)] >> (i & 63)) & 1u) == 0) return nullptr;
-  return &it->second->value[static_cast<std::size_t>(i)];
+std::uint32_t BrickMap::slot(const VoxelKey& key) const {
+  const std::uint64_t b = brick_key(key);
+  std::uint32_t brick;
+  if (b == last_key_) {
+    brick = last_brick_;
+  } else {
+    const auto it = brick_index_.find(b);
+    if (it == brick_index_.end()) return kNoSlot;
+    brick = it->second;
+    last_key_ = b;
+    last_brick_ = brick;
+  }
+  const std::uint32_t s = brick * kBrickVoxels + voxel_index(key);
+  return known(s) ? s : kNoSlot;
 }
 
-float& BrickMap::touch(const VoxelKey& key) {
-  auto& brick = bricks_[brick_key(key)];
-  if (!brick) brick = std::make_unique<Brick>();
-  const int i = voxel_index(key);
-  std::uint64_t& word = brick->known[static_cast<std::size_t>(i >> 6)];
-  const std::uint64_t bit = std::uint64_t{1} << (i & 63);
+const float* BrickMap::find(const VoxelKey& key) const {
+  const std::uint32_t s = slot(key);
+  return s == kNoSlot ? nullptr : &values_[s];
+}
+
+std::uint32_t BrickMap::touch_slot(const VoxelKey& key, float initial) {
+  const std::uint64_t b = brick_key(key);
+  std::uint32_t brick;
+  if (b == last_key_) {
+    brick = last_brick_;
+  } else {
+    const auto [it, inserted] =
+        brick_index_.try_emplace(b, static_cast<std::uint32_t>(brick_keys_.size()));
+    if (inserted) {
+      if (brick_keys_.size() >= (std::size_t{1} << 32) / kBrickVoxels - 1)
+        fail("the voxel map is full ({} bricks of {} voxels)", brick_keys_.size(), kBrickVoxels);
+      brick_keys_.push_back(b);
+      values_.resize(values_.size() + kBrickVoxels);
+      known_.resize(known_.size() + kBrickVoxels / 64);
+    }
+    brick = it->second;
+    last_key_ = b;
+    last_brick_ = brick;
+  }
+  const std::uint32_t s = brick * kBrickVoxels + voxel_index(key);
+  std::uint64_t& word = known_[s >> 6];
+  const std::uint64_t bit = std::uint64_t{1} << (s & 63);
   if ((word & bit) == 0) {
     word |= bit;
-    ++known_;
-    brick->value[static_cast<std::size_t>(i)] = 0.0f;
+    ++known_count_;
+    values_[s] = initial;
   }
-  return brick->value[static_cast<std::size_t>(i)];
+  return s;
+}
+
+VoxelKey BrickMap::key_of(std::uint32_t s) const {
+  const VoxelKey origin = brick_origin(brick_keys_[s / kBrickVoxels]);
+  const auto i = static_cast<AxisKey>(s % kBrickVoxels);
+  return {origin.x + (i & 7), origin.y + ((i >> 3) & 7), origin.z + (i >> 6)};
+}
+
+std::size_t BrickMap::memory_bytes() const {
+  // An unordered_map node holds the pair and a next pointer (and, in libstdc++, no hash for
+  // integer keys); each bucket is one pointer.
+  const std::size_t node = sizeof(void*) + sizeof(std::pair<const std::uint64_t, std::uint32_t>);
+  return values_.capacity() * sizeof(float) + known_.capacity() * sizeof(std::uint64_t) +
+         brick_keys_.capacity() * sizeof(std::uint64_t) + brick_index_.size() * node +
+         brick_index_.bucket_count() * sizeof(void*);
 }
 
 }  // namespace umbra::voxel

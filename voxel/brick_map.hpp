@@ -1,12 +1,14 @@
 #pragma once
 // The sparse voxel map: hashed bricks of 8 x 8 x 8 float log-odds, each with a bitmask of the
-// voxels it knows (a brick costs 2 KiB of values + 64 bytes of mask: 3 % over 4 bytes a voxel
-// when it is full). Unknown voxels have no value. Keys are umbra's (OctoMap's where OctoMap has
-// them, voxel/octomap_ray.hpp).
-#include <array>
+// voxels it knows. Bricks live side by side in one array, so a voxel has a stable slot
+// (brick * 512 + voxel in brick) that the ray kernels index; a brick costs 2 KiB of values +
+// 64 bytes of mask + its hash entry (about 3.5 % over 4 bytes a voxel when it is full).
+// Unknown voxels have no value. Keys are umbra's (OctoMap's where OctoMap has them,
+// voxel/octomap_ray.hpp); 21 bits of brick index per axis, so +-2^23 voxels per axis.
 #include <cstdint>
-#include <memory>
+#include <span>
 #include <unordered_map>
+#include <vector>
 
 #include "voxel/octomap_ray.hpp"
 
@@ -16,41 +18,60 @@ class BrickMap {
  public:
   static constexpr int kBrickSide = 8;
   static constexpr int kBrickVoxels = kBrickSide * kBrickSide * kBrickSide;
+  static constexpr std::uint32_t kNoSlot = ~std::uint32_t{0};
 
   // The voxel's log-odds, or nullptr where it is unknown.
   const float* find(const VoxelKey& key) const;
-  // The voxel's log-odds, created at 0 (probability 0.5) where it was unknown.
-  float& touch(const VoxelKey& key);
+  // The voxel's log-odds, created at `initial` where it was unknown.
+  float& touch(const VoxelKey& key, float initial = 0.0f) {
+    return values_[touch_slot(key, initial)];
+  }
+  // The voxel's slot, creating it (at `initial`) where it was unknown.
+  std::uint32_t touch_slot(const VoxelKey& key, float initial);
+  // The slot of a known voxel, or kNoSlot.
+  std::uint32_t slot(const VoxelKey& key) const;
 
-  std::size_t known_voxels() const { return known_; }
-  std::size_t bricks() const { return bricks_.size(); }
+  VoxelKey key_of(std::uint32_t slot) const;
+  bool known(std::uint32_t slot) const { return (known_[slot >> 6] >> (slot & 63)) & 1u; }
+  // Every slot's value (unknown voxels of a brick hold garbage; test known()).
+  std::span<float> values() { return values_; }
+  std::span<const float> values() const { return values_; }
 
-  // f(key, log_odds) for every known voxel, brick by brick.
+  std::size_t known_voxels() const { return known_count_; }
+  std::size_t bricks() const { return brick_keys_.size(); }
+  std::size_t slots() const { return values_.size(); }
+  // Bytes held: values, masks, brick keys and the hash (its nodes and buckets).
+  std::size_t memory_bytes() const;
+
+  // f(key, log_odds) for every known voxel, brick by brick in creation order.
   template <class F>
   void for_each(F&& f) const {
-    for (const auto& [brick_key, brick] : bricks_) {
-      const VoxelKey origin = brick_origin(brick_key);
-      for (int i = 0; i < kBrickVoxels; ++i)
-        if ((brick->known[static_cast<std::size_t>(i >> 6)] >> (i & 63)) & 1u)
+    for (std::uint32_t b = 0; b < brick_keys_.size(); ++b) {
+      const VoxelKey origin = brick_origin(brick_keys_[b]);
+      for (int i = 0; i < kBrickVoxels; ++i) {
+        const std::uint32_t s = b * kBrickVoxels + static_cast<std::uint32_t>(i);
+        if (known(s))
           f(VoxelKey{origin.x + (i & 7), origin.y + ((i >> 3) & 7), origin.z + (i >> 6)},
-            brick->value[static_cast<std::size_t>(i)]);
+            values_[s]);
+      }
     }
   }
 
  private:
-  struct Brick {
-    std::array<float, kBrickVoxels> value{};
-    std::array<std::uint64_t, kBrickVoxels / 64> known{};
-  };
-  // 21 bits per axis of the brick index (keys offset to be non-negative up to 2^24 voxels).
   static std::uint64_t brick_key(const VoxelKey& key);
   static VoxelKey brick_origin(std::uint64_t brick_key);
-  static int voxel_index(const VoxelKey& key) {
-    return (key.x & 7) | ((key.y & 7) << 3) | ((key.z & 7) << 6);
+  static std::uint32_t voxel_index(const VoxelKey& key) {
+    return static_cast<std::uint32_t>((key.x & 7) | ((key.y & 7) << 3) | ((key.z & 7) << 6));
   }
 
-  std::unordered_map<std::uint64_t, std::unique_ptr<Brick>> bricks_;
-  std::size_t known_ = 0;
+  std::unordered_map<std::uint64_t, std::uint32_t> brick_index_;
+  std::vector<std::uint64_t> brick_keys_;
+  std::vector<float> values_;
+  std::vector<std::uint64_t> known_;  // one bit per slot
+  std::size_t known_count_ = 0;
+  // The last brick looked up: consecutive voxels of a ray are mostly in one brick.
+  mutable std::uint64_t last_key_ = ~std::uint64_t{0};
+  mutable std::uint32_t last_brick_ = 0;
 };
 
 }  // namespace umbra::voxel

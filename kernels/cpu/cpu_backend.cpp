@@ -16,6 +16,7 @@
 #include "kernels/backend.hpp"
 #include "kernels/cpu/sem_march.hpp"
 #include "kernels/cpu/sem_sweep.hpp"
+#include "kernels/cpu/voxel_rays.hpp"
 #include "kernels/sem_common.h"
 #include "kernels/sem_elevation.hpp"
 #include "kernels/sem_request.hpp"
@@ -176,10 +177,13 @@ class CpuBackend final : public Backend {
   }
 
  protected:
-  void* implementation(KernelFamily family) override { return implementation_among(family, sem_); }
+  void* implementation(KernelFamily family) override {
+    return implementation_among(family, sem_, *voxel_rays_);
+  }
 
  private:
   CpuSemKernel sem_;
+  std::unique_ptr<VoxelRayKernel> voxel_rays_ = make_cpu_voxel_ray_kernel();
 };
 
 }  // namespace

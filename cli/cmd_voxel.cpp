@@ -1,0 +1,241 @@
+// umbra voxel: a 3D occupancy map from GNSS signals (or any rays), OctoMap-compatible.
+#include <fmt/format.h>
+
+#include <cmath>
+#include <iostream>
+#include <memory>
+
+#include "cli/commands.hpp"
+#include "cli/number_checks.hpp"
+#include "core/csv.hpp"
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "core/output_file.hpp"
+#include "gnss/dsm_frame.hpp"
+#include "raster/gdal_io.hpp"
+#include "voxel/octomap_io.hpp"
+#include "voxel/voxel_job.hpp"
+
+namespace umbra::cli {
+namespace {
+
+struct VoxelOptions {
+  std::vector<std::string> observations, rays;
+  std::string bounds, like, crs, origin = "0,0,0";
+  double resolution = 1.0;
+  std::string update = "noisy-or";
+  bool soft = false;
+  int passes = 3;
+  double prior = 0.01;
+  std::string config;
+  bool print_config = false;
+  int position_samples = 1;
+  double position_sigma = 0.0, position_sigma_v = 0.0;
+  std::uint64_t seed = 1;
+  std::string update_map, output, height_raster, height_png, footprints, footprint_heights;
+  bool json = false;
+};
+
+std::vector<double> numbers(const std::string& text, std::size_t count, const char* flag) {
+  std::vector<double> v;
+  for (const std::string& f : csv::split_line(text)) {
+    const auto x = csv::to_number(f);
+    if (!x) fail("{} '{}': '{}' is not a finite number", flag, text, f);
+    v.push_back(*x);
+  }
+  if (v.size() != count) fail("{} '{}' must hold {} comma-separated numbers", flag, text, count);
+  return v;
+}
+
+// The box, CRS and grid convergence from --bounds/--crs or from a --like DSM.
+void choose_volume(const VoxelOptions& o, voxel::VoxelJob& job) {
+  voxel::MapVolume& v = job.volume;
+  v.resolution = o.resolution;
+  if (!o.like.empty()) {
+    const auto dsm = raster::RasterSource::open(o.like, raster::GridCheck::metric_north_up);
+    const auto [lo, hi] = dsm.min_max();
+    const raster::Georef& g = dsm.georef();
+    v.bounds.min = {g.transform.origin_x,
+                    g.transform.origin_y - g.height * g.transform.cell_height_m,
+                    std::floor(lo) - 1.0};
+    v.bounds.max = {g.transform.origin_x + g.width * g.transform.cell_width_m, g.transform.origin_y,
+                    std::ceil(hi) + 5.0};
+    v.crs_wkt = g.crs_wkt;
+    if (!v.crs_wkt.empty()) job.convergence_deg = gnss::dsm_grid_convergence_deg(dsm);
+  }
+  if (!o.bounds.empty()) {
+    const std::vector<double> b = numbers(o.bounds, 6, "--bounds");
+    v.bounds.min = {b[0], b[1], b[2]};
+    v.bounds.max = {b[3], b[4], b[5]};
+  }
+  if (o.bounds.empty() && o.like.empty())
+    fail("voxel: give the map's box with --bounds XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX or --like DSM.tif");
+  if (!o.crs.empty()) v.crs_wkt = o.crs;
+  if (o.origin == "auto") {
+    // The box's centre, rounded to 256 voxels so that voxel columns line up with the grid.
+    const double step = 256.0 * v.resolution;
+    for (int i = 0; i < 2; ++i)
+      v.origin[static_cast<std::size_t>(i)] =
+          std::round(0.5 *
+                     (v.bounds.min[static_cast<std::size_t>(i)] +
+                      v.bounds.max[static_cast<std::size_t>(i)]) /
+                     step) *
+          step;
+    v.origin[2] = 0.0;
+  } else {
+    const std::vector<double> p = numbers(o.origin, 3, "--origin");
+    v.origin = {p[0], p[1], p[2]};
+  }
+}
+
+void run_voxel(const VoxelOptions& o, const GlobalOptions& global) {
+  voxel::VoxelJob job;
+  job.sensor = o.config.empty() ? voxel::SensorModel{} : voxel::read_sensor_model(o.config);
+  if (o.print_config) {
+    std::cout << voxel::sensor_model_json(job.sensor) << "\n";
+    return;
+  }
+  if (o.observations.empty() && o.rays.empty())
+    fail("voxel: give observation tables (OBS...) or --rays RAYS.csv");
+  std::vector<NamedPath> inputs, outputs;
+  for (const auto& p : o.observations) inputs.push_back({"OBS", p});
+  for (const auto& p : o.rays) inputs.push_back({"--rays", p});
+  inputs.push_back({"--like", o.like});
+  inputs.push_back({"--update-map", o.update_map});
+  inputs.push_back({"--footprints", o.footprints});
+  inputs.push_back({"--config", o.config});
+  outputs = {{"-o", o.output},
+             {"--height-raster", o.height_raster},
+             {"--height-png", o.height_png},
+             {"--footprint-heights", o.footprint_heights}};
+  check_outputs_distinct(inputs, outputs);
+  if (o.output.empty() && o.height_raster.empty() && o.height_png.empty() &&
+      o.footprint_heights.empty() && !o.json)
+    fail(
+        "voxel: nothing to write: give -o MAP.bt|MAP.ot, --height-raster, --height-png, "
+        "--footprint-heights or --json");
+  if (!o.output.empty() && !voxel::is_octomap_path(o.output))
+    fail("voxel: -o {}: the map is written as OctoMap .bt (occupied/free) or .ot (log-odds)",
+         o.output);
+  if (!o.update_map.empty() && !voxel::is_octomap_path(o.update_map))
+    fail("voxel: --update-map {}: an OctoMap .ot (or .bt) file is expected", o.update_map);
+  if (o.footprint_heights.empty() != o.footprints.empty())
+    fail("voxel: --footprints and --footprint-heights go together");
+  for (const auto& [flag, path] : {std::pair{"-o", o.output},
+                                   {"--height-raster", o.height_raster},
+                                   {"--height-png", o.height_png},
+                                   {"--footprint-heights", o.footprint_heights}})
+    if (!path.empty()) check_seekable_output(path, flag);
+
+  choose_volume(o, job);
+  for (const auto& p : o.observations) job.observations.emplace_back(p);
+  for (const auto& p : o.rays) job.ray_files.emplace_back(p);
+  job.update.rule =
+      o.update == "octomap" ? voxel::UpdateRule::octomap : voxel::UpdateRule::noisy_or;
+  job.update.soft = o.soft;
+  job.update.passes = o.passes;
+  job.update.prior_occupancy = o.prior;
+  job.sampling.samples = o.position_samples;
+  job.sampling.sigma_h_m = o.position_sigma;
+  job.sampling.sigma_v_m = o.position_sigma_v;
+  job.sampling.seed = o.seed;
+  job.update_map = o.update_map;
+  job.map_output = o.output;
+  job.height_raster = o.height_raster;
+  job.height_png = o.height_png;
+  job.footprints = o.footprints;
+  job.footprint_heights = o.footprint_heights;
+
+  auto backend = make_backend(global);
+  const voxel::VoxelSummary s = voxel::run_voxel_job(job, *backend);
+  log::info(
+      "voxel: {} rays ({} outside the box), {} voxel updates, {} voxels known, {} occupied, "
+      "{:.2f} bytes per voxel, {:.1f} s",
+      s.rays, s.rays_outside, s.update.voxel_updates, s.known_voxels, s.occupied_voxels,
+      s.bytes_per_voxel, s.total_seconds);
+  for (const auto& [flag, path] : {std::pair{"-o", o.output},
+                                   {"--height-raster", o.height_raster},
+                                   {"--height-png", o.height_png},
+                                   {"--footprint-heights", o.footprint_heights}})
+    if (!path.empty()) log::info("wrote {}", path);
+  if (o.json) std::cout << s.json(job) << "\n";
+}
+
+}  // namespace
+
+void add_voxel_command(CLI::App& app, const GlobalOptions& global) {
+  auto o = std::make_shared<VoxelOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "voxel",
+      "A 3D occupancy map from GNSS signals: each observation is a ray from the receiver towards\n"
+      "the satellite, clipped to the box; a strong signal says the ray is free, a weak or missing\n"
+      "one that some voxel on it is occupied (docs/voxel.md). Update rules: noisy-or (the exact\n"
+      "marginal of 'blocked iff a voxel on the ray is occupied', in passes) or octomap (OctoMap's\n"
+      "hit/miss along the ray, bit-identical to liboctomap on free rays). Voxel keys are\n"
+      "OctoMap's: floor((x - origin) / resolution) + 32768.\n"
+      "  umbra simulate dsm.tif --nav brdc.n --random 200 --time 2021-04-29T10:00:00 -o sim.csv\n"
+      "  umbra voxel sim.csv --like dsm.tif --origin auto --resolution 1 -o map.ot \\\n"
+      "      --height-raster heights.tif --height-png heights.png\n"
+      "  umbra voxel --rays rays.csv --bounds 0,0,0,200,200,100 --update octomap -o map.bt");
+  cmd->add_option("observations", o->observations,
+                  "Observation tables (CSV or binary, `umbra obs` / `umbra simulate`), applied in "
+                  "order");
+  cmd->add_option("--rays", o->rays,
+                  "Ray CSV: x0,y0,z0,x1,y1,z1 in the map's CRS, optionally state (los|blocked) or "
+                  "p_los; without either every ray is free")
+      ->take_all();
+  cmd->add_option("--bounds", o->bounds,
+                  "The map's box XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX in the CRS (m)");
+  cmd->add_option("--like", o->like,
+                  "A DSM whose extent, height range (min - 1 m .. max + 5 m) and CRS give the box");
+  cmd->add_option("--crs", o->crs,
+                  "The map's projected CRS (EPSG:n or WKT); default: the --like DSM's");
+  cmd->add_option("--resolution", o->resolution, "Voxel size, m")
+      ->check(finite_in(0.01, 100, "m"))
+      ->capture_default_str();
+  cmd->add_option("--origin", o->origin,
+                  "The map frame's origin X,Y,Z in the CRS, or auto (the box's centre rounded to "
+                  "256 voxels): keys and .bt/.ot coordinates are relative to it")
+      ->capture_default_str();
+  cmd->add_option("--update", o->update, "Update rule")
+      ->check(CLI::IsMember({"noisy-or", "octomap"}))
+      ->capture_default_str();
+  cmd->add_flag(
+      "--soft", o->soft,
+      "octomap: scale the miss by P(LOS) and the hit by P(blocked) instead of classifying");
+  cmd->add_option("--passes", o->passes, "noisy-or: passes over the rays")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  cmd->add_option("--prior", o->prior, "noisy-or: occupancy of a voxel no ray has crossed")
+      ->check(finite_in(1e-6, 0.49))
+      ->capture_default_str();
+  cmd->add_option("--config", o->config, "Sensor-model JSON (keys: --print-config, docs/voxel.md)");
+  cmd->add_flag("--print-config", o->print_config, "Print the sensor model as JSON and exit");
+  cmd->add_option("--position-samples", o->position_samples,
+                  "Rays per observation, spread over the receiver's position sigma (weight 1/P)")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  cmd->add_option("--position-sigma", o->position_sigma, "Horizontal receiver sigma per axis, m")
+      ->check(finite_in(0, 100, "m"));
+  cmd->add_option("--position-sigma-v", o->position_sigma_v, "Vertical receiver sigma, m")
+      ->check(finite_in(0, 100, "m"));
+  cmd->add_option("--seed", o->seed, "Seed of the position samples")->capture_default_str();
+  cmd->add_option("--update-map", o->update_map,
+                  "Continue an existing map (.ot keeps log-odds; .bt only occupied/free)");
+  cmd->add_option("-o,--output", o->output, "The map: OctoMap .ot (log-odds) or .bt (binary)");
+  cmd->add_option("--height-raster", o->height_raster,
+                  "GeoTIFF per voxel column: height_m, height_low_m, height_high_m, rays, los, "
+                  "blocked");
+  cmd->add_option("--height-png", o->height_png, "PNG rendering of the height band");
+  cmd->add_option("--footprints", o->footprints, "Building footprints (any OGR polygon layer)");
+  cmd->add_option("--footprint-heights", o->footprint_heights,
+                  "GeoJSON: every footprint with its fields plus height_m, height_low_m, "
+                  "height_high_m, rays");
+  cmd->add_flag("--json", o->json, "Print the run's summary as JSON");
+  cmd->callback([o, &global] {
+    apply_global_options(global);
+    run_voxel(*o, global);
+  });
+}
+
+}  // namespace umbra::cli

@@ -1,0 +1,43 @@
+#pragma once
+// The voxel ray accumulation family: a batch of rays, each already traversed into the voxels it
+// crosses (the traversal is OctoMap's DDA, voxel/octomap_ray.hpp, and runs once per batch on
+// the host), applied to the beliefs of those voxels. The voxels of a batch are numbered 0..U-1
+// (slots); a ray lists its slots in the order it crosses them. The CPU implementation is the
+// reference; the Vulkan one gives the same bits (tests/test_voxel_parity.cpp).
+#include <cstdint>
+#include <span>
+
+#include "kernels/kernel_family.hpp"
+
+namespace umbra::kernels {
+
+struct VoxelRayBatch {
+  std::span<const std::uint32_t> ray_first;  // rays + 1 offsets into `slots`
+  std::span<const std::uint32_t> slots;      // the voxels each ray crosses, in crossing order
+  std::size_t rays() const { return ray_first.empty() ? 0 : ray_first.size() - 1; }
+};
+
+struct NoisyOrRays {
+  std::span<const float> ratio_minus_one;  // per ray: P(z | free) / P(z | blocked) - 1
+  std::span<const float> weight;           // per ray: 1, or 1/P for P position samples
+};
+
+class VoxelRayKernel {
+ public:
+  static constexpr KernelFamily kFamily = KernelFamily::voxel_rays;
+  virtual ~VoxelRayKernel() = default;
+
+  // Noisy-OR: every ray's delta of each of its voxels against the frozen log-odds `belief`
+  // (per slot), in fixed point (kVoxelFixedOne per unit, kernels/voxel_common.h), added to
+  // `delta` (per slot). Integer sums: the result does not depend on ray order or threads.
+  virtual void noisy_or(const VoxelRayBatch& batch, const NoisyOrRays& rays,
+                        std::span<const float> belief, std::span<std::int64_t> delta) = 0;
+
+  // OctoMap's rule: adds `update[r]` to the log-odds of every voxel ray r crosses, clamping to
+  // [clamp_min, clamp_max] after each addition, each voxel's additions in ray order (what a
+  // serial loop over rays gives, bit for bit).
+  virtual void octomap(const VoxelRayBatch& batch, std::span<const float> update, float clamp_min,
+                       float clamp_max, std::span<float> belief) = 0;
+};
+
+}  // namespace umbra::kernels

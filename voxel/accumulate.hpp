@@ -1,0 +1,62 @@
+#pragma once
+// Accumulating rays into a voxel map: each batch of rays is traversed (OctoMap's DDA, in
+// parallel), its voxels are numbered, and the backend's VoxelRayKernel applies the update rule.
+// `noisy-or` runs passes over the rays: each pass computes every ray's deltas against the
+// beliefs frozen at its start and sets belief = (the map before these rays) + the sum of the
+// deltas, in fixed point — so the result is the same at any thread count, batch size, ray order
+// and backend. `octomap` applies each ray in order with OctoMap's clamping, bit for bit.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "kernels/voxel_ray_kernel.hpp"
+#include "voxel/octomap_update.hpp"
+#include "voxel/rays.hpp"
+#include "voxel/voxel_map.hpp"
+
+namespace umbra {
+class Progress;
+}
+
+namespace umbra::voxel {
+
+struct UpdateSettings {
+  UpdateRule rule = UpdateRule::noisy_or;
+  bool soft = false;  // octomap: scale hit and miss by the ray's P(blocked) and P(LOS)
+  OctomapParameters octomap;
+  // noisy-or: passes over the rays, the occupancy of a voxel no ray has crossed before, and
+  // the clamping of its log-odds.
+  int passes = 3;
+  double prior_occupancy = 0.01;
+  double noisy_or_clamp = 6.9;  // log-odds +-6.9: P 0.001 .. 0.999
+  std::size_t batch_rays = std::size_t{1} << 16;
+
+  void validate() const;  // throws naming the flag
+  float initial_log_odds() const;
+};
+
+// Rays through each voxel column of the map's box (the height raster's pixels): all, those the
+// sensor model calls LOS (P >= 0.5) and the others. Counted once per ray (in the first pass).
+struct ColumnEvidence {
+  VoxelKey first;             // key of column (0, 0): the box's lower corner
+  int width = 0, height = 0;  // columns along x and y
+  std::vector<std::uint32_t> rays, los, blocked;
+  void reset(const VoxelMap& map);
+};
+
+struct UpdateStats {
+  std::uint64_t rays = 0;
+  std::uint64_t voxel_updates = 0;  // ray-voxel incidences applied, over every pass
+  std::uint64_t voxels_touched = 0;
+  int passes = 0;
+  double traverse_seconds = 0, kernel_seconds = 0, apply_seconds = 0;
+  void add(const UpdateStats& other);
+};
+
+// Applies `rays` to `map` (its rule and clamping set from `settings`). `evidence`, when given,
+// is added to; `progress` advances by a ray per ray and pass.
+UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
+                            const UpdateSettings& settings, kernels::VoxelRayKernel& kernel,
+                            ColumnEvidence* evidence, Progress* progress);
+
+}  // namespace umbra::voxel

@@ -1,0 +1,113 @@
+#include "voxel/height_raster.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "raster/gdal_io.hpp"
+
+namespace umbra::voxel {
+namespace {
+
+// The band edges: log-odds of P = 0.7 (the low edge) and of P = 0.3 (the high edge).
+const float kLogOddsP70 = static_cast<float>(std::log(0.7 / 0.3));
+const float kLogOddsP30 = static_cast<float>(std::log(0.3 / 0.7));
+
+}  // namespace
+
+HeightRaster height_raster(const VoxelMap& map, const ColumnEvidence& e) {
+  HeightRaster h;
+  const double res = map.volume.resolution;
+  const OctomapGrid grid = map.grid();
+  h.georef.width = e.width;
+  h.georef.height = e.height;
+  h.georef.crs_wkt = map.volume.crs_wkt;
+  const double west = map.volume.origin[0] + grid.centre(e.first.x) - 0.5 * res;
+  const double south = map.volume.origin[1] + grid.centre(e.first.y) - 0.5 * res;
+  h.georef.transform = {west, res, south + e.height * res, res};
+  const auto n = static_cast<std::size_t>(e.width) * static_cast<std::size_t>(e.height);
+  // Highest key per band, per column (min: none).
+  constexpr AxisKey kNone = std::numeric_limits<AxisKey>::min();
+  std::vector<AxisKey> top(n, kNone), top_low(n, kNone), top_high(n, kNone);
+  map.bricks.for_each([&](const VoxelKey& k, float v) {
+    const std::int64_t cx = k.x - e.first.x, cy = k.y - e.first.y;
+    if (cx < 0 || cy < 0 || cx >= e.width || cy >= e.height || v < kLogOddsP30) return;
+    // Row 0 is north: the column with the largest y key.
+    const auto i = static_cast<std::size_t>((e.height - 1 - cy) * e.width + cx);
+    top_high[i] = std::max(top_high[i], k.z);
+    if (v >= 0.0f) top[i] = std::max(top[i], k.z);
+    if (v >= kLogOddsP70) top_low[i] = std::max(top_low[i], k.z);
+  });
+  const float floor_z = static_cast<float>(map.volume.bounds.min[2]);
+  const auto top_of = [&](AxisKey k) {
+    return k == kNone ? floor_z
+                      : static_cast<float>(map.volume.origin[2] + grid.centre(k) + 0.5 * res);
+  };
+  h.height.resize(n);
+  h.low.resize(n);
+  h.high.resize(n);
+  h.rays.resize(n);
+  h.los.resize(n);
+  h.blocked.resize(n);
+  for (int row = 0; row < e.height; ++row)
+    for (int col = 0; col < e.width; ++col) {
+      const auto i = static_cast<std::size_t>(row * e.width + col);
+      const auto src = static_cast<std::size_t>((e.height - 1 - row) * e.width + col);
+      h.rays[i] = e.rays[src];
+      h.los[i] = e.los[src];
+      h.blocked[i] = e.blocked[src];
+      if (e.rays[src] == 0) {
+        h.height[i] = h.low[i] = h.high[i] = std::numeric_limits<float>::quiet_NaN();
+        continue;
+      }
+      h.height[i] = top_of(top[i]);
+      h.low[i] = top_of(top_low[i]);
+      h.high[i] = top_of(top_high[i]);
+    }
+  return h;
+}
+
+void write_height_raster(const HeightRaster& h, const std::filesystem::path& path) {
+  constexpr int kBands = 6;
+  raster::GeoTiffWriter writer(path, h.georef, kBands, raster::PixelType::float32,
+                               std::numeric_limits<double>::quiet_NaN(),
+                               raster::Compression::deflate);
+  static const char* const kNames[kBands] = {"height_m", "height_low_m", "height_high_m",
+                                             "rays",     "los",          "blocked"};
+  for (int b = 0; b < kBands; ++b) writer.set_band_description(b + 1, kNames[b]);
+  const std::int64_t w = h.georef.width;
+  std::vector<float> row(static_cast<std::size_t>(w) * kBands);
+  for (std::int64_t r = 0; r < h.georef.height; ++r) {
+    for (std::int64_t c = 0; c < w; ++c) {
+      const auto i = static_cast<std::size_t>(r * w + c);
+      float* px = &row[static_cast<std::size_t>(c) * kBands];
+      px[0] = h.height[i];
+      px[1] = h.low[i];
+      px[2] = h.high[i];
+      px[3] = static_cast<float>(h.rays[i]);
+      px[4] = static_cast<float>(h.los[i]);
+      px[5] = static_cast<float>(h.blocked[i]);
+    }
+    writer.write_window(r, 0, w, 1, row.data());
+  }
+  writer.commit();
+}
+
+void write_height_png(const HeightRaster& h, double low, double high,
+                      const std::filesystem::path& path) {
+  const std::int64_t w = h.georef.width, ht = h.georef.height;
+  std::vector<std::uint8_t> px(static_cast<std::size_t>(w * ht) * 4, 0);
+  const double span = high > low ? high - low : 1.0;
+  for (std::size_t i = 0; i < h.height.size(); ++i) {
+    if (std::isnan(h.height[i])) continue;
+    const double t = std::clamp((h.height[i] - low) / span, 0.0, 1.0);
+    // A perceptually ordered ramp: dark blue (low) through teal to yellow (high).
+    px[i * 4 + 0] = static_cast<std::uint8_t>(std::lround(255.0 * std::pow(t, 1.5)));
+    px[i * 4 + 1] = static_cast<std::uint8_t>(std::lround(40.0 + 200.0 * t));
+    px[i * 4 + 2] = static_cast<std::uint8_t>(std::lround(120.0 * (1.0 - t) + 30.0));
+    px[i * 4 + 3] = 255;
+  }
+  raster::write_png(path, static_cast<int>(w), static_cast<int>(ht), 4, px.data());
+}
+
+}  // namespace umbra::voxel

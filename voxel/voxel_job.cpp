@@ -1,0 +1,168 @@
+#include "voxel/voxel_job.hpp"
+
+#include <sys/resource.h>
+
+#include <chrono>
+#include <nlohmann/json.hpp>
+
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "core/progress.hpp"
+#include "gnss/dsm_frame.hpp"
+#include "gnss/map_observations.hpp"
+#include "raster/footprints.hpp"
+#include "raster/gdal_io.hpp"
+#include "voxel/footprint_heights.hpp"
+#include "voxel/height_raster.hpp"
+#include "voxel/octomap_io.hpp"
+
+namespace umbra::voxel {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+std::uint64_t peak_rss_bytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<std::uint64_t>(usage.ru_maxrss) * 1024;  // Linux: kilobytes
+}
+
+// One input's rays: a table of observations or a rays CSV.
+RaySet read_rays(const VoxelJob& job, const std::filesystem::path& path, bool observations) {
+  if (!observations) return read_ray_csv(path, job.volume, job.sensor.max_log_ratio);
+  const std::vector<gnss::Observation> obs = gnss::read_observations(path);
+  const gnss::MapObservations placed =
+      gnss::place_observations(obs, job.volume.crs_wkt, path.string(), job.convergence_deg);
+  return rays_from_observations(placed, job.volume, job.sensor, job.sampling);
+}
+
+}  // namespace
+
+VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend) {
+  const auto start = Clock::now();
+  job.volume.validate("voxel");
+  job.update.validate();
+  if (!job.observations.empty() && job.volume.crs_wkt.empty())
+    fail("voxel: observation tables need the map's CRS: give --crs or --like DSM.tif");
+  if (job.sampling.samples > 1 && !(job.sampling.sigma_h_m > 0 || job.sampling.sigma_v_m > 0))
+    fail("voxel: --position-samples {} needs --position-sigma (the receiver's sigma, m)",
+         job.sampling.samples);
+  if (!job.map_output.empty() && !job.volume.fits_octomap())
+    fail(
+        "voxel: -o {}: the box has voxels outside OctoMap's key range (32 768 voxels each side "
+        "of the origin); move the origin into the area with --origin auto",
+        job.map_output.string());
+  kernels::VoxelRayKernel& kernel = backend.get<kernels::VoxelRayKernel>();
+
+  VoxelMap map;
+  map.volume = job.volume;
+  if (!job.update_map.empty()) {
+    read_octomap(job.update_map, map);
+    log::info("voxel: continuing {} ({} voxels)", job.update_map.string(),
+              map.bricks.known_voxels());
+  }
+  ColumnEvidence evidence;
+  evidence.reset(map);
+
+  VoxelSummary s;
+  // Inputs in the order given, each one update of the map the earlier ones left: adding a
+  // table to a map equals building from both.
+  std::vector<std::pair<std::filesystem::path, bool>> inputs;
+  for (const auto& p : job.observations) inputs.emplace_back(p, true);
+  for (const auto& p : job.ray_files) inputs.emplace_back(p, false);
+  for (const auto& [path, is_observations] : inputs) {
+    auto t = Clock::now();
+    const RaySet set = read_rays(job, path, is_observations);
+    s.read_seconds += seconds_since(t);
+    s.inputs += set.inputs;
+    s.rays += set.rays.size();
+    s.rays_outside += set.outside;
+    s.missing_signals += set.missing;
+    if (set.rays.empty()) {
+      log::warn("{}: none of its {} rays crosses the map's box", path.string(), set.inputs);
+      continue;
+    }
+    Progress progress(
+        fmt::format("voxel {}", path.filename().string()),
+        set.rays.size() * static_cast<std::uint64_t>(
+                              job.update.rule == UpdateRule::noisy_or ? job.update.passes : 1));
+    s.update.add(accumulate_rays(map, set.rays, job.update, kernel, &evidence, &progress));
+    progress.finish();
+  }
+  if (s.rays == 0) fail("voxel: no ray crosses the map's box (check --bounds, --crs and --origin)");
+
+  s.known_voxels = map.bricks.known_voxels();
+  s.bricks = map.bricks.bricks();
+  map.bricks.for_each([&](const VoxelKey&, float v) { s.occupied_voxels += v >= 0.0f; });
+  s.map_bytes = map.bricks.memory_bytes();
+  s.bytes_per_voxel = s.known_voxels ? static_cast<double>(s.map_bytes) / s.known_voxels : 0.0;
+
+  const auto t = Clock::now();
+  if (!job.map_output.empty()) write_octomap(map, job.map_output);
+  if (!job.height_raster.empty() || !job.height_png.empty() || !job.footprint_heights.empty()) {
+    const HeightRaster heights = height_raster(map, evidence);
+    if (!job.height_raster.empty()) write_height_raster(heights, job.height_raster);
+    if (!job.height_png.empty())
+      write_height_png(heights, job.volume.bounds.min[2], job.volume.bounds.max[2], job.height_png);
+    if (!job.footprint_heights.empty()) {
+      raster::FootprintFields fields;
+      fields.height.clear();  // no height field is needed
+      const raster::FootprintSet set = raster::read_footprints(job.footprints, fields);
+      const std::vector<FootprintHeight> fh = footprint_heights(heights, set);
+      std::vector<std::vector<double>> values;
+      for (const FootprintHeight& f : fh) {
+        values.push_back(
+            {f.height_m, f.height_low_m, f.height_high_m, static_cast<double>(f.rays)});
+        s.footprints_with_height += f.columns > 0;
+      }
+      s.footprints = fh.size();
+      raster::annotate_footprints(job.footprints, job.footprint_heights, kFootprintHeightFields,
+                                  values);
+    }
+  }
+  s.write_seconds = seconds_since(t);
+  s.peak_rss_bytes = peak_rss_bytes();
+  s.total_seconds = seconds_since(start);
+  return s;
+}
+
+std::string VoxelSummary::json(const VoxelJob& job) const {
+  nlohmann::ordered_json doc;
+  doc["update"] = to_string(job.update.rule);
+  doc["soft"] = job.update.soft;
+  doc["passes"] = update.passes;
+  doc["sensor_model"] = to_string(job.sensor.kind);
+  doc["resolution_m"] = job.volume.resolution;
+  doc["bounds"] = {job.volume.bounds.min[0], job.volume.bounds.min[1], job.volume.bounds.min[2],
+                   job.volume.bounds.max[0], job.volume.bounds.max[1], job.volume.bounds.max[2]};
+  doc["origin"] = {job.volume.origin[0], job.volume.origin[1], job.volume.origin[2]};
+  doc["crs"] = job.volume.crs_wkt.empty() ? "none" : raster::crs_name(job.volume.crs_wkt);
+  doc["inputs"] = inputs;
+  doc["rays"] = rays;
+  doc["rays_outside"] = rays_outside;
+  doc["missing_signals"] = missing_signals;
+  doc["voxel_updates"] = update.voxel_updates;
+  doc["voxels_touched"] = update.voxels_touched;
+  doc["known_voxels"] = known_voxels;
+  doc["occupied_voxels"] = occupied_voxels;
+  doc["bricks"] = bricks;
+  doc["map_bytes"] = map_bytes;
+  doc["bytes_per_voxel"] = bytes_per_voxel;
+  doc["peak_rss_bytes"] = peak_rss_bytes;
+  if (!job.footprint_heights.empty()) {
+    doc["footprints"] = footprints;
+    doc["footprints_with_height"] = footprints_with_height;
+  }
+  doc["seconds"] = {{"read", read_seconds},
+                    {"traverse", update.traverse_seconds},
+                    {"kernel", update.kernel_seconds},
+                    {"apply", update.apply_seconds},
+                    {"write", write_seconds},
+                    {"total", total_seconds}};
+  return doc.dump(2);
+}
+
+}  // namespace umbra::voxel

@@ -1,0 +1,47 @@
+#pragma once
+// `umbra voxel` as one library call: read the rays (observation tables, ray CSVs), accumulate
+// them into a new or existing map table by table, and write the outputs asked for.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "kernels/backend.hpp"
+#include "voxel/accumulate.hpp"
+#include "voxel/sensor_model.hpp"
+
+namespace umbra::voxel {
+
+struct VoxelJob {
+  std::vector<std::filesystem::path> observations;  // tables of `umbra obs` / `umbra simulate`
+  std::vector<std::filesystem::path> ray_files;     // RAYS.csv
+  MapVolume volume;
+  std::optional<double> convergence_deg;  // fixed grid convergence (a --like DSM's)
+  SensorModel sensor;
+  UpdateSettings update;
+  PositionSampling sampling;
+  std::filesystem::path update_map;  // an existing .ot/.bt to continue
+  // Outputs (empty: not written).
+  std::filesystem::path map_output;  // .bt or .ot
+  std::filesystem::path height_raster, height_png;
+  std::filesystem::path footprints, footprint_heights;
+};
+
+struct VoxelSummary {
+  std::uint64_t inputs = 0;  // observations and CSV rows read
+  std::uint64_t rays = 0;    // rays cast (inside the box, with position samples)
+  std::uint64_t rays_outside = 0;
+  std::uint64_t missing_signals = 0;
+  UpdateStats update;
+  std::uint64_t known_voxels = 0, occupied_voxels = 0, bricks = 0;
+  double bytes_per_voxel = 0;
+  std::uint64_t map_bytes = 0;
+  std::uint64_t peak_rss_bytes = 0;
+  double read_seconds = 0, write_seconds = 0, total_seconds = 0;
+  std::uint64_t footprints = 0, footprints_with_height = 0;
+  std::string json(const VoxelJob& job) const;  // the --json document
+};
+
+VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend);
+
+}  // namespace umbra::voxel
