@@ -173,9 +173,8 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
   const bool noisy = settings.rule == UpdateRule::noisy_or;
   const int passes = noisy ? settings.passes : 1;
   stats.passes = passes;
-  // noisy-or state over the rays of this call, per global slot.
-  std::vector<std::int64_t> delta;
-  std::vector<float> base;
+  // Each of P passes carries 1/P of every ray's evidence: the evidence counts once in all.
+  const float pass_weight = 1.0f / static_cast<float>(passes);
   std::vector<std::uint32_t> touched;
   std::vector<std::uint8_t> is_touched;
   // Per batch.
@@ -204,25 +203,18 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
         for (std::size_t r = 0; r < batch_rays.size(); ++r) {
           ratio_minus_one[r] =
               static_cast<float>(std::exp(static_cast<double>(batch_rays[r].log_ratio)) - 1.0);
-          weight[r] = batch_rays[r].weight;
+          weight[r] = batch_rays[r].weight * pass_weight;
         }
         local_delta.assign(globals.size(), 0);
         kernel.noisy_or(batch, {ratio_minus_one, weight}, belief, local_delta);
         stats.kernel_seconds += seconds_since(t);
         t = Clock::now();
-        if (delta.size() < map.bricks.slots()) {
-          delta.resize(map.bricks.slots(), 0);
-          base.resize(map.bricks.slots(), 0.0f);
-          is_touched.resize(map.bricks.slots(), 0);
-        }
+        // The batch's deltas, summed exactly, move the beliefs the next batch sees.
+        const double lo = map.clamp_min, hi = map.clamp_max;
         for (std::size_t u = 0; u < globals.size(); ++u) {
-          const std::uint32_t g = globals[u];
-          if (!is_touched[g]) {
-            is_touched[g] = 1;
-            touched.push_back(g);
-            base[g] = values[g];
-          }
-          delta[g] += local_delta[u];
+          const double v = static_cast<double>(belief[u]) + static_cast<double>(local_delta[u]) /
+                                                                static_cast<double>(kVoxelFixedOne);
+          values[globals[u]] = static_cast<float>(std::clamp(v, lo, hi));
         }
       } else {
         update.resize(batch_rays.size());
@@ -232,30 +224,17 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
         stats.kernel_seconds += seconds_since(t);
         t = Clock::now();
         for (std::size_t u = 0; u < globals.size(); ++u) values[globals[u]] = belief[u];
-        if (pass == 0) {
-          if (is_touched.size() < map.bricks.slots()) is_touched.resize(map.bricks.slots(), 0);
-          for (const std::uint32_t g : globals)
-            if (!is_touched[g]) {
-              is_touched[g] = 1;
-              touched.push_back(g);
-            }
-        }
+      }
+      if (pass == 0) {
+        if (is_touched.size() < map.bricks.slots()) is_touched.resize(map.bricks.slots(), 0);
+        for (const std::uint32_t g : globals)
+          if (!is_touched[g]) {
+            is_touched[g] = 1;
+            touched.push_back(g);
+          }
       }
       stats.apply_seconds += seconds_since(t);
       if (progress != nullptr) progress->advance(batch_rays.size());
-    }
-    if (noisy) {
-      // The pass's result: the map before these rays plus every delta, clamped.
-      const auto t = Clock::now();
-      std::span<float> values = map.bricks.values();
-      const double lo = map.clamp_min, hi = map.clamp_max;
-      for (const std::uint32_t g : touched) {
-        const double v = static_cast<double>(base[g]) +
-                         static_cast<double>(delta[g]) / static_cast<double>(kVoxelFixedOne);
-        values[g] = static_cast<float>(std::clamp(v, lo, hi));
-        delta[g] = 0;
-      }
-      stats.apply_seconds += seconds_since(t);
     }
   }
   stats.voxels_touched = touched.size();

@@ -9,13 +9,12 @@
 namespace umbra::voxel {
 namespace {
 
-// The band edges: log-odds of P = 0.7 (the low edge) and of P = 0.3 (the high edge).
-const float kLogOddsP70 = static_cast<float>(std::log(0.7 / 0.3));
-const float kLogOddsP30 = static_cast<float>(std::log(0.3 / 0.7));
+// The band: heights whose evidence is within a factor e of the best one's.
+constexpr double kBand = 1.0;
 
 }  // namespace
 
-HeightRaster height_raster(const VoxelMap& map, const ColumnEvidence& e) {
+HeightRaster height_raster(const VoxelMap& map, const ColumnEvidence& e, float prior_log_odds) {
   HeightRaster h;
   const double res = map.volume.resolution;
   const OctomapGrid grid = map.grid();
@@ -26,26 +25,33 @@ HeightRaster height_raster(const VoxelMap& map, const ColumnEvidence& e) {
   const double south = map.volume.origin[1] + grid.centre(e.first.y) - 0.5 * res;
   h.georef.transform = {west, res, south + e.height * res, res};
   const auto n = static_cast<std::size_t>(e.width) * static_cast<std::size_t>(e.height);
-  // Highest key per band, per column (min: none).
-  constexpr AxisKey kNone = std::numeric_limits<AxisKey>::min();
-  std::vector<AxisKey> top(n, kNone), top_low(n, kNone), top_high(n, kNone);
+  // The evidence of every known voxel of the box, column by column, bottom up.
+  struct Cell {
+    std::uint32_t column;
+    AxisKey z;
+    float evidence;
+  };
+  std::vector<Cell> cells;
+  cells.reserve(map.bricks.known_voxels());
+  const AxisKey floor_key = map.min_key().z, top_key = map.max_key().z;
   map.bricks.for_each([&](const VoxelKey& k, float v) {
     const std::int64_t cx = k.x - e.first.x, cy = k.y - e.first.y;
-    if (cx < 0 || cy < 0 || cx >= e.width || cy >= e.height || v < kLogOddsP30) return;
+    if (cx < 0 || cy < 0 || cx >= e.width || cy >= e.height || k.z < floor_key || k.z > top_key)
+      return;
     // Row 0 is north: the column with the largest y key.
-    const auto i = static_cast<std::size_t>((e.height - 1 - cy) * e.width + cx);
-    top_high[i] = std::max(top_high[i], k.z);
-    if (v >= 0.0f) top[i] = std::max(top[i], k.z);
-    if (v >= kLogOddsP70) top_low[i] = std::max(top_low[i], k.z);
+    cells.push_back(
+        {static_cast<std::uint32_t>((e.height - 1 - cy) * e.width + cx), k.z, v - prior_log_odds});
+  });
+  std::sort(cells.begin(), cells.end(), [](const Cell& a, const Cell& b) {
+    return a.column != b.column ? a.column < b.column : a.z < b.z;
   });
   const float floor_z = static_cast<float>(map.volume.bounds.min[2]);
   const auto top_of = [&](AxisKey k) {
-    return k == kNone ? floor_z
-                      : static_cast<float>(map.volume.origin[2] + grid.centre(k) + 0.5 * res);
+    return static_cast<float>(map.volume.origin[2] + grid.centre(k) + 0.5 * res);
   };
-  h.height.resize(n);
-  h.low.resize(n);
-  h.high.resize(n);
+  h.height.assign(n, std::numeric_limits<float>::quiet_NaN());
+  h.low = h.height;
+  h.high = h.height;
   h.rays.resize(n);
   h.los.resize(n);
   h.blocked.resize(n);
@@ -56,14 +62,42 @@ HeightRaster height_raster(const VoxelMap& map, const ColumnEvidence& e) {
       h.rays[i] = e.rays[src];
       h.los[i] = e.los[src];
       h.blocked[i] = e.blocked[src];
-      if (e.rays[src] == 0) {
-        h.height[i] = h.low[i] = h.high[i] = std::numeric_limits<float>::quiet_NaN();
-        continue;
-      }
-      h.height[i] = top_of(top[i]);
-      h.low[i] = top_of(top_low[i]);
-      h.high[i] = top_of(top_high[i]);
     }
+  // Per column, the LOD1 height: the h that maximises the summed evidence of the voxels below
+  // it (solid below h, free above); the band holds every h within kBand of that maximum.
+  for (std::size_t a = 0; a < cells.size();) {
+    std::size_t b = a;
+    while (b < cells.size() && cells[b].column == cells[a].column) ++b;
+    const std::uint32_t column = cells[a].column;
+    if (h.rays[column] > 0) {
+      double sum = 0.0, best = 0.0;
+      float best_z = floor_z;
+      for (std::size_t c = a; c < b; ++c) {
+        sum += cells[c].evidence;
+        if (sum > best) {
+          best = sum;
+          best_z = top_of(cells[c].z);
+        }
+      }
+      float low = best_z, high = best_z;
+      if (best_z == floor_z || 0.0 >= best - kBand) low = floor_z;
+      sum = 0.0;
+      for (std::size_t c = a; c < b; ++c) {
+        sum += cells[c].evidence;
+        if (sum >= best - kBand) {
+          low = std::min(low, top_of(cells[c].z));
+          high = std::max(high, top_of(cells[c].z));
+        }
+      }
+      h.height[column] = best_z;
+      h.low[column] = low;
+      h.high[column] = high;
+    }
+    a = b;
+  }
+  // Columns some ray crossed with no known voxel: the floor.
+  for (std::size_t i = 0; i < n; ++i)
+    if (h.rays[i] > 0 && std::isnan(h.height[i])) h.height[i] = h.low[i] = h.high[i] = floor_z;
   return h;
 }
 

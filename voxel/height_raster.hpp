@@ -1,8 +1,10 @@
 #pragma once
-// The map as a height raster: per voxel column of the box, the top of the highest occupied
-// voxel (P >= 0.5), an uncertainty band (the top of the highest voxel with P >= 0.7, and with
-// P >= 0.3) and the evidence (rays through the column: all, LOS, blocked). A column no ray
-// crossed is nodata; one whose voxels are all free has the box's floor.
+// The map as a height raster of LOD1 columns: per voxel column of the box, the height h that
+// best explains its voxels as solid below h and free above — the h maximising the summed
+// evidence (log-odds minus the prior's) of the voxels below it — with an uncertainty band (every
+// h whose sum is within 1 of the best, a likelihood ratio of e) and the evidence (rays through
+// the column: all, LOS, blocked). A column no ray crossed is nodata; one with no evidence of
+// anything solid has the box's floor.
 #include <filesystem>
 #include <vector>
 
@@ -17,7 +19,9 @@ struct HeightRaster {
   std::vector<std::uint32_t> rays, los, blocked;
 };
 
-HeightRaster height_raster(const VoxelMap& map, const ColumnEvidence& evidence);
+// `prior_log_odds`: the value of a voxel before any ray (UpdateSettings::initial_log_odds).
+HeightRaster height_raster(const VoxelMap& map, const ColumnEvidence& evidence,
+                           float prior_log_odds);
 
 // Six float32 bands: height_m, height_low_m, height_high_m, rays, los, blocked.
 void write_height_raster(const HeightRaster& heights, const std::filesystem::path& path);
