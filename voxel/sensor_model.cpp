@@ -103,9 +103,12 @@ double SensorModel::log_ratio(double cn0_dbhz, double el_deg) const {
                              (1.0 + std::exp(-logistic_slope_per_db * (x - logistic_midpoint_db)));
     r = logit(p);
   } else {
+    // A signal stronger than the LOS curve is as LOS-like as one on it, and one weaker than the
+    // blocked mean as blocked-like as one at it: the two densities' far tails (Rician amplitude,
+    // Gaussian dB) would otherwise cross again and call a 60 dB fade LOS.
     const double mu = los_cn0_dbhz(el_deg);
-    r = log_rician_db(cn0_dbhz, mu, rician_k_db) -
-        log_normal_db(cn0_dbhz, mu - blocked_loss_db, blocked_sigma_db);
+    const double x = std::clamp(cn0_dbhz, mu - blocked_loss_db, mu);
+    r = log_rician_db(x, mu, rician_k_db) - log_normal_db(x, mu - blocked_loss_db, blocked_sigma_db);
   }
   if (std::isnan(r)) r = 0.0;
   return std::clamp(r, -max_log_ratio, max_log_ratio);

@@ -29,7 +29,8 @@ struct SensorModel {
   double missing_p_los = 0.1;
   // mixture: LOS amplitude Rician with K factor rician_k_db around the LOS curve; blocked C/N0
   // normal in dB (log-normal power) blocked_loss_db below it with blocked_sigma_db; a missing
-  // signal has P(missing | LOS) and P(missing | blocked) of its own.
+  // signal has P(missing | LOS) and P(missing | blocked) of its own. C/N0 is clamped to
+  // [LOS - blocked_loss_db, LOS] before the densities are compared (their far tails cross).
   double rician_k_db = 12.0;
   double blocked_loss_db = 10.0;
   double blocked_sigma_db = 4.0;

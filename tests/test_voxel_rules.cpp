@@ -1,0 +1,266 @@
+// The voxel update rules and their maths, against hand-computed and double-precision values:
+// the shared exp2/log2 polynomials, the noisy-OR delta of a ray, OctoMap's ordered clamping, the
+// independence of the noisy-OR map from thread count and ray order inside a batch, the LOD1
+// column estimator, ray clipping and the sensor models.
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <random>
+
+#include "core/error.hpp"
+#include "kernels/backend.hpp"
+#include "kernels/voxel_common.h"
+#include "tests/test_support.hpp"
+#include "voxel/accumulate.hpp"
+#include "voxel/height_raster.hpp"
+#include "voxel/sensor_model.hpp"
+
+namespace umbra {
+namespace {
+
+using voxel::VoxelRay;
+
+TEST(VoxelMaths, PolynomialExp2AndLog2AreAccurate) {
+  double worst_exp = 0, worst_log = 0;
+  for (float x = -30.0f; x <= 30.0f; x += 0.01337f) {
+    const double e = std::exp2(static_cast<double>(x));
+    worst_exp = std::max(worst_exp, std::fabs(umbra_exp2(x) - e) / e);
+  }
+  for (float x = 1e-6f; x < 1e6f; x *= 1.0123f)
+    worst_log = std::max(worst_log, std::fabs(umbra_log2(x) - std::log2(static_cast<double>(x))));
+  EXPECT_LT(worst_exp, 5e-7);
+  EXPECT_LT(worst_log, 5e-6);  // float rounding of log2(x) near |log2 x| = 20
+  EXPECT_NEAR(umbra_softplus(0.0f), std::log(2.0), 1e-6);
+  EXPECT_NEAR(umbra_softplus(-4.59512f), std::log1p(std::exp(-4.59512)), 1e-6);
+  EXPECT_EQ(umbra_softplus(40.0f), 40.0f);
+}
+
+// The noisy-OR delta against its formula in double: voxel k of a ray with others' occupancies q.
+TEST(VoxelMaths, NoisyOrDeltaIsTheExactMarginal) {
+  const std::vector<double> q = {0.01, 0.2, 0.6, 0.05};
+  for (const double r : {0.05, 0.5, 3.0, 20.0}) {
+    for (std::size_t k = 0; k < q.size(); ++k) {
+      double others_free = 1.0, others = 0.0;
+      for (std::size_t j = 0; j < q.size(); ++j)
+        if (j != k) {
+          others_free *= 1.0 - q[j];
+          others += static_cast<double>(umbra_softplus(static_cast<float>(std::log(q[j] / (1 - q[j])))));
+        }
+      // P(z | k occupied) = L_B; P(z | k free) = L_F F + L_B (1 - F); their log ratio.
+      const double expected = -std::log(r * others_free + (1.0 - others_free));
+      const std::int32_t fixed =
+          umbra_noisy_or_delta(static_cast<float>(others), static_cast<float>(r - 1.0), 1.0f);
+      EXPECT_NEAR(fixed / 65536.0, expected, 2e-5) << "r " << r << " k " << k;
+    }
+  }
+  // A certain free ray with every other voxel free clears the voxel by log(r).
+  EXPECT_NEAR(umbra_noisy_or_delta(0.0f, 19.0f, 1.0f) / 65536.0, -std::log(20.0), 2e-5);
+  // Weight scales the delta.
+  EXPECT_EQ(umbra_noisy_or_delta(0.3f, -0.9f, 0.5f),
+            static_cast<std::int32_t>(std::nearbyint(
+                0.5f * (umbra_noisy_or_delta(0.3f, -0.9f, 1.0f) / 65536.0f) * 65536.0f)));
+}
+
+std::vector<VoxelRay> street_rays(int count, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<VoxelRay> rays;
+  for (int i = 0; i < count; ++i) {
+    const double x = 5 + 30 * u(rng), y = 5 + 30 * u(rng);
+    const double az = 2 * M_PI * u(rng), el = (15 + 70 * u(rng)) * M_PI / 180;
+    const double len = 30;
+    VoxelRay r;
+    r.origin = {static_cast<float>(x), static_cast<float>(y), 1.5f};
+    r.end = {static_cast<float>(x + len * std::sin(az) * std::cos(el)),
+             static_cast<float>(y + len * std::cos(az) * std::cos(el)),
+             static_cast<float>(1.5 + len * std::sin(el))};
+    r.log_ratio = u(rng) < 0.3 ? -2.5f : 2.5f;
+    rays.push_back(r);
+  }
+  return rays;
+}
+
+voxel::VoxelMap empty_map() {
+  voxel::VoxelMap map;
+  map.volume.bounds = {{-40, -40, 0}, {80, 80, 40}};
+  map.volume.resolution = 1.0;
+  return map;
+}
+
+std::vector<std::pair<std::uint32_t, std::uint32_t>> dump(const voxel::VoxelMap& map) {
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> out;
+  map.bricks.for_each([&](const voxel::VoxelKey& k, float v) {
+    std::uint32_t b;
+    std::memcpy(&b, &v, sizeof b);
+    out.emplace_back(static_cast<std::uint32_t>(k.x) * 65536u * 256u ^
+                         static_cast<std::uint32_t>(k.y) * 65536u ^ static_cast<std::uint32_t>(k.z),
+                     b);
+  });
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+TEST(VoxelNoisyOr, SameMapAtAnyThreadCountAndRayOrderInsideABatch) {
+  const auto cpu = kernels::make_cpu_backend();
+  auto& kernel = cpu->get<kernels::VoxelRayKernel>();
+  std::vector<VoxelRay> rays = street_rays(3000, 5);
+  voxel::UpdateSettings s;
+  s.passes = 2;
+  s.batch_rays = 1000;
+  voxel::VoxelMap a = empty_map();
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    voxel::accumulate_rays(a, rays, s, kernel, nullptr, nullptr);
+  }
+  voxel::VoxelMap b = empty_map();
+  {
+    tbb::global_control two(tbb::global_control::max_allowed_parallelism, 2);
+    // Each batch of 1000 reversed: the same rays against the same frozen beliefs.
+    for (std::size_t first = 0; first < rays.size(); first += 1000)
+      std::reverse(rays.begin() + static_cast<std::ptrdiff_t>(first),
+                   rays.begin() + static_cast<std::ptrdiff_t>(first + 1000));
+    voxel::accumulate_rays(b, rays, s, kernel, nullptr, nullptr);
+  }
+  const auto da = dump(a), db = dump(b);
+  ASSERT_GT(da.size(), 1000u);
+  EXPECT_EQ(da, db);
+}
+
+TEST(VoxelNoisyOr, ABlockedRayIsExplainedByTheVoxelsFreeRaysLeftUncleared) {
+  // Rays along x through the voxels of row y = 0.5: two free ones (strongly LOS) over x 0..5,
+  // then, in the next batch, a blocked one over x 0..10.
+  const auto cpu = kernels::make_cpu_backend();
+  auto& kernel = cpu->get<kernels::VoxelRayKernel>();
+  std::vector<VoxelRay> rays(3);
+  rays[0].origin = rays[1].origin = rays[2].origin = {0.5f, 0.5f, 0.5f};
+  rays[0].end = rays[1].end = {5.5f, 0.5f, 0.5f};
+  rays[2].end = {10.5f, 0.5f, 0.5f};
+  rays[0].log_ratio = rays[1].log_ratio = 5.0f;
+  rays[2].log_ratio = -3.0f;
+  voxel::UpdateSettings s;
+  s.passes = 1;
+  s.batch_rays = 2;  // the free rays first, then the blocked one against their result
+  voxel::VoxelMap cleared = empty_map(), map = empty_map();
+  voxel::accumulate_rays(cleared, std::span(rays).first(2), s, kernel, nullptr, nullptr);
+  voxel::accumulate_rays(map, rays, s, kernel, nullptr, nullptr);
+  const voxel::OctomapGrid grid(1.0);
+  const auto value = [&](const voxel::VoxelMap& m, float x) {
+    return *m.bricks.find(grid.key({x, 0.5f, 0.5f}));
+  };
+  const float prior = s.initial_log_odds();
+  // Two free rays in one batch, each against the prior: 2 * -log(1 + (e^5 - 1) 0.99^4).
+  const double free_delta = -std::log(1.0 + (std::exp(5.0) - 1.0) * std::pow(0.99, 4));
+  for (float x = 0.5f; x < 5.0f; x += 1.0f)
+    EXPECT_NEAR(value(cleared, x), std::max(prior + 2 * free_delta, -6.9), 1e-4) << x;
+  // The blocked ray: voxel k's delta is -log(1 + (e^-3 - 1) F_-k), F_-k over the cleared voxels
+  // 0..4 and the prior ones 6..9 (for k = 5).
+  double others_free = std::pow(0.99, 4);
+  for (float x = 0.5f; x < 5.0f; x += 1.0f) others_free /= 1.0 + std::exp(value(cleared, x));
+  EXPECT_NEAR(value(map, 5.5f) - prior, -std::log(1.0 + (std::exp(-3.0) - 1.0) * others_free),
+              1e-4);
+  // It raises the uncleared voxels well above the cleared ones (P 0.1 against 0.01).
+  for (float x = 5.5f; x < 10.0f; x += 1.0f) EXPECT_GT(value(map, x), prior + 2.0f) << x;
+  for (float x = 0.5f; x < 5.0f; x += 1.0f)
+    EXPECT_LT(value(map, x), value(map, 5.5f) - 2.0f) << x;
+}
+
+TEST(VoxelOctomapRule, SoftScalesHitAndMissByTheRayProbabilities) {
+  const auto cpu = kernels::make_cpu_backend();
+  voxel::VoxelMap map = empty_map();
+  VoxelRay r;
+  r.origin = {0.5f, 0.5f, 0.5f};
+  r.end = {3.5f, 0.5f, 0.5f};
+  r.log_ratio = std::log(3.0f);  // P(LOS) = 0.75
+  voxel::UpdateSettings s;
+  s.rule = voxel::UpdateRule::octomap;
+  s.soft = true;
+  voxel::accumulate_rays(map, std::span(&r, 1), s, cpu->get<kernels::VoxelRayKernel>(), nullptr,
+                         nullptr);
+  const voxel::OctomapParameters p;
+  const float expected = 0.75f * p.miss + 0.25f * p.hit;
+  EXPECT_NEAR(*map.bricks.find(voxel::OctomapGrid(1.0).key({1.5f, 0.5f, 0.5f})), expected, 1e-6);
+  EXPECT_EQ(map.bricks.known_voxels(), 3u);  // start voxel in, end voxel out
+}
+
+TEST(VoxelHeights, TheLod1StepMaximisesTheSummedEvidenceBelowIt) {
+  voxel::VoxelMap map = empty_map();
+  map.volume.bounds = {{0, 0, 0}, {2, 1, 20}};
+  const voxel::OctomapGrid grid(1.0);
+  const float prior = -2.0f;
+  // Column x 0: evidence +1 at z 0..7, +0.3 at 8, -0.5 at 9, +0.2 at 10, -3 above: the best step
+  // is the top of z 8 (sum 8.3; z 10 gives 8.0). Column x 1: all evidence negative: the floor.
+  const float ev0[] = {1, 1, 1, 1, 1, 1, 1, 1, 0.3f, -0.5f, 0.2f, -3, -3, -3};
+  for (int z = 0; z < 14; ++z) {
+    map.bricks.touch(grid.key({0.5f, 0.5f, z + 0.5f})) = prior + ev0[z];
+    map.bricks.touch(grid.key({1.5f, 0.5f, z + 0.5f})) = prior - 1.0f;
+  }
+  voxel::ColumnEvidence e;
+  e.reset(map);
+  ASSERT_EQ(e.width, 2);
+  ASSERT_EQ(e.height, 1);
+  e.rays = {5, 7};
+  e.los = {3, 7};
+  e.blocked = {2, 0};
+  const voxel::HeightRaster h = voxel::height_raster(map, e, prior);
+  EXPECT_FLOAT_EQ(h.height[0], 9.0f);
+  // Within 1 of 8.3: steps at 8 (z 7 top, 8.0), 9 (8.3), 10 (7.8 no), 11 (8.0): band 8 .. 11.
+  EXPECT_FLOAT_EQ(h.low[0], 8.0f);
+  EXPECT_FLOAT_EQ(h.high[0], 11.0f);
+  EXPECT_FLOAT_EQ(h.height[1], 0.0f);
+  EXPECT_EQ(h.rays[1], 7u);
+  EXPECT_EQ(h.blocked[0], 2u);
+}
+
+TEST(VoxelRays, ClippingKeepsThePartInsideTheBox) {
+  const voxel::Box3 box{{0, 0, 0}, {10, 10, 10}};
+  const auto span = voxel::clip_ray({-5, 5, 5}, {1, 0, 0}, box);
+  ASSERT_TRUE(span);
+  EXPECT_DOUBLE_EQ((*span)[0], 5.0);
+  EXPECT_DOUBLE_EQ((*span)[1], 15.0);
+  EXPECT_FALSE(voxel::clip_ray({-5, 5, 5}, {-1, 0, 0}, box));
+  EXPECT_FALSE(voxel::clip_ray({-5, 20, 5}, {1, 0, 0}, box));
+}
+
+TEST(VoxelSensorModel, LogisticAndMixtureGiveTheRightSignsAndValues) {
+  voxel::SensorModel m;
+  // The 4PL at the midpoint: P = (upper + lower) / 2 = 0.5 -> log ratio 0.
+  const double el = 30.0;
+  const double los = m.los_cn0_dbhz(el);
+  EXPECT_NEAR(los, 25.2 + 14.5 * 0.5, 1e-9);
+  EXPECT_NEAR(m.log_ratio(los + m.logistic_midpoint_db, el), 0.0, 1e-9);
+  const double p = 0.05 + 0.9 / (1 + std::exp(-0.8 * 5.0));
+  EXPECT_NEAR(m.log_ratio(los, el), std::log(p / (1 - p)), 1e-9);
+  EXPECT_NEAR(m.missing_log_ratio(), std::log(0.1 / 0.9), 1e-12);
+  m.kind = voxel::SensorKind::mixture;
+  EXPECT_GT(m.log_ratio(los, el), 2.0);         // a LOS-strength signal: free
+  EXPECT_LT(m.log_ratio(los - 12.0, el), -1.0);  // 12 dB down: blocked
+  EXPECT_NEAR(m.missing_log_ratio(), std::log(0.02 / 0.5), 1e-12);
+  // Stronger than the LOS curve: as LOS-like as on it (not a Rician tail).
+  EXPECT_EQ(m.log_ratio(los + 40.0, el), m.log_ratio(los, el));
+  EXPECT_EQ(m.log_ratio(los - 60.0, el), -m.max_log_ratio);  // clamped
+}
+
+TEST(VoxelSensorModel, ConfigErrorsNameTheFileAndKey) {
+  test::TempDir dir;
+  const auto path = dir / "s.json";
+  std::ofstream(path) << R"({"logistic_slope_per_db": -1})";
+  try {
+    voxel::read_sensor_model(path);
+    FAIL() << "accepted a negative slope";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("logistic_slope_per_db"), std::string::npos) << e.what();
+  }
+  std::ofstream(path) << R"({"modle": "mixture"})";
+  EXPECT_THROW(voxel::read_sensor_model(path), Error);
+  std::ofstream(path) << R"({"model": "mixture", "rician_k_db": 8})";
+  const voxel::SensorModel m = voxel::read_sensor_model(path);
+  EXPECT_EQ(m.kind, voxel::SensorKind::mixture);
+  EXPECT_EQ(m.rician_k_db, 8.0);
+}
+
+}  // namespace
+}  // namespace umbra
