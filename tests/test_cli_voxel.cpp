@@ -1,0 +1,243 @@
+// `umbra voxel` end to end through the shipped binary: the octomap mode's .ot against
+// liboctomap's own map of the same rays (bit for bit), the .bt's occupancy classes, incremental
+// updates equal to one run over both inputs, footprint heights keeping every input field, and
+// one-line refusals of bad input that leave no output behind.
+#include <gtest/gtest.h>
+#include <octomap/AbstractOcTree.h>
+#include <octomap/OcTree.h>
+
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <random>
+#include <sstream>
+#include <tuple>
+
+#include "tests/test_support.hpp"
+
+namespace umbra {
+namespace {
+
+using Leaves = std::map<std::tuple<int, int, int>, float>;
+
+// Every leaf of a tree, pruned nodes expanded to the finest voxels.
+Leaves leaves_of(const octomap::OcTree& tree) {
+  Leaves out;
+  for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it) {
+    const int side = 1 << (tree.getTreeDepth() - it.getDepth());
+    const octomap::OcTreeKey k = it.getIndexKey();
+    for (int dz = 0; dz < side; ++dz)
+      for (int dy = 0; dy < side; ++dy)
+        for (int dx = 0; dx < side; ++dx) out[{k[0] + dx, k[1] + dy, k[2] + dz}] = it->getLogOdds();
+  }
+  return out;
+}
+
+std::unique_ptr<octomap::OcTree> read_ot(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  auto* tree = dynamic_cast<octomap::OcTree*>(octomap::AbstractOcTree::read(in));
+  return std::unique_ptr<octomap::OcTree>(tree);
+}
+
+std::uint32_t bits(float v) {
+  std::uint32_t b;
+  std::memcpy(&b, &v, sizeof b);
+  return b;
+}
+
+struct CsvRay {
+  std::array<float, 3> a, b;
+  bool blocked;
+};
+
+// Receivers on the ground of a 200 x 200 x 100 m box towards random directions, inside it, every
+// coordinate a multiple of 1/64 m (exact in float and in the CSV's decimal).
+std::vector<CsvRay> csv_rays(int count, double blocked_share, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> xy(64 * 40, 64 * 160), len(64 * 10, 64 * 80);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<CsvRay> rays;
+  for (int i = 0; i < count; ++i) {
+    const float x = xy(rng) / 64.0f, y = xy(rng) / 64.0f, z = 1.5f;
+    const float dx = (len(rng) - 64 * 45) / 64.0f, dy = (len(rng) - 64 * 45) / 64.0f,
+                dz = len(rng) / 128.0f;
+    rays.push_back({{x, y, z}, {x + dx, y + dy, z + dz}, u(rng) < blocked_share});
+  }
+  return rays;
+}
+
+void write_rays(const std::filesystem::path& path, const std::vector<CsvRay>& rays) {
+  std::ofstream out(path);
+  out.precision(10);  // every 1/64 m exactly
+  out << "x0,y0,z0,x1,y1,z1,state\n";
+  for (const CsvRay& r : rays)
+    out << r.a[0] << ',' << r.a[1] << ',' << r.a[2] << ',' << r.b[0] << ',' << r.b[1] << ','
+        << r.b[2] << ',' << (r.blocked ? "blocked" : "los") << '\n';
+}
+
+octomap::OcTree oracle(const std::vector<CsvRay>& rays) {
+  octomap::OcTree tree(1.0);
+  octomap::KeyRay keys;
+  for (const CsvRay& r : rays) {
+    tree.computeRayKeys(octomap::point3d(r.a[0], r.a[1], r.a[2]),
+                        octomap::point3d(r.b[0], r.b[1], r.b[2]), keys);
+    for (const octomap::OcTreeKey& k : keys) tree.updateNode(k, r.blocked);
+  }
+  return tree;
+}
+
+TEST(CliVoxel, OctomapModeOtIsLiboctomapsMapBitForBit) {
+  test::TempDir dir;
+  const std::vector<CsvRay> rays = csv_rays(5000, 0.0, 3);  // free rays only
+  write_rays(dir / "rays.csv", rays);
+  const auto r = test::run_umbra("voxel --rays " + (dir / "rays.csv").string() +
+                                 " --bounds 0,0,0,200,200,100 --update octomap -o " +
+                                 (dir / "map.ot").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto ours = read_ot(dir / "map.ot");
+  ASSERT_TRUE(ours);
+  const Leaves a = leaves_of(*ours), b = leaves_of(oracle(rays));
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_GT(a.size(), 10000u);
+  std::size_t differ = 0;
+  for (const auto& [k, v] : b) differ += !a.count(k) || bits(a.at(k)) != bits(v);
+  EXPECT_EQ(differ, 0u);
+}
+
+TEST(CliVoxel, BtHoldsLiboctomapsOccupancyClasses) {
+  test::TempDir dir;
+  const std::vector<CsvRay> rays = csv_rays(3000, 0.3, 4);
+  write_rays(dir / "rays.csv", rays);
+  const auto r = test::run_umbra("voxel --rays " + (dir / "rays.csv").string() +
+                                 " --bounds 0,0,0,200,200,100 --update octomap -o " +
+                                 (dir / "map.bt").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  octomap::OcTree ours(1.0);
+  ASSERT_TRUE(ours.readBinary((dir / "map.bt").string()));
+  octomap::OcTree theirs = oracle(rays);
+  const Leaves a = leaves_of(ours), b = leaves_of(theirs);
+  ASSERT_EQ(a.size(), b.size());
+  std::size_t differ = 0, occupied = 0;
+  for (const auto& [k, v] : b) {
+    differ += !a.count(k) || (a.at(k) >= 0) != (v >= 0);
+    occupied += v >= 0;
+  }
+  EXPECT_EQ(differ, 0u);
+  EXPECT_GT(occupied, 1000u);
+}
+
+std::string file_bytes(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(CliVoxel, UpdatingAMapEqualsBuildingFromBothInputs) {
+  test::TempDir dir;
+  write_rays(dir / "a.csv", csv_rays(1500, 0.3, 7));
+  write_rays(dir / "b.csv", csv_rays(1500, 0.3, 8));
+  for (const std::string rule : {"octomap", "noisy-or"}) {
+    const std::string common = " --bounds 0,0,0,200,200,100 --update " + rule;
+    ASSERT_EQ(test::run_umbra("voxel --rays " + (dir / "a.csv").string() + common + " -o " +
+                              (dir / "a.ot").string())
+                  .exit_code,
+              0);
+    const auto inc = test::run_umbra("voxel --rays " + (dir / "b.csv").string() + common +
+                                     " --update-map " + (dir / "a.ot").string() + " -o " +
+                                     (dir / "ab.ot").string());
+    ASSERT_EQ(inc.exit_code, 0) << inc.err;
+    ASSERT_EQ(test::run_umbra("voxel --rays " + (dir / "a.csv").string() + " " +
+                              (dir / "b.csv").string() + common + " -o " +
+                              (dir / "both.ot").string())
+                  .exit_code,
+              0);
+    const std::string ab = file_bytes(dir / "ab.ot"), both = file_bytes(dir / "both.ot");
+    EXPECT_GT(ab.size(), 1000u);
+    EXPECT_TRUE(ab == both) << rule;
+  }
+}
+
+TEST(CliVoxel, FootprintHeightsKeepEveryFieldAndAddTheEstimates) {
+  test::TempDir dir;
+  // A 20 x 20 x 20 m block at x, y 40..60; rays from the ground around it, blocked when they
+  // cross it (hand-labelled geometry).
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::ofstream rays(dir / "rays.csv");
+  rays << "x0,y0,z0,x1,y1,z1,state\n";
+  for (int i = 0; i < 20000; ++i) {
+    double x, y;
+    do {
+      x = 100 * u(rng);
+      y = 100 * u(rng);
+    } while (x > 38 && x < 62 && y > 38 && y < 62);
+    const double az = 2 * M_PI * u(rng), el = (10 + 80 * u(rng)) * M_PI / 180;
+    const double d[3] = {std::sin(az) * std::cos(el), std::cos(az) * std::cos(el), std::sin(el)};
+    double t0 = 0, t1 = 1e9;
+    bool inside = true;
+    const double lo[3] = {40, 40, 0}, hi[3] = {60, 60, 20}, p[3] = {x, y, 1.5};
+    for (int k = 0; k < 3 && inside; ++k) {
+      double a = (lo[k] - p[k]) / d[k], b = (hi[k] - p[k]) / d[k];
+      if (a > b) std::swap(a, b);
+      t0 = std::max(t0, a);
+      t1 = std::min(t1, b);
+      inside = t1 > t0;
+    }
+    rays << x << ',' << y << ",1.5," << x + 300 * d[0] << ',' << y + 300 * d[1] << ','
+         << 1.5 + 300 * d[2] << ',' << (inside ? "blocked" : "los") << '\n';
+  }
+  rays.close();
+  std::ofstream(dir / "fp.geojson") << R"({"type":"FeatureCollection",
+"crs":{"type":"name","properties":{"name":"urn:ogc:def:crs:EPSG::3007"}},"features":[
+{"type":"Feature","properties":{"name":"block","storeys":6},"geometry":{"type":"Polygon","coordinates":[[[40,40],[60,40],[60,60],[40,60],[40,40]]]}},
+{"type":"Feature","properties":{"name":"yard","storeys":0},"geometry":{"type":"Polygon","coordinates":[[[5,5],[25,5],[25,25],[5,25],[5,5]]]}}]})";
+  const auto r = test::run_umbra(
+      "voxel --rays " + (dir / "rays.csv").string() + " --bounds 0,0,0,100,100,40 --footprints " +
+      (dir / "fp.geojson").string() + " --footprint-heights " + (dir / "out.geojson").string() +
+      " --height-raster " + (dir / "h.tif").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string out = file_bytes(dir / "out.geojson");
+  for (const char* field : {"\"name\": \"block\"", "\"storeys\": 6", "\"height_m\"",
+                            "\"height_low_m\"", "\"height_high_m\"", "\"rays\""})
+    EXPECT_NE(out.find(field), std::string::npos) << field << "\n" << out;
+  // The block's height within 2 voxels above its 20 m roof, the yard on the floor.
+  const auto height_of = [&](const std::string& name) {
+    const std::size_t at = out.find("\"name\": \"" + name + "\"");
+    const std::size_t h = out.find("\"height_m\": ", at);
+    return std::stod(out.substr(h + 12));
+  };
+  EXPECT_GE(height_of("block"), 19.0);
+  EXPECT_LE(height_of("block"), 23.0);
+  EXPECT_LE(height_of("yard"), 1.0);
+}
+
+TEST(CliVoxel, BadInputIsOneLineAndLeavesNoOutput) {
+  test::TempDir dir;
+  std::ofstream(dir / "nan.csv") << "x0,y0,z0,x1,y1,z1\n1,2,3,4,5,6\n1,nan,3,4,5,6\n";
+  auto r = test::run_umbra("voxel --rays " + (dir / "nan.csv").string() +
+                           " --bounds 0,0,0,10,10,10 -o " + (dir / "m.ot").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("nan.csv:3: y0 'nan' is not a finite number"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "m.ot"));
+  std::ofstream(dir / "ok.csv") << "x0,y0,z0,x1,y1,z1\n147800,6398600,3,147810,6398610,30\n";
+  r = test::run_umbra("voxel --rays " + (dir / "ok.csv").string() +
+                      " --bounds 147700,6398500,0,147900,6398700,100 --resolution 0.5 -o " +
+                      (dir / "m.ot").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--origin auto"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "m.ot"));
+  r = test::run_umbra("voxel --rays " + (dir / "ok.csv").string() +
+                      " --bounds 147700,6398500,0,147900,6398700,100 --origin auto -o " +
+                      (dir / "m.ot").string());
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  std::ofstream(dir / "state.csv") << "x0,y0,z0,x1,y1,z1,state\n1,2,3,4,5,6,maybe\n";
+  r = test::run_umbra("voxel --rays " + (dir / "state.csv").string() +
+                      " --bounds 0,0,0,10,10,10 -o " + (dir / "s.ot").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("state.csv:2: state 'maybe'"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace umbra
