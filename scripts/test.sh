@@ -4,6 +4,15 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
+# octomap-tools: the voxel tests open umbra's .bt/.ot with OctoMap's own compare_octrees and
+# convert_octree (tests skip, never pass, without them).
+if ! command -v compare_octrees >/dev/null; then
+  sudo_cmd=()
+  [ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends octomap-tools ||
+    { "${sudo_cmd[@]}" apt-get update -qq &&
+      DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends octomap-tools; }
+fi
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DUMBRA_WERROR=ON -DUMBRA_VULKAN=ON >/dev/null
 cmake --build build -j 2
 ctest --test-dir build -j 2 --output-on-failure

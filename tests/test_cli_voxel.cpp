@@ -6,6 +6,7 @@
 #include <octomap/AbstractOcTree.h>
 #include <octomap/OcTree.h>
 
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -87,6 +88,13 @@ octomap::OcTree oracle(const std::vector<CsvRay>& rays) {
   return tree;
 }
 
+std::string file_bytes(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
 TEST(CliVoxel, OctomapModeOtIsLiboctomapsMapBitForBit) {
   test::TempDir dir;
   const std::vector<CsvRay> rays = csv_rays(5000, 0.0, 3);  // free rays only
@@ -103,6 +111,39 @@ TEST(CliVoxel, OctomapModeOtIsLiboctomapsMapBitForBit) {
   std::size_t differ = 0;
   for (const auto& [k, v] : b) differ += !a.count(k) || bits(a.at(k)) != bits(v);
   EXPECT_EQ(differ, 0u);
+}
+
+// OctoMap's own tools open umbra's files: compare_octrees finds no difference between umbra's
+// .ot and liboctomap's of the same free rays, and convert_octree reads umbra's .bt.
+TEST(CliVoxel, OctomapToolsOpenUmbrasFiles) {
+  if (!std::filesystem::exists("/usr/bin/compare_octrees"))
+    GTEST_SKIP() << "octomap-tools is not installed (scripts/test.sh installs it)";
+  test::TempDir dir;
+  const std::vector<CsvRay> rays = csv_rays(2000, 0.0, 9);
+  write_rays(dir / "rays.csv", rays);
+  for (const char* name : {"ours.ot", "ours.bt"}) {
+    const auto r =
+        test::run_umbra("voxel --rays " + (dir / "rays.csv").string() +
+                        " --bounds 0,0,0,200,200,100 --update octomap -o " + (dir / name).string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  octomap::OcTree theirs = oracle(rays);
+  ASSERT_TRUE(theirs.write((dir / "theirs.ot").string()));
+  const std::string log = (dir / "compare.log").string();
+  ASSERT_EQ(std::system(("compare_octrees " + (dir / "ours.ot").string() + " " +
+                         (dir / "theirs.ot").string() + " > " + log + " 2>&1")
+                            .c_str()),
+            0);
+  const std::string out = file_bytes(log);
+  EXPECT_NE(out.find("KLD: 0\n"), std::string::npos) << out;
+  ASSERT_EQ(std::system(("convert_octree " + (dir / "ours.bt").string() + " " +
+                         (dir / "back.ot").string() + " > " + log + " 2>&1")
+                            .c_str()),
+            0)
+      << file_bytes(log);
+  const auto back = read_ot(dir / "back.ot");
+  ASSERT_TRUE(back);
+  EXPECT_EQ(leaves_of(*back).size(), leaves_of(theirs).size());
 }
 
 TEST(CliVoxel, BtHoldsLiboctomapsOccupancyClasses) {
@@ -127,13 +168,6 @@ TEST(CliVoxel, BtHoldsLiboctomapsOccupancyClasses) {
   EXPECT_GT(occupied, 1000u);
 }
 
-std::string file_bytes(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 TEST(CliVoxel, UpdatingAMapEqualsBuildingFromBothInputs) {
   test::TempDir dir;
   write_rays(dir / "a.csv", csv_rays(1500, 0.3, 7));
@@ -144,15 +178,15 @@ TEST(CliVoxel, UpdatingAMapEqualsBuildingFromBothInputs) {
                               (dir / "a.ot").string())
                   .exit_code,
               0);
-    const auto inc = test::run_umbra("voxel --rays " + (dir / "b.csv").string() + common +
-                                     " --update-map " + (dir / "a.ot").string() + " -o " +
-                                     (dir / "ab.ot").string());
+    const auto inc =
+        test::run_umbra("voxel --rays " + (dir / "b.csv").string() + common + " --update-map " +
+                        (dir / "a.ot").string() + " -o " + (dir / "ab.ot").string());
     ASSERT_EQ(inc.exit_code, 0) << inc.err;
-    ASSERT_EQ(test::run_umbra("voxel --rays " + (dir / "a.csv").string() + " " +
-                              (dir / "b.csv").string() + common + " -o " +
-                              (dir / "both.ot").string())
-                  .exit_code,
-              0);
+    ASSERT_EQ(
+        test::run_umbra("voxel --rays " + (dir / "a.csv").string() + " " +
+                        (dir / "b.csv").string() + common + " -o " + (dir / "both.ot").string())
+            .exit_code,
+        0);
     const std::string ab = file_bytes(dir / "ab.ot"), both = file_bytes(dir / "both.ot");
     EXPECT_GT(ab.size(), 1000u);
     EXPECT_TRUE(ab == both) << rule;

@@ -48,7 +48,8 @@ TEST(VoxelMaths, NoisyOrDeltaIsTheExactMarginal) {
       for (std::size_t j = 0; j < q.size(); ++j)
         if (j != k) {
           others_free *= 1.0 - q[j];
-          others += static_cast<double>(umbra_softplus(static_cast<float>(std::log(q[j] / (1 - q[j])))));
+          others +=
+              static_cast<double>(umbra_softplus(static_cast<float>(std::log(q[j] / (1 - q[j])))));
         }
       // P(z | k occupied) = L_B; P(z | k free) = L_F F + L_B (1 - F); their log ratio.
       const double expected = -std::log(r * others_free + (1.0 - others_free));
@@ -164,8 +165,7 @@ TEST(VoxelNoisyOr, ABlockedRayIsExplainedByTheVoxelsFreeRaysLeftUncleared) {
               1e-4);
   // It raises the uncleared voxels well above the cleared ones (P 0.1 against 0.01).
   for (float x = 5.5f; x < 10.0f; x += 1.0f) EXPECT_GT(value(map, x), prior + 2.0f) << x;
-  for (float x = 0.5f; x < 5.0f; x += 1.0f)
-    EXPECT_LT(value(map, x), value(map, 5.5f) - 2.0f) << x;
+  for (float x = 0.5f; x < 5.0f; x += 1.0f) EXPECT_LT(value(map, x), value(map, 5.5f) - 2.0f) << x;
 }
 
 TEST(VoxelOctomapRule, SoftScalesHitAndMissByTheRayProbabilities) {
@@ -236,7 +236,7 @@ TEST(VoxelSensorModel, LogisticAndMixtureGiveTheRightSignsAndValues) {
   EXPECT_NEAR(m.log_ratio(los, el), std::log(p / (1 - p)), 1e-9);
   EXPECT_NEAR(m.missing_log_ratio(), std::log(0.1 / 0.9), 1e-12);
   m.kind = voxel::SensorKind::mixture;
-  EXPECT_GT(m.log_ratio(los, el), 2.0);         // a LOS-strength signal: free
+  EXPECT_GT(m.log_ratio(los, el), 2.0);          // a LOS-strength signal: free
   EXPECT_LT(m.log_ratio(los - 12.0, el), -1.0);  // 12 dB down: blocked
   EXPECT_NEAR(m.missing_log_ratio(), std::log(0.02 / 0.5), 1e-12);
   // Stronger than the LOS curve: as LOS-like as on it (not a Rician tail).

@@ -108,7 +108,8 @@ double SensorModel::log_ratio(double cn0_dbhz, double el_deg) const {
     // Gaussian dB) would otherwise cross again and call a 60 dB fade LOS.
     const double mu = los_cn0_dbhz(el_deg);
     const double x = std::clamp(cn0_dbhz, mu - blocked_loss_db, mu);
-    r = log_rician_db(x, mu, rician_k_db) - log_normal_db(x, mu - blocked_loss_db, blocked_sigma_db);
+    r = log_rician_db(x, mu, rician_k_db) -
+        log_normal_db(x, mu - blocked_loss_db, blocked_sigma_db);
   }
   if (std::isnan(r)) r = 0.0;
   return std::clamp(r, -max_log_ratio, max_log_ratio);
