@@ -16,7 +16,10 @@ target_link_libraries(umbra_kernels PUBLIC umbra_core TBB::tbb PRIVATE umbra_opt
 if(UMBRA_VULKAN)
   include(UmbraShaders)
   umbra_add_shader(umbra_kernels sem_march)
-  target_sources(umbra_kernels PRIVATE vulkan/gpu_device.cpp vulkan/vulkan_backend.cpp)
+  umbra_add_shader(umbra_kernels voxel_noisy_or)
+  umbra_add_shader(umbra_kernels voxel_octomap)
+  target_sources(umbra_kernels PRIVATE vulkan/gpu_device.cpp vulkan/vulkan_backend.cpp
+                                       vulkan/voxel_rays_vulkan.cpp)
   target_compile_definitions(umbra_kernels PUBLIC UMBRA_HAVE_VULKAN=1)
   # Headers only: vk::raii::Context opens libvulkan.so.1 at run time.
   target_link_libraries(umbra_kernels PRIVATE Vulkan::Headers ${CMAKE_DL_LIBS})

@@ -86,7 +86,8 @@ UMBRA_INLINE float umbra_log2(float x) {
   s = s * u - 0.5f;
   s = s * u + 1.0f;
   UMBRA_PRECISE float ln = s * u;
-  return ln * kUmbraLog2e + float(e);
+  UMBRA_PRECISE float result = ln * kUmbraLog2e + float(e);  // precise: never one fused op
+  return result;
 }
 
 // log(1 + e^l) = -log(1 - q) for a voxel of log-odds l.

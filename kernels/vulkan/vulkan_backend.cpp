@@ -20,6 +20,7 @@
 #include "kernels/vulkan/fallback_rule.hpp"
 #include "kernels/vulkan/gpu.hpp"
 #include "kernels/vulkan/sem_gpu_layout.h"
+#include "kernels/vulkan/voxel_rays_vulkan.hpp"
 #include "sem_march_spirv.hpp"
 
 namespace umbra::kernels {
@@ -132,7 +133,10 @@ class VulkanSemKernel final : public SemKernel {
 class VulkanBackend final : public Backend {
  public:
   VulkanBackend(std::shared_ptr<gpu::Device> device, std::unique_ptr<Backend> fallback)
-      : device_(std::move(device)), fallback_(std::move(fallback)), sem_(device_, fallback_) {}
+      : device_(std::move(device)),
+        fallback_(std::move(fallback)),
+        sem_(device_, fallback_),
+        voxel_rays_(make_vulkan_voxel_ray_kernel(device_, fallback_)) {}
 
   std::string name() const override {
     return fallback_.fallen_back() ? fallback_.fallback().name() : "vulkan";
@@ -145,7 +149,7 @@ class VulkanBackend final : public Backend {
  protected:
   // A family without a GPU implementation goes to the fallback, said once per family.
   void* implementation(KernelFamily family) override {
-    if (void* gpu = implementation_among(family, sem_)) return gpu;
+    if (void* gpu = implementation_among(family, sem_, *voxel_rays_)) return gpu;
     if (!fallback_.has_fallback()) return nullptr;
     if (handed_over_.insert(family).second)
       log::info("{} kernel: no vulkan implementation; it runs on {}", family_name(family),
@@ -157,6 +161,7 @@ class VulkanBackend final : public Backend {
   std::shared_ptr<gpu::Device> device_;
   gpu::FallbackRule fallback_;
   VulkanSemKernel sem_;
+  std::unique_ptr<VoxelRayKernel> voxel_rays_;
   std::set<KernelFamily> handed_over_;
 };
 
