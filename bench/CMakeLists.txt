@@ -17,3 +17,8 @@ add_executable(gnss_parse_bench gnss_parse_bench.cpp)
 target_link_libraries(gnss_parse_bench PRIVATE umbra_gnss umbra_options)
 add_executable(simulate_bench simulate_bench.cpp)
 target_link_libraries(simulate_bench PRIVATE umbra_sim TBB::tbb fmt::fmt umbra_options)
+# umbra's voxel ray accumulation against liboctomap (docs/benchmarks.md).
+find_package(octomap REQUIRED)
+add_executable(voxel_vs_octomap voxel_vs_octomap.cpp)
+target_link_libraries(voxel_vs_octomap PRIVATE umbra_voxel ${OCTOMAP_LIBRARIES} TBB::tbb umbra_options)
+target_include_directories(voxel_vs_octomap SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -126,15 +127,11 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
   // With a fixed size every target is checked, so `checked` is also the size timed.
   const std::size_t checked = benches.front()->checked();
 
-  std::optional<double> cpu_median;
-  double cpu_rate = 0;  // cell-azimuths per second
-  std::optional<std::uint64_t> cpu_checksum;
+  // The cpu backend's rate and checksum per family: the reference of the other backends.
+  std::map<std::string, std::pair<double, std::uint64_t>> cpu_reference;
   for (const raster::BenchMeasurement& m : results)
-    if (m.backend == "cpu" && !cpu_median) {
-      cpu_median = median(m.seconds);
-      cpu_rate = m.work / *cpu_median;
-      cpu_checksum = m.checksum;
-    }
+    if (m.backend == "cpu" && !cpu_reference.count(m.family))
+      cpu_reference[m.family] = {m.work / median(m.seconds), m.checksum};
   nlohmann::json doc;
   doc["input"] = {
       {"description", input},
@@ -153,10 +150,13 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
   doc["results"] = nlohmann::json::array();
   for (const raster::BenchMeasurement& m : results) {
     const double med = median(m.seconds);
-    const double cell_azimuths = m.work;
+    const bool sem = m.family == "sem";
+    // SEM counts targets and cell-azimuths; the voxel family rays and voxel updates.
+    const char* items = sem ? "targets" : "rays";
+    const char* work = sem ? "cell_azimuths" : "voxel_updates";
     nlohmann::json r = {
-        {"targets", m.items},
-        {"cell_azimuths", cell_azimuths},
+        {items, m.items},
+        {work, m.work},
         {"kernel", m.family},
         {"backend", m.backend},
         {"device", m.device},
@@ -164,14 +164,17 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
          {{"min", *std::min_element(m.seconds.begin(), m.seconds.end())},
           {"median", med},
           {"max", *std::max_element(m.seconds.begin(), m.seconds.end())}}},
-        {"cell_azimuths_per_second", cell_azimuths / med},
+        {std::string(work) + "_per_second", m.work / med},
+        {"work_per_second", m.work / med},
+        {"items", m.items},
         {"checksum", fmt::format("{:016x}", m.checksum)},
     };
     // Throughput against throughput: the backends may have timed different sizes.
-    r["speedup_vs_cpu"] =
-        cpu_median ? nlohmann::json(cell_azimuths / med / cpu_rate) : nlohmann::json(nullptr);
-    r["same_as_cpu"] =
-        cpu_checksum ? nlohmann::json(m.checksum == *cpu_checksum) : nlohmann::json(nullptr);
+    const auto ref = cpu_reference.find(m.family);
+    r["speedup_vs_cpu"] = ref != cpu_reference.end() ? nlohmann::json(m.work / med / ref->second.first)
+                                                     : nlohmann::json(nullptr);
+    r["same_as_cpu"] = ref != cpu_reference.end() ? nlohmann::json(m.checksum == ref->second.second)
+                                                  : nlohmann::json(nullptr);
     doc["results"].push_back(r);
   }
   if (o.json) {
@@ -185,18 +188,18 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
       o.targets ? fmt::format("{} targets", checked)
                 : fmt::format("targets sized to about {:g} s per backend (--seconds)", o.seconds),
       checked);
-  std::cout << fmt::format("{:<6} {:<7} {:<40} {:>9} {:>8} {:>8} {:>8} {:>11} {:>8} {:>6}\n",
-                           "kernel", "backend", "device", "targets", "min s", "median s", "max s",
-                           "cell-az/s", "vs cpu", "parity");
+  std::cout << fmt::format("{:<10} {:<7} {:<40} {:>9} {:>8} {:>8} {:>8} {:>11} {:>8} {:>6}\n",
+                           "kernel", "backend", "device", "items", "min s", "median s", "max s",
+                           "work/s", "vs cpu", "parity");
   for (const auto& r : doc["results"]) {
     std::string device = r["device"].get<std::string>();
     if (device.size() > 40) device = device.substr(0, 37) + "...";
     const auto& sec = r["seconds"];
     std::cout << fmt::format(
-        "{:<6} {:<7} {:<40} {:>9} {:>8.3f} {:>8.3f} {:>8.3f} {:>11.3g} {:>8} {:>6}\n",
+        "{:<10} {:<7} {:<40} {:>9} {:>8.3f} {:>8.3f} {:>8.3f} {:>11.3g} {:>8} {:>6}\n",
         r["kernel"].get<std::string>(), r["backend"].get<std::string>(), device,
-        r["targets"].get<std::size_t>(), sec["min"].get<double>(), sec["median"].get<double>(),
-        sec["max"].get<double>(), r["cell_azimuths_per_second"].get<double>(),
+        r["items"].get<std::size_t>(), sec["min"].get<double>(), sec["median"].get<double>(),
+        sec["max"].get<double>(), r["work_per_second"].get<double>(),
         r["speedup_vs_cpu"].is_null() ? "-"
                                       : fmt::format("{:.2f}x", r["speedup_vs_cpu"].get<double>()),
         r["same_as_cpu"].is_null() ? "-" : (r["same_as_cpu"].get<bool>() ? "same" : "DIFFER"));
@@ -226,7 +229,9 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
                   "must run)")
       ->delimiter(',')
       ->check(CLI::IsMember({"cpu", "vulkan"}));
-  cmd->add_option("--kernel", o->kernels, "Kernels to time (so far: sem)")->delimiter(',');
+  cmd->add_option("--kernel", o->kernels,
+                  "Kernels to time: sem (a DSM's masks), voxel_rays (a synthetic GNSS ray set, one noisy-OR pass)")
+      ->delimiter(',');
   add_sem_flags(cmd, o->sem);
   cmd->add_option("--targets", o->targets,
                   "Time this many target cells, the same on every backend (whole rows spread "
