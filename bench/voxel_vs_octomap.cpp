@@ -139,10 +139,12 @@ double umbra_run(const std::vector<voxel::VoxelRay>& rays, voxel::UpdateRule rul
       map, rays, s, backend.get<kernels::VoxelRayKernel>(), nullptr, nullptr);
   const double sec = seconds_since(t);
   updates = stats.voxel_updates;
-  bytes_per_voxel =
-      static_cast<double>(map.bricks.memory_bytes()) / static_cast<double>(map.bricks.known_voxels());
+  bytes_per_voxel = static_cast<double>(map.bricks.memory_bytes()) /
+                    static_cast<double>(map.bricks.known_voxels());
   if (dump != nullptr)
-    map.bricks.for_each([&](const voxel::VoxelKey& k, float v) { (*dump)[{k.x, k.y, k.z}] = bits(v); });
+    map.bricks.for_each([&](const voxel::VoxelKey& k, float v) {
+      (*dump)[{k.x, k.y, k.z}] = bits(v);
+    });
   return sec;
 }
 
@@ -166,9 +168,11 @@ void dda(const std::vector<voxel::VoxelRay>& rays) {
     m += ours.size();
   }
   const double umbra_s = seconds_since(t);
-  std::printf("| DDA only (1 thread) | %zu | %.1f M voxels/s (OctoMap computeRayKeys) | %.1f M voxels/s (umbra ray_keys) | %.2fx | %s |\n",
-              rays.size(), n / octomap_s / 1e6, m / umbra_s / 1e6, (m / umbra_s) / (n / octomap_s),
-              n == m ? "same voxel count" : "DIFFERENT");
+  std::printf(
+      "| DDA only (1 thread) | %zu | %.1f M voxels/s (OctoMap computeRayKeys) | %.1f M voxels/s "
+      "(umbra ray_keys) | %.2fx | %s |\n",
+      rays.size(), n / octomap_s / 1e6, m / umbra_s / 1e6, (m / umbra_s) / (n / octomap_s),
+      n == m ? "same voxel count" : "DIFFERENT");
 }
 
 }  // namespace
@@ -179,9 +183,12 @@ int main(int argc, char** argv) {
     if (std::string(argv[i]) == "--rays") sizes.push_back(std::stoul(argv[i + 1]));
   if (sizes.empty()) sizes = {100000, 1000000};
   const auto cpu = kernels::make_cpu_backend();
-  std::printf("Box 200 x 200 x 100 m at 1 m, receivers 1.5 m above ground, elevations 10..90 deg, 30 %% blocked.\n");
+  std::printf(
+      "Box 200 x 200 x 100 m at 1 m, receivers 1.5 m above ground, elevations 10..90 deg, 30 %% "
+      "blocked.\n");
   std::printf("Medians of 3 alternated runs. Updates = ray-voxel incidences.\n\n");
-  std::printf("| set | rays | OctoMap updateNode | umbra | ratio | check |\n|---|---|---|---|---|---|\n");
+  std::printf(
+      "| set | rays | OctoMap updateNode | umbra | ratio | check |\n|---|---|---|---|---|---|\n");
   for (const std::size_t n : sizes) {
     const auto rays = make_rays(n, 0.3);
     Timing om, ins, u_om1, u_om2, u_no1, u_no2;
@@ -204,19 +211,25 @@ int main(int argc, char** argv) {
     umbra_run(rays, voxel::UpdateRule::octomap, 2, *cpu, x, y, &b);
     const bool same = a == b;
     const double om_rate = om.updates / om.median();
-    const auto row = [&](const char* what, const Timing& t) {
-      std::printf("| %s | %zu | %.2f M upd/s | %.2f M upd/s, %.2f B/voxel (OctoMap %.1f B/voxel) | %.2fx | %s |\n",
-                  what, n, om_rate / 1e6, t.updates / t.median() / 1e6, t.bytes_per_voxel,
-                  om.bytes_per_voxel, t.updates / t.median() / om_rate, same ? "bit-identical" : "DIFFERENT");
+    const auto row = [&](const char* what, const Timing& t, bool octomap_rule) {
+      std::printf(
+          "| %s | %zu | %.2f M upd/s | %.2f M upd/s, %.2f B/voxel (OctoMap %.1f B/voxel) | %.2fx | "
+          "%s |\n",
+          what, n, om_rate / 1e6, t.updates / t.median() / 1e6, t.bytes_per_voxel,
+          om.bytes_per_voxel, t.updates / t.median() / om_rate,
+          !octomap_rule ? "other rule"
+          : same        ? "bit-identical to OctoMap"
+                        : "DIFFERENT");
     };
-    row("octomap rule, 1 thread", u_om1);
-    row("octomap rule, 2 threads", u_om2);
-    row("noisy-or, 1 thread", u_no1);
-    row("noisy-or, 2 threads", u_no2);
-    std::printf("| OctoMap insertRay (free + end) | %zu | %.2f M upd/s | - | - | timing only |\n", n,
-                om.updates / ins.median() / 1e6);
-    std::printf("| umbra 2 threads / 1 thread | %zu | - | octomap %.2fx, noisy-or %.2fx | - | - |\n", n,
-                u_om1.median() / u_om2.median(), u_no1.median() / u_no2.median());
+    row("octomap rule, 1 thread", u_om1, true);
+    row("octomap rule, 2 threads", u_om2, true);
+    row("noisy-or, 1 thread", u_no1, false);
+    row("noisy-or, 2 threads", u_no2, false);
+    std::printf("| OctoMap insertRay (free + end) | %zu | %.2f M upd/s | - | - | timing only |\n",
+                n, om.updates / ins.median() / 1e6);
+    std::printf(
+        "| umbra 2 threads / 1 thread | %zu | - | octomap %.2fx, noisy-or %.2fx | - | - |\n", n,
+        u_om1.median() / u_om2.median(), u_no1.median() / u_no2.median());
     dda(rays);
   }
   std::printf("\npeak RSS of the whole run: %.0f MiB\n", peak_rss() / 1048576.0);

@@ -171,8 +171,9 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
     };
     // Throughput against throughput: the backends may have timed different sizes.
     const auto ref = cpu_reference.find(m.family);
-    r["speedup_vs_cpu"] = ref != cpu_reference.end() ? nlohmann::json(m.work / med / ref->second.first)
-                                                     : nlohmann::json(nullptr);
+    r["speedup_vs_cpu"] = ref != cpu_reference.end()
+                              ? nlohmann::json(m.work / med / ref->second.first)
+                              : nlohmann::json(nullptr);
     r["same_as_cpu"] = ref != cpu_reference.end() ? nlohmann::json(m.checksum == ref->second.second)
                                                   : nlohmann::json(nullptr);
     doc["results"].push_back(r);
@@ -230,7 +231,8 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
       ->delimiter(',')
       ->check(CLI::IsMember({"cpu", "vulkan"}));
   cmd->add_option("--kernel", o->kernels,
-                  "Kernels to time: sem (a DSM's masks), voxel_rays (a synthetic GNSS ray set, one noisy-OR pass)")
+                  "Kernels to time: sem (a DSM's masks), voxel_rays (a synthetic GNSS ray set, one "
+                  "noisy-OR pass)")
       ->delimiter(',');
   add_sem_flags(cmd, o->sem);
   cmd->add_option("--targets", o->targets,

@@ -102,10 +102,9 @@ TEST(VoxelParityCli, BackendVulkanWritesTheCpusOt) {
         << r.end[1] << ',' << r.end[2] << ',' << 1.0 / (1.0 + std::exp(-r.log_ratio)) << '\n';
   csv.close();
   for (const char* backend : {"cpu", "vulkan"}) {
-    const auto run = test::run_umbra(std::string("--backend ") + backend + " voxel --rays " +
-                                     (dir / "rays.csv").string() +
-                                     " --bounds -60,-60,0,120,120,60 -o " +
-                                     (dir / (std::string(backend) + ".ot")).string());
+    const auto run = test::run_umbra(
+        std::string("--backend ") + backend + " voxel --rays " + (dir / "rays.csv").string() +
+        " --bounds -60,-60,0,120,120,60 -o " + (dir / (std::string(backend) + ".ot")).string());
     ASSERT_EQ(run.exit_code, 0) << run.err;
   }
   const std::string a = file_bytes(dir / "cpu.ot"), b = file_bytes(dir / "vulkan.ot");

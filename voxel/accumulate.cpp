@@ -1,7 +1,9 @@
 #include "voxel/accumulate.hpp"
 
 #include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <chrono>
@@ -21,91 +23,196 @@ double seconds_since(Clock::time_point t) {
 
 constexpr std::size_t kTraversalChunk = 256;  // rays per parallel traversal task
 
-// A batch of rays traversed and numbered: keys per chunk, then slots of the batch.
+std::size_t worker_count() {
+  return std::max<std::size_t>(
+      1, std::min<std::size_t>(
+             tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism),
+             static_cast<std::size_t>(tbb::this_task_arena::max_concurrency())));
+}
+
+// A batch of rays traversed and numbered, in parallel: each ray's voxels (OctoMap's DDA), their
+// map slots (bricks created in ray order, so the map's layout does not depend on threads), and
+// the batch's own numbering of its distinct voxels. The numbering is built by partitions of
+// bricks (a brick's voxels, bits and words belong to one partition), each scanning the
+// incidences in order: the result is the same at any thread count.
 class BatchBuilder {
  public:
-  BatchBuilder(VoxelMap& map, float initial, ColumnEvidence* evidence)
-      : map_(map), grid_(map.grid()), initial_(initial), evidence_(evidence) {}
+  BatchBuilder(VoxelMap& map, float initial) : map_(map), grid_(map.grid()), initial_(initial) {}
+  // Rays through each column are counted into `evidence` (none: not counted).
+  void count_evidence(ColumnEvidence* evidence) { evidence_ = evidence; }
 
   void build(std::span<const VoxelRay> rays) {
     const std::size_t chunks = (rays.size() + kTraversalChunk - 1) / kTraversalChunk;
-    if (chunk_keys_.size() < chunks) {
-      chunk_keys_.resize(chunks);
-      chunk_lengths_.resize(chunks);
-    }
+    if (chunks_.size() < chunks) chunks_.resize(chunks);
+    // Traversal and lookup of existing bricks.
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
                       [&](const tbb::blocked_range<std::size_t>& range) {
                         std::vector<VoxelKey> keys;
+                        BrickMap::LookupCache cache;
                         for (std::size_t c = range.begin(); c != range.end(); ++c) {
-                          auto& out = chunk_keys_[c];
-                          auto& lengths = chunk_lengths_[c];
-                          out.clear();
-                          lengths.clear();
+                          Chunk& out = chunks_[c];
+                          out.keys.clear();
+                          out.lengths.clear();
+                          out.slots.clear();
+                          out.misses = 0;
                           const std::size_t last = std::min(rays.size(), (c + 1) * kTraversalChunk);
                           for (std::size_t r = c * kTraversalChunk; r < last; ++r) {
                             grid_.ray_keys(rays[r].origin, rays[r].end, keys);
-                            out.insert(out.end(), keys.begin(), keys.end());
-                            lengths.push_back(static_cast<std::uint32_t>(keys.size()));
+                            out.keys.insert(out.keys.end(), keys.begin(), keys.end());
+                            out.lengths.push_back(static_cast<std::uint32_t>(keys.size()));
+                            for (const VoxelKey& k : keys) {
+                              const std::uint32_t slot = map_.bricks.lookup(k, cache);
+                              out.misses += slot == BrickMap::kNoSlot;
+                              out.slots.push_back(slot);
+                            }
                           }
                         }
                       });
-    // Numbering in ray order (serial: the map's hash grows here).
-    ray_first_.assign(1, 0);
-    slots_.clear();
-    globals_.clear();
-    std::size_t r = 0;
+    // New bricks, in ray order; offsets of the chunks' incidences.
+    chunk_first_.assign(chunks + 1, 0);
     for (std::size_t c = 0; c < chunks; ++c) {
-      const auto& keys = chunk_keys_[c];
-      std::size_t k = 0;
-      for (const std::uint32_t length : chunk_lengths_[c]) {
-        for (std::uint32_t i = 0; i < length; ++i, ++k) {
-          const std::uint32_t global = map_.bricks.touch_slot(keys[k], initial_);
-          if (global >= local_of_.size()) local_of_.resize(map_.bricks.slots(), 0);
-          std::uint32_t& local = local_of_[global];
-          if (local == 0) {
-            globals_.push_back(global);
-            local = static_cast<std::uint32_t>(globals_.size());
-          }
-          slots_.push_back(local - 1);
-        }
-        if (evidence_ != nullptr)
-          count_columns(std::span(keys).subspan(k - length, length), rays[r].log_ratio >= 0.0f);
-        ray_first_.push_back(static_cast<std::uint32_t>(slots_.size()));
+      Chunk& chunk = chunks_[c];
+      if (chunk.misses > 0)
+        for (std::size_t i = 0; i < chunk.slots.size(); ++i)
+          if (chunk.slots[i] == BrickMap::kNoSlot)
+            chunk.slots[i] = map_.bricks.reserve(chunk.keys[i]);
+      chunk_first_[c + 1] = chunk_first_[c] + chunk.slots.size();
+    }
+    const std::size_t slots = map_.bricks.slots();
+    if (local_of_.size() < slots) {
+      local_of_.resize(slots);
+      seen_.resize(slots / 64, 0);
+      touched_.resize(slots / 64, 0);
+    }
+    ray_first_.resize(rays.size() + 1);
+    ray_first_[0] = 0;
+    global_slots_.resize(chunk_first_[chunks]);
+    std::size_t r = 0;
+    for (std::size_t c = 0; c < chunks; ++c)
+      for (const std::uint32_t length : chunks_[c].lengths) {
+        ray_first_[r + 1] = ray_first_[r] + length;
         ++r;
       }
-    }
-    for (const std::uint32_t g : globals_) local_of_[g] = 0;
+    tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
+      std::copy(chunks_[c].slots.begin(), chunks_[c].slots.end(),
+                global_slots_.begin() + static_cast<std::ptrdiff_t>(chunk_first_[c]));
+    });
+    if (evidence_ != nullptr) count_columns(rays);
+    number_distinct();
   }
 
-  kernels::VoxelRayBatch batch() const { return {ray_first_, slots_}; }
-  // Global slot of each batch slot.
+  kernels::VoxelRayBatch batch() const { return {ray_first_, local_slots_}; }
+  // The map slot of each batch slot.
   std::span<const std::uint32_t> globals() const { return globals_; }
+  std::uint64_t newly_touched() const { return newly_touched_; }
 
  private:
-  void count_columns(std::span<const VoxelKey> keys, bool los) {
+  struct Chunk {
+    std::vector<VoxelKey> keys;
+    std::vector<std::uint32_t> lengths, slots;
+    std::size_t misses = 0;
+  };
+
+  static bool test_and_set(std::vector<std::uint64_t>& bits, std::uint32_t slot) {
+    std::uint64_t& word = bits[slot >> 6];
+    const std::uint64_t bit = std::uint64_t{1} << (slot & 63);
+    const bool was = word & bit;
+    word |= bit;
+    return was;
+  }
+
+  void number_distinct() {
+    const std::size_t parts = worker_count();
+    if (part_lists_.size() < parts) part_lists_.resize(parts);
+    std::vector<std::size_t> claimed(parts, 0), touched(parts, 0);
+    const auto part_of = [parts](std::uint32_t slot) {
+      return static_cast<std::size_t>(slot / BrickMap::kBrickVoxels) % parts;
+    };
+    // Each partition numbers its voxels in the order the incidences meet them, writing each
+    // incidence's (partition, number); the partitions' bases are added once all are counted.
+    int shift = 0;
+    while ((std::size_t{1} << shift) < parts) ++shift;
+    const int index_bits = 32 - shift;
+    local_slots_.resize(global_slots_.size());
+    tbb::parallel_for(std::size_t{0}, parts, [&](std::size_t t) {
+      std::vector<std::uint32_t>& list = part_lists_[t];
+      list.clear();
+      const std::uint32_t tag = shift ? static_cast<std::uint32_t>(t) << index_bits : 0;
+      for (std::size_t i = 0; i < global_slots_.size(); ++i) {
+        const std::uint32_t s = global_slots_[i];
+        if (part_of(s) != t) continue;
+        if (!test_and_set(seen_, s)) {
+          claimed[t] += map_.bricks.claim(s, initial_);
+          touched[t] += !test_and_set(touched_, s);
+          local_of_[s] = static_cast<std::uint32_t>(list.size());
+          list.push_back(s);
+        }
+        local_slots_[i] = tag | local_of_[s];
+      }
+    });
+    std::vector<std::uint32_t> base(parts + 1, 0);
+    for (std::size_t t = 0; t < parts; ++t) {
+      if ((part_lists_[t].size() >> index_bits) != 0)
+        fail("a batch of rays crosses more voxels than 32-bit batch numbering allows");
+      base[t + 1] = base[t] + static_cast<std::uint32_t>(part_lists_[t].size());
+      map_.bricks.add_known(claimed[t]);
+      newly_touched_ += touched[t];
+    }
+    globals_.resize(base[parts]);
+    tbb::parallel_for(std::size_t{0}, parts, [&](std::size_t t) {
+      std::copy(part_lists_[t].begin(), part_lists_[t].end(), globals_.begin() + base[t]);
+      for (const std::uint32_t s : part_lists_[t]) seen_[s >> 6] &= ~(std::uint64_t{1} << (s & 63));
+    });
+    if (shift == 0) return;
+    const std::uint32_t mask = (std::uint32_t{1} << index_bits) - 1;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, local_slots_.size(), 1 << 14),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                          const std::uint32_t v = local_slots_[i];
+                          local_slots_[i] = base[v >> index_bits] + (v & mask);
+                        }
+                      });
+  }
+
+  // Each ray once per column it passes through (consecutive voxels of one column count once).
+  void count_columns(std::span<const VoxelRay> rays) {
     ColumnEvidence& e = *evidence_;
-    bool first = true;
-    VoxelKey previous;
-    for (const VoxelKey& k : keys) {
-      if (!first && k.x == previous.x && k.y == previous.y) continue;
-      first = false;
-      previous = k;
-      const std::int64_t cx = k.x - e.first.x, cy = k.y - e.first.y;
-      if (cx < 0 || cy < 0 || cx >= e.width || cy >= e.height) continue;
-      const auto i = static_cast<std::size_t>(cy * e.width + cx);
-      ++e.rays[i];
-      ++(los ? e.los : e.blocked)[i];
+    std::size_t r = 0;
+    for (const Chunk& chunk : chunks_) {
+      if (r >= rays.size()) break;
+      std::size_t k = 0;
+      for (const std::uint32_t length : chunk.lengths) {
+        const bool los = rays[r].log_ratio >= 0.0f;
+        bool first = true;
+        VoxelKey previous;
+        for (std::uint32_t i = 0; i < length; ++i) {
+          const VoxelKey& key = chunk.keys[k + i];
+          if (!first && key.x == previous.x && key.y == previous.y) continue;
+          first = false;
+          previous = key;
+          const std::int64_t cx = key.x - e.first.x, cy = key.y - e.first.y;
+          if (cx < 0 || cy < 0 || cx >= e.width || cy >= e.height) continue;
+          const auto c = static_cast<std::size_t>(cy * e.width + cx);
+          ++e.rays[c];
+          ++(los ? e.los : e.blocked)[c];
+        }
+        k += length;
+        ++r;
+      }
     }
   }
 
   VoxelMap& map_;
   OctomapGrid grid_;
   float initial_;
-  ColumnEvidence* evidence_;
-  std::vector<std::vector<VoxelKey>> chunk_keys_;
-  std::vector<std::vector<std::uint32_t>> chunk_lengths_;
-  std::vector<std::uint32_t> ray_first_, slots_, globals_;
-  std::vector<std::uint32_t> local_of_;  // per global slot: batch slot + 1, or 0
+  ColumnEvidence* evidence_ = nullptr;
+  std::vector<Chunk> chunks_;
+  std::vector<std::size_t> chunk_first_;
+  std::vector<std::uint32_t> ray_first_, global_slots_, local_slots_, globals_;
+  std::vector<std::vector<std::uint32_t>> part_lists_;
+  std::vector<std::uint32_t> local_of_;        // per map slot: its index in its partition's list
+  std::vector<std::uint64_t> seen_, touched_;  // per map slot: in this batch; in this call
+  std::uint64_t newly_touched_ = 0;
 };
 
 float octomap_update(const VoxelRay& ray, const UpdateSettings& s) {
@@ -175,14 +282,13 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
   stats.passes = passes;
   // Each of P passes carries 1/P of every ray's evidence: the evidence counts once in all.
   const float pass_weight = 1.0f / static_cast<float>(passes);
-  std::vector<std::uint32_t> touched;
-  std::vector<std::uint8_t> is_touched;
   // Per batch.
   std::vector<float> belief, update, ratio_minus_one, weight;
   std::vector<std::int64_t> local_delta;
 
+  BatchBuilder builder(map, settings.initial_log_odds());
   for (int pass = 0; pass < passes; ++pass) {
-    BatchBuilder builder(map, settings.initial_log_odds(), pass == 0 ? evidence : nullptr);
+    builder.count_evidence(pass == 0 ? evidence : nullptr);
     for (std::size_t first = 0; first < rays.size(); first += settings.batch_rays) {
       const auto batch_rays =
           rays.subspan(first, std::min(settings.batch_rays, rays.size() - first));
@@ -194,7 +300,8 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
       stats.voxel_updates += batch.slots.size();
       std::span<float> values = map.bricks.values();
       belief.resize(globals.size());
-      for (std::size_t u = 0; u < globals.size(); ++u) belief[u] = values[globals[u]];
+      tbb::parallel_for(std::size_t{0}, globals.size(),
+                        [&](std::size_t u) { belief[u] = values[globals[u]]; });
 
       t = Clock::now();
       if (noisy) {
@@ -223,21 +330,14 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
         kernel.octomap(batch, update, map.clamp_min, map.clamp_max, belief);
         stats.kernel_seconds += seconds_since(t);
         t = Clock::now();
-        for (std::size_t u = 0; u < globals.size(); ++u) values[globals[u]] = belief[u];
-      }
-      if (pass == 0) {
-        if (is_touched.size() < map.bricks.slots()) is_touched.resize(map.bricks.slots(), 0);
-        for (const std::uint32_t g : globals)
-          if (!is_touched[g]) {
-            is_touched[g] = 1;
-            touched.push_back(g);
-          }
+        tbb::parallel_for(std::size_t{0}, globals.size(),
+                          [&](std::size_t u) { values[globals[u]] = belief[u]; });
       }
       stats.apply_seconds += seconds_since(t);
       if (progress != nullptr) progress->advance(batch_rays.size());
     }
   }
-  stats.voxels_touched = touched.size();
+  stats.voxels_touched = builder.newly_touched();
   return stats;
 }
 

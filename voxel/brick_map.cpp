@@ -76,6 +76,34 @@ std::uint32_t BrickMap::touch_slot(const VoxelKey& key, float initial) {
   return s;
 }
 
+std::uint32_t BrickMap::lookup(const VoxelKey& key, LookupCache& cache) const {
+  const std::uint64_t b = brick_key(key);
+  if (b != cache.brick_key) {
+    const auto it = brick_index_.find(b);
+    if (it == brick_index_.end()) return kNoSlot;
+    cache.brick_key = b;
+    cache.brick = it->second;
+  }
+  return cache.brick * kBrickVoxels + voxel_index(key);
+}
+
+std::uint32_t BrickMap::reserve(const VoxelKey& key) {
+  const std::uint64_t b = brick_key(key);
+  if (b == last_key_) return last_brick_ * kBrickVoxels + voxel_index(key);
+  const auto [it, inserted] =
+      brick_index_.try_emplace(b, static_cast<std::uint32_t>(brick_keys_.size()));
+  if (inserted) {
+    if (brick_keys_.size() >= (std::size_t{1} << 32) / kBrickVoxels - 1)
+      fail("the voxel map is full ({} bricks of {} voxels)", brick_keys_.size(), kBrickVoxels);
+    brick_keys_.push_back(b);
+    values_.resize(values_.size() + kBrickVoxels);
+    known_.resize(known_.size() + kBrickVoxels / 64);
+  }
+  last_key_ = b;
+  last_brick_ = it->second;
+  return it->second * kBrickVoxels + voxel_index(key);
+}
+
 VoxelKey BrickMap::key_of(std::uint32_t s) const {
   const VoxelKey origin = brick_origin(brick_keys_[s / kBrickVoxels]);
   const auto i = static_cast<AxisKey>(s % kBrickVoxels);

@@ -31,6 +31,27 @@ class BrickMap {
   // The slot of a known voxel, or kNoSlot.
   std::uint32_t slot(const VoxelKey& key) const;
 
+  // For parallel batch building: lookup() may run on many threads at once (each with its own
+  // cache) while nothing else changes the map; reserve() creates the brick (serially);
+  // claim() makes a voxel known at `initial` and may run concurrently for voxels of different
+  // bricks, with add_known() counting what the claims made known.
+  struct LookupCache {
+    std::uint64_t brick_key = ~std::uint64_t{0};
+    std::uint32_t brick = 0;
+  };
+  // The voxel's slot (known or not) when its brick exists, else kNoSlot.
+  std::uint32_t lookup(const VoxelKey& key, LookupCache& cache) const;
+  std::uint32_t reserve(const VoxelKey& key);
+  bool claim(std::uint32_t slot, float initial) {
+    std::uint64_t& word = known_[slot >> 6];
+    const std::uint64_t bit = std::uint64_t{1} << (slot & 63);
+    if (word & bit) return false;
+    word |= bit;
+    values_[slot] = initial;
+    return true;
+  }
+  void add_known(std::size_t count) { known_count_ += count; }
+
   VoxelKey key_of(std::uint32_t slot) const;
   bool known(std::uint32_t slot) const { return (known_[slot >> 6] >> (slot & 63)) & 1u; }
   // Every slot's value (unknown voxels of a brick hold garbage; test known()).

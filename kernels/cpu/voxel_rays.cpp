@@ -1,8 +1,11 @@
 #include "kernels/cpu/voxel_rays.hpp"
 
 #include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <vector>
 
 #include "kernels/voxel_common.h"
@@ -23,26 +26,49 @@ class CpuVoxelRayKernel final : public VoxelRayKernel {
                         for (std::size_t r = range.begin(); r != range.end(); ++r)
                           ray_deltas(batch, rays, belief, r);
                       });
-    // The sum per voxel, in integers: any order gives the same.
-    for (std::size_t i = 0; i < n; ++i) delta[batch.slots[i]] += incidence_delta_[i];
+    // The sum per voxel, in integers (any order gives the same), by ranges of voxels.
+    for_each_voxel_range(delta.size(), [&](std::uint32_t lo, std::uint32_t hi) {
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::uint32_t s = batch.slots[i];
+        if (s >= lo && s < hi) delta[s] += incidence_delta_[i];
+      }
+    });
   }
 
   void octomap(const VoxelRayBatch& batch, std::span<const float> update, float clamp_min,
                float clamp_max, std::span<float> belief) override {
-    for (std::size_t r = 0; r < batch.rays(); ++r) {
-      const float u = update[r];
-      for (std::uint32_t i = batch.ray_first[r]; i < batch.ray_first[r + 1]; ++i) {
-        float& v = belief[batch.slots[i]];
-        v += u;
-        if (v < clamp_min)
-          v = clamp_min;
-        else if (v > clamp_max)
-          v = clamp_max;
+    // Each range of voxels applies its rays' updates in ray order: a serial loop's values.
+    for_each_voxel_range(belief.size(), [&](std::uint32_t lo, std::uint32_t hi) {
+      for (std::size_t r = 0; r < batch.rays(); ++r) {
+        const float u = update[r];
+        for (std::uint32_t i = batch.ray_first[r]; i < batch.ray_first[r + 1]; ++i) {
+          const std::uint32_t s = batch.slots[i];
+          if (s < lo || s >= hi) continue;
+          float& v = belief[s];
+          v += u;
+          if (v < clamp_min)
+            v = clamp_min;
+          else if (v > clamp_max)
+            v = clamp_max;
+        }
       }
-    }
+    });
   }
 
  private:
+  // f(lo, hi) for as many disjoint ranges of voxel slots as there are workers, in parallel.
+  template <class F>
+  static void for_each_voxel_range(std::size_t voxels, F&& f) {
+    const std::size_t parts = std::max<std::size_t>(
+        1, std::min<std::size_t>(
+               tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism),
+               static_cast<std::size_t>(tbb::this_task_arena::max_concurrency())));
+    tbb::parallel_for(std::size_t{0}, parts, [&](std::size_t t) {
+      f(static_cast<std::uint32_t>(voxels * t / parts),
+        static_cast<std::uint32_t>(voxels * (t + 1) / parts));
+    });
+  }
+
   void ray_deltas(const VoxelRayBatch& batch, const NoisyOrRays& rays,
                   std::span<const float> belief, std::size_t r) {
     const std::uint32_t first = batch.ray_first[r], last = batch.ray_first[r + 1];

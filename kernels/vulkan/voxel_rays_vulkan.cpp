@@ -48,10 +48,9 @@ class VulkanVoxelRayKernel final : public VoxelRayKernel {
   void noisy_or(const VoxelRayBatch& batch, const NoisyOrRays& rays, std::span<const float> belief,
                 std::span<std::int64_t> delta) override {
     if (batch.rays() == 0) return;
-    fallback_.run([&] { noisy_or_on_gpu(batch, rays, belief, delta); },
-                  [&](Backend& cpu) {
-                    cpu.get<VoxelRayKernel>().noisy_or(batch, rays, belief, delta);
-                  });
+    fallback_.run(
+        [&] { noisy_or_on_gpu(batch, rays, belief, delta); },
+        [&](Backend& cpu) { cpu.get<VoxelRayKernel>().noisy_or(batch, rays, belief, delta); });
   }
 
   void octomap(const VoxelRayBatch& batch, std::span<const float> update, float clamp_min,
@@ -65,11 +64,11 @@ class VulkanVoxelRayKernel final : public VoxelRayKernel {
 
  private:
   void check_range(std::size_t count, const char* what) const {
-    if (count >= (std::uint64_t{1} << 32) ||
-        count * 4 > device_->info().max_storage_buffer_range)
-      throw gpu::Unavailable(fmt::format("Vulkan: a voxel batch of {} {} exceeds the device's "
-                                         "largest storage buffer",
-                                         count, what));
+    if (count >= (std::uint64_t{1} << 32) || count * 4 > device_->info().max_storage_buffer_range)
+      throw gpu::Unavailable(
+          fmt::format("Vulkan: a voxel batch of {} {} exceeds the device's "
+                      "largest storage buffer",
+                      count, what));
   }
 
   void noisy_or_on_gpu(const VoxelRayBatch& batch, const NoisyOrRays& rays,
@@ -86,7 +85,7 @@ class VulkanVoxelRayKernel final : public VoxelRayKernel {
     rebind |= weight_.ensure(*device_, r * 4, "voxel ray weights");
     rebind |= out_.ensure(*device_, n * 4, "voxel incidence deltas");
     if (rebind || !noisy_bound_) {
-      const gpu::Buffer* buffers[] = {&ray_first_.buffer, &slots_.buffer, &belief_.buffer,
+      const gpu::Buffer* buffers[] = {&ray_first_.buffer, &slots_.buffer,  &belief_.buffer,
                                       &ratio_.buffer,     &weight_.buffer, &out_.buffer};
       noisy_bindings_ = device_->create_bindings(*noisy_pipeline_, buffers);
       noisy_bound_ = true;
