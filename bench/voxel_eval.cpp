@@ -1,0 +1,128 @@
+// Scores a voxel height raster (umbra voxel --height-raster) against a DSM and terrain model:
+// per footprint, the estimated LOD1 height (umbra's per-footprint median) against the roof =
+// the 90th percentile of the DSM inside the footprint; per voxel column with evidence, the LOD1
+// solid (terrain .. estimated height) against the DSM's solid (terrain .. DSM): voxel precision
+// and recall. Prints one JSON object.
+//   voxel_eval --heights H.tif --dsm DSM.tif --dtm DTM.tif --footprints F [--min-height 2.5]
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "raster/footprint_geometry.hpp"
+#include "raster/footprints.hpp"
+#include "raster/gdal_io.hpp"
+
+using namespace umbra;
+
+namespace {
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const double pos = p / 100.0 * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+float sample(const raster::Raster<float>& r, double x, double y) {
+  const CellIndex c = r.georef.transform.cell_at(x, y);
+  if (c.row < 0 || c.col < 0 || c.row >= r.height() || c.col >= r.width()) return NAN;
+  return r.data[static_cast<std::size_t>(c.row * r.width() + c.col)];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app("voxel_eval");
+  std::string heights_path, dsm_path, dtm_path, footprints_path;
+  double min_height = 2.5;
+  app.add_option("--heights", heights_path)->required();
+  app.add_option("--dsm", dsm_path)->required();
+  app.add_option("--dtm", dtm_path)->required();
+  app.add_option("--footprints", footprints_path)->required();
+  app.add_option("--min-height", min_height, "Footprints lower than this above the terrain are left out");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const auto hs = raster::RasterSource::open(heights_path, raster::GridCheck::any);
+    const raster::Raster<float> height = hs.read_all(1), rays = hs.read_all(4);
+    const raster::Raster<float> dsm =
+        raster::RasterSource::open(dsm_path, raster::GridCheck::any).read_all();
+    const raster::Raster<float> dtm =
+        raster::RasterSource::open(dtm_path, raster::GridCheck::any).read_all();
+    raster::FootprintFields fields;
+    fields.height.clear();
+    const raster::FootprintSet fp = raster::read_footprints(footprints_path, fields);
+
+    // Per footprint: roof from the DSM cells inside it, estimate from the height raster's
+    // columns inside it that some ray crossed.
+    std::vector<double> errors, abs_errors;
+    std::size_t scored = 0, without_evidence = 0, low = 0;
+    for (const raster::Footprint& f : fp.footprints) {
+      const raster::PlanPolygon poly = raster::make_plan_polygon(f.rings);
+      std::vector<double> roof, ground, est;
+      const auto cells = [&](const raster::Raster<float>& r, std::vector<double>& out,
+                             const raster::Raster<float>* mask) {
+        const raster::GeoTransform& t = r.georef.transform;
+        for (std::int64_t row = 0; row < r.height(); ++row)
+          for (std::int64_t col = 0; col < r.width(); ++col) {
+            const double x = t.col_centre_x(col), y = t.row_centre_y(row);
+            if (x < poly.xmin || x > poly.xmax || y < poly.ymin || y > poly.ymax) continue;
+            if (!raster::contains(poly, x, y)) continue;
+            const float v = r.data[static_cast<std::size_t>(row * r.width() + col)];
+            if (mask != nullptr && !(mask->data[static_cast<std::size_t>(row * r.width() + col)] > 0))
+              continue;
+            if (std::isfinite(v)) out.push_back(v);
+          }
+      };
+      cells(dsm, roof, nullptr);
+      cells(dtm, ground, nullptr);
+      cells(height, est, &rays);
+      if (roof.empty()) continue;
+      const double roof_m = percentile(roof, 90), ground_m = percentile(ground, 10);
+      if (roof_m - ground_m < min_height) {
+        ++low;
+        continue;
+      }
+      if (est.empty()) {
+        ++without_evidence;
+        continue;
+      }
+      const double e = percentile(est, 50) - roof_m;
+      errors.push_back(e);
+      abs_errors.push_back(std::fabs(e));
+      ++scored;
+    }
+    // Columns: LOD1 solid from the terrain up to the estimate against the DSM's.
+    double both = 0, predicted = 0, truth = 0;
+    const raster::GeoTransform& t = height.georef.transform;
+    for (std::int64_t row = 0; row < height.height(); ++row)
+      for (std::int64_t col = 0; col < height.width(); ++col) {
+        const auto i = static_cast<std::size_t>(row * height.width() + col);
+        if (!(rays.data[i] > 0) || !std::isfinite(height.data[i])) continue;
+        const double x = t.col_centre_x(col), y = t.row_centre_y(row);
+        const double s = sample(dsm, x, y), g = sample(dtm, x, y);
+        if (!std::isfinite(s) || !std::isfinite(g)) continue;
+        const double h = std::max<double>(height.data[i], g);
+        predicted += h - g;
+        truth += std::max(s, g) - g;
+        both += std::max(0.0, std::min(h, std::max(s, g)) - g);
+      }
+    nlohmann::ordered_json doc;
+    doc["footprints_scored"] = scored;
+    doc["footprints_without_evidence"] = without_evidence;
+    doc["footprints_below_min_height"] = low;
+    doc["roof_error_median_abs_m"] = percentile(abs_errors, 50);
+    doc["roof_error_p90_abs_m"] = percentile(abs_errors, 90);
+    doc["roof_error_median_m"] = percentile(errors, 50);
+    doc["voxel_precision"] = predicted > 0 ? both / predicted : NAN;
+    doc["voxel_recall"] = truth > 0 ? both / truth : NAN;
+    std::cout << doc.dump() << "\n";
+  } catch (const std::exception& e) {
+    std::cerr << "voxel_eval: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# The voxel evaluation of docs/voxel.md: observations simulated over the bundled Gothenburg and
+# Delft DSMs (random street receivers over a day, 0 / 2 / 5 m reported-position error), a map
+# from each with both update rules, scored by bench/voxel_eval against the DSM (per-footprint
+# roof = 90th percentile of the DSM inside it; voxel precision / recall of the LOD1 columns);
+# then the error against the number of observations. Writes bench/results/voxel_eval.md.
+#   bash scripts/voxel_eval.sh [build]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${1:-build}
+umbra=$build/umbra
+eval_bin=$build/bench/voxel_eval
+nav=data/gnss/smartloc_berlin/BRDC00WRD_U_20161580000_01D_MN.rnx
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+out=bench/results/voxel_eval.md
+
+declare -A dsm dtm fp box
+dsm[gothenburg]=data/gothenburg/DSM_KRbig.tif
+dtm[gothenburg]=data/gothenburg/DEM_KRbig.tif
+fp[gothenburg]=data/gothenburg/buildings.shp
+box[gothenburg]=147720,6398557,147954,6398780
+dsm[delft]=data/delft/dsm_0p5m.tif
+dtm[delft]=data/delft/dtm_0p5m.tif
+fp[delft]=data/delft/bgt_footprints.geojson
+box[delft]=84808,447412,85072,447642
+
+simulate() {  # site epochs sigma output
+  echo "{\"position_sigma_open_m\":$3,\"position_sigma_canyon_m\":$3}" >"$work/sigma.json"
+  "$umbra" -q simulate "${dsm[$1]}" --nav "$nav" --random "$2" --box "${box[$1]}" \
+    --street "${dtm[$1]}" --time 2016-06-06T00:00:00 --until 2016-06-07T00:00:00 \
+    --config "$work/sigma.json" --seed 11 -o "$4"
+}
+score() {  # site observations rule -> "median p90 bias precision recall seconds"
+  local start end
+  start=$(date +%s.%N)
+  "$umbra" -q voxel "$2" --like "${dsm[$1]}" --origin auto --resolution 1 --update "$3" \
+    --height-raster "$work/h.tif"
+  end=$(date +%s.%N)
+  "$eval_bin" --heights "$work/h.tif" --dsm "${dsm[$1]}" --dtm "${dtm[$1]}" --footprints "${fp[$1]}" |
+    python3 -c "import json,sys; d=json.load(sys.stdin); print('%.2f %.2f %+.2f %.2f %.2f %d' % (d['roof_error_median_abs_m'], d['roof_error_p90_abs_m'], d['roof_error_median_m'], d['voxel_precision'], d['voxel_recall'], d['footprints_scored']))" |
+    sed "s/\$/ $(python3 -c "print('%.1f' % ($end - $start))")/"
+}
+
+{
+  echo "# Voxel evaluation (scripts/voxel_eval.sh, $(date -u +%Y-%m-%d), $(nproc) cores)"
+  echo
+  echo "Random street receivers over 24 h of GPS+Galileo+... (BRDC 2016-06-06), 20 000 epochs, 1 m voxels,"
+  echo "default sensor model and noisy-or settings. Roof error = per-footprint median of the voxel columns"
+  echo "inside it minus the 90th percentile of the DSM inside it (footprints >= 2.5 m above the terrain)."
+  echo
+  echo "| site | position error | observations | rule | median abs error m | p90 abs error m | median error m | voxel precision | voxel recall | footprints | seconds |"
+  echo "|---|---|---|---|---|---|---|---|---|---|---|"
+} >"$out"
+for site in gothenburg delft; do
+  for sigma in 0 2 5; do
+    simulate "$site" 20000 "$sigma" "$work/obs.csv"
+    n=$(($(wc -l <"$work/obs.csv") - 1))
+    for rule in noisy-or octomap; do
+      read -r med p90 bias prec rec count secs <<<"$(score "$site" "$work/obs.csv" "$rule")"
+      echo "| $site | $sigma m | $n | $rule | $med | $p90 | $bias | $prec | $rec | $count | $secs |" >>"$out"
+    done
+  done
+done
+{
+  echo
+  echo "Error against the number of observations (Delft, 2 m position error, noisy-or):"
+  echo
+  echo "| epochs | observations | median abs error m | p90 abs error m | median error m | voxel precision | voxel recall | seconds |"
+  echo "|---|---|---|---|---|---|---|---|"
+} >>"$out"
+for epochs in 50 500 5000 50000; do
+  simulate delft "$epochs" 2 "$work/obs.csv"
+  n=$(($(wc -l <"$work/obs.csv") - 1))
+  read -r med p90 bias prec rec count secs <<<"$(score delft "$work/obs.csv" noisy-or)"
+  echo "| $epochs | $n | $med | $p90 | $bias | $prec | $rec | $secs |" >>"$out"
+done
+cat "$out"
