@@ -43,7 +43,8 @@ int main(int argc, char** argv) {
   app.add_option("--dsm", dsm_path)->required();
   app.add_option("--dtm", dtm_path)->required();
   app.add_option("--footprints", footprints_path)->required();
-  app.add_option("--min-height", min_height, "Footprints lower than this above the terrain are left out");
+  app.add_option("--min-height", min_height,
+                 "Footprints lower than this above the terrain are left out");
   CLI11_PARSE(app, argc, argv);
   try {
     const auto hs = raster::RasterSource::open(heights_path, raster::GridCheck::any);
@@ -72,7 +73,8 @@ int main(int argc, char** argv) {
             if (x < poly.xmin || x > poly.xmax || y < poly.ymin || y > poly.ymax) continue;
             if (!raster::contains(poly, x, y)) continue;
             const float v = r.data[static_cast<std::size_t>(row * r.width() + col)];
-            if (mask != nullptr && !(mask->data[static_cast<std::size_t>(row * r.width() + col)] > 0))
+            if (mask != nullptr &&
+                !(mask->data[static_cast<std::size_t>(row * r.width() + col)] > 0))
               continue;
             if (std::isfinite(v)) out.push_back(v);
           }

@@ -6,7 +6,7 @@
 //   umbra:   accumulate_rays, octomap rule (1 and 2 threads), noisy-OR (1 and 2 threads);
 //   DDA:     OctoMap's computeRayKeys against umbra's ray_keys, voxels per second.
 // Identical-result check: umbra's octomap-mode voxels against liboctomap's, bit for bit.
-//   voxel_vs_octomap [--rays N]... (default 100000 1000000)
+//   voxel_vs_octomap [--rays N]... [--repeat R] (default 100000 1000000, 3)
 #include <octomap/OcTree.h>
 #include <sys/resource.h>
 #include <tbb/global_control.h>
@@ -179,20 +179,23 @@ void dda(const std::vector<voxel::VoxelRay>& rays) {
 
 int main(int argc, char** argv) {
   std::vector<std::size_t> sizes;
-  for (int i = 1; i + 1 < argc; i += 2)
+  int repeats = 3;
+  for (int i = 1; i + 1 < argc; i += 2) {
     if (std::string(argv[i]) == "--rays") sizes.push_back(std::stoul(argv[i + 1]));
+    if (std::string(argv[i]) == "--repeat") repeats = std::max(1, std::stoi(argv[i + 1]));
+  }
   if (sizes.empty()) sizes = {100000, 1000000};
   const auto cpu = kernels::make_cpu_backend();
   std::printf(
       "Box 200 x 200 x 100 m at 1 m, receivers 1.5 m above ground, elevations 10..90 deg, 30 %% "
       "blocked.\n");
-  std::printf("Medians of 3 alternated runs. Updates = ray-voxel incidences.\n\n");
+  std::printf("Medians of %d alternated runs. Updates = ray-voxel incidences.\n\n", repeats);
   std::printf(
       "| set | rays | OctoMap updateNode | umbra | ratio | check |\n|---|---|---|---|---|---|\n");
   for (const std::size_t n : sizes) {
     const auto rays = make_rays(n, 0.3);
     Timing om, ins, u_om1, u_om2, u_no1, u_no2;
-    for (int rep = 0; rep < 3; ++rep) {
+    for (int rep = 0; rep < repeats; ++rep) {
       om.seconds.push_back(octomap_update_run(rays, om.updates, om.bytes_per_voxel, nullptr));
       ins.seconds.push_back(octomap_insert_ray_run(rays));
       u_om1.seconds.push_back(umbra_run(rays, voxel::UpdateRule::octomap, 1, *cpu, u_om1.updates,

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
 #include "cli/number_checks.hpp"
@@ -14,6 +15,7 @@
 #include "gnss/dsm_frame.hpp"
 #include "raster/gdal_io.hpp"
 #include "voxel/octomap_io.hpp"
+#include "voxel/sensor_fit.hpp"
 #include "voxel/voxel_job.hpp"
 
 namespace umbra::cli {
@@ -33,6 +35,8 @@ struct VoxelOptions {
   double position_sigma = 0.0, position_sigma_v = 0.0;
   std::uint64_t seed = 1;
   std::string update_map, output, height_raster, height_png, footprints, footprint_heights;
+  std::string slice_png;
+  double slice_northing = NAN;
   bool json = false;
 };
 
@@ -107,9 +111,10 @@ void run_voxel(const VoxelOptions& o, const GlobalOptions& global) {
   outputs = {{"-o", o.output},
              {"--height-raster", o.height_raster},
              {"--height-png", o.height_png},
+             {"--slice-png", o.slice_png},
              {"--footprint-heights", o.footprint_heights}};
   check_outputs_distinct(inputs, outputs);
-  if (o.output.empty() && o.height_raster.empty() && o.height_png.empty() &&
+  if (o.output.empty() && o.height_raster.empty() && o.height_png.empty() && o.slice_png.empty() &&
       o.footprint_heights.empty() && !o.json)
     fail(
         "voxel: nothing to write: give -o MAP.bt|MAP.ot, --height-raster, --height-png, "
@@ -124,6 +129,7 @@ void run_voxel(const VoxelOptions& o, const GlobalOptions& global) {
   for (const auto& [flag, path] : {std::pair{"-o", o.output},
                                    {"--height-raster", o.height_raster},
                                    {"--height-png", o.height_png},
+                                   {"--slice-png", o.slice_png},
                                    {"--footprint-heights", o.footprint_heights}})
     if (!path.empty()) check_seekable_output(path, flag);
 
@@ -143,6 +149,12 @@ void run_voxel(const VoxelOptions& o, const GlobalOptions& global) {
   job.map_output = o.output;
   job.height_raster = o.height_raster;
   job.height_png = o.height_png;
+  job.slice_png = o.slice_png;
+  if (!o.slice_png.empty()) {
+    if (!std::isfinite(o.slice_northing))
+      fail("voxel: --slice-png needs --slice-northing Y (the section's northing in the CRS)");
+    job.slice_northing = o.slice_northing;
+  }
   job.footprints = o.footprints;
   job.footprint_heights = o.footprint_heights;
 
@@ -156,9 +168,77 @@ void run_voxel(const VoxelOptions& o, const GlobalOptions& global) {
   for (const auto& [flag, path] : {std::pair{"-o", o.output},
                                    {"--height-raster", o.height_raster},
                                    {"--height-png", o.height_png},
+                                   {"--slice-png", o.slice_png},
                                    {"--footprint-heights", o.footprint_heights}})
     if (!path.empty()) log::info("wrote {}", path);
   if (o.json) std::cout << s.json(job) << "\n";
+}
+
+struct FitOptions {
+  std::string table, config, output;
+  bool json = false;
+};
+
+void run_fit_sensor(const FitOptions& o) {
+  const NamedPath inputs[] = {{"TABLE", o.table}, {"--config", o.config}};
+  const NamedPath outputs[] = {{"-o", o.output}};
+  check_outputs_distinct(inputs, outputs);
+  const voxel::SensorModel start =
+      o.config.empty() ? voxel::SensorModel{} : voxel::read_sensor_model(o.config);
+  const std::vector<voxel::LabelledSignal> rows = voxel::read_labelled_signals(o.table);
+  const voxel::SensorFit fit = voxel::fit_sensor(rows, start);
+  const voxel::ModelScore before = voxel::score(start, rows);
+  const voxel::SensorModel& best =
+      fit.mixture_score.accuracy() > fit.logistic_score.accuracy() ? fit.mixture : fit.logistic;
+  if (!o.output.empty()) {
+    write_text_file(o.output,
+                    [&](std::ostream& out) { out << voxel::sensor_model_json(best) << "\n"; });
+    log::info("wrote {} (the {} model, the more accurate here)", o.output,
+              voxel::to_string(best.kind));
+  }
+  const auto score_json = [](const voxel::ModelScore& s) {
+    return nlohmann::ordered_json{{"accuracy", s.accuracy()},
+                                  {"los_as_los", s.los_as_los},
+                                  {"los_as_blocked", s.los_as_blocked},
+                                  {"blocked_as_los", s.blocked_as_los},
+                                  {"blocked_as_blocked", s.blocked_as_blocked}};
+  };
+  if (o.json) {
+    nlohmann::ordered_json doc;
+    doc["rows"] = fit.rows;
+    doc["received"] = fit.received;
+    doc["los"] = fit.los;
+    doc["starting_model"] = score_json(before);
+    doc["logistic"] = nlohmann::ordered_json::parse(voxel::sensor_model_json(fit.logistic));
+    doc["logistic_score"] = score_json(fit.logistic_score);
+    doc["mixture"] = nlohmann::ordered_json::parse(voxel::sensor_model_json(fit.mixture));
+    doc["mixture_score"] = score_json(fit.mixture_score);
+    doc["curve"] = nlohmann::ordered_json::array();
+    for (const auto& b : fit.bins)
+      doc["curve"].push_back({{"excess_db", b.excess_db},
+                              {"count", b.count},
+                              {"empirical_p_los", b.empirical},
+                              {"fitted_p_los", b.fitted}});
+    std::cout << doc.dump(2) << "\n";
+    return;
+  }
+  const voxel::SensorModel& l = fit.logistic;
+  std::cout << fmt::format(
+      "{}: {} labelled signals ({} received, {} LOS)\n"
+      "logistic (4PL on the C/N0 excess over the LOS curve): upper {:.3f}, lower {:.3f}, slope "
+      "{:.3f}/dB, midpoint {:+.2f} dB, P(LOS | missing) {:.3f}\n"
+      "mixture: Rician K {:.1f} dB, blocked {:.1f} dB below the curve (sigma {:.1f} dB), P(missing "
+      "| LOS) {:.3f}, P(missing | blocked) {:.3f}\n"
+      "accuracy (LOS iff P(LOS) >= 0.5): starting model {:.3f}, logistic {:.3f}, mixture {:.3f}\n\n"
+      "{:>10} {:>8} {:>10} {:>10}\n",
+      o.table, fit.rows, fit.received, fit.los, l.logistic_upper, l.logistic_lower,
+      l.logistic_slope_per_db, l.logistic_midpoint_db, l.missing_p_los, fit.mixture.rician_k_db,
+      fit.mixture.blocked_loss_db, fit.mixture.blocked_sigma_db, fit.mixture.missing_given_los,
+      fit.mixture.missing_given_blocked, before.accuracy(), fit.logistic_score.accuracy(),
+      fit.mixture_score.accuracy(), "excess dB", "signals", "P(LOS)", "4PL");
+  for (const auto& b : fit.bins)
+    std::cout << fmt::format("{:>10.1f} {:>8} {:>10.3f} {:>10.3f}\n", b.excess_db, b.count,
+                             b.empirical, b.fitted);
 }
 
 }  // namespace
@@ -226,13 +306,37 @@ void add_voxel_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--height-raster", o->height_raster,
                   "GeoTIFF per voxel column: height_m, height_low_m, height_high_m, rays, los, "
                   "blocked");
-  cmd->add_option("--height-png", o->height_png, "PNG rendering of the height band");
+  cmd->add_option("--height-png", o->height_png,
+                  "PNG of the height band (viridis, the box's floor to top, with a legend)");
+  cmd->add_option(
+      "--slice-png", o->slice_png,
+      "PNG of a vertical section along x: P(occupied) per voxel (with --slice-northing)");
+  cmd->add_option("--slice-northing", o->slice_northing, "The section's northing in the CRS, m")
+      ->check(finite_in(-1e8, 1e8, "m"));
   cmd->add_option("--footprints", o->footprints, "Building footprints (any OGR polygon layer)");
   cmd->add_option("--footprint-heights", o->footprint_heights,
                   "GeoJSON: every footprint with its fields plus height_m, height_low_m, "
                   "height_high_m, rays");
   cmd->add_flag("--json", o->json, "Print the run's summary as JSON");
-  cmd->callback([o, &global] {
+
+  auto f = std::make_shared<FitOptions>();
+  CLI::App* fit = cmd->add_subcommand(
+      "fit-sensor",
+      "Fit the sensor model to labelled signals: an observation table with the simulator's state\n"
+      "column (los | diffracted | nlos | blocked) or a los column (1/0). Prints both fitted\n"
+      "models, their classification accuracy on the table and the empirical P(LOS) curve.\n"
+      "  umbra voxel fit-sensor sim.csv -o sensor.json && umbra voxel obs.csv --config sensor.json "
+      "...");
+  fit->add_option("table", f->table, "Labelled observation CSV")->required();
+  fit->add_option("--config", f->config, "Starting model (its LOS curve is kept)");
+  fit->add_option("-o,--output", f->output, "The more accurate fitted model as a --config JSON");
+  fit->add_flag("--json", f->json, "Print the fit as JSON");
+  fit->callback([f, &global] {
+    apply_global_options(global);
+    run_fit_sensor(*f);
+  });
+  cmd->callback([o, &global, fit] {
+    if (fit->parsed()) return;  // the fit-sensor verb ran
     apply_global_options(global);
     run_voxel(*o, global);
   });

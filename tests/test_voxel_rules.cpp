@@ -17,6 +17,7 @@
 #include "tests/test_support.hpp"
 #include "voxel/accumulate.hpp"
 #include "voxel/height_raster.hpp"
+#include "voxel/sensor_fit.hpp"
 #include "voxel/sensor_model.hpp"
 
 namespace umbra {
@@ -260,6 +261,47 @@ TEST(VoxelSensorModel, ConfigErrorsNameTheFileAndKey) {
   const voxel::SensorModel m = voxel::read_sensor_model(path);
   EXPECT_EQ(m.kind, voxel::SensorKind::mixture);
   EXPECT_EQ(m.rician_k_db, 8.0);
+}
+
+// Labels drawn from a known 4PL of the C/N0 excess: the fit recovers it, and its accuracy is the
+// best a classifier can have on those labels (within sampling noise).
+TEST(VoxelSensorFit, RecoversAKnownFourParameterLogistic) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const voxel::SensorModel truth_curve;  // the LOS curve
+  std::vector<voxel::LabelledSignal> rows;
+  const auto p_los = [](double x) { return 0.03 + 0.94 / (1.0 + std::exp(-1.2 * (x + 4.0))); };
+  for (int i = 0; i < 40000; ++i) {
+    voxel::LabelledSignal s;
+    s.el_deg = 10 + 80 * u(rng);
+    const double x = -20 + 30 * u(rng);
+    s.cn0_dbhz = truth_curve.los_cn0_dbhz(s.el_deg) + x;
+    s.los = u(rng) < p_los(x);
+    rows.push_back(s);
+  }
+  for (int i = 0; i < 2000; ++i) {  // missing signals, 20 % of them LOS
+    voxel::LabelledSignal s;
+    s.received = false;
+    s.cn0_dbhz = NAN;
+    s.los = u(rng) < 0.2;
+    rows.push_back(s);
+  }
+  const voxel::SensorFit fit = voxel::fit_sensor(rows, voxel::SensorModel{});
+  EXPECT_NEAR(fit.logistic.logistic_slope_per_db, 1.2, 0.15);
+  EXPECT_NEAR(fit.logistic.logistic_midpoint_db, -4.0, 0.3);
+  EXPECT_NEAR(fit.logistic.logistic_upper, 0.97, 0.02);
+  EXPECT_NEAR(fit.logistic.logistic_lower, 0.03, 0.02);
+  EXPECT_NEAR(fit.logistic.missing_p_los, 0.2, 0.03);
+  // The Bayes classifier's accuracy on these labels: mean of max(p, 1 - p) over x and the
+  // missing rows (which it calls blocked).
+  double bayes = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const double x = -20 + 30 * (k + 0.5) / 3000.0;
+    bayes += std::max(p_los(x), 1 - p_los(x)) / 3000.0;
+  }
+  bayes = (bayes * 40000 + 0.8 * 2000) / 42000;
+  EXPECT_NEAR(fit.logistic_score.accuracy(), bayes, 0.01);
+  EXPECT_EQ(fit.rows, 42000u);
 }
 
 }  // namespace

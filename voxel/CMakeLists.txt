@@ -13,8 +13,9 @@ add_library(umbra_voxel
   octomap_io.cpp
   height_raster.cpp
   footprint_heights.cpp
+  sensor_fit.cpp
   voxel_job.cpp
   voxel_bench.cpp)
 target_link_libraries(umbra_voxel PUBLIC umbra_core umbra_kernels umbra_raster umbra_gnss
-  PRIVATE umbra_options ${OCTOMAP_LIBRARIES} nlohmann_json::nlohmann_json)
+  PRIVATE umbra_options ${OCTOMAP_LIBRARIES} nlohmann_json::nlohmann_json Eigen3::Eigen)
 target_include_directories(umbra_voxel SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})

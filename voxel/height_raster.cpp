@@ -1,10 +1,14 @@
 #include "voxel/height_raster.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
+#include "core/error.hpp"
 #include "raster/gdal_io.hpp"
+#include "raster/png_render.hpp"
 
 namespace umbra::voxel {
 namespace {
@@ -129,19 +133,45 @@ void write_height_raster(const HeightRaster& h, const std::filesystem::path& pat
 
 void write_height_png(const HeightRaster& h, double low, double high,
                       const std::filesystem::path& path) {
-  const std::int64_t w = h.georef.width, ht = h.georef.height;
-  std::vector<std::uint8_t> px(static_cast<std::size_t>(w * ht) * 4, 0);
-  const double span = high > low ? high - low : 1.0;
-  for (std::size_t i = 0; i < h.height.size(); ++i) {
-    if (std::isnan(h.height[i])) continue;
-    const double t = std::clamp((h.height[i] - low) / span, 0.0, 1.0);
-    // A perceptually ordered ramp: dark blue (low) through teal to yellow (high).
-    px[i * 4 + 0] = static_cast<std::uint8_t>(std::lround(255.0 * std::pow(t, 1.5)));
-    px[i * 4 + 1] = static_cast<std::uint8_t>(std::lround(40.0 + 200.0 * t));
-    px[i * 4 + 2] = static_cast<std::uint8_t>(std::lround(120.0 * (1.0 - t) + 30.0));
-    px[i * 4 + 3] = 255;
-  }
-  raster::write_png(path, static_cast<int>(w), static_cast<int>(ht), 4, px.data());
+  raster::Raster<float> r;
+  r.georef = h.georef;
+  r.nodata = std::numeric_limits<double>::quiet_NaN();
+  r.data = h.height;
+  raster::ColourScale scale;
+  scale.min = low;
+  scale.max = high;
+  scale.label = "voxel map height (m)";
+  raster::write_colour_png(path, r, scale);
+}
+
+void write_slice_png(const VoxelMap& map, double northing, const std::filesystem::path& path) {
+  const OctomapGrid grid = map.grid();
+  const VoxelKey lo = map.min_key(), hi = map.max_key();
+  const double local_y = northing - map.volume.origin[1];
+  const AxisKey ky = grid.key(static_cast<float>(local_y));
+  if (ky < lo.y || ky > hi.y)
+    fail("--slice-png: northing {:.3f} is outside the map's box", northing);
+  raster::Raster<float> r;
+  const double res = map.volume.resolution;
+  r.georef.width = hi.x - lo.x + 1;
+  r.georef.height = hi.z - lo.z + 1;
+  // x along the slice, z up: a "raster" whose rows are heights (no CRS: it is a section).
+  r.georef.transform = {map.volume.origin[0] + grid.centre(lo.x) - 0.5 * res, res,
+                        map.volume.origin[2] + grid.centre(hi.z) + 0.5 * res, res};
+  r.nodata = std::numeric_limits<double>::quiet_NaN();
+  r.data.assign(static_cast<std::size_t>(r.georef.width * r.georef.height),
+                std::numeric_limits<float>::quiet_NaN());
+  for (AxisKey z = lo.z; z <= hi.z; ++z)
+    for (AxisKey x = lo.x; x <= hi.x; ++x)
+      if (const float* v = map.bricks.find({x, ky, z}))
+        r.data[static_cast<std::size_t>((hi.z - z) * r.georef.width + (x - lo.x))] =
+            static_cast<float>(1.0 / (1.0 + std::exp(-static_cast<double>(*v))));
+  raster::ColourScale scale;
+  scale.colormap = "magma";
+  scale.min = 0.0;
+  scale.max = 1.0;
+  scale.label = "P(occupied)";
+  raster::write_colour_png(path, r, scale);
 }
 
 }  // namespace umbra::voxel

@@ -26,9 +26,13 @@ HeightRaster height_raster(const VoxelMap& map, const ColumnEvidence& evidence,
 // Six float32 bands: height_m, height_low_m, height_high_m, rays, los, blocked.
 void write_height_raster(const HeightRaster& heights, const std::filesystem::path& path);
 
-// An 8-bit colour rendering of the height band (PNG), nodata transparent, heights from `low`
-// (dark) to `high` (bright).
+// The height band as a colour PNG with a legend (raster/png_render), `low` .. `high` metres,
+// nodata transparent: the same rendering as `umbra convert DSM.tif DSM.png`.
 void write_height_png(const HeightRaster& heights, double low, double high,
                       const std::filesystem::path& path);
+
+// A vertical section of the map along x at `northing` (CRS metres): P(occupied) per voxel,
+// unknown voxels transparent, z up.
+void write_slice_png(const VoxelMap& map, double northing, const std::filesystem::path& path);
 
 }  // namespace umbra::voxel

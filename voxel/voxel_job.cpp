@@ -102,6 +102,7 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend) {
 
   const auto t = Clock::now();
   if (!job.map_output.empty()) write_octomap(map, job.map_output);
+  if (!job.slice_png.empty()) write_slice_png(map, job.slice_northing, job.slice_png);
   if (!job.height_raster.empty() || !job.height_png.empty() || !job.footprint_heights.empty()) {
     const HeightRaster heights = height_raster(map, evidence, job.update.initial_log_odds());
     if (!job.height_raster.empty()) write_height_raster(heights, job.height_raster);

@@ -24,6 +24,8 @@ struct VoxelJob {
   // Outputs (empty: not written).
   std::filesystem::path map_output;  // .bt or .ot
   std::filesystem::path height_raster, height_png;
+  std::filesystem::path slice_png;
+  double slice_northing = 0;
   std::filesystem::path footprints, footprint_heights;
 };
 
