@@ -41,15 +41,17 @@ int main(int argc, char** argv) {
     if (!std::getline(in, line)) throw std::runtime_error("empty file");
     const std::vector<std::string> header = split_semicolons(line);
     std::map<std::string, std::size_t> col;
-    for (std::size_t i = 0; i < header.size(); ++i) col[header[i].substr(0, header[i].find(" ("))] = i;
+    for (std::size_t i = 0; i < header.size(); ++i)
+      col[header[i].substr(0, header[i].find(" ("))] = i;
     const auto at = [&](const std::string& prefix) {
       for (const auto& [name, i] : col)
         if (name.rfind(prefix, 0) == 0) return i;
       throw std::runtime_error("no column " + prefix);
     };
     const std::size_t week = at("GPSWeek"), tow = at("GPSSecondsOfWeek"), lon = at("Longitude"),
-                      lat = at("Latitude"), h = at("Height above ellipsoid"), gnss_id = at("GNSS identifier"),
-                      sv = at("Satellite identifier"), cno = at("Carrier-to-noise"), nlos = at("NLOS");
+                      lat = at("Latitude"), h = at("Height above ellipsoid"),
+                      gnss_id = at("GNSS identifier"), sv = at("Satellite identifier"),
+                      cno = at("Carrier-to-noise"), nlos = at("NLOS");
     std::cout << "gps_week,tow_s,sat,el_deg,cn0_dbhz,received,los\n";
     std::size_t kept = 0, skipped = 0;
     while (std::getline(in, line)) {
@@ -70,7 +72,8 @@ int main(int argc, char** argv) {
       }
       const gnss::SatId sat{system, std::stoi(f[sv])};
       const double t = gnss::gps_from_week_tow(std::stoi(f[week]), std::stod(f[tow]));
-      const gnss::Vec3 rx = gnss::ecef_from_geodetic({std::stod(f[lat]), std::stod(f[lon]), std::stod(f[h])});
+      const gnss::Vec3 rx =
+          gnss::ecef_from_geodetic({std::stod(f[lat]), std::stod(f[lon]), std::stod(f[h])});
       const auto position = gnss::position_seen_from(orbits, sat, t, rx);
       if (!position) {
         ++skipped;

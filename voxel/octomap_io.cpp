@@ -77,6 +77,15 @@ void read_octomap(const std::filesystem::path& path, VoxelMap& map) {
     fail("{}: its resolution is {:g} m, the map's {:g} m", path.string(), tree->getResolution(),
          map.volume.resolution);
   const unsigned depth = tree->getTreeDepth();
+  // Pruned leaves stand for up to 2^48 voxels each: count before expanding.
+  double voxels = 0;
+  for (auto it = tree->begin_leafs(), end = tree->end_leafs(); it != end; ++it)
+    voxels += std::pow(8.0, static_cast<double>(depth - it.getDepth()));
+  if (voxels > 1e9)
+    fail(
+        "{}: its leaves expand to {:.3g} voxels of {:g} m (more than 10^9); umbra's maps hold "
+        "every known voxel",
+        path.string(), voxels, map.volume.resolution);
   for (auto it = tree->begin_leafs(), end = tree->end_leafs(); it != end; ++it) {
     const int side = 1 << (depth - it.getDepth());
     const octomap::OcTreeKey k = it.getIndexKey();

@@ -1,11 +1,10 @@
 #include "voxel/sensor_fit.hpp"
 
-#include <unsupported/Eigen/NonLinearOptimization>
-
 #include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <unsupported/Eigen/NonLinearOptimization>
 
 #include "core/csv.hpp"
 #include "core/error.hpp"
@@ -34,7 +33,8 @@ struct FourPlFunctor {
   int inputs() const { return 4; }
   int values() const { return static_cast<int>(x.size()); }
   int operator()(const Eigen::VectorXd& p, Eigen::VectorXd& r) const {
-    for (std::size_t i = 0; i < x.size(); ++i) r[static_cast<Eigen::Index>(i)] = y[i] - four_pl(p, x[i]);
+    for (std::size_t i = 0; i < x.size(); ++i)
+      r[static_cast<Eigen::Index>(i)] = y[i] - four_pl(p, x[i]);
     return 0;
   }
   int df(const Eigen::VectorXd& p, Eigen::MatrixXd& j) const {
@@ -54,7 +54,8 @@ struct FourPlFunctor {
 }  // namespace
 
 double ModelScore::accuracy() const {
-  const double n = static_cast<double>(los_as_los + los_as_blocked + blocked_as_los + blocked_as_blocked);
+  const double n =
+      static_cast<double>(los_as_los + los_as_blocked + blocked_as_los + blocked_as_blocked);
   return n > 0 ? static_cast<double>(los_as_los + blocked_as_blocked) / n : NAN;
 }
 
@@ -64,7 +65,8 @@ std::vector<LabelledSignal> read_labelled_signals(const std::filesystem::path& p
   LineReader lines(in, path.string());
   std::string line;
   do {
-    if (!lines.next(line)) fail("{}: empty file (a labelled observation CSV is expected)", path.string());
+    if (!lines.next(line))
+      fail("{}: empty file (a labelled observation CSV is expected)", path.string());
   } while (line.rfind("#", 0) == 0);
   const std::vector<std::string> header = csv::split_line(line);
   std::map<std::string, std::size_t> col;
@@ -73,9 +75,10 @@ std::vector<LabelledSignal> read_labelled_signals(const std::filesystem::path& p
     if (!col.count(name)) fail("{}:{}: no '{}' column", path.string(), lines.line_number(), name);
   const bool has_state = col.count("state") > 0, has_los = col.count("los") > 0;
   if (!has_state && !has_los)
-    fail("{}:{}: no label: a 'state' column (los, diffracted, nlos, blocked: `umbra simulate`) or "
-         "a 'los' column (1/0) is needed",
-         path.string(), lines.line_number());
+    fail(
+        "{}:{}: no label: a 'state' column (los, diffracted, nlos, blocked: `umbra simulate`) or "
+        "a 'los' column (1/0) is needed",
+        path.string(), lines.line_number());
   const bool has_received = col.count("received") > 0;
   std::vector<LabelledSignal> out;
   while (lines.next(line)) {
@@ -86,7 +89,8 @@ std::vector<LabelledSignal> read_labelled_signals(const std::filesystem::path& p
       fail("{}:{}: {} fields, the header has {}", path.string(), n, f.size(), header.size());
     LabelledSignal s;
     const auto el = csv::to_number(f[col.at("el_deg")]);
-    if (!el || *el < -90 || *el > 90) fail("{}:{}: el_deg '{}' is not an elevation", path.string(), n, f[col.at("el_deg")]);
+    if (!el || *el < -90 || *el > 90)
+      fail("{}:{}: el_deg '{}' is not an elevation", path.string(), n, f[col.at("el_deg")]);
     s.el_deg = *el;
     const std::string& cn0 = f[col.at("cn0_dbhz")];
     s.received = has_received ? f[col.at("received")] == "1" : !cn0.empty();
@@ -210,9 +214,11 @@ SensorFit fit_sensor(const std::vector<LabelledSignal>& signals, const SensorMod
     const double centre = 2.0 * bin + 1.0;
     const SensorModel& m = fit.logistic;
     const double fitted =
-        m.logistic_lower + (m.logistic_upper - m.logistic_lower) /
-                               (1.0 + std::exp(-m.logistic_slope_per_db * (centre - m.logistic_midpoint_db)));
-    fit.bins.push_back({centre, counts.first, static_cast<double>(counts.second) / counts.first, fitted});
+        m.logistic_lower +
+        (m.logistic_upper - m.logistic_lower) /
+            (1.0 + std::exp(-m.logistic_slope_per_db * (centre - m.logistic_midpoint_db)));
+    fit.bins.push_back(
+        {centre, counts.first, static_cast<double>(counts.second) / counts.first, fitted});
   }
   return fit;
 }

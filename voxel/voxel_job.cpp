@@ -64,8 +64,20 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend) {
     log::info("voxel: continuing {} ({} voxels)", job.update_map.string(),
               map.bricks.known_voxels());
   }
+  // Rays per column are counted only for the outputs that use them.
+  const bool wants_columns =
+      !job.height_raster.empty() || !job.height_png.empty() || !job.footprint_heights.empty();
   ColumnEvidence evidence;
-  evidence.reset(map);
+  if (wants_columns) {
+    const VoxelKey lo = map.min_key(), hi = map.max_key();
+    const double columns = (double(hi.x) - lo.x + 1) * (double(hi.y) - lo.y + 1);
+    if (columns > 4e8)
+      fail(
+          "voxel: the height raster would have {:.3g} columns ({} x {} voxels of {:g} m); "
+          "use a coarser --resolution or a smaller box",
+          columns, hi.x - lo.x + 1, hi.y - lo.y + 1, job.volume.resolution);
+    evidence.reset(map);
+  }
 
   VoxelSummary s;
   // Inputs in the order given, each one update of the map the earlier ones left: adding a
@@ -89,7 +101,8 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend) {
         fmt::format("voxel {}", path.filename().string()),
         set.rays.size() * static_cast<std::uint64_t>(
                               job.update.rule == UpdateRule::noisy_or ? job.update.passes : 1));
-    s.update.add(accumulate_rays(map, set.rays, job.update, kernel, &evidence, &progress));
+    s.update.add(accumulate_rays(map, set.rays, job.update, kernel,
+                                 wants_columns ? &evidence : nullptr, &progress));
     progress.finish();
   }
   if (s.rays == 0) fail("voxel: no ray crosses the map's box (check --bounds, --crs and --origin)");
@@ -103,7 +116,7 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend) {
   const auto t = Clock::now();
   if (!job.map_output.empty()) write_octomap(map, job.map_output);
   if (!job.slice_png.empty()) write_slice_png(map, job.slice_northing, job.slice_png);
-  if (!job.height_raster.empty() || !job.height_png.empty() || !job.footprint_heights.empty()) {
+  if (wants_columns) {
     const HeightRaster heights = height_raster(map, evidence, job.update.initial_log_odds());
     if (!job.height_raster.empty()) write_height_raster(heights, job.height_raster);
     if (!job.height_png.empty())
