@@ -266,6 +266,13 @@ TEST(CliVoxel, BadInputIsOneLineAndLeavesNoOutput) {
                       " --bounds 147700,6398500,0,147900,6398700,100 --origin auto -o " +
                       (dir / "m.ot").string());
   EXPECT_EQ(r.exit_code, 0) << r.err;
+  std::ofstream(dir / "garbage.ot") << "# Octomap OcTree file\nid OcTree\nsize 99\nres 1\ndata\nxx";
+  r = test::run_umbra("voxel --rays " + (dir / "ok.csv").string() +
+                      " --bounds 147700,6398500,0,147900,6398700,100 --origin auto --update-map " +
+                      (dir / "garbage.ot").string() + " -o " + (dir / "g.ot").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("garbage.ot"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "g.ot"));
   std::ofstream(dir / "state.csv") << "x0,y0,z0,x1,y1,z1,state\n1,2,3,4,5,6,maybe\n";
   r = test::run_umbra("voxel --rays " + (dir / "state.csv").string() +
                       " --bounds 0,0,0,10,10,10 -o " + (dir / "s.ot").string());
