@@ -189,9 +189,19 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
       o.targets ? fmt::format("{} targets", checked)
                 : fmt::format("targets sized to about {:g} s per backend (--seconds)", o.seconds),
       checked);
+  // The work unit: cell-azimuths (sem), voxel updates (voxel_rays), or mixed.
+  bool all_sem = true, all_voxel = true;
+  for (const auto& r : doc["results"]) {
+    all_sem = all_sem && r["kernel"] == "sem";
+    all_voxel = all_voxel && r["kernel"] == "voxel_rays";
+  }
   std::cout << fmt::format("{:<10} {:<7} {:<40} {:>9} {:>8} {:>8} {:>8} {:>11} {:>8} {:>6}\n",
-                           "kernel", "backend", "device", "items", "min s", "median s", "max s",
-                           "work/s", "vs cpu", "parity");
+                           "kernel", "backend", "device", all_voxel ? "rays" : "targets", "min s",
+                           "median s", "max s",
+                           all_sem     ? "cell-az/s"
+                           : all_voxel ? "updates/s"
+                                       : "work/s",
+                           "vs cpu", "parity");
   for (const auto& r : doc["results"]) {
     std::string device = r["device"].get<std::string>();
     if (device.size() > 40) device = device.substr(0, 37) + "...";
