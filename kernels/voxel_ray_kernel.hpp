@@ -33,6 +33,10 @@ class VoxelRayKernel {
   virtual void noisy_or(const VoxelRayBatch& batch, const NoisyOrRays& rays,
                         std::span<const float> belief, std::span<std::int64_t> delta) = 0;
 
+  // True when octomap() may be handed the map's own slots and values (the whole map, no
+  // numbering of the batch's voxels): a host implementation. A device one wants the batch's.
+  virtual bool indexes_whole_map() const { return false; }
+
   // OctoMap's rule: adds `update[r]` to the log-odds of every voxel ray r crosses, clamping to
   // [clamp_min, clamp_max] after each addition, each voxel's additions in ray order (what a
   // serial loop over rays gives, bit for bit).

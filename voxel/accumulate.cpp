@@ -41,7 +41,9 @@ class BatchBuilder {
   // Rays through each column are counted into `evidence` (none: not counted).
   void count_evidence(ColumnEvidence* evidence) { evidence_ = evidence; }
 
-  void build(std::span<const VoxelRay> rays) {
+  // `numbered`: also number the batch's distinct voxels (batch()); else only make them known
+  // (map_batch() indexes the map's own slots).
+  void build(std::span<const VoxelRay> rays, bool numbered = true) {
     const std::size_t chunks = (rays.size() + kTraversalChunk - 1) / kTraversalChunk;
     if (chunks_.size() < chunks) chunks_.resize(chunks);
     // Traversal and lookup of existing bricks.
@@ -79,10 +81,10 @@ class BatchBuilder {
       chunk_first_[c + 1] = chunk_first_[c] + chunk.slots.size();
     }
     const std::size_t slots = map_.bricks.slots();
-    if (local_of_.size() < slots) {
+    if (touched_.size() < slots / 64) touched_.resize(slots / 64, 0);
+    if (numbered && local_of_.size() < slots) {
       local_of_.resize(slots);
       seen_.resize(slots / 64, 0);
-      touched_.resize(slots / 64, 0);
     }
     ray_first_.resize(rays.size() + 1);
     ray_first_[0] = 0;
@@ -98,8 +100,12 @@ class BatchBuilder {
                 global_slots_.begin() + static_cast<std::ptrdiff_t>(chunk_first_[c]));
     });
     if (evidence_ != nullptr) count_columns(rays);
-    number_distinct();
+    if (numbered)
+      number_distinct();
+    else
+      claim_new();
   }
+  kernels::VoxelRayBatch map_batch() const { return {ray_first_, global_slots_}; }
 
   kernels::VoxelRayBatch batch() const { return {ray_first_, local_slots_}; }
   // The map slot of each batch slot.
@@ -119,6 +125,24 @@ class BatchBuilder {
     const bool was = word & bit;
     word |= bit;
     return was;
+  }
+
+  // The incidences' voxels made known, by partitions of bricks (no numbering).
+  void claim_new() {
+    const std::size_t parts = worker_count();
+    std::vector<std::size_t> claimed(parts, 0), touched(parts, 0);
+    tbb::parallel_for(std::size_t{0}, parts, [&](std::size_t t) {
+      for (const std::uint32_t s : global_slots_) {
+        if (static_cast<std::size_t>(s / BrickMap::kBrickVoxels) % parts != t) continue;
+        claimed[t] += map_.bricks.claim(s, initial_);
+        touched[t] += !test_and_set(touched_, s);
+      }
+    });
+    for (std::size_t t = 0; t < parts; ++t) {
+      map_.bricks.add_known(claimed[t]);
+      newly_touched_ += touched[t];
+    }
+    globals_.clear();
   }
 
   void number_distinct() {
@@ -293,8 +317,22 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
       const auto batch_rays =
           rays.subspan(first, std::min(settings.batch_rays, rays.size() - first));
       auto t = Clock::now();
-      builder.build(batch_rays);
+      // The octomap rule on a host kernel works on the map's own slots: no batch numbering.
+      const bool on_map = !noisy && kernel.indexes_whole_map();
+      builder.build(batch_rays, !on_map);
       stats.traverse_seconds += seconds_since(t);
+      if (on_map) {
+        stats.voxel_updates += builder.map_batch().slots.size();
+        update.resize(batch_rays.size());
+        for (std::size_t r = 0; r < batch_rays.size(); ++r)
+          update[r] = octomap_update(batch_rays[r], settings);
+        t = Clock::now();
+        kernel.octomap(builder.map_batch(), update, map.clamp_min, map.clamp_max,
+                       map.bricks.values());
+        stats.kernel_seconds += seconds_since(t);
+        if (progress != nullptr) progress->advance(batch_rays.size());
+        continue;
+      }
       const auto globals = builder.globals();
       const kernels::VoxelRayBatch batch = builder.batch();
       stats.voxel_updates += batch.slots.size();

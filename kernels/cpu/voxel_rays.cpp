@@ -35,6 +35,8 @@ class CpuVoxelRayKernel final : public VoxelRayKernel {
     });
   }
 
+  bool indexes_whole_map() const override { return true; }
+
   void octomap(const VoxelRayBatch& batch, std::span<const float> update, float clamp_min,
                float clamp_max, std::span<float> belief) override {
     // Each range of voxels applies its rays' updates in ray order: a serial loop's values.
