@@ -18,5 +18,8 @@ ctest --test-dir "$build" -L parity --output-on-failure 2>&1 | tee "$out/parity.
   --repeat 3 --json >"$out/bench_8000_sample.json"
 "$umbra" -q bench --size 8000 --azimuth-step 1 --backends vulkan --repeat 2 --json \
   >"$out/bench_8000_full.json"
-grep -h -E '"(backend|device|median|cell_azimuths_per_second|speedup_vs_cpu|same_as_cpu)"' \
+# The voxel ray family on 200 000 synthetic rays, both backends.
+"$umbra" -q --threads 2 bench --kernel voxel_rays --targets 200000 --repeat 3 --json \
+  >"$out/bench_voxel_rays.json"
+grep -h -E '"(backend|device|median|cell_azimuths_per_second|voxel_updates_per_second|speedup_vs_cpu|same_as_cpu)"' \
   "$out"/bench_*.json
