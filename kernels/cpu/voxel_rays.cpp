@@ -19,12 +19,18 @@ class CpuVoxelRayKernel final : public VoxelRayKernel {
                 std::span<std::int64_t> delta) override {
     const std::size_t n = batch.slots.size();
     incidence_delta_.resize(n);
-    softplus_.resize(n);
+    // Each voxel's softplus once (a batch crosses most voxels several times).
+    softplus_.resize(belief.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, belief.size(), 4096),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        for (std::size_t u = range.begin(); u != range.end(); ++u)
+                          softplus_[u] = umbra_softplus(belief[u]);
+                      });
     // Rays in parallel, each voxel's delta into its own incidence: no write conflicts.
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, batch.rays(), 256),
                       [&](const tbb::blocked_range<std::size_t>& range) {
                         for (std::size_t r = range.begin(); r != range.end(); ++r)
-                          ray_deltas(batch, rays, belief, r);
+                          ray_deltas(batch, rays, r);
                       });
     // The sum per voxel, in integers (any order gives the same), by ranges of voxels.
     for_each_voxel_range(delta.size(), [&](std::uint32_t lo, std::uint32_t hi) {
@@ -71,20 +77,17 @@ class CpuVoxelRayKernel final : public VoxelRayKernel {
     });
   }
 
-  void ray_deltas(const VoxelRayBatch& batch, const NoisyOrRays& rays,
-                  std::span<const float> belief, std::size_t r) {
+  void ray_deltas(const VoxelRayBatch& batch, const NoisyOrRays& rays, std::size_t r) {
     const std::uint32_t first = batch.ray_first[r], last = batch.ray_first[r + 1];
     float sum = 0.0f;  // in crossing order, as the shader sums it
-    for (std::uint32_t i = first; i < last; ++i) {
-      softplus_[i] = umbra_softplus(belief[batch.slots[i]]);
-      sum += softplus_[i];
-    }
+    for (std::uint32_t i = first; i < last; ++i) sum += softplus_[batch.slots[i]];
     const float ratio_minus_one = rays.ratio_minus_one[r], weight = rays.weight[r];
     for (std::uint32_t i = first; i < last; ++i)
-      incidence_delta_[i] = umbra_noisy_or_delta(sum - softplus_[i], ratio_minus_one, weight);
+      incidence_delta_[i] =
+          umbra_noisy_or_delta(sum - softplus_[batch.slots[i]], ratio_minus_one, weight);
   }
 
-  // Per incidence, reused across batches.
+  // Reused across batches: per incidence, and per voxel.
   std::vector<std::int32_t> incidence_delta_;
   std::vector<float> softplus_;
 };
