@@ -250,10 +250,13 @@ void add_voxel_command(CLI::App& app, const GlobalOptions& global) {
       "A 3D occupancy map from GNSS signals: each observation is a ray from the receiver towards\n"
       "the satellite, clipped to the box; a strong signal says the ray is free, a weak or missing\n"
       "one that some voxel on it is occupied (docs/voxel.md). Update rules: noisy-or (the exact\n"
-      "marginal of 'blocked iff a voxel on the ray is occupied', in passes) or octomap (OctoMap's\n"
+      "marginal of 'blocked iff a voxel on the ray is occupied', online over batches) or octomap "
+      "(OctoMap's\n"
       "hit/miss along the ray, bit-identical to liboctomap on free rays). Voxel keys are\n"
       "OctoMap's: floor((x - origin) / resolution) + 32768.\n"
-      "  umbra simulate dsm.tif --nav brdc.n --random 200 --time 2021-04-29T10:00:00 -o sim.csv\n"
+      "  umbra simulate dsm.tif --nav brdc.n --random 20000 --box XMIN,YMIN,XMAX,YMAX --street "
+      "dtm.tif \\\n"
+      "      --time 2021-04-29T00:00:00 --until 2021-04-30T00:00:00 -o sim.csv\n"
       "  umbra voxel sim.csv --like dsm.tif --origin auto --resolution 1 -o map.ot \\\n"
       "      --height-raster heights.tif --height-png heights.png\n"
       "  umbra voxel --rays rays.csv --bounds 0,0,0,200,200,100 --update octomap -o map.bt");
@@ -283,7 +286,8 @@ void add_voxel_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_flag(
       "--soft", o->soft,
       "octomap: scale the miss by P(LOS) and the hit by P(blocked) instead of classifying");
-  cmd->add_option("--passes", o->passes, "noisy-or: passes over the rays")
+  cmd->add_option("--passes", o->passes,
+                  "noisy-or: sweeps over the rays, each carrying 1/P of every ray's evidence")
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
   cmd->add_option("--prior", o->prior, "noisy-or: occupancy of a voxel no ray has crossed")
