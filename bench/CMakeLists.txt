@@ -23,7 +23,7 @@ add_executable(voxel_vs_octomap voxel_vs_octomap.cpp)
 target_link_libraries(voxel_vs_octomap PRIVATE umbra_voxel ${OCTOMAP_LIBRARIES} TBB::tbb umbra_options)
 target_include_directories(voxel_vs_octomap SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 add_executable(voxel_eval voxel_eval.cpp)
-target_link_libraries(voxel_eval PRIVATE umbra_raster CLI11::CLI11 nlohmann_json::nlohmann_json umbra_options)
+target_link_libraries(voxel_eval PRIVATE umbra_raster CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt umbra_options)
 # smartLoc's NLOS labels as a table for `umbra voxel fit-sensor` (docs/voxel.md).
 add_executable(smartloc_labels smartloc_labels.cpp)
 target_link_libraries(smartloc_labels PRIVATE umbra_gnss umbra_options)

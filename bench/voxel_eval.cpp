@@ -4,6 +4,8 @@
 // solid (terrain .. estimated height) against the DSM's solid (terrain .. DSM): voxel precision
 // and recall. Prints one JSON object.
 //   voxel_eval --heights H.tif --dsm DSM.tif --dtm DTM.tif --footprints F [--min-height 2.5]
+#include <fmt/format.h>
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
@@ -39,12 +41,16 @@ int main(int argc, char** argv) {
   CLI::App app("voxel_eval");
   std::string heights_path, dsm_path, dtm_path, footprints_path;
   double min_height = 2.5;
+  std::string row_label;
   app.add_option("--heights", heights_path)->required();
   app.add_option("--dsm", dsm_path)->required();
   app.add_option("--dtm", dtm_path)->required();
   app.add_option("--footprints", footprints_path)->required();
   app.add_option("--min-height", min_height,
                  "Footprints lower than this above the terrain are left out");
+  app.add_option("--markdown-row", row_label,
+                 "Print one Markdown table row (label, median and p90 abs error, precision, "
+                 "recall) instead of JSON");
   CLI11_PARSE(app, argc, argv);
   try {
     const auto hs = raster::RasterSource::open(heights_path, raster::GridCheck::any);
@@ -121,7 +127,13 @@ int main(int argc, char** argv) {
     doc["roof_error_median_m"] = percentile(errors, 50);
     doc["voxel_precision"] = predicted > 0 ? both / predicted : NAN;
     doc["voxel_recall"] = truth > 0 ? both / truth : NAN;
-    std::cout << doc.dump() << "\n";
+    if (!row_label.empty())
+      std::cout << fmt::format("| {} | {:.2f} m | {:.1f} m | {:.2f} | {:.2f} |\n", row_label,
+                               percentile(abs_errors, 50), percentile(abs_errors, 90),
+                               predicted > 0 ? both / predicted : NAN,
+                               truth > 0 ? both / truth : NAN);
+    else
+      std::cout << doc.dump() << "\n";
   } catch (const std::exception& e) {
     std::cerr << "voxel_eval: " << e.what() << "\n";
     return 1;

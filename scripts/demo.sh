@@ -30,12 +30,14 @@ build/umbra convert "$dsm" "$out/dsm.png" --min -1 --max 64 --label "DSM height 
 build/umbra voxel "$out/day.csv" --like "$dsm" --origin auto --update octomap \
   --height-raster "$out/voxel_heights_octomap.tif"
 cmake --build build -j 2 --target voxel_eval >/dev/null
-echo "per-footprint roof error (m) against the DSM, $(($(wc -l <"$out/day.csv") - 1)) simulated observations:"
+echo "voxel heights against the DSM, $(($(wc -l <"$out/day.csv") - 1)) simulated observations:"
+echo "| update rule | median roof error | p90 roof error | LOD1 voxel precision | recall |"
+echo "|---|---|---|---|---|"
 for rule in noisy-or octomap; do
   suffix=$([ "$rule" = octomap ] && echo _octomap || true)
   build/bench/voxel_eval --heights "$out/voxel_heights$suffix.tif" --dsm "$dsm" \
-    --dtm data/gothenburg/DEM_KRbig.tif --footprints data/gothenburg/buildings.shp |
-    sed "s/^/  $rule: /"
+    --dtm data/gothenburg/DEM_KRbig.tif --footprints data/gothenburg/buildings.shp \
+    --markdown-row "$rule"
 done
 # Seed 000's sampling study (Table 3, eq. 6, Fig. 15-16) on the bundled multi-GNSS nav file.
 build/umbra sampling study --out-dir "$out/sampling-study"
