@@ -47,32 +47,8 @@ const float* BrickMap::find(const VoxelKey& key) const {
 }
 
 std::uint32_t BrickMap::touch_slot(const VoxelKey& key, float initial) {
-  const std::uint64_t b = brick_key(key);
-  std::uint32_t brick;
-  if (b == last_key_) {
-    brick = last_brick_;
-  } else {
-    const auto [it, inserted] =
-        brick_index_.try_emplace(b, static_cast<std::uint32_t>(brick_keys_.size()));
-    if (inserted) {
-      if (brick_keys_.size() >= (std::size_t{1} << 32) / kBrickVoxels - 1)
-        fail("the voxel map is full ({} bricks of {} voxels)", brick_keys_.size(), kBrickVoxels);
-      brick_keys_.push_back(b);
-      values_.resize(values_.size() + kBrickVoxels);
-      known_.resize(known_.size() + kBrickVoxels / 64);
-    }
-    brick = it->second;
-    last_key_ = b;
-    last_brick_ = brick;
-  }
-  const std::uint32_t s = brick * kBrickVoxels + voxel_index(key);
-  std::uint64_t& word = known_[s >> 6];
-  const std::uint64_t bit = std::uint64_t{1} << (s & 63);
-  if ((word & bit) == 0) {
-    word |= bit;
-    ++known_count_;
-    values_[s] = initial;
-  }
+  const std::uint32_t s = reserve(key);
+  if (claim(s, initial)) ++known_count_;
   return s;
 }
 

@@ -148,7 +148,7 @@ SensorModel read_sensor_model(const std::filesystem::path& path) {
         fail("{}: \"model\" must be \"logistic\" or \"mixture\"", path.string());
       continue;
     }
-    const auto known = keys();
+    const auto& known = keys();
     const auto it =
         std::find_if(known.begin(), known.end(), [&](const auto& k) { return key == k.first; });
     if (it == known.end())
