@@ -463,7 +463,11 @@ void translate_to_geotiff(const std::filesystem::path& input, const std::filesys
 std::string crs_name(const std::string& wkt) {
   if (wkt.empty()) return "none";
   OGRSpatialReference srs;
-  if (srs.importFromWkt(wkt.c_str()) != OGRERR_NONE) return "unparsed";
+  // WKT, or a definition a user types (EPSG:n): GDAL's user-input parser reads both, quietly.
+  CPLPushErrorHandler(CPLQuietErrorHandler);
+  const OGRErr parsed = srs.SetFromUserInput(wkt.c_str());
+  CPLPopErrorHandler();
+  if (parsed != OGRERR_NONE) return "unparsed";
   const char* name = srs.GetName();
   const char* authority = srs.GetAuthorityName(nullptr);
   const char* code = srs.GetAuthorityCode(nullptr);

@@ -66,7 +66,8 @@ class RasterSource {
   mutable std::atomic<bool> warned_infinite_{false};
 };
 
-// "ETRS89 / UTM zone 33N (EPSG:25833)"; "none" without a CRS.
+// "ETRS89 / UTM zone 33N (EPSG:25833)" from WKT or a user definition (EPSG:n); "none" without
+// a CRS.
 std::string crs_name(const std::string& crs_wkt);
 // The unit of the CRS's x and y: "m", "deg", "ft", ...; "unknown" without a CRS.
 std::string crs_linear_unit(const std::string& crs_wkt);
