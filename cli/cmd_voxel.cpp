@@ -17,6 +17,7 @@
 #include "voxel/octomap_io.hpp"
 #include "voxel/sensor_fit.hpp"
 #include "voxel/voxel_job.hpp"
+#include "voxel/voxel_map_dir.hpp"
 
 namespace umbra::cli {
 namespace {
@@ -37,6 +38,7 @@ struct VoxelOptions {
   std::string update_map, output, height_raster, height_png, footprints, footprint_heights;
   std::string slice_png;
   double slice_northing = NAN;
+  std::string memory, swap_dir;
   bool json = false;
 };
 
@@ -117,21 +119,30 @@ void run_voxel(const VoxelOptions& o, const GlobalOptions& global) {
   if (o.output.empty() && o.height_raster.empty() && o.height_png.empty() && o.slice_png.empty() &&
       o.footprint_heights.empty() && !o.json)
     fail(
-        "voxel: nothing to write: give -o MAP.bt|MAP.ot, --height-raster, --height-png, "
+        "voxel: nothing to write: give -o MAP.bt|MAP.ot|MAP.uvx, --height-raster, --height-png, "
         "--footprint-heights or --json");
-  if (!o.output.empty() && !voxel::is_octomap_path(o.output))
-    fail("voxel: -o {}: the map is written as OctoMap .bt (occupied/free) or .ot (log-odds)",
-         o.output);
-  if (!o.update_map.empty() && !voxel::is_octomap_path(o.update_map))
-    fail("voxel: --update-map {}: an OctoMap .ot (or .bt) file is expected", o.update_map);
+  const bool map_dir = !o.output.empty() && voxel::is_voxel_map_dir(o.output);
+  if (!o.output.empty() && !voxel::is_octomap_path(o.output) && !map_dir)
+    fail(
+        "voxel: -o {}: the map is written as OctoMap .bt (occupied/free) or .ot (log-odds), or "
+        "as umbra's tiled .uvx directory",
+        o.output);
+  if (!o.update_map.empty() && !voxel::is_octomap_path(o.update_map) &&
+      !voxel::is_voxel_map_dir(o.update_map))
+    fail("voxel: --update-map {}: an OctoMap .ot (or .bt) file or a .uvx map is expected",
+         o.update_map);
   if (o.footprint_heights.empty() != o.footprints.empty())
     fail("voxel: --footprints and --footprint-heights go together");
-  for (const auto& [flag, path] : {std::pair{"-o", o.output},
+  for (const auto& [flag, path] : {std::pair{"-o", map_dir ? std::string{} : o.output},
                                    {"--height-raster", o.height_raster},
                                    {"--height-png", o.height_png},
                                    {"--slice-png", o.slice_png},
                                    {"--footprint-heights", o.footprint_heights}})
     if (!path.empty()) check_seekable_output(path, flag);
+  if (!o.memory.empty()) job.memory_budget = parse_memory_size(o.memory, "--memory");
+  if (job.memory_budget > 0 && job.memory_budget < (std::uint64_t{1} << 20))
+    fail("voxel: --memory {}: at least 1M (a tile of bricks alone can take more)", o.memory);
+  job.swap_dir = o.swap_dir;
 
   choose_volume(o, job);
   for (const auto& p : o.observations) job.observations.emplace_back(p);
@@ -305,8 +316,16 @@ void add_voxel_command(CLI::App& app, const GlobalOptions& global) {
       ->check(finite_in(0, 100, "m"));
   cmd->add_option("--seed", o->seed, "Seed of the position samples")->capture_default_str();
   cmd->add_option("--update-map", o->update_map,
-                  "Continue an existing map (.ot keeps log-odds; .bt only occupied/free)");
-  cmd->add_option("-o,--output", o->output, "The map: OctoMap .ot (log-odds) or .bt (binary)");
+                  "Continue an existing map (.uvx or .ot keep log-odds; .bt only occupied/free)");
+  cmd->add_option("-o,--output", o->output,
+                  "The map: OctoMap .ot (log-odds) or .bt (binary), or umbra's tiled .uvx "
+                  "directory (no OctoMap key limit; docs/formats.md)");
+  cmd->add_option("--memory", o->memory,
+                  "Bricks held in memory, e.g. 4G (default: no limit); the others page out by "
+                  "256 x 256-voxel tiles to --swap-dir. Gives the same map; .ot/.bt, raster and "
+                  "slice outputs read it all back, a .uvx output does not");
+  cmd->add_option("--swap-dir", o->swap_dir,
+                  "Where --memory pages tiles out (default: the system's temporary directory)");
   cmd->add_option("--height-raster", o->height_raster,
                   "GeoTIFF per voxel column: height_m, height_low_m, height_high_m, rays, los, "
                   "blocked");

@@ -4,7 +4,7 @@
 set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
-  libgdal-dev gdal-bin libtbb-dev libeigen3-dev libopencv-dev liboctomap-dev
+  libgdal-dev gdal-bin zlib1g-dev libtbb-dev libeigen3-dev libopencv-dev liboctomap-dev
   libvulkan-dev glslc mesa-vulkan-drivers
   libcli11-dev libfmt-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev
 )

@@ -2,9 +2,13 @@
 # ray accumulation through the kernel registry, OctoMap I/O (the only place that includes
 # OctoMap), height rasters and per-footprint heights.
 find_package(octomap REQUIRED)
+find_package(ZLIB REQUIRED)
 add_library(umbra_voxel
   octomap_ray.cpp
   brick_map.cpp
+  tile_file.cpp
+  tile_store.cpp
+  voxel_map_dir.cpp
   map_volume.cpp
   voxel_map.cpp
   sensor_model.cpp
@@ -17,5 +21,5 @@ add_library(umbra_voxel
   voxel_job.cpp
   voxel_bench.cpp)
 target_link_libraries(umbra_voxel PUBLIC umbra_core umbra_kernels umbra_raster umbra_gnss
-  PRIVATE umbra_options ${OCTOMAP_LIBRARIES} nlohmann_json::nlohmann_json Eigen3::Eigen)
+  PRIVATE umbra_options ${OCTOMAP_LIBRARIES} ZLIB::ZLIB nlohmann_json::nlohmann_json Eigen3::Eigen)
 target_include_directories(umbra_voxel SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})

@@ -40,6 +40,8 @@ class BatchBuilder {
   BatchBuilder(VoxelMap& map, float initial) : map_(map), grid_(map.grid()), initial_(initial) {}
   // Rays through each column are counted into `evidence` (none: not counted).
   void count_evidence(ColumnEvidence* evidence) { evidence_ = evidence; }
+  // The batch's bricks are stamped with `batch` (least recently used tiles page out first).
+  void stamp(std::uint32_t batch) { batch_ = batch; }
 
   // `numbered`: also number the batch's distinct voxels (batch()); else only make them known
   // (map_batch() indexes the map's own slots).
@@ -70,6 +72,15 @@ class BatchBuilder {
                           }
                         }
                       });
+    // Tiles on disk that the batch reaches are read before any brick is made there.
+    if (map_.store->has_tiles_on_disk()) {
+      missed_.clear();
+      for (std::size_t c = 0; c < chunks; ++c)
+        if (chunks_[c].misses > 0)
+          for (std::size_t i = 0; i < chunks_[c].slots.size(); ++i)
+            if (chunks_[c].slots[i] == BrickMap::kNoSlot) missed_.push_back(chunks_[c].keys[i]);
+      map_.store->load_tiles_of(missed_, map_.bricks);
+    }
     // New bricks, in ray order; offsets of the chunks' incidences.
     chunk_first_.assign(chunks + 1, 0);
     for (std::size_t c = 0; c < chunks; ++c) {
@@ -81,7 +92,6 @@ class BatchBuilder {
       chunk_first_[c + 1] = chunk_first_[c] + chunk.slots.size();
     }
     const std::size_t slots = map_.bricks.slots();
-    if (touched_.size() < slots / 64) touched_.resize(slots / 64, 0);
     if (numbered && local_of_.size() < slots) {
       local_of_.resize(slots);
       seen_.resize(slots / 64, 0);
@@ -119,6 +129,13 @@ class BatchBuilder {
     std::size_t misses = 0;
   };
 
+  // Makes the incidence's voxel known (true when it was not) and marks it touched and used.
+  std::size_t claim(std::uint32_t s, std::size_t& touched) {
+    touched += map_.bricks.mark_touched(s);
+    map_.bricks.mark_used(s, batch_);
+    return map_.bricks.claim(s, initial_);
+  }
+
   static bool test_and_set(std::vector<std::uint64_t>& bits, std::uint32_t slot) {
     std::uint64_t& word = bits[slot >> 6];
     const std::uint64_t bit = std::uint64_t{1} << (slot & 63);
@@ -134,8 +151,7 @@ class BatchBuilder {
     tbb::parallel_for(std::size_t{0}, parts, [&](std::size_t t) {
       for (const std::uint32_t s : global_slots_) {
         if (static_cast<std::size_t>(s / BrickMap::kBrickVoxels) % parts != t) continue;
-        claimed[t] += map_.bricks.claim(s, initial_);
-        touched[t] += !test_and_set(touched_, s);
+        claimed[t] += claim(s, touched[t]);
       }
     });
     for (std::size_t t = 0; t < parts; ++t) {
@@ -166,8 +182,7 @@ class BatchBuilder {
         const std::uint32_t s = global_slots_[i];
         if (part_of(s) != t) continue;
         if (!test_and_set(seen_, s)) {
-          claimed[t] += map_.bricks.claim(s, initial_);
-          touched[t] += !test_and_set(touched_, s);
+          claimed[t] += claim(s, touched[t]);
           local_of_[s] = static_cast<std::uint32_t>(list.size());
           list.push_back(s);
         }
@@ -234,8 +249,10 @@ class BatchBuilder {
   std::vector<std::size_t> chunk_first_;
   std::vector<std::uint32_t> ray_first_, global_slots_, local_slots_, globals_;
   std::vector<std::vector<std::uint32_t>> part_lists_;
-  std::vector<std::uint32_t> local_of_;        // per map slot: its index in its partition's list
-  std::vector<std::uint64_t> seen_, touched_;  // per map slot: in this batch; in this call
+  std::vector<std::uint32_t> local_of_;  // per map slot: its index in its partition's list
+  std::vector<std::uint64_t> seen_;      // per map slot: in this batch
+  std::vector<VoxelKey> missed_;         // voxels of bricks not in memory
+  std::uint32_t batch_ = 0;
   std::uint64_t newly_touched_ = 0;
 };
 
@@ -316,6 +333,8 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
     for (std::size_t first = 0; first < rays.size(); first += settings.batch_rays) {
       const auto batch_rays =
           rays.subspan(first, std::min(settings.batch_rays, rays.size() - first));
+      map.store->between_batches(map.bricks);
+      builder.stamp(map.store->next_batch());
       auto t = Clock::now();
       // The octomap rule on a host kernel works on the map's own slots: no batch numbering.
       const bool on_map = !noisy && kernel.indexes_whole_map();
@@ -375,6 +394,7 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
       if (progress != nullptr) progress->advance(batch_rays.size());
     }
   }
+  map.store->between_batches(map.bricks);
   stats.voxels_touched = builder.newly_touched();
   return stats;
 }

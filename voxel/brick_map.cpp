@@ -1,14 +1,18 @@
 #include "voxel/brick_map.hpp"
 
+#include <algorithm>
+#include <bit>
+#include <cstring>
+
 #include "core/error.hpp"
 
 namespace umbra::voxel {
 namespace {
 constexpr std::int64_t kAxisBias = std::int64_t{1} << 23;  // voxel keys -2^23 .. 2^23 - 1
-constexpr std::uint64_t kAxisMask = (std::uint64_t{1} << 21) - 1;
+constexpr std::uint64_t kAllVoxels = ~std::uint64_t{0};
 }  // namespace
 
-std::uint64_t BrickMap::brick_key(const VoxelKey& key) {
+BrickMap::BrickKey BrickMap::brick_key(const VoxelKey& key) {
   const auto axis = [](AxisKey k) {
     const std::int64_t biased = static_cast<std::int64_t>(k) + kAxisBias;
     if (biased < 0 || biased >= 2 * kAxisBias)
@@ -18,32 +22,21 @@ std::uint64_t BrickMap::brick_key(const VoxelKey& key) {
   return axis(key.x) | (axis(key.y) << 21) | (axis(key.z) << 42);
 }
 
-VoxelKey BrickMap::brick_origin(std::uint64_t b) {
+VoxelKey BrickMap::brick_origin(BrickKey b) {
   const auto axis = [](std::uint64_t v) {
     return static_cast<AxisKey>(static_cast<std::int64_t>(v << 3) - kAxisBias);
   };
   return {axis(b & kAxisMask), axis((b >> 21) & kAxisMask), axis((b >> 42) & kAxisMask)};
 }
 
-std::uint32_t BrickMap::slot(const VoxelKey& key) const {
-  const std::uint64_t b = brick_key(key);
-  std::uint32_t brick;
-  if (b == last_key_) {
-    brick = last_brick_;
-  } else {
-    const auto it = brick_index_.find(b);
-    if (it == brick_index_.end()) return kNoSlot;
-    brick = it->second;
-    last_key_ = b;
-    last_brick_ = brick;
-  }
-  const std::uint32_t s = brick * kBrickVoxels + voxel_index(key);
-  return known(s) ? s : kNoSlot;
-}
-
 const float* BrickMap::find(const VoxelKey& key) const {
-  const std::uint32_t s = slot(key);
-  return s == kNoSlot ? nullptr : &values_[s];
+  const BrickKey b = brick_key(key);
+  if (const auto it = brick_index_.find(b); it != brick_index_.end()) {
+    const std::uint32_t s = it->second * kBrickVoxels + voxel_index(key);
+    return known(s) ? &values_[s] : nullptr;
+  }
+  const auto u = uniform_.find(b);
+  return u == uniform_.end() ? nullptr : &u->second.value;
 }
 
 std::uint32_t BrickMap::touch_slot(const VoxelKey& key, float initial) {
@@ -53,7 +46,7 @@ std::uint32_t BrickMap::touch_slot(const VoxelKey& key, float initial) {
 }
 
 std::uint32_t BrickMap::lookup(const VoxelKey& key, LookupCache& cache) const {
-  const std::uint64_t b = brick_key(key);
+  const BrickKey b = brick_key(key);
   if (b != cache.brick_key) {
     const auto it = brick_index_.find(b);
     if (it == brick_index_.end()) return kNoSlot;
@@ -63,36 +56,138 @@ std::uint32_t BrickMap::lookup(const VoxelKey& key, LookupCache& cache) const {
   return cache.brick * kBrickVoxels + voxel_index(key);
 }
 
-std::uint32_t BrickMap::reserve(const VoxelKey& key) {
-  const std::uint64_t b = brick_key(key);
-  if (b == last_key_) return last_brick_ * kBrickVoxels + voxel_index(key);
-  const auto [it, inserted] =
-      brick_index_.try_emplace(b, static_cast<std::uint32_t>(brick_keys_.size()));
-  if (inserted) {
+std::uint32_t BrickMap::new_brick(BrickKey key) {
+  std::uint32_t b;
+  if (!free_.empty()) {
+    b = free_.back();
+    free_.pop_back();
+    brick_keys_[b] = key;
+    used_[b] = 0;
+  } else {
     if (brick_keys_.size() >= (std::size_t{1} << 32) / kBrickVoxels - 1)
-      fail("the voxel map is full ({} bricks of {} voxels)", brick_keys_.size(), kBrickVoxels);
-    brick_keys_.push_back(b);
+      fail("the voxel map is full ({} bricks of {} voxels in memory)", brick_keys_.size(),
+           kBrickVoxels);
+    b = static_cast<std::uint32_t>(brick_keys_.size());
+    brick_keys_.push_back(key);
+    used_.push_back(0);
     values_.resize(values_.size() + kBrickVoxels);
-    known_.resize(known_.size() + kBrickVoxels / 64);
+    known_.resize(known_.size() + kMaskWords, 0);
+    touched_.resize(touched_.size() + kMaskWords, 0);
+  }
+  brick_index_.emplace(key, b);
+  return b;
+}
+
+std::uint32_t BrickMap::reserve(const VoxelKey& key) {
+  const BrickKey b = brick_key(key);
+  if (b == last_key_) return last_brick_ * kBrickVoxels + voxel_index(key);
+  std::uint32_t brick;
+  if (const auto it = brick_index_.find(b); it != brick_index_.end()) {
+    brick = it->second;
+  } else if (const auto u = uniform_.find(b); u != uniform_.end()) {
+    // A uniform brick expands: its voxels stay known, now one value each.
+    const Uniform uniform = u->second;
+    uniform_.erase(u);
+    brick = new_brick(b);
+    std::fill_n(values_.begin() + std::ptrdiff_t{brick} * kBrickVoxels, kBrickVoxels,
+                uniform.value);
+    std::fill_n(known_.begin() + std::ptrdiff_t{brick} * kMaskWords, kMaskWords, kAllVoxels);
+    std::fill_n(touched_.begin() + std::ptrdiff_t{brick} * kMaskWords, kMaskWords,
+                uniform.touched ? kAllVoxels : 0);
+  } else {
+    brick = new_brick(b);
   }
   last_key_ = b;
-  last_brick_ = it->second;
-  return it->second * kBrickVoxels + voxel_index(key);
+  last_brick_ = brick;
+  return brick * kBrickVoxels + voxel_index(key);
+}
+
+void BrickMap::clear_touched() {
+  std::fill(touched_.begin(), touched_.end(), 0);
+  for (auto& [key, u] : uniform_) u.touched = false;
 }
 
 VoxelKey BrickMap::key_of(std::uint32_t s) const {
-  const VoxelKey origin = brick_origin(brick_keys_[s / kBrickVoxels]);
-  const auto i = static_cast<AxisKey>(s % kBrickVoxels);
-  return {origin.x + (i & 7), origin.y + ((i >> 3) & 7), origin.z + (i >> 6)};
+  return voxel_at(brick_origin(brick_keys_[s / kBrickVoxels]), static_cast<int>(s % kBrickVoxels));
+}
+
+std::size_t BrickMap::collapse_uniform() {
+  std::size_t collapsed = 0;
+  for (std::uint32_t b = 0; b < brick_keys_.size(); ++b) {
+    if (brick_keys_[b] == kFreeBrick) continue;
+    const std::size_t w0 = std::size_t{b} * kMaskWords;
+    const auto all = [&](const std::vector<std::uint64_t>& bits, std::uint64_t word) {
+      for (int w = 0; w < kMaskWords; ++w)
+        if (bits[w0 + w] != word) return false;
+      return true;
+    };
+    if (!all(known_, kAllVoxels)) continue;
+    const bool touched = all(touched_, kAllVoxels);
+    if (!touched && !all(touched_, 0)) continue;
+    const float* v = values_.data() + std::size_t{b} * kBrickVoxels;
+    const auto first = std::bit_cast<std::uint32_t>(v[0]);
+    bool same = true;
+    for (int i = 1; i < kBrickVoxels && same; ++i)
+      same = std::bit_cast<std::uint32_t>(v[i]) == first;
+    if (!same) continue;
+    const BrickKey key = brick_keys_[b];
+    const Uniform u{v[0], touched};
+    erase_brick(b);
+    insert_uniform(key, u);
+    ++collapsed;
+  }
+  return collapsed;
+}
+
+void BrickMap::erase_brick(std::uint32_t b) {
+  const std::size_t w0 = std::size_t{b} * kMaskWords;
+  for (int w = 0; w < kMaskWords; ++w) {
+    known_count_ -= static_cast<std::size_t>(std::popcount(known_[w0 + w]));
+    known_[w0 + w] = 0;
+    touched_[w0 + w] = 0;
+  }
+  brick_index_.erase(brick_keys_[b]);
+  brick_keys_[b] = kFreeBrick;
+  free_.push_back(b);
+  forget_cache();
+}
+
+void BrickMap::erase_uniform(BrickKey key) {
+  if (uniform_.erase(key) != 0) known_count_ -= kBrickVoxels;
+}
+
+void BrickMap::insert_dense(BrickKey key, std::span<const float> values, const Mask& known,
+                            const Mask& touched) {
+  if (brick_index_.count(key) != 0 || uniform_.count(key) != 0)
+    fail("brick {:#x} is inserted twice", key);
+  const std::uint32_t b = new_brick(key);
+  std::copy(values.begin(), values.begin() + kBrickVoxels,
+            values_.begin() + std::ptrdiff_t{b} * kBrickVoxels);
+  for (int w = 0; w < kMaskWords; ++w) {
+    known_[std::size_t{b} * kMaskWords + w] = known[w];
+    touched_[std::size_t{b} * kMaskWords + w] = touched[w];
+    known_count_ += static_cast<std::size_t>(std::popcount(known[w]));
+  }
+  forget_cache();
+}
+
+void BrickMap::insert_uniform(BrickKey key, Uniform u) {
+  if (brick_index_.count(key) != 0 || !uniform_.emplace(key, u).second)
+    fail("brick {:#x} is inserted twice", key);
+  known_count_ += kBrickVoxels;
 }
 
 std::size_t BrickMap::memory_bytes() const {
   // An unordered_map node holds the pair and a next pointer (and, in libstdc++, no hash for
   // integer keys); each bucket is one pointer.
-  const std::size_t node = sizeof(void*) + sizeof(std::pair<const std::uint64_t, std::uint32_t>);
-  return values_.capacity() * sizeof(float) + known_.capacity() * sizeof(std::uint64_t) +
-         brick_keys_.capacity() * sizeof(std::uint64_t) + brick_index_.size() * node +
-         brick_index_.bucket_count() * sizeof(void*);
+  const std::size_t dense_node = sizeof(void*) + sizeof(std::pair<const BrickKey, std::uint32_t>);
+  const std::size_t uniform_node = sizeof(void*) + sizeof(std::pair<const BrickKey, Uniform>);
+  return values_.capacity() * sizeof(float) +
+         (known_.capacity() + touched_.capacity()) * sizeof(std::uint64_t) +
+         brick_keys_.capacity() * sizeof(BrickKey) +
+         (free_.capacity() + used_.capacity()) * sizeof(std::uint32_t) +
+         brick_index_.size() * dense_node + brick_index_.bucket_count() * sizeof(void*) +
+         uniform_.size() * uniform_node + uniform_.bucket_count() * sizeof(void*);
 }
 
 }  // namespace umbra::voxel

@@ -15,6 +15,7 @@
 #include "voxel/footprint_heights.hpp"
 #include "voxel/height_raster.hpp"
 #include "voxel/octomap_io.hpp"
+#include "voxel/voxel_map_dir.hpp"
 
 namespace umbra::voxel {
 namespace {
@@ -50,19 +51,26 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend) {
   if (job.sampling.samples > 1 && !(job.sampling.sigma_h_m > 0 || job.sampling.sigma_v_m > 0))
     fail("voxel: --position-samples {} needs --position-sigma (the receiver's sigma, m)",
          job.sampling.samples);
-  if (!job.map_output.empty() && !job.volume.fits_octomap())
+  if (!job.map_output.empty() && !is_voxel_map_dir(job.map_output) &&
+      !is_octomap_path(job.map_output))
+    fail("voxel: -o {}: the map is written as .bt, .ot (OctoMap) or .uvx (umbra's tiled map)",
+         job.map_output.string());
+  if (!job.map_output.empty() && is_octomap_path(job.map_output) && !job.volume.fits_octomap())
     fail(
         "voxel: -o {}: the box has voxels outside OctoMap's key range (32 768 voxels each side "
-        "of the origin); move the origin into the area with --origin auto",
+        "of the origin); move the origin into the area with --origin auto, or write a .uvx map",
         job.map_output.string());
   kernels::VoxelRayKernel& kernel = backend.get<kernels::VoxelRayKernel>();
 
   VoxelMap map;
   map.volume = job.volume;
+  map.store = std::make_unique<TileStore>(job.memory_budget, job.swap_dir);
   if (!job.update_map.empty()) {
-    read_octomap(job.update_map, map);
-    log::info("voxel: continuing {} ({} voxels)", job.update_map.string(),
-              map.bricks.known_voxels());
+    if (is_voxel_map_dir(job.update_map))
+      open_voxel_map_dir(job.update_map, map, /*lazy=*/job.memory_budget > 0);
+    else
+      read_octomap(job.update_map, map);
+    log::info("voxel: continuing {} ({} voxels)", job.update_map.string(), map.known_voxels());
   }
   // Rays per column are counted only for the outputs that use them.
   const bool wants_columns =
@@ -107,14 +115,32 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend) {
   }
   if (s.rays == 0) fail("voxel: no ray crosses the map's box (check --bounds, --crs and --origin)");
 
-  s.known_voxels = map.bricks.known_voxels();
-  s.bricks = map.bricks.bricks();
-  map.bricks.for_each([&](const VoxelKey&, float v) { s.occupied_voxels += v >= 0.0f; });
+  s.known_voxels = map.known_voxels();
+  s.bricks = map.store->dense_bricks(map.bricks) + map.store->uniform_bricks(map.bricks);
+  s.uniform_bricks = map.store->uniform_bricks(map.bricks);
   s.map_bytes = map.bricks.memory_bytes();
   s.bytes_per_voxel = s.known_voxels ? static_cast<double>(s.map_bytes) / s.known_voxels : 0.0;
 
   const auto t = Clock::now();
-  if (!job.map_output.empty()) write_octomap(map, job.map_output);
+  bool counted = false;
+  if (!job.map_output.empty() && is_voxel_map_dir(job.map_output)) {
+    s.occupied_voxels = write_voxel_map_dir(map, job.map_output).occupied_voxels;
+    counted = true;
+  }
+  // The other outputs read the whole map from memory.
+  const bool whole_map = (!job.map_output.empty() && is_octomap_path(job.map_output)) ||
+                         !job.slice_png.empty() || wants_columns;
+  if (whole_map && map.store->has_tiles_on_disk()) {
+    log::info("voxel: reading the map's tiles back for the OctoMap, raster and slice outputs");
+    map.store->load_all(map.bricks);
+  }
+  if (!counted)
+    map.store->for_each_tile(map.bricks, [&](TileId, const BrickMap& b, const TileBricks& m) {
+      s.occupied_voxels += occupied_voxels(b, m);
+    });
+  s.tiles = map.store->stats();
+  if (!job.map_output.empty() && is_octomap_path(job.map_output))
+    write_octomap(map, job.map_output);
   if (!job.slice_png.empty()) write_slice_png(map, job.slice_northing, job.slice_png);
   if (wants_columns) {
     const HeightRaster heights = height_raster(map, evidence, job.update.initial_log_odds());
@@ -163,6 +189,11 @@ std::string VoxelSummary::json(const VoxelJob& job) const {
   doc["known_voxels"] = known_voxels;
   doc["occupied_voxels"] = occupied_voxels;
   doc["bricks"] = bricks;
+  doc["uniform_bricks"] = uniform_bricks;
+  doc["memory_budget_bytes"] = job.memory_budget;
+  doc["tiles_paged_out"] = tiles.tiles_paged_out;
+  doc["tiles_read"] = tiles.tiles_read;
+  doc["peak_resident_bytes"] = tiles.peak_resident_bytes;
   doc["map_bytes"] = map_bytes;
   doc["bytes_per_voxel"] = bytes_per_voxel;
   doc["peak_rss_bytes"] = peak_rss_bytes;

@@ -20,9 +20,12 @@ struct VoxelJob {
   SensorModel sensor;
   UpdateSettings update;
   PositionSampling sampling;
-  std::filesystem::path update_map;  // an existing .ot/.bt to continue
+  std::filesystem::path update_map;  // an existing .ot/.bt/.uvx to continue
+  // The bricks held in memory (0: no limit); the others page out by tiles to `swap_dir`.
+  std::size_t memory_budget = 0;
+  std::filesystem::path swap_dir;
   // Outputs (empty: not written).
-  std::filesystem::path map_output;  // .bt or .ot
+  std::filesystem::path map_output;  // .bt, .ot or .uvx
   std::filesystem::path height_raster, height_png;
   std::filesystem::path slice_png;
   double slice_northing = 0;
@@ -35,7 +38,8 @@ struct VoxelSummary {
   std::uint64_t rays_outside = 0;
   std::uint64_t missing_signals = 0;
   UpdateStats update;
-  std::uint64_t known_voxels = 0, occupied_voxels = 0, bricks = 0;
+  std::uint64_t known_voxels = 0, occupied_voxels = 0, bricks = 0, uniform_bricks = 0;
+  TileStore::Stats tiles;
   double bytes_per_voxel = 0;
   std::uint64_t map_bytes = 0;
   std::uint64_t peak_rss_bytes = 0;

@@ -1,0 +1,261 @@
+// Uniform bricks, tile files, umbra's .uvx map and paging under a memory budget: a collapsed
+// brick keeps its values; a tile file decodes to the voxels it was made from and re-encodes to
+// the same bytes; a damaged or truncated one is refused naming the file; a map built under a
+// budget small enough to page every tile out (and back) has the same bytes as one built in
+// memory, under both rules; continuing a .uvx map lazily equals building from both inputs.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+
+#include "core/error.hpp"
+#include "kernels/backend.hpp"
+#include "tests/test_support.hpp"
+#include "voxel/accumulate.hpp"
+#include "voxel/tile_file.hpp"
+#include "voxel/voxel_map_dir.hpp"
+
+namespace umbra {
+namespace {
+
+using voxel::BrickMap;
+using voxel::VoxelKey;
+using voxel::VoxelRay;
+
+std::map<std::tuple<int, int, int>, std::uint32_t> dump(const BrickMap& b) {
+  std::map<std::tuple<int, int, int>, std::uint32_t> out;
+  b.for_each([&](const VoxelKey& k, float v) {
+    std::uint32_t bits;
+    std::memcpy(&bits, &v, sizeof bits);
+    EXPECT_TRUE(out.emplace(std::tuple{k.x, k.y, k.z}, bits).second) << "voxel listed twice";
+  });
+  return out;
+}
+
+TEST(VoxelBricks, AUniformBrickCollapsesToOneValueAndExpandsWithIt) {
+  BrickMap b;
+  // Brick at keys 32768..32775: all 512 voxels at -2; a second brick with one voxel unlike.
+  for (int z = 0; z < 8; ++z)
+    for (int y = 0; y < 8; ++y)
+      for (int x = 0; x < 8; ++x) {
+        b.touch({32768 + x, 32768 + y, 32768 + z}) = -2.0f;
+        b.touch({32776 + x, 32768 + y, 32768 + z}) = x == 3 && y == 2 && z == 1 ? 0.5f : -2.0f;
+      }
+  b.touch({32800, 32768, 32768}) = -2.0f;  // a brick that knows one voxel only
+  const auto before = dump(b);
+  const std::size_t slots_before = b.slots();
+  EXPECT_EQ(b.collapse_uniform(), 1u);
+  EXPECT_EQ(b.dense_bricks(), 2u);
+  EXPECT_EQ(b.uniform_bricks(), 1u);
+  EXPECT_EQ(b.known_voxels(), 512u + 512u + 1u);
+  EXPECT_EQ(dump(b), before);
+  ASSERT_NE(b.find({32770, 32771, 32772}), nullptr);
+  EXPECT_EQ(*b.find({32770, 32771, 32772}), -2.0f);
+  // A ray reaching it expands it: every voxel known at the value, one changed.
+  b.touch({32769, 32768, 32768}) = 1.0f;
+  EXPECT_EQ(b.uniform_bricks(), 0u);
+  EXPECT_EQ(b.known_voxels(), 1025u);
+  auto expected = before;
+  expected[{32769, 32768, 32768}] = 0x3f800000u;
+  EXPECT_EQ(dump(b), expected);
+  // Slots are reused: the expansion took the collapsed brick's place.
+  EXPECT_EQ(b.slots(), slots_before);
+}
+
+BrickMap sample_bricks() {
+  BrickMap b;
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> key(32700, 32900);
+  std::uniform_real_distribution<float> value(-3.0f, 3.0f);
+  for (int i = 0; i < 3000; ++i) b.touch({key(rng), key(rng), 32768 + key(rng) % 40}) = value(rng);
+  for (int z = 0; z < 8; ++z)
+    for (int y = 0; y < 8; ++y)
+      for (int x = 0; x < 8; ++x) b.touch({33000 + x, 33000 + y, 32768 + z}) = -1.25f;
+  b.collapse_uniform();
+  return b;
+}
+
+TEST(VoxelTiles, ATileFileDecodesToItsVoxelsAndReencodesToTheSameBytes) {
+  const BrickMap b = sample_bricks();
+  ASSERT_EQ(b.uniform_bricks(), 1u);
+  const auto tiles = voxel::group_by_tile(b);
+  ASSERT_GT(tiles.size(), 1u);
+  BrickMap all;
+  std::uint64_t known = 0;
+  for (const auto& [packed, members] : tiles) {
+    const voxel::TileId id = voxel::TileId::unpack(packed);
+    voxel::TileSummary s;
+    const std::string bytes = voxel::encode_tile(b, id, members, false, &s);
+    BrickMap one;
+    const voxel::TileSummary d = voxel::decode_tile(bytes, "t.uvt", one, &id);
+    EXPECT_EQ(d.known_voxels, s.known_voxels);
+    EXPECT_EQ(d.crc32, s.crc32);
+    EXPECT_EQ(voxel::encode_tile(one, id, voxel::group_by_tile(one).at(packed), false), bytes);
+    voxel::decode_tile(bytes, "t.uvt", all, &id);
+    known += s.known_voxels;
+  }
+  EXPECT_EQ(known, b.known_voxels());
+  EXPECT_EQ(dump(all), dump(b));
+}
+
+TEST(VoxelTiles, ADamagedTruncatedOrNewerTileIsRefusedNamingTheFile) {
+  const BrickMap b = sample_bricks();
+  const auto tiles = voxel::group_by_tile(b);
+  const auto& [packed, members] = *tiles.begin();
+  const voxel::TileId id = voxel::TileId::unpack(packed);
+  const std::string good = voxel::encode_tile(b, id, members, true);
+  const auto refused = [&](std::string bytes, const std::string& what) {
+    BrickMap into;
+    try {
+      voxel::decode_tile(bytes, "x/7_9.uvt", into, &id);
+      ADD_FAILURE() << "accepted: " << what;
+    } catch (const Error& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("x/7_9.uvt"), std::string::npos) << m;
+      EXPECT_NE(m.find(what), std::string::npos) << m;
+    }
+  };
+  std::string flipped = good;
+  flipped[good.size() / 2] ^= 0x10;
+  refused(flipped, "checksum");
+  refused(good.substr(0, good.size() - 5), "truncated");
+  refused(good.substr(0, 30), "truncated");
+  std::string newer = good;
+  newer[8] = 2;  // version 2
+  refused(newer, "version 2");
+  refused("not a tile at all, but long enough to hold a header of 56 bytes.", "magic");
+  const voxel::TileId other{id.x + 1, id.y};
+  BrickMap into;
+  EXPECT_THROW(voxel::decode_tile(good, "t", into, &other), Error);
+}
+
+std::vector<VoxelRay> rays_over(int count, double side, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<VoxelRay> rays;
+  for (int i = 0; i < count; ++i) {
+    const double x = side * u(rng), y = side * u(rng);
+    const double az = 2 * M_PI * u(rng), el = (10 + 75 * u(rng)) * M_PI / 180;
+    const double len = 40 / std::sin(el);
+    VoxelRay r;
+    r.origin = {static_cast<float>(x), static_cast<float>(y), 1.5f};
+    r.end = {static_cast<float>(x + len * std::sin(az) * std::cos(el)),
+             static_cast<float>(y + len * std::cos(az) * std::cos(el)),
+             static_cast<float>(1.5 + len * std::sin(el))};
+    r.log_ratio = u(rng) < 0.3 ? -2.0f : 2.0f;
+    rays.push_back(r);
+  }
+  return rays;
+}
+
+voxel::VoxelMap map_over(double side, std::size_t budget, const std::filesystem::path& swap) {
+  voxel::VoxelMap map;
+  map.volume.bounds = {{-60, -60, 0}, {side + 60, side + 60, 42}};
+  map.volume.resolution = 1.0;
+  map.store = std::make_unique<voxel::TileStore>(budget, swap);
+  return map;
+}
+
+std::map<std::string, std::string> files_of(const std::filesystem::path& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    if (e.is_regular_file())
+      out[std::filesystem::relative(e.path(), dir).string()] = voxel::read_whole_file(e.path());
+  return out;
+}
+
+class VoxelPaging : public ::testing::TestWithParam<voxel::UpdateRule> {};
+
+TEST_P(VoxelPaging, AMapBuiltUnderABudgetHasTheBytesOfOneBuiltInMemory) {
+  test::TempDir tmp;
+  const auto cpu = kernels::make_cpu_backend();
+  auto& kernel = cpu->get<kernels::VoxelRayKernel>();
+  // Ordered west to east, as a walk or a drive gives them: batches move across the tiles.
+  std::vector<VoxelRay> rays = rays_over(4000, 600, 21);
+  std::sort(rays.begin(), rays.end(),
+            [](const VoxelRay& a, const VoxelRay& b) { return a.origin[0] < b.origin[0]; });
+  voxel::UpdateSettings s;
+  s.rule = GetParam();
+  s.passes = 2;
+  s.batch_rays = 250;  // 16 batches a pass, each reaching a few of the ~16 tiles
+  voxel::VoxelMap memory = map_over(600, 0, {});
+  voxel::accumulate_rays(memory, rays, s, kernel, nullptr, nullptr);
+  // 1 byte: every tile the last batch did not use goes to disk between batches.
+  voxel::VoxelMap paged = map_over(600, 1, tmp.path() / "swap");
+  voxel::accumulate_rays(paged, rays, s, kernel, nullptr, nullptr);
+  const voxel::TileStore::Stats& st = paged.store->stats();
+  EXPECT_GE(st.tiles_paged_out, 10u);
+  EXPECT_GE(st.tiles_read, 5u);
+  EXPECT_TRUE(paged.store->has_tiles_on_disk());
+  EXPECT_EQ(paged.known_voxels(), memory.known_voxels());
+  EXPECT_LT(paged.bricks.known_voxels(), memory.bricks.known_voxels());
+
+  const auto a = voxel::write_voxel_map_dir(memory, tmp.path() / "a.uvx");
+  const auto b = voxel::write_voxel_map_dir(paged, tmp.path() / "b.uvx");
+  EXPECT_EQ(a.known_voxels, memory.known_voxels());
+  EXPECT_EQ(b.occupied_voxels, a.occupied_voxels);
+  EXPECT_GT(a.tiles, 8u);
+  EXPECT_EQ(files_of(tmp.path() / "a.uvx"), files_of(tmp.path() / "b.uvx"));
+  // And voxel for voxel, once every tile is back in memory.
+  paged.store->load_all(paged.bricks);
+  EXPECT_EQ(dump(paged.bricks), dump(memory.bricks));
+}
+
+INSTANTIATE_TEST_SUITE_P(Rules, VoxelPaging,
+                         ::testing::Values(voxel::UpdateRule::octomap,
+                                           voxel::UpdateRule::noisy_or));
+
+TEST(VoxelMapDir, ContinuingAMapLazilyUnderABudgetEqualsBuildingFromBoth) {
+  test::TempDir tmp;
+  const auto cpu = kernels::make_cpu_backend();
+  auto& kernel = cpu->get<kernels::VoxelRayKernel>();
+  const std::vector<VoxelRay> first = rays_over(1500, 400, 3), second = rays_over(1500, 400, 4);
+  voxel::UpdateSettings s;
+  s.batch_rays = 300;
+  voxel::VoxelMap both = map_over(400, 0, {});
+  voxel::accumulate_rays(both, first, s, kernel, nullptr, nullptr);
+  voxel::accumulate_rays(both, second, s, kernel, nullptr, nullptr);
+  voxel::write_voxel_map_dir(both, tmp.path() / "both.uvx");
+
+  voxel::VoxelMap a = map_over(400, 0, {});
+  voxel::accumulate_rays(a, first, s, kernel, nullptr, nullptr);
+  voxel::write_voxel_map_dir(a, tmp.path() / "step.uvx");
+  voxel::VoxelMap b = map_over(400, 1, tmp.path() / "swap");
+  voxel::open_voxel_map_dir(tmp.path() / "step.uvx", b, /*lazy=*/true);
+  EXPECT_EQ(b.bricks.known_voxels(), 0u);
+  EXPECT_EQ(b.known_voxels(), a.known_voxels());
+  voxel::accumulate_rays(b, second, s, kernel, nullptr, nullptr);
+  // Written over the map it was read from: the old tiles go only after the new manifest.
+  voxel::write_voxel_map_dir(b, tmp.path() / "step.uvx");
+  EXPECT_EQ(files_of(tmp.path() / "step.uvx"), files_of(tmp.path() / "both.uvx"));
+
+  // A tile changed after the manifest was written is refused, naming it.
+  const auto tiles = files_of(tmp.path() / "both.uvx");
+  const std::string victim = std::next(tiles.begin())->first;  // a tile (manifest.json is first)
+  ASSERT_NE(victim.find(".uvt"), std::string::npos);
+  {
+    std::fstream f(tmp.path() / "both.uvx" / victim,
+                   std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(100);
+    f.put('\x7f');
+  }
+  voxel::VoxelMap c = map_over(400, 0, {});
+  try {
+    voxel::open_voxel_map_dir(tmp.path() / "both.uvx", c, /*lazy=*/false);
+    ADD_FAILURE() << "a damaged tile was read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(victim.substr(6)), std::string::npos) << e.what();
+  }
+  // A different origin is refused: the keys would mean other places.
+  voxel::VoxelMap d = map_over(400, 0, {});
+  d.volume.origin = {1, 0, 0};
+  EXPECT_THROW(voxel::open_voxel_map_dir(tmp.path() / "step.uvx", d, true), Error);
+}
+
+}  // namespace
+}  // namespace umbra
