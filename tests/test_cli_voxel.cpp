@@ -6,6 +6,7 @@
 #include <octomap/AbstractOcTree.h>
 #include <octomap/OcTree.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -191,6 +192,83 @@ TEST(CliVoxel, UpdatingAMapEqualsBuildingFromBothInputs) {
     EXPECT_GT(ab.size(), 1000u);
     EXPECT_TRUE(ab == both) << rule;
   }
+}
+
+std::map<std::string, std::string> files_under(const std::filesystem::path& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    if (e.is_regular_file())
+      out[std::filesystem::relative(e.path(), dir).string()] = file_bytes(e.path());
+  return out;
+}
+
+// umbra's own .uvx map: under --memory 16M (tiles paged to disk and back) the same files as in
+// memory; continued with --update-map the same as built from both; its .ot the same bytes as
+// the .ot written directly; a damaged tile refused in one line naming it.
+TEST(CliVoxel, UvxMapUnderAMemoryBudgetIsTheSameMap) {
+  test::TempDir dir;
+  write_rays(dir / "a.csv", csv_rays(800, 0.3, 17));
+  write_rays(dir / "b.csv", csv_rays(800, 0.3, 18));
+  write_rays(dir / "c.csv", csv_rays(800, 0.3, 19));
+  const std::string inputs = " --rays " + (dir / "a.csv").string() + " --rays " +
+                             (dir / "b.csv").string() + " --rays " + (dir / "c.csv").string();
+  for (const std::string rule : {"octomap", "noisy-or"}) {
+    const std::string common =
+        " --bounds 0,0,0,200,200,100 --resolution 0.5 --origin auto --update " + rule;
+    auto r = test::run_umbra("voxel" + inputs + common + " -o " + (dir / "mem.uvx").string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    r = test::run_umbra("voxel" + inputs + common + " --memory 16M --swap-dir " +
+                        dir.path().string() + " --json -o " + (dir / "paged.uvx").string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(r.out.find("\"tiles_paged_out\": 0,"), std::string::npos) << r.out;
+    const auto mem = files_under(dir / "mem.uvx");
+    EXPECT_GT(mem.size(), 3u);  // the manifest and tiles
+    EXPECT_TRUE(mem == files_under(dir / "paged.uvx")) << rule;
+    // No swap directory is left behind.
+    for (const auto& e : std::filesystem::directory_iterator(dir.path()))
+      EXPECT_EQ(e.path().filename().string().find("umbra-voxel-swap"), std::string::npos);
+
+    // Continuing the .uvx map of a and b with c gives the same map.
+    r = test::run_umbra("voxel --rays " + (dir / "a.csv").string() + " --rays " +
+                        (dir / "b.csv").string() + common + " -o " + (dir / "ab.uvx").string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    r = test::run_umbra("voxel --rays " + (dir / "c.csv").string() + common +
+                        " --memory 16M --update-map " + (dir / "ab.uvx").string() + " -o " +
+                        (dir / "abc.uvx").string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_TRUE(mem == files_under(dir / "abc.uvx")) << rule;
+
+    // Its .ot equals the .ot of a run in memory.
+    r = test::run_umbra("voxel" + inputs + common + " -o " + (dir / "mem.ot").string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    r = test::run_umbra("voxel --rays " + (dir / "c.csv").string() + common +
+                        " --memory 16M --update-map " + (dir / "ab.uvx").string() + " -o " +
+                        (dir / "abc.ot").string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_TRUE(file_bytes(dir / "mem.ot") == file_bytes(dir / "abc.ot")) << rule;
+    for (const char* d : {"mem.uvx", "paged.uvx", "ab.uvx", "abc.uvx"})
+      std::filesystem::remove_all(dir / d);
+  }
+  // A damaged tile: one line naming it, and no output.
+  auto r = test::run_umbra("voxel --rays " + (dir / "a.csv").string() +
+                           " --bounds 0,0,0,200,200,100 --origin auto -o " +
+                           (dir / "a.uvx").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::filesystem::path tile;
+  for (const auto& e : std::filesystem::directory_iterator(dir / "a.uvx" / "tiles")) tile = e.path();
+  {
+    std::fstream f(tile, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(200);
+    f.put('\x55');
+  }
+  r = test::run_umbra("voxel --rays " + (dir / "b.csv").string() +
+                      " --bounds 0,0,0,200,200,100 --origin auto --update-map " +
+                      (dir / "a.uvx").string() + " -o " + (dir / "b.uvx").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find(tile.filename().string()), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("checksum"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "b.uvx"));
 }
 
 TEST(CliVoxel, FootprintHeightsKeepEveryFieldAndAddTheEstimates) {
