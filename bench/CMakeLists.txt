@@ -27,3 +27,5 @@ target_link_libraries(voxel_eval PRIVATE umbra_raster CLI11::CLI11 nlohmann_json
 # smartLoc's NLOS labels as a table for `umbra voxel fit-sensor` (docs/voxel.md).
 add_executable(smartloc_labels smartloc_labels.cpp)
 target_link_libraries(smartloc_labels PRIVATE umbra_gnss umbra_options)
+add_executable(voxel_city_rays voxel_city_rays.cpp)
+target_link_libraries(voxel_city_rays PRIVATE umbra_raster CLI11::CLI11 fmt::fmt umbra_options)

@@ -250,12 +250,13 @@ TEST(CliVoxel, UvxMapUnderAMemoryBudgetIsTheSameMap) {
       std::filesystem::remove_all(dir / d);
   }
   // A damaged tile: one line naming it, and no output.
-  auto r = test::run_umbra("voxel --rays " + (dir / "a.csv").string() +
-                           " --bounds 0,0,0,200,200,100 --origin auto -o " +
-                           (dir / "a.uvx").string());
+  auto r =
+      test::run_umbra("voxel --rays " + (dir / "a.csv").string() +
+                      " --bounds 0,0,0,200,200,100 --origin auto -o " + (dir / "a.uvx").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::filesystem::path tile;
-  for (const auto& e : std::filesystem::directory_iterator(dir / "a.uvx" / "tiles")) tile = e.path();
+  for (const auto& e : std::filesystem::directory_iterator(dir / "a.uvx" / "tiles"))
+    tile = e.path();
   {
     std::fstream f(tile, std::ios::in | std::ios::out | std::ios::binary);
     f.seekp(200);

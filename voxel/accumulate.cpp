@@ -129,11 +129,22 @@ class BatchBuilder {
     std::size_t misses = 0;
   };
 
-  // Makes the incidence's voxel known (true when it was not) and marks it touched and used.
-  std::size_t claim(std::uint32_t s, std::size_t& touched) {
-    touched += map_.bricks.mark_touched(s);
-    map_.bricks.mark_used(s, batch_);
-    return map_.bricks.claim(s, initial_);
+  // The partition owning a slot: runs of 64 bricks, so that partitions share no cache lines of
+  // the per-brick and per-voxel arrays (but at the runs' ends).
+  static std::size_t part_of(std::uint32_t slot, std::size_t parts) {
+    return static_cast<std::size_t>(slot / (BrickMap::kBrickVoxels * 64)) % parts;
+  }
+
+  // Makes the incidence's voxel known (true when it was not) and marks it touched, and its
+  // brick used by this batch (`last_brick`: the brick marked last, consecutive voxels share it).
+  std::size_t claim(std::uint32_t s, std::size_t& touched, std::uint32_t& last_brick) {
+    if (s / BrickMap::kBrickVoxels != last_brick) {
+      last_brick = s / BrickMap::kBrickVoxels;
+      map_.bricks.mark_used(s, batch_);
+    }
+    const unsigned r = map_.bricks.claim_touched(s, initial_);
+    touched += r >> 1;
+    return r & 1u;
   }
 
   static bool test_and_set(std::vector<std::uint64_t>& bits, std::uint32_t slot) {
@@ -149,10 +160,14 @@ class BatchBuilder {
     const std::size_t parts = worker_count();
     std::vector<std::size_t> claimed(parts, 0), touched(parts, 0);
     tbb::parallel_for(std::size_t{0}, parts, [&](std::size_t t) {
+      std::uint32_t last_brick = BrickMap::kNoSlot;
+      std::size_t made_known = 0, made_touched = 0;
       for (const std::uint32_t s : global_slots_) {
-        if (static_cast<std::size_t>(s / BrickMap::kBrickVoxels) % parts != t) continue;
-        claimed[t] += claim(s, touched[t]);
+        if (part_of(s, parts) != t) continue;
+        made_known += claim(s, made_touched, last_brick);
       }
+      claimed[t] = made_known;
+      touched[t] = made_touched;
     });
     for (std::size_t t = 0; t < parts; ++t) {
       map_.bricks.add_known(claimed[t]);
@@ -165,9 +180,6 @@ class BatchBuilder {
     const std::size_t parts = worker_count();
     if (part_lists_.size() < parts) part_lists_.resize(parts);
     std::vector<std::size_t> claimed(parts, 0), touched(parts, 0);
-    const auto part_of = [parts](std::uint32_t slot) {
-      return static_cast<std::size_t>(slot / BrickMap::kBrickVoxels) % parts;
-    };
     // Each partition numbers its voxels in the order the incidences meet them, writing each
     // incidence's (partition, number); the partitions' bases are added once all are counted.
     int shift = 0;
@@ -176,18 +188,22 @@ class BatchBuilder {
     local_slots_.resize(global_slots_.size());
     tbb::parallel_for(std::size_t{0}, parts, [&](std::size_t t) {
       std::vector<std::uint32_t>& list = part_lists_[t];
+      std::uint32_t last_brick = BrickMap::kNoSlot;
+      std::size_t made_known = 0, made_touched = 0;
       list.clear();
       const std::uint32_t tag = shift ? static_cast<std::uint32_t>(t) << index_bits : 0;
       for (std::size_t i = 0; i < global_slots_.size(); ++i) {
         const std::uint32_t s = global_slots_[i];
-        if (part_of(s) != t) continue;
+        if (part_of(s, parts) != t) continue;
         if (!test_and_set(seen_, s)) {
-          claimed[t] += claim(s, touched[t]);
+          made_known += claim(s, made_touched, last_brick);
           local_of_[s] = static_cast<std::uint32_t>(list.size());
           list.push_back(s);
         }
         local_slots_[i] = tag | local_of_[s];
       }
+      claimed[t] = made_known;
+      touched[t] = made_touched;
     });
     std::vector<std::uint32_t> base(parts + 1, 0);
     for (std::size_t t = 0; t < parts; ++t) {

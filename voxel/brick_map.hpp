@@ -65,8 +65,24 @@ class BrickMap {
     return true;
   }
   void add_known(std::size_t count) { known_count_ += count; }
-  // True when the voxel was not yet touched in this run.
-  bool mark_touched(std::uint32_t slot) { return !test_and_set(touched_, slot); }
+  // Marks the voxel touched in this run and known (at `initial` where it was not): bit 0 of the
+  // result says it was unknown, bit 1 that it was untouched.
+  unsigned claim_touched(std::uint32_t slot, float initial) {
+    const std::size_t w = slot >> 6;
+    const std::uint64_t bit = std::uint64_t{1} << (slot & 63);
+    if (known_[w] & touched_[w] & bit) return 0;
+    unsigned result = 0;
+    if (!(touched_[w] & bit)) {
+      touched_[w] |= bit;
+      result |= 2u;
+    }
+    if (!(known_[w] & bit)) {
+      known_[w] |= bit;
+      values_[slot] = initial;
+      result |= 1u;
+    }
+    return result;
+  }
   void clear_touched();
   // The batch that last used the voxel's brick (least recently used tiles are paged out first).
   void mark_used(std::uint32_t slot, std::uint32_t batch) { used_[slot / kBrickVoxels] = batch; }
