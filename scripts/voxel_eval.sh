@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The voxel evaluation of docs/voxel.md: observations simulated over the bundled Gothenburg and
-# Delft DSMs (random street receivers over a day, 0 / 2 / 5 m reported-position error), a map
+# Delft DSMs (random street receivers over a day, or ten walkers each on its own out-and-back
+# street loop from bench/street_loop over the same day; 0 / 2 / 5 m reported-position error), a map
 # from each with both update rules, scored by bench/voxel_eval against the DSM (per-footprint
 # roof = 90th percentile of the DSM inside it; voxel precision / recall of the LOD1 columns);
 # then the error against the number of observations. Writes bench/results/voxel_eval.md.
@@ -31,6 +32,20 @@ simulate() {  # site epochs sigma output
     --street "${dtm[$1]}" --time 2016-06-06T00:00:00 --until 2016-06-07T00:00:00 \
     --config "$work/sigma.json" --seed 11 -o "$4"
 }
+walks() {  # site epochs sigma output: ten walkers, epochs/10 each, spread over the day
+  echo "{\"position_sigma_open_m\":$3,\"position_sigma_canyon_m\":$3}" >"$work/sigma.json"
+  local rate i
+  rate=$(python3 -c "print(86400 * 10 / $2)")
+  for i in 1 2 3 4 5 6 7 8 9 10; do
+    "$build/bench/street_loop" "${dsm[$1]}" "${dtm[$1]}" --box "${box[$1]}" --seed "$i" \
+      --segments 30 -o "$work/loop.csv" 2>/dev/null
+    "$umbra" -q simulate "${dsm[$1]}" --nav "$nav" --walk "$work/loop.csv" --rate "$rate" \
+      --time 2016-06-06T00:00:00 --until 2016-06-07T00:00:00 \
+      --config "$work/sigma.json" --seed $((11 + i)) -o "$work/walk$i.csv"
+  done
+  # One table: the header once, every walker's rows after it.
+  { cat "$work/walk1.csv"; for i in 2 3 4 5 6 7 8 9 10; do tail -n +2 "$work/walk$i.csv"; done; } >"$4"
+}
 score() {  # site observations rule -> "median p90 bias precision recall seconds"
   local start end
   start=$(date +%s.%N)
@@ -45,20 +60,26 @@ score() {  # site observations rule -> "median p90 bias precision recall seconds
 {
   echo "# Voxel evaluation (scripts/voxel_eval.sh, $(date -u +%Y-%m-%d), $(nproc) cores)"
   echo
-  echo "Random street receivers over 24 h of GPS+Galileo+... (BRDC 2016-06-06), 20 000 epochs, 1 m voxels,"
+  echo "Random street receivers (20 000 epochs at random times and street cells), or ten walkers on their own out-and-back street loops (2 000 epochs each, spread over the day), over 24 h of GPS+Galileo+... (BRDC 2016-06-06), 1 m voxels,"
   echo "default sensor model and noisy-or settings. Roof error = per-footprint median of the voxel columns"
   echo "inside it minus the 90th percentile of the DSM inside it (footprints >= 2.5 m above the terrain)."
   echo
-  echo "| site | position error | observations | rule | median abs error m | p90 abs error m | median error m | voxel precision | voxel recall | footprints | seconds |"
-  echo "|---|---|---|---|---|---|---|---|---|---|---|"
+  echo "| site | receivers | position error | observations | rule | median abs error m | p90 abs error m | median error m | voxel precision | voxel recall | footprints | seconds |"
+  echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
 } >"$out"
 for site in gothenburg delft; do
-  for sigma in 0 2 5; do
-    simulate "$site" 20000 "$sigma" "$work/obs.csv"
-    n=$(($(wc -l <"$work/obs.csv") - 1))
-    for rule in noisy-or octomap; do
-      read -r med p90 bias prec rec count secs <<<"$(score "$site" "$work/obs.csv" "$rule")"
-      echo "| $site | $sigma m | $n | $rule | $med | $p90 | $bias | $prec | $rec | $count | $secs |" >>"$out"
+  for receivers in random walks; do
+    for sigma in 0 2 5; do
+      if [ "$receivers" = random ]; then
+        simulate "$site" 20000 "$sigma" "$work/obs.csv"
+      else
+        walks "$site" 20000 "$sigma" "$work/obs.csv"
+      fi
+      n=$(($(wc -l <"$work/obs.csv") - 1))
+      for rule in noisy-or octomap; do
+        read -r med p90 bias prec rec count secs <<<"$(score "$site" "$work/obs.csv" "$rule")"
+        echo "| $site | $receivers | $sigma m | $n | $rule | $med | $p90 | $bias | $prec | $rec | $count | $secs |" >>"$out"
+      done
     done
   done
 done

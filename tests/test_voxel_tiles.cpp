@@ -12,6 +12,7 @@
 #include <fstream>
 #include <map>
 #include <random>
+#include <unordered_map>
 
 #include "core/error.hpp"
 #include "kernels/backend.hpp"
@@ -35,6 +36,31 @@ std::map<std::tuple<int, int, int>, std::uint32_t> dump(const BrickMap& b) {
     EXPECT_TRUE(out.emplace(std::tuple{k.x, k.y, k.z}, bits).second) << "voxel listed twice";
   });
   return out;
+}
+
+// The flat brick index against std::unordered_map under random inserts, finds and erases
+// (erase shifts entries back: every key must stay reachable).
+TEST(VoxelBricks, TheBrickIndexAgreesWithAStandardHashMap) {
+  voxel::BrickIndex index;
+  std::unordered_map<std::uint64_t, std::uint32_t> oracle;
+  std::mt19937_64 rng(5);
+  for (int step = 0; step < 200000; ++step) {
+    const std::uint64_t key = rng() % 5000 * 0x10000001ull;  // collide in the low bits
+    const int op = static_cast<int>(rng() % 3);
+    if (op == 0) {
+      const auto [value, inserted] = index.insert(key, static_cast<std::uint32_t>(step));
+      const auto [it, oracle_inserted] = oracle.try_emplace(key, static_cast<std::uint32_t>(step));
+      ASSERT_EQ(inserted, oracle_inserted);
+      ASSERT_EQ(value, it->second);
+    } else if (op == 1) {
+      ASSERT_EQ(index.erase(key), oracle.erase(key) == 1);
+    } else {
+      const auto it = oracle.find(key);
+      ASSERT_EQ(index.find(key), it == oracle.end() ? voxel::BrickIndex::kNone : it->second);
+    }
+    ASSERT_EQ(index.size(), oracle.size());
+  }
+  for (const auto& [key, value] : oracle) ASSERT_EQ(index.find(key), value);
 }
 
 TEST(VoxelBricks, AUniformBrickCollapsesToOneValueAndExpandsWithIt) {

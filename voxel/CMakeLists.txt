@@ -5,6 +5,7 @@ find_package(octomap REQUIRED)
 find_package(ZLIB REQUIRED)
 add_library(umbra_voxel
   octomap_ray.cpp
+  brick_index.cpp
   brick_map.cpp
   tile_file.cpp
   tile_store.cpp

@@ -59,6 +59,7 @@ class BatchBuilder {
                           out.lengths.clear();
                           out.slots.clear();
                           out.misses = 0;
+                          out.missing_bricks.clear();
                           const std::size_t last = std::min(rays.size(), (c + 1) * kTraversalChunk);
                           for (std::size_t r = c * kTraversalChunk; r < last; ++r) {
                             grid_.ray_keys(rays[r].origin, rays[r].end, keys);
@@ -66,31 +67,38 @@ class BatchBuilder {
                             out.lengths.push_back(static_cast<std::uint32_t>(keys.size()));
                             for (const VoxelKey& k : keys) {
                               const std::uint32_t slot = map_.bricks.lookup(k, cache);
-                              out.misses += slot == BrickMap::kNoSlot;
                               out.slots.push_back(slot);
+                              if (slot != BrickMap::kNoSlot) continue;
+                              ++out.misses;
+                              const BrickMap::BrickKey b = BrickMap::brick_key(k);
+                              if (out.missing_bricks.empty() || out.missing_bricks.back() != b)
+                                out.missing_bricks.push_back(b);
                             }
                           }
                         }
                       });
     // Tiles on disk that the batch reaches are read before any brick is made there.
-    if (map_.store->has_tiles_on_disk()) {
-      missed_.clear();
+    if (map_.store->has_tiles_on_disk())
       for (std::size_t c = 0; c < chunks; ++c)
-        if (chunks_[c].misses > 0)
-          for (std::size_t i = 0; i < chunks_[c].slots.size(); ++i)
-            if (chunks_[c].slots[i] == BrickMap::kNoSlot) missed_.push_back(chunks_[c].keys[i]);
-      map_.store->load_tiles_of(missed_, map_.bricks);
-    }
-    // New bricks, in ray order; offsets of the chunks' incidences.
+        map_.store->load_tiles_of(chunks_[c].missing_bricks, map_.bricks);
+    // New bricks, serially in ray order (the map's layout does not depend on threads), one
+    // reservation per brick a ray enters; then the missed incidences' slots, in parallel.
     chunk_first_.assign(chunks + 1, 0);
+    bool any_miss = false;
     for (std::size_t c = 0; c < chunks; ++c) {
-      Chunk& chunk = chunks_[c];
-      if (chunk.misses > 0)
+      for (const BrickMap::BrickKey b : chunks_[c].missing_bricks) map_.bricks.reserve_brick(b);
+      any_miss |= chunks_[c].misses > 0;
+      chunk_first_[c + 1] = chunk_first_[c] + chunks_[c].slots.size();
+    }
+    if (any_miss)
+      tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
+        Chunk& chunk = chunks_[c];
+        if (chunk.misses == 0) return;
+        BrickMap::LookupCache cache;
         for (std::size_t i = 0; i < chunk.slots.size(); ++i)
           if (chunk.slots[i] == BrickMap::kNoSlot)
-            chunk.slots[i] = map_.bricks.reserve(chunk.keys[i]);
-      chunk_first_[c + 1] = chunk_first_[c] + chunk.slots.size();
-    }
+            chunk.slots[i] = map_.bricks.lookup(chunk.keys[i], cache);
+      });
     const std::size_t slots = map_.bricks.slots();
     if (numbered && local_of_.size() < slots) {
       local_of_.resize(slots);
@@ -127,6 +135,7 @@ class BatchBuilder {
     std::vector<VoxelKey> keys;
     std::vector<std::uint32_t> lengths, slots;
     std::size_t misses = 0;
+    std::vector<BrickMap::BrickKey> missing_bricks;  // in ray order, consecutive ones once
   };
 
   // The partition owning a slot: runs of 64 bricks, so that partitions share no cache lines of

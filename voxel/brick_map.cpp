@@ -31,8 +31,8 @@ VoxelKey BrickMap::brick_origin(BrickKey b) {
 
 const float* BrickMap::find(const VoxelKey& key) const {
   const BrickKey b = brick_key(key);
-  if (const auto it = brick_index_.find(b); it != brick_index_.end()) {
-    const std::uint32_t s = it->second * kBrickVoxels + voxel_index(key);
+  if (const std::uint32_t brick = brick_index_.find(b); brick != BrickIndex::kNone) {
+    const std::uint32_t s = brick * kBrickVoxels + voxel_index(key);
     return known(s) ? &values_[s] : nullptr;
   }
   const auto u = uniform_.find(b);
@@ -48,10 +48,10 @@ std::uint32_t BrickMap::touch_slot(const VoxelKey& key, float initial) {
 std::uint32_t BrickMap::lookup(const VoxelKey& key, LookupCache& cache) const {
   const BrickKey b = brick_key(key);
   if (b != cache.brick_key) {
-    const auto it = brick_index_.find(b);
-    if (it == brick_index_.end()) return kNoSlot;
+    const std::uint32_t brick = brick_index_.find(b);
+    if (brick == BrickIndex::kNone) return kNoSlot;
     cache.brick_key = b;
-    cache.brick = it->second;
+    cache.brick = brick;
   }
   return cache.brick * kBrickVoxels + voxel_index(key);
 }
@@ -74,16 +74,15 @@ std::uint32_t BrickMap::new_brick(BrickKey key) {
     known_.resize(known_.size() + kMaskWords, 0);
     touched_.resize(touched_.size() + kMaskWords, 0);
   }
-  brick_index_.emplace(key, b);
+  brick_index_.insert(key, b);
   return b;
 }
 
-std::uint32_t BrickMap::reserve(const VoxelKey& key) {
-  const BrickKey b = brick_key(key);
-  if (b == last_key_) return last_brick_ * kBrickVoxels + voxel_index(key);
+std::uint32_t BrickMap::reserve_brick(BrickKey b) {
+  if (b == last_key_) return last_brick_;
   std::uint32_t brick;
-  if (const auto it = brick_index_.find(b); it != brick_index_.end()) {
-    brick = it->second;
+  if (const std::uint32_t found = brick_index_.find(b); found != BrickIndex::kNone) {
+    brick = found;
   } else if (const auto u = uniform_.find(b); u != uniform_.end()) {
     // A uniform brick expands: its voxels stay known, now one value each.
     const Uniform uniform = u->second;
@@ -99,7 +98,7 @@ std::uint32_t BrickMap::reserve(const VoxelKey& key) {
   }
   last_key_ = b;
   last_brick_ = brick;
-  return brick * kBrickVoxels + voxel_index(key);
+  return brick;
 }
 
 void BrickMap::clear_touched() {
@@ -158,7 +157,7 @@ void BrickMap::erase_uniform(BrickKey key) {
 
 void BrickMap::insert_dense(BrickKey key, std::span<const float> values, const Mask& known,
                             const Mask& touched) {
-  if (brick_index_.count(key) != 0 || uniform_.count(key) != 0)
+  if (brick_index_.contains(key) || uniform_.count(key) != 0)
     fail("brick {:#x} is inserted twice", key);
   const std::uint32_t b = new_brick(key);
   std::copy(values.begin(), values.begin() + kBrickVoxels,
@@ -172,7 +171,7 @@ void BrickMap::insert_dense(BrickKey key, std::span<const float> values, const M
 }
 
 void BrickMap::insert_uniform(BrickKey key, Uniform u) {
-  if (brick_index_.count(key) != 0 || !uniform_.emplace(key, u).second)
+  if (brick_index_.contains(key) || !uniform_.emplace(key, u).second)
     fail("brick {:#x} is inserted twice", key);
   known_count_ += kBrickVoxels;
 }
@@ -180,14 +179,13 @@ void BrickMap::insert_uniform(BrickKey key, Uniform u) {
 std::size_t BrickMap::memory_bytes() const {
   // An unordered_map node holds the pair and a next pointer (and, in libstdc++, no hash for
   // integer keys); each bucket is one pointer.
-  const std::size_t dense_node = sizeof(void*) + sizeof(std::pair<const BrickKey, std::uint32_t>);
   const std::size_t uniform_node = sizeof(void*) + sizeof(std::pair<const BrickKey, Uniform>);
   return values_.capacity() * sizeof(float) +
          (known_.capacity() + touched_.capacity()) * sizeof(std::uint64_t) +
          brick_keys_.capacity() * sizeof(BrickKey) +
          (free_.capacity() + used_.capacity()) * sizeof(std::uint32_t) +
-         brick_index_.size() * dense_node + brick_index_.bucket_count() * sizeof(void*) +
-         uniform_.size() * uniform_node + uniform_.bucket_count() * sizeof(void*);
+         brick_index_.memory_bytes() + uniform_.size() * uniform_node +
+         uniform_.bucket_count() * sizeof(void*);
 }
 
 }  // namespace umbra::voxel

@@ -2,10 +2,10 @@
 // The sparse voxel map: hashed bricks of 8 x 8 x 8 float log-odds, each with a bitmask of the
 // voxels it knows and one of the voxels the current run touched. Bricks live side by side in
 // one array, so a voxel has a slot (brick * 512 + voxel in brick) that the ray kernels index;
-// a brick costs 2 KiB of values + 128 bytes of masks + its hash entry (8 % over 4 bytes a voxel
-// when it is full). A brick whose 512 voxels are known and hold one value (all clamped free,
-// say) collapses to that value (uniform: 16 bytes and a hash entry) and expands again when a
-// ray reaches it; bricks may also be erased and inserted whole (paging to disk,
+// a brick costs 2 KiB of values + 128 bytes of masks + 36 bytes of key, stamp and hash slots
+// (8 % over 4 bytes a voxel when it is full). A brick whose 512 voxels are known and hold one value
+// (all clamped free, say) collapses to that value (uniform: 16 bytes and a hash entry) and expands
+// again when a ray reaches it; bricks may also be erased and inserted whole (paging to disk,
 // voxel/tile_store.hpp), their slots reused. Unknown voxels have no value. Keys are umbra's
 // (OctoMap's where OctoMap has them, voxel/octomap_ray.hpp); 21 bits of brick index per axis,
 // so +-2^23 voxels per axis.
@@ -15,6 +15,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "voxel/brick_index.hpp"
 #include "voxel/octomap_ray.hpp"
 
 namespace umbra::voxel {
@@ -58,7 +59,11 @@ class BrickMap {
   };
   // The voxel's slot (known or not) when its brick is dense, else kNoSlot.
   std::uint32_t lookup(const VoxelKey& key, LookupCache& cache) const;
-  std::uint32_t reserve(const VoxelKey& key);
+  std::uint32_t reserve(const VoxelKey& key) {
+    return reserve_brick(brick_key(key)) * kBrickVoxels + voxel_index(key);
+  }
+  // The brick's number, creating it (or expanding a uniform one) where it is not dense.
+  std::uint32_t reserve_brick(BrickKey key);
   bool claim(std::uint32_t slot, float initial) {
     if (test_and_set(known_, slot)) return false;
     values_[slot] = initial;
@@ -103,7 +108,7 @@ class BrickMap {
   std::size_t memory_bytes() const;
   // Bytes a dense brick costs (values, masks, key, hash node and bucket).
   static constexpr std::size_t kDenseBrickBytes =
-      kBrickVoxels * sizeof(float) + 2 * sizeof(Mask) + sizeof(BrickKey) + 4 + 32 + 8;
+      kBrickVoxels * sizeof(float) + 2 * sizeof(Mask) + sizeof(BrickKey) + 4 + 2 * 12;
 
   // Collapses every dense brick whose voxels are all known with one value (bit for bit) and
   // all or none touched; returns how many did.
@@ -131,7 +136,7 @@ class BrickMap {
     return it == uniform_.end() ? nullptr : &it->second;
   }
   bool has_brick(BrickKey key) const {
-    return brick_index_.count(key) != 0 || uniform_.count(key) != 0;
+    return brick_index_.contains(key) || uniform_.count(key) != 0;
   }
   Mask known_mask(std::uint32_t brick) const { return mask(known_, brick); }
   Mask touched_mask(std::uint32_t brick) const { return mask(touched_, brick); }
@@ -180,7 +185,7 @@ class BrickMap {
   std::uint32_t new_brick(BrickKey key);  // a slot range for `key`, masks cleared
   void forget_cache() { last_key_ = kFreeBrick; }
 
-  std::unordered_map<BrickKey, std::uint32_t> brick_index_;
+  BrickIndex brick_index_;
   std::unordered_map<BrickKey, Uniform> uniform_;
   std::vector<BrickKey> brick_keys_;  // kFreeBrick for a free slot range
   std::vector<std::uint32_t> free_;   // free bricks, reused last freed first

@@ -136,13 +136,9 @@ void TileStore::load(std::uint64_t tile, BrickMap& bricks) {
   }
 }
 
-void TileStore::load_tiles_of(std::span<const VoxelKey> keys, BrickMap& bricks) {
+void TileStore::load_tiles_of(std::span<const BrickMap::BrickKey> keys, BrickMap& bricks) {
   if (on_disk_.empty()) return;
-  BrickMap::BrickKey last = ~BrickMap::BrickKey{0};
-  for (const VoxelKey& k : keys) {
-    const BrickMap::BrickKey b = BrickMap::brick_key(k);
-    if (b == last) continue;
-    last = b;
+  for (const BrickMap::BrickKey b : keys) {
     const std::uint64_t tile = tile_of(b).packed();
     if (on_disk_.count(tile) != 0) {
       load(tile, bricks);

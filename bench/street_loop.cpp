@@ -1,0 +1,105 @@
+// A walking loop through the streets of a DSM for the voxel evaluation (docs/voxel.md): from a
+// street cell of --box (near its centre, or else a random one), SEGMENTS straight legs of 10-60 m
+// in random directions, each kept only when every point along it (every half metre) is street level
+// (the DSM within
+// --tolerance of the terrain model) and inside the box; then the same legs back, so the walk
+// closes on itself. Writes the waypoints as CSV id,x,y for `umbra simulate --walk`.
+//   street_loop DSM DTM --box XMIN,YMIN,XMAX,YMAX [--segments 60] [--seed 1] -o loop.csv
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <vector>
+
+#include "core/counter_rng.hpp"
+#include "core/error.hpp"
+#include "raster/gdal_io.hpp"
+
+int main(int argc, char** argv) {
+  using namespace umbra;
+  CLI::App app{"A walking loop through a DSM's streets"};
+  std::string dsm_path, dtm_path, box_text, output;
+  int segments = 60;
+  std::uint64_t seed = 1;
+  double tolerance = 0.5;
+  app.add_option("dsm", dsm_path)->required();
+  app.add_option("dtm", dtm_path)->required();
+  app.add_option("--box", box_text, "XMIN,YMIN,XMAX,YMAX")->required();
+  app.add_option("--segments", segments)->check(CLI::Range(1, 10000));
+  app.add_option("--seed", seed);
+  app.add_option("--tolerance", tolerance);
+  app.add_option("-o", output)->required();
+  CLI11_PARSE(app, argc, argv);
+  try {
+    double box[4];
+    if (std::sscanf(box_text.c_str(), "%lf,%lf,%lf,%lf", &box[0], &box[1], &box[2], &box[3]) != 4)
+      fail("--box '{}': XMIN,YMIN,XMAX,YMAX", box_text);
+    const auto dsm = raster::RasterSource::open(dsm_path, raster::GridCheck::metric_north_up);
+    const auto dtm = raster::RasterSource::open(dtm_path, raster::GridCheck::metric_north_up);
+    const raster::Georef& g = dsm.georef();
+    const auto surface = dsm.read_all(), terrain = dtm.read_all();
+    const raster::GeoTransform& t = g.transform;
+    const auto street = [&](double x, double y) {
+      if (x < box[0] || x > box[2] || y < box[1] || y > box[3]) return false;
+      const auto c = static_cast<std::int64_t>(std::floor((x - t.origin_x) / t.cell_width_m));
+      const auto r = static_cast<std::int64_t>(std::floor((t.origin_y - y) / t.cell_height_m));
+      if (c < 0 || r < 0 || c >= g.width || r >= g.height) return false;
+      const float s = surface.at(r, c), e = terrain.at(r, c);
+      return std::isfinite(s) && std::isfinite(e) && std::fabs(s - e) <= tolerance;
+    };
+    const CounterRng rng(seed);
+    std::uint64_t draw = 0;
+    // Walks from up to 200 street cells of the box (the first near its centre, then random
+    // ones); the walk with the most legs is kept.
+    const auto walk = [&](double x, double y) {
+      std::vector<std::pair<double, double>> legs{{x, y}};
+      for (int s = 0; s < segments; ++s)
+        for (int attempt = 0; attempt < 200; ++attempt, ++draw) {
+          const double a = rng.uniform(1, draw) * 2 * std::numbers::pi;
+          const double len = 10 + 50 * rng.uniform(2, draw);
+          bool ok = true;
+          for (double d = 0.5; d <= len && ok; d += 0.5)
+            ok = street(x + d * std::sin(a), y + d * std::cos(a));
+          if (!ok) continue;
+          x += len * std::sin(a);
+          y += len * std::cos(a);
+          legs.emplace_back(x, y);
+          break;
+        }
+      return legs;
+    };
+    std::vector<std::pair<double, double>> legs;
+    for (int start = 0; start < 200 && static_cast<int>(legs.size()) <= segments / 2; ++start) {
+      double x = 0.5 * (box[0] + box[2]), y = 0.5 * (box[1] + box[3]);
+      if (start > 0) {
+        x = box[0] + (box[2] - box[0]) * rng.uniform(3, draw);
+        y = box[1] + (box[3] - box[1]) * rng.uniform(4, draw);
+        ++draw;
+      }
+      if (!street(x, y)) continue;
+      auto candidate = walk(x, y);
+      if (candidate.size() > legs.size()) legs = std::move(candidate);
+    }
+    if (legs.size() < 2) fail("{}: no street leg of 10 m inside --box", dsm_path);
+    std::FILE* out = std::fopen(output.c_str(), "w");
+    if (out == nullptr) fail("{}: cannot write", output);
+    std::fprintf(out, "id,x,y\n");
+    int n = 0;
+    double walked = 0;
+    for (std::size_t i = 0; i < legs.size(); ++i, ++n)
+      std::fprintf(out, "w%d,%.3f,%.3f\n", n, legs[i].first, legs[i].second);
+    // And back (the walker returns from the last waypoint to the first by itself).
+    for (std::size_t i = legs.size() - 1; i-- > 1; ++n)
+      std::fprintf(out, "w%d,%.3f,%.3f\n", n, legs[i].first, legs[i].second);
+    for (std::size_t i = 1; i < legs.size(); ++i)
+      walked += std::hypot(legs[i].first - legs[i - 1].first, legs[i].second - legs[i - 1].second);
+    std::fclose(out);
+    fmt::print(stderr, "{} waypoints, {:.0f} m out and as much back, written to {}\n", n, walked,
+               output);
+  } catch (const Error& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 1;
+  }
+}
