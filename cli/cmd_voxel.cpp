@@ -38,7 +38,7 @@ struct VoxelOptions {
   std::string update_map, output, height_raster, height_png, footprints, footprint_heights;
   std::string slice_png;
   double slice_northing = NAN;
-  std::string memory, swap_dir;
+  std::string memory, swap_dir, entropy;
   bool json = false;
 };
 
@@ -114,10 +114,11 @@ void run_voxel(const VoxelOptions& o, const GlobalOptions& global) {
              {"--height-raster", o.height_raster},
              {"--height-png", o.height_png},
              {"--slice-png", o.slice_png},
+             {"--entropy", o.entropy},
              {"--footprint-heights", o.footprint_heights}};
   check_outputs_distinct(inputs, outputs);
   if (o.output.empty() && o.height_raster.empty() && o.height_png.empty() && o.slice_png.empty() &&
-      o.footprint_heights.empty() && !o.json)
+      o.footprint_heights.empty() && o.entropy.empty() && !o.json)
     fail(
         "voxel: nothing to write: give -o MAP.bt|MAP.ot|MAP.uvx, --height-raster, --height-png, "
         "--footprint-heights or --json");
@@ -137,6 +138,7 @@ void run_voxel(const VoxelOptions& o, const GlobalOptions& global) {
                                    {"--height-raster", o.height_raster},
                                    {"--height-png", o.height_png},
                                    {"--slice-png", o.slice_png},
+                                   {"--entropy", o.entropy},
                                    {"--footprint-heights", o.footprint_heights}})
     if (!path.empty()) check_seekable_output(path, flag);
   if (!o.memory.empty()) job.memory_budget = parse_memory_size(o.memory, "--memory");
@@ -161,6 +163,7 @@ void run_voxel(const VoxelOptions& o, const GlobalOptions& global) {
   job.height_raster = o.height_raster;
   job.height_png = o.height_png;
   job.slice_png = o.slice_png;
+  job.entropy = o.entropy;
   if (!o.slice_png.empty()) {
     if (!std::isfinite(o.slice_northing))
       fail("voxel: --slice-png needs --slice-northing Y (the section's northing in the CRS)");
@@ -180,6 +183,7 @@ void run_voxel(const VoxelOptions& o, const GlobalOptions& global) {
                                    {"--height-raster", o.height_raster},
                                    {"--height-png", o.height_png},
                                    {"--slice-png", o.slice_png},
+                                   {"--entropy", o.entropy},
                                    {"--footprint-heights", o.footprint_heights}})
     if (!path.empty()) log::info("wrote {}", path);
   if (o.json) std::cout << s.json(job) << "\n";
@@ -336,6 +340,9 @@ void add_voxel_command(CLI::App& app, const GlobalOptions& global) {
       "PNG of a vertical section along x: P(occupied) per voxel (with --slice-northing)");
   cmd->add_option("--slice-northing", o->slice_northing, "The section's northing in the CRS, m")
       ->check(finite_in(-1e8, 1e8, "m"));
+  cmd->add_option("--entropy", o->entropy,
+                  "GeoTIFF of every voxel's posterior entropy (bits of P(occupied)), a band per "
+                  "voxel layer from the box's floor up; NaN where unknown");
   cmd->add_option("--footprints", o->footprints, "Building footprints (any OGR polygon layer)");
   cmd->add_option("--footprint-heights", o->footprint_heights,
                   "GeoJSON: every footprint with its fields plus height_m, height_low_m, "

@@ -16,6 +16,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "raster/gdal_io.hpp"
 #include "tests/test_support.hpp"
 
 namespace umbra {
@@ -270,6 +271,50 @@ TEST(CliVoxel, UvxMapUnderAMemoryBudgetIsTheSameMap) {
   EXPECT_NE(r.err.find("checksum"), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "b.uvx"));
+}
+
+// --entropy: a band per voxel layer, each known voxel's entropy of its .ot log-odds, NaN for
+// the unknown ones.
+TEST(CliVoxel, EntropyRasterHoldsEveryVoxelsPosteriorEntropy) {
+  test::TempDir dir;
+  std::vector<CsvRay> rays;
+  for (const CsvRay& r : csv_rays(300, 0.3, 31))  // shrunk into a 40 x 40 x 20 m box
+    rays.push_back({{r.a[0] / 5, r.a[1] / 5, r.a[2]},
+                    {r.a[0] / 5 + (r.b[0] - r.a[0]) / 8, r.a[1] / 5 + (r.b[1] - r.a[1]) / 8,
+                     r.a[2] + (r.b[2] - r.a[2]) / 8},
+                    r.blocked});
+  write_rays(dir / "rays.csv", rays);
+  const auto r = test::run_umbra("voxel --rays " + (dir / "rays.csv").string() +
+                                 " --bounds 0,0,0,40,40,20 -o " + (dir / "m.ot").string() +
+                                 " --entropy " + (dir / "e.tif").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto tree = read_ot(dir / "m.ot");
+  ASSERT_TRUE(tree);
+  const Leaves leaves = leaves_of(*tree);
+  const auto src = raster::RasterSource::open(dir / "e.tif", raster::GridCheck::any);
+  ASSERT_EQ(src.band_count(), 20);
+  ASSERT_EQ(src.georef().width, 40);
+  ASSERT_EQ(src.georef().height, 40);
+  std::size_t known = 0, checked = 0;
+  for (int band = 1; band <= 20; ++band) {
+    const auto layer = src.read_all(band);
+    for (int row = 0; row < 40; ++row)
+      for (int col = 0; col < 40; ++col) {
+        const float e = layer.at(row, col);
+        const auto it = leaves.find({32768 + col, 32768 + 39 - row, 32768 + band - 1});
+        if (it == leaves.end()) {
+          EXPECT_TRUE(std::isnan(e)) << row << " " << col << " " << band;
+          continue;
+        }
+        const double p = 1 / (1 + std::exp(-static_cast<double>(it->second)));
+        EXPECT_NEAR(e, -p * std::log2(p) - (1 - p) * std::log2(1 - p), 1e-6);
+        ++known;
+        checked += !std::isnan(e);
+      }
+  }
+  EXPECT_EQ(known, leaves.size());
+  EXPECT_EQ(checked, known);
+  EXPECT_GT(known, 1000u);
 }
 
 TEST(CliVoxel, FootprintHeightsKeepEveryFieldAndAddTheEstimates) {

@@ -17,6 +17,7 @@ add_library(umbra_voxel
   accumulate.cpp
   octomap_io.cpp
   height_raster.cpp
+  entropy_raster.cpp
   footprint_heights.cpp
   sensor_fit.cpp
   voxel_job.cpp

@@ -101,6 +101,15 @@ std::uint32_t BrickMap::reserve_brick(BrickKey b) {
   return brick;
 }
 
+void BrickMap::reserve_capacity(std::size_t bricks) {
+  bricks = std::min(bricks, (std::size_t{1} << 32) / kBrickVoxels);
+  values_.reserve(bricks * kBrickVoxels);
+  known_.reserve(bricks * kMaskWords);
+  touched_.reserve(bricks * kMaskWords);
+  brick_keys_.reserve(bricks);
+  used_.reserve(bricks);
+}
+
 void BrickMap::clear_touched() {
   std::fill(touched_.begin(), touched_.end(), 0);
   for (auto& [key, u] : uniform_) u.touched = false;
@@ -177,15 +186,15 @@ void BrickMap::insert_uniform(BrickKey key, Uniform u) {
 }
 
 std::size_t BrickMap::memory_bytes() const {
-  // An unordered_map node holds the pair and a next pointer (and, in libstdc++, no hash for
-  // integer keys); each bucket is one pointer.
+  // The arrays' sizes, not capacities: the room beyond the size of a large array is address
+  // space that no page backs until it is used. An unordered_map node holds the pair and a next
+  // pointer (and, in libstdc++, no hash for integer keys); each bucket is one pointer.
   const std::size_t uniform_node = sizeof(void*) + sizeof(std::pair<const BrickKey, Uniform>);
-  return values_.capacity() * sizeof(float) +
-         (known_.capacity() + touched_.capacity()) * sizeof(std::uint64_t) +
-         brick_keys_.capacity() * sizeof(BrickKey) +
-         (free_.capacity() + used_.capacity()) * sizeof(std::uint32_t) +
-         brick_index_.memory_bytes() + uniform_.size() * uniform_node +
-         uniform_.bucket_count() * sizeof(void*);
+  return values_.size() * sizeof(float) +
+         (known_.size() + touched_.size()) * sizeof(std::uint64_t) +
+         brick_keys_.size() * sizeof(BrickKey) +
+         (free_.capacity() + used_.size()) * sizeof(std::uint32_t) + brick_index_.memory_bytes() +
+         uniform_.size() * uniform_node + uniform_.bucket_count() * sizeof(void*);
 }
 
 }  // namespace umbra::voxel

@@ -110,6 +110,10 @@ class BrickMap {
   static constexpr std::size_t kDenseBrickBytes =
       kBrickVoxels * sizeof(float) + 2 * sizeof(Mask) + sizeof(BrickKey) + 4 + 2 * 12;
 
+  // Room for this many dense bricks without moving the arrays (address space only: pages
+  // become memory as bricks fill them), so that growing past a budget never copies the map.
+  void reserve_capacity(std::size_t bricks);
+
   // Collapses every dense brick whose voxels are all known with one value (bit for bit) and
   // all or none touched; returns how many did.
   std::size_t collapse_uniform();

@@ -12,6 +12,7 @@
 #include "gnss/map_observations.hpp"
 #include "raster/footprints.hpp"
 #include "raster/gdal_io.hpp"
+#include "voxel/entropy_raster.hpp"
 #include "voxel/footprint_heights.hpp"
 #include "voxel/height_raster.hpp"
 #include "voxel/octomap_io.hpp"
@@ -65,6 +66,10 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend) {
   VoxelMap map;
   map.volume = job.volume;
   map.store = std::make_unique<TileStore>(job.memory_budget, job.swap_dir);
+  // Under a budget the brick arrays never move: twice the budget's bricks of address space
+  // (a batch may need more than the budget for a while).
+  if (job.memory_budget > 0)
+    map.bricks.reserve_capacity(2 * job.memory_budget / BrickMap::kDenseBrickBytes);
   if (!job.update_map.empty()) {
     if (is_voxel_map_dir(job.update_map))
       open_voxel_map_dir(job.update_map, map, /*lazy=*/job.memory_budget > 0);
@@ -86,6 +91,8 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend) {
           columns, hi.x - lo.x + 1, hi.y - lo.y + 1, job.volume.resolution);
     evidence.reset(map);
   }
+
+  if (!job.entropy.empty()) check_entropy_raster(map, job.entropy);
 
   VoxelSummary s;
   // Inputs in the order given, each one update of the map the earlier ones left: adding a
@@ -129,7 +136,7 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend) {
   }
   // The other outputs read the whole map from memory.
   const bool whole_map = (!job.map_output.empty() && is_octomap_path(job.map_output)) ||
-                         !job.slice_png.empty() || wants_columns;
+                         !job.slice_png.empty() || !job.entropy.empty() || wants_columns;
   if (whole_map && map.store->has_tiles_on_disk()) {
     log::info("voxel: reading the map's tiles back for the OctoMap, raster and slice outputs");
     map.store->load_all(map.bricks);
@@ -142,6 +149,7 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend) {
   if (!job.map_output.empty() && is_octomap_path(job.map_output))
     write_octomap(map, job.map_output);
   if (!job.slice_png.empty()) write_slice_png(map, job.slice_northing, job.slice_png);
+  if (!job.entropy.empty()) write_entropy_raster(map, job.entropy);
   if (wants_columns) {
     const HeightRaster heights = height_raster(map, evidence, job.update.initial_log_odds());
     if (!job.height_raster.empty()) write_height_raster(heights, job.height_raster);

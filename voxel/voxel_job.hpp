@@ -28,6 +28,7 @@ struct VoxelJob {
   std::filesystem::path map_output;  // .bt, .ot or .uvx
   std::filesystem::path height_raster, height_png;
   std::filesystem::path slice_png;
+  std::filesystem::path entropy;  // per-voxel posterior entropy, a band per layer
   double slice_northing = 0;
   std::filesystem::path footprints, footprint_heights;
 };
