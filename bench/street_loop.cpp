@@ -1,10 +1,11 @@
 // A walking loop through the streets of a DSM for the voxel evaluation (docs/voxel.md): from a
-// street cell of --box (near its centre, or else a random one), SEGMENTS straight legs of 10-60 m
+// street cell of --box (of cell K of an N-cell grid over it with --region K/N), SEGMENTS legs of 10-60 m
 // in random directions, each kept only when every point along it (every half metre) is street level
 // (the DSM within
 // --tolerance of the terrain model) and inside the box; then the same legs back, so the walk
 // closes on itself. Writes the waypoints as CSV id,x,y for `umbra simulate --walk`.
-//   street_loop DSM DTM --box XMIN,YMIN,XMAX,YMAX [--segments 60] [--seed 1] -o loop.csv
+//   street_loop DSM DTM --box XMIN,YMIN,XMAX,YMAX [--region K/N] [--segments 60] [--seed 1]
+//               -o loop.csv
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
@@ -30,9 +31,16 @@ int main(int argc, char** argv) {
   app.add_option("--segments", segments)->check(CLI::Range(1, 10000));
   app.add_option("--seed", seed);
   app.add_option("--tolerance", tolerance);
+  std::string region_text;
+  app.add_option("--region", region_text, "K/N: start in cell K (0-based) of N of a grid over --box");
   app.add_option("-o", output)->required();
   CLI11_PARSE(app, argc, argv);
   try {
+    int region = 0, region_count = 0;
+    if (!region_text.empty() &&
+        (std::sscanf(region_text.c_str(), "%d/%d", &region, &region_count) != 2 ||
+         region_count < 1 || region < 0 || region >= region_count))
+      fail("--region '{}': K/N with 0 <= K < N", region_text);
     double box[4];
     if (std::sscanf(box_text.c_str(), "%lf,%lf,%lf,%lf", &box[0], &box[1], &box[2], &box[3]) != 4)
       fail("--box '{}': XMIN,YMIN,XMAX,YMAX", box_text);
@@ -53,11 +61,19 @@ int main(int argc, char** argv) {
     std::uint64_t draw = 0;
     // Walks from up to 200 street cells of the box (the first near its centre, then random
     // ones); the walk with the most legs is kept.
+    // A walker keeps roughly its heading (within 35 degrees, three legs in four) and does not
+    // turn back (not within 60 degrees of the reverse), so a walk covers streets, not a corner.
     const auto walk = [&](double x, double y) {
       std::vector<std::pair<double, double>> legs{{x, y}};
+      double heading = rng.uniform(5, draw) * 2 * std::numbers::pi;
       for (int s = 0; s < segments; ++s)
         for (int attempt = 0; attempt < 200; ++attempt, ++draw) {
-          const double a = rng.uniform(1, draw) * 2 * std::numbers::pi;
+          const bool keep = attempt < 150 && rng.uniform(6, draw) < 0.75;
+          const double a = keep ? heading + (rng.uniform(1, draw) - 0.5) * (70.0 / 180.0) *
+                                                std::numbers::pi
+                                : rng.uniform(1, draw) * 2 * std::numbers::pi;
+          const double turn = std::remainder(a - heading, 2 * std::numbers::pi);
+          if (s > 0 && std::fabs(turn) > (120.0 / 180.0) * std::numbers::pi) continue;
           const double len = 10 + 50 * rng.uniform(2, draw);
           bool ok = true;
           for (double d = 0.5; d <= len && ok; d += 0.5)
@@ -65,19 +81,26 @@ int main(int argc, char** argv) {
           if (!ok) continue;
           x += len * std::sin(a);
           y += len * std::cos(a);
+          heading = a;
           legs.emplace_back(x, y);
           break;
         }
       return legs;
     };
+    // The start: in cell K of N of a grid over the box (--region K/N), or anywhere in it.
+    double rx0 = box[0], ry0 = box[1], rw = box[2] - box[0], rh = box[3] - box[1];
+    if (region_count > 0) {
+      const int cols = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(region_count))));
+      const int rows = (region_count + cols - 1) / cols;
+      rw /= cols;
+      rh /= rows;
+      rx0 += rw * (region % cols);
+      ry0 += rh * (region / cols);
+    }
     std::vector<std::pair<double, double>> legs;
-    for (int start = 0; start < 200 && static_cast<int>(legs.size()) <= segments / 2; ++start) {
-      double x = 0.5 * (box[0] + box[2]), y = 0.5 * (box[1] + box[3]);
-      if (start > 0) {
-        x = box[0] + (box[2] - box[0]) * rng.uniform(3, draw);
-        y = box[1] + (box[3] - box[1]) * rng.uniform(4, draw);
-        ++draw;
-      }
+    for (int start = 0; start < 400 && static_cast<int>(legs.size()) <= segments / 2; ++start) {
+      const double x = rx0 + rw * rng.uniform(3, draw), y = ry0 + rh * rng.uniform(4, draw);
+      ++draw;
       if (!street(x, y)) continue;
       auto candidate = walk(x, y);
       if (candidate.size() > legs.size()) legs = std::move(candidate);

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The voxel evaluation of docs/voxel.md: observations simulated over the bundled Gothenburg and
 # Delft DSMs (random street receivers over a day, or ten walkers each on its own out-and-back
-# street loop from bench/street_loop over the same day; 0 / 2 / 5 m reported-position error), a map
+# street loop from bench/street_loop, starting in its own tenth of the box, over the same day; 0 / 2 / 5 m reported-position error), a map
 # from each with both update rules, scored by bench/voxel_eval against the DSM (per-footprint
 # roof = 90th percentile of the DSM inside it; voxel precision / recall of the LOD1 columns);
 # then the error against the number of observations. Writes bench/results/voxel_eval.md.
@@ -38,7 +38,7 @@ walks() {  # site epochs sigma output: ten walkers, epochs/10 each, spread over 
   rate=$(python3 -c "print(86400 * 10 / $2)")
   for i in 1 2 3 4 5 6 7 8 9 10; do
     "$build/bench/street_loop" "${dsm[$1]}" "${dtm[$1]}" --box "${box[$1]}" --seed "$i" \
-      --segments 30 -o "$work/loop.csv" 2>/dev/null
+      --region "$((i - 1))/10" --segments 30 -o "$work/loop.csv" 2>/dev/null
     "$umbra" -q simulate "${dsm[$1]}" --nav "$nav" --walk "$work/loop.csv" --rate "$rate" \
       --time 2016-06-06T00:00:00 --until 2016-06-07T00:00:00 \
       --config "$work/sigma.json" --seed $((11 + i)) -o "$work/walk$i.csv"
