@@ -1,9 +1,8 @@
 // A walking loop through the streets of a DSM for the voxel evaluation (docs/voxel.md): from a
-// street cell of --box (of cell K of an N-cell grid over it with --region K/N), SEGMENTS legs of 10-60 m
-// in random directions, each kept only when every point along it (every half metre) is street level
-// (the DSM within
-// --tolerance of the terrain model) and inside the box; then the same legs back, so the walk
-// closes on itself. Writes the waypoints as CSV id,x,y for `umbra simulate --walk`.
+// street cell of --box (of cell K of an N-cell grid over it with --region K/N), SEGMENTS legs
+// of 10-60 m, each kept only when every point along it (every half metre) is street level (the
+// DSM within --tolerance of the terrain model) and inside the box; then the same legs back, so
+// the walk closes on itself. Writes the waypoints as CSV id,x,y for `umbra simulate --walk`.
 //   street_loop DSM DTM --box XMIN,YMIN,XMAX,YMAX [--region K/N] [--segments 60] [--seed 1]
 //               -o loop.csv
 #include <fmt/format.h>
@@ -32,7 +31,8 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed);
   app.add_option("--tolerance", tolerance);
   std::string region_text;
-  app.add_option("--region", region_text, "K/N: start in cell K (0-based) of N of a grid over --box");
+  app.add_option("--region", region_text,
+                 "K/N: start in cell K (0-based) of N of a grid over --box");
   app.add_option("-o", output)->required();
   CLI11_PARSE(app, argc, argv);
   try {
@@ -69,9 +69,9 @@ int main(int argc, char** argv) {
       for (int s = 0; s < segments; ++s)
         for (int attempt = 0; attempt < 200; ++attempt, ++draw) {
           const bool keep = attempt < 150 && rng.uniform(6, draw) < 0.75;
-          const double a = keep ? heading + (rng.uniform(1, draw) - 0.5) * (70.0 / 180.0) *
-                                                std::numbers::pi
-                                : rng.uniform(1, draw) * 2 * std::numbers::pi;
+          const double a =
+              keep ? heading + (rng.uniform(1, draw) - 0.5) * (70.0 / 180.0) * std::numbers::pi
+                   : rng.uniform(1, draw) * 2 * std::numbers::pi;
           const double turn = std::remainder(a - heading, 2 * std::numbers::pi);
           if (s > 0 && std::fabs(turn) > (120.0 / 180.0) * std::numbers::pi) continue;
           const double len = 10 + 50 * rng.uniform(2, draw);
