@@ -419,7 +419,7 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
       if (progress != nullptr) progress->advance(batch_rays.size());
     }
   }
-  map.store->between_batches(map.bricks);
+  map.store->after_batches(map.bricks);
   stats.voxels_touched = builder.newly_touched();
   return stats;
 }

@@ -66,6 +66,13 @@ void TileStore::between_batches(BrickMap& bricks) {
   if (resident_bytes(bricks) > budget_) page_out(bricks);
 }
 
+void TileStore::after_batches(BrickMap& bricks) {
+  stats_.peak_resident_bytes = std::max(stats_.peak_resident_bytes, resident_bytes(bricks));
+  stats_.bricks_collapsed += bricks.collapse_uniform();
+  dense_after_collapse_ = bricks.dense_bricks();
+  if (budget_ > 0 && resident_bytes(bricks) > budget_) page_out(bricks);
+}
+
 void TileStore::page_out(BrickMap& bricks) {
   auto tiles = group_by_tile(bricks);
   struct Candidate {

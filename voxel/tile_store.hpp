@@ -35,6 +35,8 @@ class TileStore {
   // Between batches: collapses uniform bricks when the dense ones have doubled since the last
   // time and, over the budget, pages tiles out down to 3/4 of it.
   void between_batches(BrickMap& bricks);
+  // After the last batch of a table: collapses every uniform brick, then fits the budget.
+  void after_batches(BrickMap& bricks);
   // Reads the tiles on disk that hold any of these bricks.
   void load_tiles_of(std::span<const BrickMap::BrickKey> keys, BrickMap& bricks);
   void load_all(BrickMap& bricks);
