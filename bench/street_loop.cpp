@@ -75,8 +75,9 @@ int main(int argc, char** argv) {
           const double turn = std::remainder(a - heading, 2 * std::numbers::pi);
           if (s > 0 && std::fabs(turn) > (120.0 / 180.0) * std::numbers::pi) continue;
           const double len = 10 + 50 * rng.uniform(2, draw);
-          bool ok = true;
-          for (double d = 0.5; d <= len && ok; d += 0.5)
+          // Every half metre and the leg's end itself.
+          bool ok = street(x + len * std::sin(a), y + len * std::cos(a));
+          for (double d = 0.5; d < len && ok; d += 0.5)
             ok = street(x + d * std::sin(a), y + d * std::cos(a));
           if (!ok) continue;
           x += len * std::sin(a);
