@@ -156,14 +156,6 @@ class BatchBuilder {
     return r & 1u;
   }
 
-  static bool test_and_set(std::vector<std::uint64_t>& bits, std::uint32_t slot) {
-    std::uint64_t& word = bits[slot >> 6];
-    const std::uint64_t bit = std::uint64_t{1} << (slot & 63);
-    const bool was = word & bit;
-    word |= bit;
-    return was;
-  }
-
   // The incidences' voxels made known, by partitions of bricks (no numbering).
   void claim_new() {
     const std::size_t parts = worker_count();
@@ -204,7 +196,7 @@ class BatchBuilder {
       for (std::size_t i = 0; i < global_slots_.size(); ++i) {
         const std::uint32_t s = global_slots_[i];
         if (part_of(s, parts) != t) continue;
-        if (!test_and_set(seen_, s)) {
+        if (!BrickMap::test_and_set(seen_, s)) {
           made_known += claim(s, made_touched, last_brick);
           local_of_[s] = static_cast<std::uint32_t>(list.size());
           list.push_back(s);

@@ -93,6 +93,15 @@ class BrickMap {
   void mark_used(std::uint32_t slot, std::uint32_t batch) { used_[slot / kBrickVoxels] = batch; }
   std::uint32_t last_used(std::uint32_t brick) const { return used_[brick]; }
 
+  // Sets bit `slot` of a per-slot bitmask; true when it was already set.
+  static bool test_and_set(std::vector<std::uint64_t>& bits, std::uint32_t slot) {
+    std::uint64_t& word = bits[slot >> 6];
+    const std::uint64_t bit = std::uint64_t{1} << (slot & 63);
+    const bool was = word & bit;
+    word |= bit;
+    return was;
+  }
+
   VoxelKey key_of(std::uint32_t slot) const;
   bool known(std::uint32_t slot) const { return (known_[slot >> 6] >> (slot & 63)) & 1u; }
   // Every slot's value (unknown voxels hold garbage; test known()).
@@ -173,13 +182,6 @@ class BrickMap {
   static constexpr BrickKey kFreeBrick = ~BrickKey{0};
   static std::uint32_t voxel_index(const VoxelKey& key) {
     return static_cast<std::uint32_t>((key.x & 7) | ((key.y & 7) << 3) | ((key.z & 7) << 6));
-  }
-  static bool test_and_set(std::vector<std::uint64_t>& bits, std::uint32_t slot) {
-    std::uint64_t& word = bits[slot >> 6];
-    const std::uint64_t bit = std::uint64_t{1} << (slot & 63);
-    const bool was = word & bit;
-    word |= bit;
-    return was;
   }
   static Mask mask(const std::vector<std::uint64_t>& bits, std::uint32_t brick) {
     Mask m;
