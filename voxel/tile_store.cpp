@@ -123,20 +123,23 @@ void TileStore::page_out(BrickMap& bricks) {
         resident_bytes(bricks) / 1048576.0, budget_ / 1048576.0);
 }
 
-void TileStore::load(std::uint64_t tile, BrickMap& bricks) {
-  const auto it = on_disk_.find(tile);
-  const OnDisk entry = it->second;
-  on_disk_.erase(it);
+std::size_t TileStore::read_tile(const OnDisk& entry, TileId id, BrickMap& into) {
   const std::string bytes = read_whole_file(entry.file);
-  const TileId id = TileId::unpack(tile);
-  const TileSummary s = decode_tile(bytes, entry.file.string(), bricks, &id);
+  const TileSummary s = decode_tile(bytes, entry.file.string(), into, &id);
   if (s.crc32 != entry.crc32)
     fail(
         "{}: its CRC-32 {:08x} is not the {:08x} recorded for it: the tile was changed or "
         "damaged",
         entry.file.string(), s.crc32, entry.crc32);
+  return bytes.size();
+}
+
+void TileStore::load(std::uint64_t tile, BrickMap& bricks) {
+  const auto it = on_disk_.find(tile);
+  const OnDisk entry = it->second;
+  on_disk_.erase(it);
+  stats_.bytes_read += read_tile(entry, TileId::unpack(tile), bricks);
   ++stats_.tiles_read;
-  stats_.bytes_read += bytes.size();
   if (entry.swap) {
     std::error_code ec;
     std::filesystem::remove(entry.file, ec);
@@ -191,13 +194,8 @@ void TileStore::for_each_tile(
       f(id, bricks, it->second);
       continue;
     }
-    const OnDisk& entry = on_disk_.at(tile);
     BrickMap scratch;
-    const TileSummary s =
-        decode_tile(read_whole_file(entry.file), entry.file.string(), scratch, &id);
-    if (s.crc32 != entry.crc32)
-      fail("{}: its CRC-32 {:08x} is not the {:08x} recorded for it", entry.file.string(), s.crc32,
-           entry.crc32);
+    read_tile(on_disk_.at(tile), id, scratch);
     const auto members = group_by_tile(scratch);
     f(id, scratch, members.at(tile));
   }

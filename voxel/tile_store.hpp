@@ -69,6 +69,8 @@ class TileStore {
     std::uint64_t known_voxels = 0, dense = 0, uniform = 0;
     bool swap = false;  // a working tile of this run (removed once read back)
   };
+  // Decodes the tile file into `into`, its CRC checked against the one recorded; its bytes.
+  static std::size_t read_tile(const OnDisk& entry, TileId id, BrickMap& into);
   void load(std::uint64_t tile, BrickMap& bricks);
   void page_out(BrickMap& bricks);
   const std::filesystem::path& swap_dir();
