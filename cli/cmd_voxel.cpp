@@ -134,16 +134,10 @@ void run_voxel(const VoxelOptions& o, const GlobalOptions& global) {
          o.update_map);
   if (o.footprint_heights.empty() != o.footprints.empty())
     fail("voxel: --footprints and --footprint-heights go together");
-  for (const auto& [flag, path] : {std::pair{"-o", map_dir ? std::string{} : o.output},
-                                   {"--height-raster", o.height_raster},
-                                   {"--height-png", o.height_png},
-                                   {"--slice-png", o.slice_png},
-                                   {"--entropy", o.entropy},
-                                   {"--footprint-heights", o.footprint_heights}})
-    if (!path.empty()) check_seekable_output(path, flag);
+  // A .uvx map is a directory, not a file GDAL or liboctomap seeks in.
+  for (const auto& [flag, path] : outputs)
+    if (!path.empty() && !(flag == "-o" && map_dir)) check_seekable_output(path, flag);
   if (!o.memory.empty()) job.memory_budget = parse_memory_size(o.memory, "--memory");
-  if (job.memory_budget > 0 && job.memory_budget < (std::uint64_t{1} << 20))
-    fail("voxel: --memory {}: at least 1M (a tile of bricks alone can take more)", o.memory);
   job.swap_dir = o.swap_dir;
 
   choose_volume(o, job);
@@ -179,12 +173,7 @@ void run_voxel(const VoxelOptions& o, const GlobalOptions& global) {
       "{:.2f} bytes per voxel, {:.1f} s",
       s.rays, s.rays_outside, s.update.voxel_updates, s.known_voxels, s.occupied_voxels,
       s.bytes_per_voxel, s.total_seconds);
-  for (const auto& [flag, path] : {std::pair{"-o", o.output},
-                                   {"--height-raster", o.height_raster},
-                                   {"--height-png", o.height_png},
-                                   {"--slice-png", o.slice_png},
-                                   {"--entropy", o.entropy},
-                                   {"--footprint-heights", o.footprint_heights}})
+  for (const auto& [flag, path] : outputs)
     if (!path.empty()) log::info("wrote {}", path);
   if (o.json) std::cout << s.json(job) << "\n";
 }
