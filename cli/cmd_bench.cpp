@@ -15,6 +15,7 @@
 #include "cli/sem_flags.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "mapping/crossing_bench.hpp"
 #include "raster/gdal_io.hpp"
 #include "raster/kernel_bench.hpp"
 #include "raster/synthetic_city.hpp"
@@ -70,7 +71,8 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
     bool known = false;
     for (const kernels::KernelFamily family : kernels::kAllFamilies)
       known = known || kernels::family_name(family) == k;
-    if (!known) fail("bench: --kernel '{}' is unknown (kernels: sem, voxel_rays)", k);
+    if (!known)
+      fail("bench: --kernel '{}' is unknown (kernels: sem, voxel_rays, footprint_rays)", k);
   }
   const kernels::SemSettings settings = o.sem.settings();
 
@@ -106,6 +108,9 @@ void run_bench(const BenchOptions& o, const GlobalOptions& global) {
         break;
       case kernels::KernelFamily::voxel_rays:
         benches.push_back(voxel::make_voxel_bench(budget));
+        break;
+      case kernels::KernelFamily::footprint_rays:
+        benches.push_back(mapping::make_crossing_bench(budget));
         break;
     }
   }
@@ -242,7 +247,7 @@ void add_bench_command(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::IsMember({"cpu", "vulkan"}));
   cmd->add_option("--kernel", o->kernels,
                   "Kernels to time: sem (a DSM's masks), voxel_rays (a synthetic GNSS ray set, one "
-                  "noisy-OR pass)")
+                  "noisy-OR pass), footprint_rays (signal paths against 160 synthetic footprints)")
       ->delimiter(',');
   add_sem_flags(cmd, o->sem);
   cmd->add_option("--targets", o->targets,

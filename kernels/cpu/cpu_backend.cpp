@@ -14,6 +14,7 @@
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "kernels/backend.hpp"
+#include "kernels/cpu/footprint_rays.hpp"
 #include "kernels/cpu/sem_march.hpp"
 #include "kernels/cpu/sem_sweep.hpp"
 #include "kernels/cpu/voxel_rays.hpp"
@@ -178,12 +179,13 @@ class CpuBackend final : public Backend {
 
  protected:
   void* implementation(KernelFamily family) override {
-    return implementation_among(family, sem_, *voxel_rays_);
+    return implementation_among(family, sem_, *voxel_rays_, *footprint_rays_);
   }
 
  private:
   CpuSemKernel sem_;
   std::unique_ptr<VoxelRayKernel> voxel_rays_ = make_cpu_voxel_ray_kernel();
+  std::unique_ptr<FootprintRayKernel> footprint_rays_ = make_cpu_footprint_ray_kernel();
 };
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include "kernels/sem_rays.hpp"
 #include "kernels/sem_request.hpp"
 #include "kernels/vulkan/fallback_rule.hpp"
+#include "kernels/vulkan/footprint_rays_vulkan.hpp"
 #include "kernels/vulkan/gpu.hpp"
 #include "kernels/vulkan/sem_gpu_layout.h"
 #include "kernels/vulkan/voxel_rays_vulkan.hpp"
@@ -136,7 +137,8 @@ class VulkanBackend final : public Backend {
       : device_(std::move(device)),
         fallback_(std::move(fallback)),
         sem_(device_, fallback_),
-        voxel_rays_(make_vulkan_voxel_ray_kernel(device_, fallback_)) {}
+        voxel_rays_(make_vulkan_voxel_ray_kernel(device_, fallback_)),
+        footprint_rays_(make_vulkan_footprint_ray_kernel(device_, fallback_)) {}
 
   std::string name() const override {
     return fallback_.fallen_back() ? fallback_.fallback().name() : "vulkan";
@@ -149,7 +151,7 @@ class VulkanBackend final : public Backend {
  protected:
   // A family without a GPU implementation goes to the fallback, said once per family.
   void* implementation(KernelFamily family) override {
-    if (void* gpu = implementation_among(family, sem_, *voxel_rays_)) return gpu;
+    if (void* gpu = implementation_among(family, sem_, *voxel_rays_, *footprint_rays_)) return gpu;
     if (!fallback_.has_fallback()) return nullptr;
     if (handed_over_.insert(family).second)
       log::info("{} kernel: no vulkan implementation; it runs on {}", family_name(family),
@@ -162,6 +164,7 @@ class VulkanBackend final : public Backend {
   gpu::FallbackRule fallback_;
   VulkanSemKernel sem_;
   std::unique_ptr<VoxelRayKernel> voxel_rays_;
+  std::unique_ptr<FootprintRayKernel> footprint_rays_;
   std::set<KernelFamily> handed_over_;
 };
 

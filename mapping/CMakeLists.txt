@@ -1,0 +1,21 @@
+# The mapping module: building heights from the signals that cross footprints (seed 000):
+# footprints from OGR and CityJSON, the footprint crossing kernel's signals, composite images
+# and edges (OpenCV), the univariate estimators (Eigen), the 4PL-B baseline, and their outputs.
+add_library(umbra_mapping
+  building_footprints.cpp
+  footprint_cells.cpp
+  footprint_signals.cpp
+  height_samples.cpp
+  curve_peaks.cpp
+  logistic_curve.cpp
+  lowess.cpp
+  regression_spline.cpp
+  savitzky_golay.cpp
+  composite_image.cpp
+  building_heights.cpp
+  crossing_bench.cpp)
+target_link_libraries(umbra_mapping
+  PUBLIC umbra_core umbra_kernels umbra_raster umbra_gnss
+  PRIVATE umbra_options umbra_sampling GDAL::GDAL TBB::tbb Eigen3::Eigen opencv_core opencv_imgproc
+          nlohmann_json::nlohmann_json)
+target_include_directories(umbra_mapping PRIVATE ${OpenCV_INCLUDE_DIRS})

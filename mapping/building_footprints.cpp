@@ -1,0 +1,472 @@
+#include "mapping/building_footprints.hpp"
+
+#include <gdal_priv.h>
+#include <ogr_spatialref.h>
+#include <ogrsf_frmts.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "core/error.hpp"
+#include "raster/gdal_io.hpp"
+
+namespace umbra::mapping {
+namespace {
+
+using Point3 = std::array<double, 3>;
+using Ring3 = std::vector<Point3>;
+using Face = std::vector<Ring3>;  // outer ring, then holes
+
+struct Faces {
+  std::vector<Face> faces;
+  std::vector<bool> ground;  // per face: a declared ground surface
+};
+
+// Newell's normal of a ring (twice the area vector).
+Point3 newell_normal(const Ring3& r) {
+  Point3 n{0, 0, 0};
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    const Point3& a = r[i];
+    const Point3& b = r[(i + 1) % r.size()];
+    n[0] += (a[1] - b[1]) * (a[2] + b[2]);
+    n[1] += (a[2] - b[2]) * (a[0] + b[0]);
+    n[2] += (a[0] - b[0]) * (a[1] + b[1]);
+  }
+  return n;
+}
+
+OGRPolygon plan_polygon(const Face& face) {
+  OGRPolygon polygon;
+  for (const Ring3& r : face) {
+    OGRLinearRing ring;
+    for (const Point3& p : r) ring.addPoint(p[0], p[1]);
+    ring.closeRings();
+    polygon.addRing(&ring);
+  }
+  return polygon;
+}
+
+void append_rings(const OGRGeometry& g, std::vector<raster::Ring>& rings) {
+  const auto add_polygon = [&](const OGRPolygon& polygon) {
+    const auto add = [&](const OGRLinearRing* r) {
+      if (r == nullptr || r->getNumPoints() < 4) return;
+      raster::Ring ring;
+      for (int i = 0; i < r->getNumPoints(); ++i) ring.push_back({r->getX(i), r->getY(i)});
+      rings.push_back(std::move(ring));
+    };
+    add(polygon.getExteriorRing());
+    for (int i = 0; i < polygon.getNumInteriorRings(); ++i) add(polygon.getInteriorRing(i));
+  };
+  switch (wkbFlatten(g.getGeometryType())) {
+    case wkbPolygon:
+      add_polygon(*g.toPolygon());
+      break;
+    case wkbMultiPolygon:
+      for (const OGRPolygon* p : *g.toMultiPolygon()) add_polygon(*p);
+      break;
+    case wkbGeometryCollection:
+      for (const OGRGeometry* p : *g.toGeometryCollection()) append_rings(*p, rings);
+      break;
+    default:
+      break;  // lines and points of a union of slivers: not part of the outline
+  }
+}
+
+void add_polygons(const OGRGeometry& g, OGRMultiPolygon& parts) {
+  const auto type = wkbFlatten(g.getGeometryType());
+  if (type == wkbPolygon) {
+    parts.addGeometry(&g);
+  } else if (type == wkbMultiPolygon || type == wkbGeometryCollection) {
+    for (const OGRGeometry* part : *g.toGeometryCollection()) add_polygons(*part, parts);
+  }
+}
+
+// The plan outline of a 3D building and the height of its ground surface.
+void outline_of(const Faces& f, const std::string& where, Building& b) {
+  std::vector<std::size_t> chosen;
+  for (std::size_t i = 0; i < f.faces.size(); ++i)
+    if (f.ground[i]) chosen.push_back(i);
+  double zmin = std::numeric_limits<double>::infinity();
+  for (const Face& face : f.faces)
+    for (const Point3& p : face.front()) zmin = std::min(zmin, p[2]);
+  if (chosen.empty()) {  // the lowest horizontal faces
+    for (std::size_t i = 0; i < f.faces.size(); ++i) {
+      const Ring3& outer = f.faces[i].front();
+      const Point3 n = newell_normal(outer);
+      const double norm = std::hypot(n[0], n[1], n[2]);
+      double zmax = -std::numeric_limits<double>::infinity();
+      for (const Point3& p : outer) zmax = std::max(zmax, p[2]);
+      if (norm > 0.02 && std::abs(n[2]) >= 0.98 * norm && zmax <= zmin + 0.5) chosen.push_back(i);
+    }
+  }
+  const bool whole_outline = chosen.empty();
+  if (whole_outline)  // no floor: everything seen from above
+    for (std::size_t i = 0; i < f.faces.size(); ++i) chosen.push_back(i);
+  if (!OGRGeometryFactory::haveGEOS())
+    fail("{}: merging the faces of a 3D building needs GDAL built with GEOS", where);
+  OGRMultiPolygon parts;
+  double ground = std::numeric_limits<double>::infinity();
+  for (const std::size_t i : chosen) {
+    const Point3 n = newell_normal(f.faces[i].front());
+    if (std::abs(n[2]) < 0.02) continue;  // a wall: no area in plan
+    for (const Point3& q : f.faces[i].front()) ground = std::min(ground, q[2]);
+    OGRPolygon p = plan_polygon(f.faces[i]);
+    if (p.IsValid()) {
+      parts.addGeometry(&p);
+    } else if (std::unique_ptr<OGRGeometry> fixed{p.MakeValid()}) {
+      add_polygons(*fixed, parts);  // a self-touching face: its valid parts
+    }
+  }
+  if (parts.getNumGeometries() == 0) fail("{}: no face with an area in plan", where);
+  std::unique_ptr<OGRGeometry> merged(parts.UnionCascaded());
+  if (!merged) fail("{}: could not merge its faces into one outline", where);
+  append_rings(*merged, b.rings);
+  if (b.rings.empty()) fail("{}: its faces merge into no polygon", where);
+  b.ground_m = whole_outline ? zmin : ground;
+}
+
+// ---- OGR sources -------------------------------------------------------------------------
+
+void collect_faces(const OGRGeometry& g, Faces& out) {
+  switch (wkbFlatten(g.getGeometryType())) {
+    case wkbPolygon:
+    case wkbTriangle: {
+      const OGRPolygon& p = *g.toPolygon();
+      Face face;
+      const auto add_ring = [&](const OGRLinearRing* r) {
+        Ring3 ring;
+        for (int i = 0; i + 1 < r->getNumPoints(); ++i)
+          ring.push_back({r->getX(i), r->getY(i), r->getZ(i)});
+        if (ring.size() >= 3) face.push_back(std::move(ring));
+      };
+      if (p.getExteriorRing() == nullptr) return;
+      add_ring(p.getExteriorRing());
+      if (face.empty()) return;
+      for (int i = 0; i < p.getNumInteriorRings(); ++i) add_ring(p.getInteriorRing(i));
+      out.faces.push_back(std::move(face));
+      out.ground.push_back(false);
+      break;
+    }
+    case wkbMultiPolygon:
+    case wkbGeometryCollection:
+      for (const OGRGeometry* part : *g.toGeometryCollection()) collect_faces(*part, out);
+      break;
+    case wkbPolyhedralSurface:
+    case wkbTIN:
+      for (const OGRPolygon* part : *g.toPolyhedralSurface()) collect_faces(*part, out);
+      break;
+    default:
+      break;
+  }
+}
+
+struct DatasetCloser {
+  void operator()(GDALDataset* d) const { GDALClose(d); }
+};
+
+std::string pick_id_field(OGRFeatureDefn& defn, const std::string& requested,
+                          const std::filesystem::path& path) {
+  if (!requested.empty()) {
+    if (requested == "fid" && defn.GetFieldIndex("fid") < 0) return "";
+    if (defn.GetFieldIndex(requested.c_str()) < 0)
+      fail("{}: no field \"{}\" for --id-field", path.string(), requested);
+    return requested;
+  }
+  for (const char* name : {"id", "gml_id", "lokaalid", "fid"})
+    if (defn.GetFieldIndex(name) >= 0) return name;
+  return "";
+}
+
+BuildingSet read_ogr(const std::filesystem::path& path, const BuildingOptions& options,
+                     std::unique_ptr<OGRSpatialReference>& srs) {
+  raster::ensure_gdal_registered();
+  std::unique_ptr<GDALDataset, DatasetCloser> ds(static_cast<GDALDataset*>(
+      GDALOpenEx(path.c_str(), GDAL_OF_VECTOR | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
+  if (!ds || ds->GetLayerCount() == 0)
+    fail("{}: not a vector layer GDAL/OGR can read", path.string());
+  OGRLayer& layer = *ds->GetLayer(0);
+  if (const OGRSpatialReference* s = layer.GetSpatialRef()) srs.reset(s->Clone());
+  BuildingSet set;
+  set.from_ogr = true;
+  OGRFeatureDefn& defn = *layer.GetLayerDefn();
+  set.id_field = pick_id_field(defn, options.id_field, path);
+  const int id_index = set.id_field.empty() ? -1 : defn.GetFieldIndex(set.id_field.c_str());
+  const int ref_index =
+      options.reference_field.empty() ? -1 : defn.GetFieldIndex(options.reference_field.c_str());
+  layer.ResetReading();
+  for (auto& feature : layer) {
+    Building b;
+    b.id = id_index >= 0 && feature->IsFieldSetAndNotNull(id_index)
+               ? feature->GetFieldAsString(id_index)
+               : std::to_string(feature->GetFID());
+    const std::string where = fmt::format("{}: feature {}", path.string(), b.id);
+    if (ref_index >= 0 && feature->IsFieldSetAndNotNull(ref_index)) {
+      const double h = feature->GetFieldAsDouble(ref_index);
+      if (std::isfinite(h)) b.reference_height_m = h;
+    }
+    const OGRGeometry* g = feature->GetGeometryRef();
+    if (g == nullptr) fail("{} has no geometry", where);
+    const auto type = wkbFlatten(g->getGeometryType());
+    if (!g->Is3D() && (type == wkbPolygon || type == wkbMultiPolygon)) {
+      append_rings(*g, b.rings);
+    } else {
+      Faces faces;
+      collect_faces(*g, faces);
+      if (faces.faces.empty())
+        fail("{} is a {}, not a polygon or surface", where, g->getGeometryName());
+      if (!g->Is3D()) {
+        for (const Face& face : faces.faces) {
+          const OGRPolygon p = plan_polygon(face);
+          append_rings(p, b.rings);
+        }
+      } else {
+        outline_of(faces, where, b);
+      }
+    }
+    if (b.rings.empty()) fail("{} has an empty polygon", where);
+    set.buildings.push_back(std::move(b));
+  }
+  if (set.buildings.empty()) fail("{}: no features in the first layer", path.string());
+  return set;
+}
+
+// ---- CityJSON ----------------------------------------------------------------------------
+
+std::string crs_from_cityjson(const std::string& reference) {
+  // "https://www.opengis.net/def/crs/EPSG/0/7415", "urn:ogc:def:crs:EPSG::7415", "EPSG:7415"
+  const auto digits = reference.find_last_not_of("0123456789");
+  if (reference.find("EPSG") == std::string::npos || digits == std::string::npos ||
+      digits + 1 == reference.size())
+    return reference;
+  return "EPSG:" + reference.substr(digits + 1);
+}
+
+struct CityJsonReader {
+  const nlohmann::json& doc;
+  const std::filesystem::path& path;
+  std::vector<Point3> vertices;
+
+  Ring3 ring(const nlohmann::json& indices) const {
+    Ring3 r;
+    for (const auto& i : indices) {
+      const std::size_t k = i.get<std::size_t>();
+      if (k >= vertices.size())
+        fail("{}: vertex index {} beyond the {} vertices", path.string(), k, vertices.size());
+      r.push_back(vertices[k]);
+    }
+    return r;
+  }
+  Face face(const nlohmann::json& surface) const {
+    Face f;
+    for (const auto& r : surface) {
+      Ring3 ring3 = ring(r);
+      if (ring3.size() >= 3) f.push_back(std::move(ring3));
+    }
+    return f;
+  }
+  // The surfaces of one geometry with their semantic "is ground" flag.
+  void add_geometry(const nlohmann::json& g, Faces& out) const {
+    const std::string type = g.value("type", "");
+    const nlohmann::json& boundaries = g.at("boundaries");
+    const nlohmann::json* semantics = g.contains("semantics") ? &g["semantics"] : nullptr;
+    const auto is_ground = [&](const nlohmann::json* value) {
+      if (semantics == nullptr || value == nullptr || !value->is_number_unsigned()) return false;
+      const auto& surfaces = (*semantics)["surfaces"];
+      const std::size_t k = value->get<std::size_t>();
+      return k < surfaces.size() && surfaces[k].value("type", "") == "GroundSurface";
+    };
+    const auto add_surfaces = [&](const nlohmann::json& surfaces, const nlohmann::json* values) {
+      for (std::size_t s = 0; s < surfaces.size(); ++s) {
+        Face f = face(surfaces[s]);
+        if (f.empty()) continue;
+        const nlohmann::json* v =
+            values != nullptr && values->is_array() && s < values->size() ? &(*values)[s] : nullptr;
+        out.faces.push_back(std::move(f));
+        out.ground.push_back(is_ground(v));
+      }
+    };
+    const nlohmann::json* values =
+        semantics != nullptr && semantics->contains("values") ? &(*semantics)["values"] : nullptr;
+    const auto sub = [](const nlohmann::json* v, std::size_t i) -> const nlohmann::json* {
+      return v != nullptr && v->is_array() && i < v->size() ? &(*v)[i] : nullptr;
+    };
+    if (type == "MultiSurface" || type == "CompositeSurface") {
+      add_surfaces(boundaries, values);
+    } else if (type == "Solid") {
+      for (std::size_t shell = 0; shell < boundaries.size(); ++shell)
+        add_surfaces(boundaries[shell], sub(values, shell));
+    } else if (type == "MultiSolid" || type == "CompositeSolid") {
+      for (std::size_t solid = 0; solid < boundaries.size(); ++solid)
+        for (std::size_t shell = 0; shell < boundaries[solid].size(); ++shell)
+          add_surfaces(boundaries[solid][shell], sub(sub(values, solid), shell));
+    }
+  }
+};
+
+double number_attribute(const nlohmann::json& object, const std::string& name) {
+  if (name.empty() || !object.contains("attributes")) return NAN;
+  const auto& a = object["attributes"];
+  if (!a.contains(name)) return NAN;
+  if (a[name].is_number()) return a[name].get<double>();
+  if (a[name].is_string()) {
+    char* end = nullptr;
+    const std::string text = a[name].get<std::string>();
+    const double v = std::strtod(text.c_str(), &end);
+    return end != text.c_str() && *end == '\0' ? v : NAN;
+  }
+  return NAN;
+}
+
+BuildingSet read_cityjson(const nlohmann::json& doc, const std::filesystem::path& path,
+                          const BuildingOptions& options, std::string& crs) {
+  const std::string version = doc.value("version", "");
+  if (version != "1.0" && version != "1.1" && version != "2.0")
+    fail("{}: CityJSON version \"{}\" is not 1.0, 1.1 or 2.0", path.string(), version);
+  try {
+    CityJsonReader reader{doc, path, {}};
+    std::array<double, 3> scale{1, 1, 1}, translate{0, 0, 0};
+    if (doc.contains("transform")) {
+      for (int k = 0; k < 3; ++k) {
+        scale[k] = doc["transform"]["scale"][k].get<double>();
+        translate[k] = doc["transform"]["translate"][k].get<double>();
+      }
+    }
+    for (const auto& v : doc.at("vertices"))
+      reader.vertices.push_back({v[0].get<double>() * scale[0] + translate[0],
+                                 v[1].get<double>() * scale[1] + translate[1],
+                                 v[2].get<double>() * scale[2] + translate[2]});
+    if (doc.contains("metadata") && doc["metadata"].contains("referenceSystem"))
+      crs = crs_from_cityjson(doc["metadata"]["referenceSystem"].get<std::string>());
+    const nlohmann::json& objects = doc.at("CityObjects");
+    BuildingSet set;
+    set.id_field = options.id_field;
+    for (const auto& [key, object] : objects.items()) {
+      if (object.value("type", "") != "Building") continue;
+      Faces faces;
+      for (const auto& g : object.value("geometry", nlohmann::json::array()))
+        reader.add_geometry(g, faces);
+      for (const auto& child : object.value("children", nlohmann::json::array())) {
+        const std::string c = child.get<std::string>();
+        if (objects.contains(c))
+          for (const auto& g : objects[c].value("geometry", nlohmann::json::array()))
+            reader.add_geometry(g, faces);
+      }
+      Building b;
+      b.id = key;
+      if (!options.id_field.empty() && object.contains("attributes") &&
+          object["attributes"].contains(options.id_field))
+        b.id = object["attributes"][options.id_field].is_string()
+                   ? object["attributes"][options.id_field].get<std::string>()
+                   : object["attributes"][options.id_field].dump();
+      if (faces.faces.empty()) continue;  // an object with no geometry of its own or its parts'
+      b.reference_height_m = number_attribute(object, options.reference_field);
+      outline_of(faces, fmt::format("{}: building {}", path.string(), key), b);
+      set.buildings.push_back(std::move(b));
+    }
+    if (set.buildings.empty()) fail("{}: no Building with a geometry", path.string());
+    return set;
+  } catch (const nlohmann::json::exception& e) {
+    fail("{}: not a CityJSON file umbra can read: {}", path.string(), e.what());
+  }
+}
+
+// ---- the frame -------------------------------------------------------------------------
+
+std::array<double, 4> extent(const BuildingSet& set) {
+  std::array<double, 4> e{
+      std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+      -std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+  for (const Building& b : set.buildings)
+    for (const auto& r : b.rings)
+      for (const auto& p : r) {
+        e[0] = std::min(e[0], p[0]), e[1] = std::min(e[1], p[1]);
+        e[2] = std::max(e[2], p[0]), e[3] = std::max(e[3], p[1]);
+      }
+  return e;
+}
+
+std::string wkt_of(const OGRSpatialReference& srs) {
+  char* wkt = nullptr;
+  srs.exportToWkt(&wkt);
+  std::string s = wkt;
+  CPLFree(wkt);
+  return s;
+}
+
+void place_in_frame(BuildingSet& set, std::unique_ptr<OGRSpatialReference> source,
+                    const BuildingOptions& options, const std::filesystem::path& path) {
+  if (source && source->IsCompound()) source->StripVertical();
+  OGRSpatialReference target;
+  target.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+  if (!options.crs.empty()) {
+    if (target.SetFromUserInput(options.crs.c_str()) != OGRERR_NONE)
+      fail("--crs '{}': not a CRS GDAL knows", options.crs);
+    if (target.IsCompound()) target.StripVertical();
+    if (!target.IsProjected()) fail("--crs '{}': not a projected CRS (metres)", options.crs);
+  } else if (!source) {
+    fail("{}: the file names no CRS; give the footprints' CRS with --crs", path.string());
+  } else if (source->IsProjected()) {
+    target = *source;
+  } else {
+    const auto e = extent(set);
+    const double lon = 0.5 * (e[0] + e[2]), lat = 0.5 * (e[1] + e[3]);
+    target.SetWellKnownGeogCS("WGS84");
+    target.SetUTM(static_cast<int>(std::floor((lon + 180.0) / 6.0)) + 1, lat >= 0);
+  }
+  target.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+  set.crs_wkt = wkt_of(target);
+  if (!source || source->IsSame(&target)) return;
+  source->SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+  std::unique_ptr<OGRCoordinateTransformation> transform(
+      OGRCreateCoordinateTransformation(source.get(), &target));
+  if (!transform) fail("{}: cannot transform its CRS into the frame's", path.string());
+  for (Building& b : set.buildings)
+    for (auto& r : b.rings)
+      for (auto& p : r)
+        if (!transform->Transform(1, &p[0], &p[1]))
+          fail("{}: building {}: a vertex does not transform into the frame", path.string(), b.id);
+}
+
+// The parsed document when the file is CityJSON (a .json or .cityjson whose "type" is
+// "CityJSON"), else null.
+nlohmann::json cityjson_document(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  if (ext != ".json" && ext != ".cityjson" && ext != ".jsonl") return nullptr;
+  std::ifstream in(path);
+  nlohmann::json doc = nlohmann::json::parse(in, nullptr, false);
+  if (doc.is_discarded()) fail("{}: not valid JSON", path.string());
+  if (!doc.is_object() || doc.value("type", "") != "CityJSON") return nullptr;
+  return doc;
+}
+
+}  // namespace
+
+BuildingSet read_buildings(const std::filesystem::path& path, const BuildingOptions& options) {
+  if (!std::filesystem::is_regular_file(path) && !std::filesystem::is_directory(path))
+    fail("{}: no such file", path.string());
+  std::unique_ptr<OGRSpatialReference> srs;
+  BuildingSet set;
+  if (const nlohmann::json doc = cityjson_document(path); !doc.is_null()) {
+    std::string crs;
+    set = read_cityjson(doc, path, options, crs);
+    if (!crs.empty()) {
+      srs = std::make_unique<OGRSpatialReference>();
+      if (srs->SetFromUserInput(crs.c_str()) != OGRERR_NONE)
+        fail("{}: referenceSystem '{}' is not a CRS GDAL knows", path.string(), crs);
+    }
+  } else {
+    set = read_ogr(path, options, srs);
+  }
+  place_in_frame(set, std::move(srs), options, path);
+  return set;
+}
+
+}  // namespace umbra::mapping

@@ -1,0 +1,41 @@
+#pragma once
+// Building footprints for height estimation, from any OGR vector source (GeoJSON, Shapefile,
+// GeoPackage, SpatiaLite, CityGML through GDAL's GML driver) or from CityJSON 1.0/1.1/2.0, in
+// one projected frame. A 2D polygon is the footprint as given; a 3D building (a CityGML solid, a
+// CityJSON Solid or MultiSurface) gives its ground surface (CityJSON semantics "GroundSurface"),
+// or else its lowest horizontal faces, or else its whole outline in plan, merged into one
+// outline (so a triangulated floor has no inner walls).
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "raster/footprints.hpp"
+
+namespace umbra::mapping {
+
+struct Building {
+  std::string id;
+  std::vector<raster::Ring> rings;  // in plan, in the set's frame; outer rings and holes
+  double reference_height_m = NAN;  // a height attribute of the source (measuredHeight, ...)
+  double ground_m = NAN;            // a 3D source's ground-surface height, in its height frame
+};
+
+struct BuildingSet {
+  std::vector<Building> buildings;
+  std::string crs_wkt;    // the frame (projected, horizontal)
+  bool from_ogr = false;  // features of the source's first OGR layer, in that order
+  std::string id_field;   // the field or attribute the ids came from ("" : the feature id)
+};
+
+struct BuildingOptions {
+  std::string id_field;  // empty: the first of id, gml_id, lokaalid, fid present
+  std::string reference_field = "measuredHeight";  // "" : none
+  std::string crs;  // the frame to reproject into; empty: the source's when projected, else
+                    // the UTM zone of the buildings' centre
+};
+
+// Throws naming the file and the feature for an unreadable file, a feature without a polygon,
+// a CityJSON with no buildings, a source without a CRS when --crs is not given.
+BuildingSet read_buildings(const std::filesystem::path& path, const BuildingOptions& options);
+
+}  // namespace umbra::mapping
