@@ -13,9 +13,11 @@ add_library(umbra_mapping
   savitzky_golay.cpp
   composite_image.cpp
   building_heights.cpp
-  crossing_bench.cpp)
+  crossing_bench.cpp
+  height_outputs.cpp
+  height_plots.cpp)
 target_link_libraries(umbra_mapping
   PUBLIC umbra_core umbra_kernels umbra_raster umbra_gnss
-  PRIVATE umbra_options umbra_sampling GDAL::GDAL TBB::tbb Eigen3::Eigen opencv_core opencv_imgproc
+  PRIVATE umbra_options umbra_sampling umbra_core GDAL::GDAL TBB::tbb Eigen3::Eigen opencv_core opencv_imgproc
           nlohmann_json::nlohmann_json)
 target_include_directories(umbra_mapping PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -366,6 +366,11 @@ BuildingSet read_cityjson(const nlohmann::json& doc, const std::filesystem::path
                    : object["attributes"][options.id_field].dump();
       if (faces.faces.empty()) continue;  // an object with no geometry of its own or its parts'
       b.reference_height_m = number_attribute(object, options.reference_field);
+      if (object.contains("attributes") && object["attributes"].is_object())
+        for (const auto& [name, value] : object["attributes"].items())
+          if (value.is_primitive() && !value.is_null())
+            b.attributes.emplace_back(name,
+                                      value.is_string() ? value.get<std::string>() : value.dump());
       outline_of(faces, fmt::format("{}: building {}", path.string(), key), b);
       set.buildings.push_back(std::move(b));
     }

@@ -18,6 +18,8 @@ struct Building {
   std::vector<raster::Ring> rings;  // in plan, in the set's frame; outer rings and holes
   double reference_height_m = NAN;  // a height attribute of the source (measuredHeight, ...)
   double ground_m = NAN;            // a 3D source's ground-surface height, in its height frame
+  // A CityJSON object's scalar attributes, as text (OGR sources keep their fields in the file).
+  std::vector<std::pair<std::string, std::string>> attributes;
 };
 
 struct BuildingSet {

@@ -266,7 +266,7 @@ std::vector<FootprintEstimate> estimate_heights(const FootprintSignals& sig,
         }
       }
       e.methods.push_back(std::move(me));
-      if (keep_samples) e.samples = std::move(s);
+      if (keep_samples && m == 0) e.samples = std::move(s);
     }
   });
   return out;

@@ -5,10 +5,12 @@
 // baseline (Lines & Basiri 2021, fitted per footprint); each with its bootstrap min-max range.
 //
 // Clutter from nearer buildings: a path that enters another footprint first may have been
-// blocked there, not here. `Occluders::estimated` (the default) first estimates every footprint
-// from the paths that reach it first, then keeps a path for a footprint only when it passes
-// above the first-pass roof of every footprint it enters before; `first` keeps only the first
-// footprint a path enters; `ignore` keeps every crossing (the paper's protocol).
+// blocked there, not here. `Occluders::first` (the default) keeps a crossing only when it is the
+// first footprint its path enters; `estimated` first estimates every footprint that way, then
+// also keeps a path for a footprint when it passes above the first-pass roof of every footprint
+// it enters before (more signals, but a wrong first-pass roof lets clutter back in: on the Delft
+// simulation it doubled the median error, docs/heights.md); `ignore` keeps every crossing (the
+// paper's protocol).
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -42,7 +44,7 @@ struct HeightSettings {
   int bootstrap = 20;  // replicates for the min-max range; 0: none
   std::uint64_t seed = 1;
   std::size_t min_signals = 30;  // fewer: no height
-  Occluders occluders = Occluders::estimated;
+  Occluders occluders = Occluders::first;
   double occluder_margin_m = 0.5;  // a path clears a nearer roof by at least this
   int logistic_b_iterations = 10;
   void validate() const;

@@ -118,6 +118,18 @@ CompositeImage composite_image(const HeightSamples& s, double low_m, double high
 
 HeightCurve edge_profile(const CompositeImage& img) {
   HeightCurve curve;
+  // Rows with few signals behind them give loud, unreliable derivatives: each row's mean
+  // derivative is scaled by the square root of its share of the best-supported row's signals
+  // (a mean's noise falls with the square root of its count).
+  std::vector<double> support(static_cast<std::size_t>(img.rows), 0.0);
+  double most = 0;
+  for (int r = 0; r < img.rows; ++r) {
+    for (int c = 0; c < img.cols; ++c)
+      if (!std::isnan(img.derivative[static_cast<std::size_t>(r) * img.cols + c]))
+        support[static_cast<std::size_t>(r)] +=
+            img.signals[static_cast<std::size_t>(r) * img.cols + c];
+    most = std::max(most, support[static_cast<std::size_t>(r)]);
+  }
   for (int r = 0; r < img.rows; ++r) {
     double sw = 0, swd = 0, swv = 0;
     for (int c = 0; c < img.cols; ++c) {
@@ -128,7 +140,8 @@ HeightCurve edge_profile(const CompositeImage& img) {
       swv += img.signals[k] * img.mean_cn0[k];
     }
     curve.x.push_back(img.row_height(r));
-    curve.gradient.push_back(sw > 0 ? swd / sw : NAN);
+    curve.gradient.push_back(
+        sw > 0 ? swd / sw * std::sqrt(support[static_cast<std::size_t>(r)] / most) : NAN);
     curve.value.push_back(sw > 0 ? swv / sw : NAN);
   }
   curve.find_edges();

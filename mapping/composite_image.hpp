@@ -6,7 +6,8 @@
 // pixels are filled from their neighbours and never count as zeros). Edges: a horizontal
 // Gaussian blur (OpenCV, wrapped along the perimeter), then a vertical derivative by a
 // Savitzky-Golay filter or a Gaussian derivative; the edge profile is each row's mean
-// derivative weighted by the signals behind it, and the building's height its strongest peak.
+// derivative weighted by the signals behind it (and scaled by the square root of the row's share
+// of signals), and the building's height its strongest peak.
 #include <vector>
 
 #include "mapping/height_curve.hpp"

@@ -17,7 +17,7 @@ namespace umbra::mapping {
 struct SignalSettings {
   double impute_dbhz = 10.0;  // NaN: missing signals are dropped
   double min_elevation_deg = 0.0;
-  double max_rise_m = 300.0;     // crossings higher than this above the receiver are not kept
+  double max_rise_m = 100.0;     // crossings higher than this above the receiver are not kept
   double height_offset_m = 0.0;  // subtracted from receiver heights (e.g. the geoid undulation)
   void validate() const;
 };

@@ -17,7 +17,7 @@ HeightProfile bin_samples(const HeightSamples& s, double step, const std::vector
     std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(k), sorted.end());
     return sorted[k];
   };
-  const double low = quantile(0.01), high = quantile(0.99);
+  const double low = quantile(0.01), high = quantile(0.95);
   p.low = std::floor(low / step) * step;
   const auto bins = static_cast<std::size_t>(std::max(1.0, std::ceil((high - p.low) / step)));
   p.count.assign(bins, 0.0);

@@ -24,8 +24,9 @@ struct HeightProfile {
   double centre(std::size_t b) const { return low + (static_cast<double>(b) + 0.5) * step; }
 };
 
-// The grid over the 1st..99th percentile of the heights (sparse tails make every smoother's
-// ends unreliable), `step` metres per bin; weights 1 unless given per sample.
+// The grid over the 1st..95th percentile of the heights (the sparse high tail makes every
+// smoother's end swing, and the strongest gradient would often be there), `step` metres per bin;
+// weights 1 unless given per sample.
 HeightProfile bin_samples(const HeightSamples& s, double step,
                           const std::vector<double>* weights = nullptr);
 

@@ -112,12 +112,12 @@ std::optional<LogisticParameters> fit_logistic_least_squares(const HeightProfile
   std::optional<LogisticParameters> best;
   double best_sse = std::numeric_limits<double>::infinity();
   // Several starting inflections: least squares has local minima where the data are uneven.
-  for (const double f : {0.2, 0.35, 0.5, 0.65, 0.8}) {
+  for (const double f : {0.25, 0.5, 0.75}) {
     Eigen::VectorXd p(4);
     p << yhi, ylo, 8.0 / span, x0 + f * span;
     LeastSquares functor{bins};
     Eigen::LevenbergMarquardt<LeastSquares> lm(functor);
-    lm.parameters.maxfev = 400;
+    lm.parameters.maxfev = 200;
     lm.minimize(p);
     LogisticParameters q{p[0], p[1], p[2], p[3]};
     if (q.b < 0) q = {q.d, q.a, -q.b, q.c};  // the same curve, named the other way round

@@ -7,6 +7,10 @@
 namespace umbra::mapping {
 namespace {
 
+// Stack-allocated: at most a cubic's four terms.
+using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 4, 4>;
+using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 4, 1>;
+
 double tricube(double u) {
   u = std::abs(u);
   if (u >= 1) return 0;
@@ -52,8 +56,8 @@ HeightCurve lowess(const HeightSamples& s, const LowessSettings& settings) {
         if (hi + 1 < bins) inside += p.count[++hi];
       }
       const double radius = (static_cast<double>(std::max(k - lo, hi - k)) + 1.0) * p.step;
-      Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(terms, terms);
-      Eigen::VectorXd rhs = Eigen::VectorXd::Zero(terms);
+      Matrix normal = Matrix::Zero(terms, terms);
+      Vector rhs = Vector::Zero(terms);
       for (std::size_t b = lo; b <= hi; ++b) {
         if (p.weight[b] <= 0) continue;
         const double dx = p.centre(b) - p.centre(k);
@@ -61,15 +65,15 @@ HeightCurve lowess(const HeightSamples& s, const LowessSettings& settings) {
         if (w <= 0) continue;
         const double mean = p.weighted_sum[b] / p.weight[b];
         double pi = 1;
-        Eigen::VectorXd basis(terms);
+        Vector basis(terms);
         for (int t = 0; t < terms; ++t, pi *= dx) basis[t] = pi;
         normal += w * basis * basis.transpose();
         rhs += w * mean * basis;
       }
       curve.x[k] = p.centre(k);
-      const Eigen::FullPivLU<Eigen::MatrixXd> lu(normal);
+      const Eigen::FullPivLU<Matrix> lu(normal);
       if (lu.rank() < terms) continue;
-      const Eigen::VectorXd beta = lu.solve(rhs);
+      const Vector beta = lu.solve(rhs);
       curve.value[k] = beta[0];
       curve.gradient[k] = terms > 1 ? beta[1] : 0.0;
     }

@@ -11,7 +11,7 @@ namespace umbra::mapping {
 
 struct LowessSettings {
   double span = 0.7;  // fraction of the signals in each local fit
-  int degree = 2;     // local polynomial degree (1 linear, 2 quadratic as R's loess)
+  int degree = 1;     // local polynomial degree (1: linear, as Cleveland and statsmodels)
   int robustness_iterations = 3;
   double step_m = 0.25;  // grid and bin spacing
 };

@@ -1,0 +1,272 @@
+// umbra heights OBS FOOTPRINTS: building heights from the signals that cross each footprint
+// (seed 000, Sections 2-3): composite-image edges, 4PL, LOWESS, regression spline and the 4PL-B
+// baseline, with bootstrap ranges; CSV, GeoJSON, LOD1 CityJSON and the paper's figures.
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+
+#include "cli/commands.hpp"
+#include "cli/number_checks.hpp"
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "core/output_file.hpp"
+#include "gnss/dsm_frame.hpp"
+#include "gnss/map_observations.hpp"
+#include "kernels/footprint_rays_common.h"
+#include "mapping/building_footprints.hpp"
+#include "mapping/building_heights.hpp"
+#include "mapping/footprint_cells.hpp"
+#include "mapping/height_outputs.hpp"
+#include "mapping/height_plots.hpp"
+#include "raster/footprint_geometry.hpp"
+#include "raster/gdal_io.hpp"
+
+namespace umbra::cli {
+namespace {
+
+struct HeightsOptions {
+  std::string observations, footprints, output, geojson, cityjson, plots, peaks, dtm;
+  std::string method = "edge", occluders = "first", derivative = "sg", impute = "10";
+  mapping::BuildingOptions buildings;
+  mapping::SignalSettings signals;
+  mapping::HeightSettings heights;
+  int max_plots = 50;
+};
+
+void run_heights(HeightsOptions o, const GlobalOptions& global) {
+  const NamedPath inputs[] = {
+      {"OBSERVATIONS", o.observations}, {"FOOTPRINTS", o.footprints}, {"--dtm", o.dtm}};
+  const NamedPath outputs[] = {
+      {"-o", o.output}, {"--geojson", o.geojson}, {"--cityjson", o.cityjson}, {"--peaks", o.peaks}};
+  check_outputs_distinct(inputs, outputs);
+  o.heights.methods = mapping::parse_methods(o.method);
+  o.heights.occluders = mapping::parse_occluders(o.occluders);
+  if (o.derivative == "sg")
+    o.heights.composite.derivative = mapping::EdgeDerivative::savitzky_golay;
+  else if (o.derivative == "gaussian")
+    o.heights.composite.derivative = mapping::EdgeDerivative::gaussian;
+  else
+    fail("--derivative '{}' is unknown (sg, gaussian)", o.derivative);
+  if (o.impute == "none") {
+    o.signals.impute_dbhz = NAN;
+  } else {
+    char* end = nullptr;
+    o.signals.impute_dbhz = std::strtod(o.impute.c_str(), &end);
+    if (end == o.impute.c_str() || *end != '\0')
+      fail("--impute '{}' is not a C/N0 in dB-Hz or 'none'", o.impute);
+  }
+  o.signals.validate();
+  o.heights.validate();
+
+  const auto start = std::chrono::steady_clock::now();
+  const mapping::BuildingSet buildings = mapping::read_buildings(o.footprints, o.buildings);
+  log::info("heights: {} footprints from {} ({})", buildings.buildings.size(), o.footprints,
+            raster::crs_name(buildings.crs_wkt));
+  const std::vector<gnss::Observation> table = gnss::read_observations(o.observations);
+  if (table.empty()) fail("{}: no observations", o.observations);
+  const gnss::MapObservations obs =
+      gnss::place_observations(table, buildings.crs_wkt, o.observations);
+  auto backend = make_backend(global);
+  const mapping::FootprintSignals signals =
+      mapping::cross_footprints(obs, buildings, o.signals, *backend);
+  log::info(
+      "heights: {} observations, {} paths enter a footprint ({} crossings; {} missing signals "
+      "imputed, {} paths from inside a footprint dropped, {} unusable rows) on {}",
+      obs.size(), signals.paths(), signals.crossings.size(), signals.missing_imputed,
+      signals.paths_inside, signals.unusable, backend->name());
+  if (signals.paths_beyond_capacity > 0)
+    log::warn("heights: {} paths enter more than {} footprints; the nearest {} are used",
+              signals.paths_beyond_capacity, kFootprintRayCapacity, kFootprintRayCapacity);
+  const std::vector<mapping::FootprintEstimate> estimates =
+      mapping::estimate_heights(signals, o.heights, !o.plots.empty());
+
+  mapping::HeightReport report{buildings, estimates, {}};
+  report.ground_m.assign(buildings.buildings.size(), NAN);
+  if (!o.dtm.empty()) {
+    const auto source = raster::RasterSource::open(o.dtm, raster::GridCheck::metric_north_up);
+    const raster::Raster<float> dtm = source.read_all();
+    for (std::size_t f = 0; f < buildings.buildings.size(); ++f)
+      report.ground_m[f] = mapping::percentile(
+          mapping::cells_inside(dtm, raster::make_plan_polygon(buildings.buildings[f].rings)), 50);
+  } else {
+    for (std::size_t f = 0; f < buildings.buildings.size(); ++f)
+      report.ground_m[f] = buildings.buildings[f].ground_m;
+  }
+  std::size_t found = 0;
+  for (const auto& e : estimates) found += !e.methods.empty() && std::isfinite(e.methods[0].roof_m);
+  log::info("heights: {} of {} footprints have a {} height ({:.1f} s)", found, estimates.size(),
+            mapping::method_name(o.heights.methods.front()),
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+
+  if (o.output.empty() || o.output == "-") {
+    mapping::write_heights_csv(std::cout, report);
+  } else {
+    write_text_file(o.output, [&](std::ostream& out) { mapping::write_heights_csv(out, report); });
+    log::info("wrote {}", o.output);
+  }
+  if (!o.peaks.empty()) {
+    write_text_file(o.peaks, [&](std::ostream& out) { mapping::write_peaks_csv(out, report); });
+    log::info("wrote {}", o.peaks);
+  }
+  if (!o.geojson.empty()) {
+    mapping::write_heights_geojson(o.geojson, o.footprints, report);
+    log::info("wrote {}", o.geojson);
+  }
+  if (!o.cityjson.empty()) {
+    mapping::write_lod1_cityjson(o.cityjson, report);
+    log::info("wrote {}", o.cityjson);
+  }
+  if (!o.plots.empty()) {
+    std::filesystem::create_directories(o.plots);
+    int written = 0;
+    for (std::size_t f = 0; f < estimates.size() && written < o.max_plots; ++f) {
+      const mapping::FootprintEstimate& e = estimates[f];
+      if (e.samples.size() < o.heights.min_signals) continue;
+      const std::string stem = safe_file_stem(buildings.buildings[f].id);
+      const std::string title =
+          fmt::format("footprint {}: {} signals", buildings.buildings[f].id, e.samples.size());
+      const mapping::HeightProfile range =
+          mapping::bin_samples(e.samples, o.heights.composite.height_bin_m);
+      const mapping::CompositeImage image = mapping::composite_image(
+          e.samples, range.low, range.low + range.bins() * range.step, o.heights.composite);
+      const mapping::HeightCurve edge = mapping::edge_profile(image);
+      const std::filesystem::path dir(o.plots);
+      mapping::write_composite_png(dir / (stem + "_composite.png"), image, title, edge.height_m);
+      mapping::write_composite_geotiff(dir / (stem + "_composite.tif"), image);
+      mapping::write_curves_png(dir / (stem + "_curves.png"), title, e.samples, e,
+                                o.heights.step_m);
+      ++written;
+    }
+    log::info("wrote the figures of {} footprints to {}", written, o.plots);
+  }
+}
+
+}  // namespace
+
+void add_heights_command(CLI::App& app, const GlobalOptions& global) {
+  auto o = std::make_shared<HeightsOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "heights",
+      "Building heights from GNSS signal strength (seed 000): every signal whose path crosses a\n"
+      "footprint gives an intersection height z_rx + d tan(el) and a C/N0; the roof is where the\n"
+      "C/N0 rises most. Methods: edge (composite image, Gaussian blur along the perimeter,\n"
+      "Savitzky-Golay or Gaussian vertical derivative), 4pl (least squares; height c - 1.5/b, and\n"
+      "4pl_inflection = c), lowess (span 0.7, tricube, robustness iterations), spline (cubic,\n"
+      "knots every max(5 m, 10 % of the data)), 4plb (Lines & Basiri's classification baseline,\n"
+      "fitted per footprint). Heights are above --dtm (or a 3D source's ground), else roof\n"
+      "elevations in the receivers' height frame.\n"
+      "  umbra heights sim.csv buildings.geojson --method all --dtm dtm.tif -o heights.csv\n"
+      "  umbra heights walk.csv city.json --method lowess --cityjson lod1.city.json --plots figs");
+  cmd->add_option("observations", o->observations,
+                  "Observation table (umbra obs / simulate, .csv or .bin)")
+      ->required();
+  cmd->add_option(
+         "footprints", o->footprints,
+         "Footprints: any OGR vector (GeoJSON, Shapefile, GeoPackage, SpatiaLite, CityGML) "
+         "or CityJSON 1.0/1.1/2.0")
+      ->required();
+  cmd->add_option("--method", o->method,
+                  "edge|4pl|lowess|spline|4plb|all, or a comma list (the first one fills "
+                  "--geojson and --cityjson)")
+      ->capture_default_str();
+  cmd->add_option("-o,--output", o->output,
+                  "Per-footprint CSV: id,method,height_m,low_m,high_m,signals,i8,iinf,roof_m,"
+                  "ground_m,reference_m (default: stdout)");
+  cmd->add_option("--geojson", o->geojson, "The footprints with height_m of the first method");
+  cmd->add_option("--cityjson", o->cityjson, "LOD1 CityJSON 2.0: footprints extruded to the roof");
+  cmd->add_option("--peaks", o->peaks,
+                  "Every gradient peak: id,method,rank,height_m,strength_db_per_m,width_m");
+  cmd->add_option("--plots", o->plots,
+                  "Directory for per-footprint figures: composite image (PNG + GeoTIFF, Fig. 8) "
+                  "and curves (Fig. 5)");
+  cmd->add_option("--max-plots", o->max_plots, "At most this many footprints' figures")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  cmd->add_option("--dtm", o->dtm,
+                  "Terrain raster in the footprints' CRS: heights above its median inside each "
+                  "footprint");
+  cmd->add_option("--id-field", o->buildings.id_field,
+                  "Footprint id attribute (default: the first of id, gml_id, lokaalid, fid)");
+  cmd->add_option("--reference-field", o->buildings.reference_field,
+                  "Height attribute kept as reference_m ('' for none)")
+      ->capture_default_str();
+  cmd->add_option("--crs", o->buildings.crs,
+                  "Projected CRS to work in (default: the footprints' own, or their UTM zone)");
+  cmd->add_option("--impute", o->impute,
+                  "C/N0 given to missing signals (predicted, not received), dB-Hz, or 'none'")
+      ->capture_default_str();
+  cmd->add_option("--min-elevation", o->signals.min_elevation_deg, "Signals above this, degrees")
+      ->check(finite_in(0, 89.9, "deg"))
+      ->capture_default_str();
+  cmd->add_option("--max-rise", o->signals.max_rise_m,
+                  "Crossings at most this far above the receiver, m")
+      ->check(finite_in(1, 2000, "m"))
+      ->capture_default_str();
+  cmd->add_option("--height-offset", o->signals.height_offset_m,
+                  "Subtracted from the receivers' ellipsoidal heights to reach the footprints' "
+                  "height frame (the geoid undulation, e.g. 43 in Delft for NAP), m")
+      ->check(finite_in(-200, 200, "m"))
+      ->capture_default_str();
+  cmd->add_option("--occluders", o->occluders,
+                  "estimated: a path counts for a footprint only above every nearer footprint's "
+                  "first-pass roof; first: only the first footprint a path enters; ignore: every "
+                  "crossing (the paper's)")
+      ->capture_default_str();
+  cmd->add_option("--bootstrap", o->heights.bootstrap, "Bootstrap replicates for low_m/high_m")
+      ->check(CLI::Range(0, 10000))
+      ->capture_default_str();
+  cmd->add_option("--seed", o->heights.seed, "Bootstrap seed (same output at any --threads)")
+      ->capture_default_str();
+  cmd->add_option("--min-signals", o->heights.min_signals, "Fewer signals: no height")
+      ->check(CLI::Range(8, 100000000))
+      ->capture_default_str();
+  cmd->add_option("--step", o->heights.step_m, "Height grid of the univariate curves, m")
+      ->check(finite_in(0.01, 5, "m"))
+      ->capture_default_str();
+  cmd->add_option("--span", o->heights.lowess.span, "LOWESS span (fraction of the signals)")
+      ->check(finite_in(0.01, 1))
+      ->capture_default_str();
+  cmd->add_option("--lowess-degree", o->heights.lowess.degree, "LOWESS local polynomial degree")
+      ->check(CLI::Range(1, 3))
+      ->capture_default_str();
+  cmd->add_option("--robustness-iterations", o->heights.lowess.robustness_iterations,
+                  "LOWESS robustness iterations")
+      ->check(CLI::Range(0, 20))
+      ->capture_default_str();
+  cmd->add_option("--perimeter-bin", o->heights.composite.perimeter_bin_m,
+                  "Composite image column width, m")
+      ->check(finite_in(0.05, 100, "m"))
+      ->capture_default_str();
+  cmd->add_option("--height-bin", o->heights.composite.height_bin_m,
+                  "Composite image row height, m")
+      ->check(finite_in(0.05, 10, "m"))
+      ->capture_default_str();
+  cmd->add_option("--blur", o->heights.composite.blur_sigma_m,
+                  "Horizontal Gaussian sigma along the perimeter, m")
+      ->check(finite_in(0, 1000, "m"))
+      ->capture_default_str();
+  cmd->add_option("--derivative", o->derivative,
+                  "Vertical derivative: sg (Savitzky-Golay) or gaussian")
+      ->capture_default_str();
+  cmd->add_option("--sg-window", o->heights.composite.sg_window,
+                  "Savitzky-Golay window, rows (odd)")
+      ->capture_default_str();
+  cmd->add_option("--sg-order", o->heights.composite.sg_order, "Savitzky-Golay polynomial order")
+      ->capture_default_str();
+  cmd->add_option("--sg-derivative", o->heights.composite.sg_derivative,
+                  "Savitzky-Golay derivative order (the edge is the first)")
+      ->capture_default_str();
+  cmd->add_option("--derivative-sigma", o->heights.composite.derivative_sigma_m,
+                  "Gaussian derivative sigma, m")
+      ->check(finite_in(0.01, 100, "m"))
+      ->capture_default_str();
+  cmd->callback([o, &global] {
+    apply_global_options(global);
+    run_heights(*o, global);
+  });
+}
+
+}  // namespace umbra::cli
