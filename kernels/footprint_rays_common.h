@@ -51,28 +51,37 @@ UMBRA_INLINE UmbraEdgeCrossing umbra_edge_crossing(float px, float py, float sx,
   return c;
 }
 
+// A stretch [lo, hi] of a path (metres from the receiver); empty when lo > hi.
+struct UmbraPathSpan {
+  float lo;
+  float hi;
+};
+
+// The part of `span` where the path's coordinate p + t d lies in [a0, a1] (one slab of a box).
+UMBRA_INLINE UmbraPathSpan umbra_clip_to_slab(UmbraPathSpan span, float p, float d, float a0,
+                                              float a1) {
+  if (d == 0.0f) {
+    if (p < a0 || p > a1) span.hi = span.lo - 1.0f;
+    return span;
+  }
+  UMBRA_PRECISE float a = (a0 - p) / d;
+  UMBRA_PRECISE float b = (a1 - p) / d;
+  UMBRA_PRECISE float enter = a < b ? a : b;
+  UMBRA_PRECISE float leave = a < b ? b : a;
+  span.lo = span.lo < enter ? enter : span.lo;
+  span.hi = leave < span.hi ? leave : span.hi;
+  return span;
+}
+
 // Whether the path's first `max_t` metres can reach the box [x0, x1] x [y0, y1] (slab test).
 UMBRA_INLINE bool umbra_path_meets_box(float px, float py, float sx, float sy, float max_t,
                                        float x0, float y0, float x1, float y1) {
-  UMBRA_PRECISE float lo = 0.0f;
-  UMBRA_PRECISE float hi = max_t;
-  if (sx == 0.0f) {
-    if (px < x0 || px > x1) return false;
-  } else {
-    UMBRA_PRECISE float a = (x0 - px) / sx;
-    UMBRA_PRECISE float b = (x1 - px) / sx;
-    lo = a < b ? (lo < a ? a : lo) : (lo < b ? b : lo);
-    hi = a < b ? (b < hi ? b : hi) : (a < hi ? a : hi);
-  }
-  if (sy == 0.0f) {
-    if (py < y0 || py > y1) return false;
-  } else {
-    UMBRA_PRECISE float a = (y0 - py) / sy;
-    UMBRA_PRECISE float b = (y1 - py) / sy;
-    lo = a < b ? (lo < a ? a : lo) : (lo < b ? b : lo);
-    hi = a < b ? (b < hi ? b : hi) : (a < hi ? a : hi);
-  }
-  return lo <= hi;
+  UmbraPathSpan span;
+  span.lo = 0.0f;
+  span.hi = max_t;
+  span = umbra_clip_to_slab(span, px, sx, x0, x1);
+  span = umbra_clip_to_slab(span, py, sy, y0, y1);
+  return span.lo <= span.hi;
 }
 
 #endif  // UMBRA_KERNELS_FOOTPRINT_RAYS_COMMON_H

@@ -105,7 +105,6 @@ CompositeImage composite_image(const HeightSamples& s, double low_m, double high
   const cv::Mat one = (cv::Mat_<double>(1, 1) << 1.0);
   cv::Mat d, touched;
   cv::sepFilter2D(filled, d, CV_32F, one, ky_d, cv::Point(-1, -1), 0, cv::BORDER_CONSTANT);
-  cv::Mat invalid_padded;  // rows beyond the image have no data either
   cv::sepFilter2D(invalid, touched, CV_32F, one, reach, cv::Point(-1, -1), 0, cv::BORDER_CONSTANT);
   const int half = static_cast<int>(k.size() / 2);
   img.derivative.assign(n, NAN);

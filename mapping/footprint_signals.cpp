@@ -108,10 +108,9 @@ FootprintSignals cross_footprints(const gnss::MapObservations& obs, const Buildi
     for (std::uint32_t k = 0; k < kept; ++k)
       out.crossings.push_back({footprint[r * K + k],
                                static_cast<float>(z + distance[r * K + k] * obs.tan_el[i]),
-                               perimeter[r * K + k], distance[r * K + k]});
+                               perimeter[r * K + k]});
     out.first.push_back(static_cast<std::uint32_t>(out.crossings.size()));
     out.cn0_dbhz.push_back(cn0[r]);
-    out.observation.push_back(static_cast<std::uint32_t>(i));
   }
   return out;
 }

@@ -24,15 +24,14 @@ struct SignalSettings {
 
 struct Crossing {
   std::uint32_t footprint = 0;
-  float height_m = 0, perimeter_m = 0, distance_m = 0;
+  float height_m = 0, perimeter_m = 0;
 };
 
 struct FootprintSignals {
   // Per kept path (observations with a usable signal and a receiver outside every footprint):
   // its C/N0 and its crossings, nearest first.
   std::vector<float> cn0_dbhz;
-  std::vector<std::uint32_t> observation;  // the row of the observation table
-  std::vector<std::uint32_t> first;        // paths + 1 offsets into `crossings`
+  std::vector<std::uint32_t> first;  // paths + 1 offsets into `crossings`
   std::vector<Crossing> crossings;
   std::vector<double> perimeter_length_m;   // per footprint
   std::uint64_t paths_inside = 0;           // dropped: receiver inside a footprint

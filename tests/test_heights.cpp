@@ -147,9 +147,8 @@ TEST(HeightJob, BootstrapRangesAreTheSameAtAnyThreadCountAndBracketTheEstimate) 
   sig.first.push_back(0);
   for (std::size_t i = 0; i < s.size(); ++i) {
     sig.cn0_dbhz.push_back(static_cast<float>(s.cn0_dbhz[i]));
-    sig.observation.push_back(static_cast<std::uint32_t>(i));
     sig.crossings.push_back(
-        {0, static_cast<float>(s.height_m[i]), static_cast<float>(s.perimeter_m[i]), 10.0f});
+        {0, static_cast<float>(s.height_m[i]), static_cast<float>(s.perimeter_m[i])});
     sig.first.push_back(static_cast<std::uint32_t>(sig.crossings.size()));
   }
   HeightSettings st;
