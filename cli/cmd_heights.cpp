@@ -96,7 +96,8 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
       report.ground_m[f] = buildings.buildings[f].ground_m;
   }
   std::size_t found = 0;
-  for (const auto& e : estimates) found += !e.methods.empty() && std::isfinite(e.methods[0].roof_m);
+  for (std::size_t f = 0; f < estimates.size(); ++f)
+    found += report.first_reading(f) != nullptr && std::isfinite(report.first_reading(f)->roof_m);
   log::info("heights: {} of {} footprints have a {} height ({:.1f} s)", found, estimates.size(),
             mapping::method_name(o.heights.methods.front()),
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
@@ -128,10 +129,7 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
       const std::string stem = safe_file_stem(buildings.buildings[f].id);
       const std::string title =
           fmt::format("footprint {}: {} signals", buildings.buildings[f].id, e.samples.size());
-      const mapping::HeightProfile range =
-          mapping::bin_samples(e.samples, o.heights.composite.height_bin_m);
-      const mapping::CompositeImage image = mapping::composite_image(
-          e.samples, range.low, range.low + range.bins() * range.step, o.heights.composite);
+      const mapping::CompositeImage image = mapping::composite_of(e.samples, o.heights.composite);
       const mapping::HeightCurve edge = mapping::edge_profile(image);
       const std::filesystem::path dir(o.plots);
       mapping::write_composite_png(dir / (stem + "_composite.png"), image, title, edge.height_m);

@@ -101,8 +101,6 @@ std::string method_name(HeightMethod m) {
       return "edge";
     case HeightMethod::logistic:
       return "4pl";
-    case HeightMethod::logistic_inflection:
-      return "4pl_inflection";
     case HeightMethod::lowess:
       return "lowess";
     case HeightMethod::spline:
@@ -123,17 +121,13 @@ std::vector<HeightMethod> parse_methods(const std::string& text) {
     const std::size_t end = std::min(text.find(',', start), text.size());
     const std::string name = text.substr(start, end - start);
     if (name == "all") {
-      for (const HeightMethod m :
-           {HeightMethod::edge, HeightMethod::logistic, HeightMethod::logistic_inflection,
-            HeightMethod::lowess, HeightMethod::spline, HeightMethod::logistic_b})
+      for (const HeightMethod m : {HeightMethod::edge, HeightMethod::logistic, HeightMethod::lowess,
+                                   HeightMethod::spline, HeightMethod::logistic_b})
         add(m);
     } else if (name == "edge") {
       add(HeightMethod::edge);
-    } else if (name == "4pl") {
+    } else if (name == "4pl" || name == "4pl_inflection") {
       add(HeightMethod::logistic);
-      add(HeightMethod::logistic_inflection);
-    } else if (name == "4pl_inflection") {
-      add(HeightMethod::logistic_inflection);
     } else if (name == "lowess") {
       add(HeightMethod::lowess);
     } else if (name == "spline") {
@@ -147,6 +141,17 @@ std::vector<HeightMethod> parse_methods(const std::string& text) {
     start = end + 1;
   }
   return out;
+}
+
+std::vector<std::string> reading_names(HeightMethod m) {
+  if (m == HeightMethod::logistic) return {"4pl", "4pl_inflection"};
+  return {method_name(m)};
+}
+
+// The heights of reading_names(m) in a curve.
+std::vector<double> readings_of(HeightMethod m, const HeightCurve& c) {
+  if (m == HeightMethod::logistic) return {c.height_m, c.inflection_m};
+  return {c.height_m};
 }
 
 Occluders parse_occluders(const std::string& text) {
@@ -172,19 +177,14 @@ void HeightSettings::validate() const {
 
 HeightCurve estimate_curve(HeightMethod method, const HeightSamples& s, const HeightSettings& st) {
   switch (method) {
-    case HeightMethod::edge: {
-      const HeightProfile range = bin_samples(s, st.composite.height_bin_m);
-      if (range.bins() == 0) return {};
-      return edge_profile(
-          composite_image(s, range.low, range.low + range.bins() * range.step, st.composite));
-    }
-    case HeightMethod::logistic:
-    case HeightMethod::logistic_inflection: {
+    case HeightMethod::edge:
+      return edge_profile(composite_of(s, st.composite));
+    case HeightMethod::logistic: {
       const HeightProfile profile = bin_samples(s, st.step_m);
       const auto fit = fit_logistic_least_squares(profile);
       if (!fit) return {};
       HeightCurve c = logistic_curve(*fit, profile);
-      if (method == HeightMethod::logistic_inflection) c.height_m = fit->c;
+      c.inflection_m = fit->c;
       return c;
     }
     case HeightMethod::lowess: {
@@ -222,7 +222,7 @@ std::vector<FootprintEstimate> estimate_heights(const FootprintSignals& sig,
           samples_of(sig, pass, f, [&](std::uint32_t c) { return order[c] == 0; });
       if (s.size() < st.min_signals) return;
       for (std::size_t m = 0; m < methods; ++m)
-        first_roof[f * methods + m] = estimate_curve(st.methods[m], s, st).height_m;
+        first_roof[f * methods + m] = estimate_curve(st.methods[m], s, st).height_m;  // reading 0
     });
   }
   std::vector<FootprintEstimate> out(footprints);
@@ -249,20 +249,26 @@ std::vector<FootprintEstimate> estimate_heights(const FootprintSignals& sig,
       MethodEstimate me;
       me.method = st.methods[m];
       me.signals = s.size();
+      for (const std::string& name : reading_names(me.method)) me.readings.push_back({name});
       if (s.size() >= st.min_signals) {
         me.curve = estimate_curve(me.method, s, st);
-        me.roof_m = me.curve.height_m;
-        if (std::isfinite(me.roof_m)) {
-          for (const double h : s.height_m) me.i8 += std::abs(h - me.roof_m) <= 8.0;
-          double lo = INFINITY, hi = -INFINITY;
-          for (int b = 0; b < st.bootstrap; ++b) {
-            const double h =
-                estimate_curve(me.method, resample(s, st.seed, f, static_cast<std::uint64_t>(b)),
-                               st)
-                    .height_m;
-            if (std::isfinite(h)) lo = std::min(lo, h), hi = std::max(hi, h);
-          }
-          if (lo <= hi) me.low_m = lo, me.high_m = hi;
+        const std::vector<double> roofs = readings_of(me.method, me.curve);
+        std::vector<double> lo(roofs.size(), INFINITY), hi(roofs.size(), -INFINITY);
+        const bool any =
+            std::any_of(roofs.begin(), roofs.end(), [](double r) { return std::isfinite(r); });
+        for (int b = 0; any && b < st.bootstrap; ++b) {
+          const HeightCurve replicate =
+              estimate_curve(me.method, resample(s, st.seed, f, static_cast<std::uint64_t>(b)), st);
+          const std::vector<double> h = readings_of(me.method, replicate);
+          for (std::size_t k = 0; k < h.size(); ++k)
+            if (std::isfinite(h[k])) lo[k] = std::min(lo[k], h[k]), hi[k] = std::max(hi[k], h[k]);
+        }
+        for (std::size_t k = 0; k < roofs.size(); ++k) {
+          HeightReading& r = me.readings[k];
+          if (!std::isfinite(roofs[k])) continue;
+          r.roof_m = roofs[k];
+          for (const double h : s.height_m) r.i8 += std::abs(h - r.roof_m) <= 8.0;
+          if (lo[k] <= hi[k]) r.low_m = lo[k], r.high_m = hi[k];
         }
       }
       e.methods.push_back(std::move(me));

@@ -24,12 +24,15 @@
 
 namespace umbra::mapping {
 
-enum class HeightMethod { edge, logistic, logistic_inflection, lowess, spline, logistic_b };
+enum class HeightMethod { edge, logistic, lowess, spline, logistic_b };
 
-// "edge", "4pl", "4pl_inflection", "lowess", "spline", "4plb".
+// "edge", "4pl", "lowess", "spline", "4plb".
 std::string method_name(HeightMethod m);
-// "edge|4pl|lowess|spline|4plb|all", or a comma-separated list of them; 4pl brings
-// 4pl_inflection with it. Throws naming the unknown one.
+// The heights a method reads off one fit, named as the CSV's method column: the 4PL gives two
+// ("4pl", the paper's c - 1.5/b, and "4pl_inflection", c), every other method one (its name).
+std::vector<std::string> reading_names(HeightMethod m);
+// "edge|4pl|lowess|spline|4plb|all", or a comma-separated list of them ("4pl_inflection" is
+// read as 4pl). Throws naming the unknown one.
 std::vector<HeightMethod> parse_methods(const std::string& text);
 
 enum class Occluders { estimated, first, ignore };
@@ -50,26 +53,32 @@ struct HeightSettings {
   void validate() const;
 };
 
+struct HeightReading {
+  std::string name;                  // reading_names()
+  double roof_m = NAN;               // in the receivers' height frame; NaN: none found
+  double low_m = NAN, high_m = NAN;  // bootstrap min and max
+  std::uint64_t i8 = 0;              // signals within 8 m of roof_m
+};
+
 struct MethodEstimate {
   HeightMethod method = HeightMethod::edge;
-  double roof_m = NAN;               // in the receivers' height frame; NaN: too few signals
-  double low_m = NAN, high_m = NAN;  // bootstrap min and max
-  std::uint64_t signals = 0;         // the signals the method used
-  std::uint64_t i8 = 0;              // of those, within 8 m of the estimate
+  std::uint64_t signals = 0;  // the signals the method used (fewer than min_signals: no height)
   HeightCurve curve;
+  std::vector<HeightReading> readings;  // one per reading_names(method), always
 };
 
 struct FootprintEstimate {
   std::uint64_t iinf = 0;  // every kept path that enters the footprint
   std::vector<MethodEstimate> methods;
-  HeightSamples samples;  // the last method's signals (for plots), when asked to keep them
+  HeightSamples samples;  // the first method's signals (for plots), when asked to keep them
 };
 
 std::vector<FootprintEstimate> estimate_heights(const FootprintSignals& signals,
                                                 const HeightSettings& settings,
                                                 bool keep_samples = false);
 
-// One method on one footprint's samples (no bootstrap): the curve and its height.
+// One method on one footprint's samples (no bootstrap): the curve and its height (the 4PL's
+// inflection in HeightCurve::inflection_m).
 HeightCurve estimate_curve(HeightMethod method, const HeightSamples& samples,
                            const HeightSettings& settings);
 

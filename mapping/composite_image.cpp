@@ -115,6 +115,13 @@ CompositeImage composite_image(const HeightSamples& s, double low_m, double high
   return img;
 }
 
+CompositeImage composite_of(const HeightSamples& s, const CompositeSettings& settings) {
+  const HeightProfile range = bin_samples(s, settings.height_bin_m);
+  if (range.bins() == 0) return {};
+  return composite_image(s, range.low, range.low + static_cast<double>(range.bins()) * range.step,
+                         settings);
+}
+
 HeightCurve edge_profile(const CompositeImage& img) {
   HeightCurve curve;
   // Rows with few signals behind them give loud, unreliable derivatives: each row's mean

@@ -45,6 +45,10 @@ struct CompositeImage {
 CompositeImage composite_image(const HeightSamples& samples, double low_m, double high_m,
                                const CompositeSettings& settings);
 
+// The image over the samples' own height range (bin_samples' 1st..95th percentile), the one
+// the edge method uses.
+CompositeImage composite_of(const HeightSamples& samples, const CompositeSettings& settings);
+
 // The edge profile (x = row heights) and its peaks.
 HeightCurve edge_profile(const CompositeImage& image);
 

@@ -13,6 +13,7 @@ struct HeightCurve {
   std::vector<double> x, value, gradient;  // the grid, the curve, its derivative (per m)
   std::vector<Peak> peaks;                 // strongest first
   double height_m = NAN;                   // NaN: no edge found
+  double inflection_m = NAN;               // a logistic fit's c (its second reading)
   // Set peaks from the gradient and the height from the strongest.
   void find_edges() {
     peaks = gradient_peaks(x, gradient);

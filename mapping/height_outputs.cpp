@@ -79,36 +79,37 @@ struct DatasetCloser {
 
 }  // namespace
 
-double HeightReport::height(std::size_t f, std::size_t m) const {
-  const double roof = estimates[f].methods[m].roof_m;
+double HeightReport::above_ground(std::size_t f, double roof) const {
   return std::isfinite(ground_m[f]) ? roof - ground_m[f] : roof;
+}
+
+const HeightReading* HeightReport::first_reading(std::size_t f) const {
+  const auto& methods = estimates[f].methods;
+  return methods.empty() || methods[0].readings.empty() ? nullptr : &methods[0].readings[0];
 }
 
 void write_heights_csv(std::ostream& out, const HeightReport& r) {
   out << "id,method,height_m,low_m,high_m,signals,i8,iinf,roof_m,ground_m,reference_m\n";
   for (std::size_t f = 0; f < r.estimates.size(); ++f) {
-    const double g = std::isfinite(r.ground_m[f]) ? r.ground_m[f] : 0.0;
-    for (std::size_t m = 0; m < r.estimates[f].methods.size(); ++m) {
-      const MethodEstimate& e = r.estimates[f].methods[m];
-      out << csv_text(r.buildings.buildings[f].id) << ',' << method_name(e.method) << ','
-          << number(r.height(f, m)) << ',' << number(e.low_m - g) << ',' << number(e.high_m - g)
-          << ',' << e.signals << ',' << e.i8 << ',' << r.estimates[f].iinf << ','
-          << number(e.roof_m) << ',' << number(r.ground_m[f]) << ','
-          << number(r.buildings.buildings[f].reference_height_m) << '\n';
-    }
+    for (const MethodEstimate& e : r.estimates[f].methods)
+      for (const HeightReading& h : e.readings)
+        out << csv_text(r.buildings.buildings[f].id) << ',' << h.name << ','
+            << number(r.above_ground(f, h.roof_m)) << ',' << number(r.above_ground(f, h.low_m))
+            << ',' << number(r.above_ground(f, h.high_m)) << ',' << e.signals << ',' << h.i8 << ','
+            << r.estimates[f].iinf << ',' << number(h.roof_m) << ',' << number(r.ground_m[f]) << ','
+            << number(r.buildings.buildings[f].reference_height_m) << '\n';
   }
 }
 
 void write_peaks_csv(std::ostream& out, const HeightReport& r) {
   out << "id,method,rank,height_m,strength_db_per_m,width_m\n";
   for (std::size_t f = 0; f < r.estimates.size(); ++f) {
-    const double g = std::isfinite(r.ground_m[f]) ? r.ground_m[f] : 0.0;
     for (const MethodEstimate& e : r.estimates[f].methods)
       for (std::size_t k = 0; k < e.curve.peaks.size(); ++k) {
         const Peak& p = e.curve.peaks[k];
         out << csv_text(r.buildings.buildings[f].id) << ',' << method_name(e.method) << ',' << k + 1
-            << ',' << number(p.height_m - g) << ',' << fmt::format("{:.4f}", p.strength) << ','
-            << number(p.width_m) << '\n';
+            << ',' << number(r.above_ground(f, p.height_m)) << ','
+            << fmt::format("{:.4f}", p.strength) << ',' << number(p.width_m) << '\n';
       }
   }
 }
@@ -117,7 +118,7 @@ void write_heights_geojson(const std::filesystem::path& path, const std::filesys
                            const HeightReport& r) {
   std::vector<std::vector<double>> values;
   for (std::size_t f = 0; f < r.estimates.size(); ++f)
-    values.push_back({r.estimates[f].methods.empty() ? NAN : r.height(f, 0)});
+    values.push_back({r.first_reading(f) ? r.above_ground(f, r.first_reading(f)->roof_m) : NAN});
   if (r.buildings.from_ogr) {
     raster::annotate_footprints(source, path, {"height_m"}, values);
     return;
@@ -199,9 +200,10 @@ void write_lod1_cityjson(const std::filesystem::path& path, const HeightReport& 
     return vertices.size() - 1;
   };
   for (std::size_t f = 0; f < r.buildings.buildings.size(); ++f) {
-    if (r.estimates[f].methods.empty()) continue;
+    const HeightReading* reading = r.first_reading(f);
+    if (reading == nullptr) continue;
     const Building& b = r.buildings.buildings[f];
-    const double roof = r.estimates[f].methods[0].roof_m;
+    const double roof = reading->roof_m;
     const double base = std::isfinite(r.ground_m[f]) ? r.ground_m[f] : 0.0;
     if (!std::isfinite(roof) || roof <= base + 0.1) continue;
     nlohmann::json shell = nlohmann::json::array(), values = nlohmann::json::array();
@@ -231,7 +233,7 @@ void write_lod1_cityjson(const std::filesystem::path& path, const HeightReport& 
     nlohmann::ordered_json object;
     object["type"] = "Building";
     object["attributes"] = {{"measuredHeight", std::round((roof - base) * 100) / 100},
-                            {"umbra_method", method_name(r.estimates[f].methods[0].method)}};
+                            {"umbra_method", reading->name}};
     object["geometry"] = {
         {{"type", "Solid"},
          {"lod", "1"},

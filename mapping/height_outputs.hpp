@@ -17,8 +17,10 @@ struct HeightReport {
   const BuildingSet& buildings;
   const std::vector<FootprintEstimate>& estimates;
   std::vector<double> ground_m;
-  // roof - ground, or the roof where the ground is unknown; NaN when the method found none.
-  double height(std::size_t footprint, std::size_t method) const;
+  // roof - ground, or the roof where the ground is unknown (NaN stays NaN).
+  double above_ground(std::size_t footprint, double roof_m) const;
+  // The first method's first reading (what --geojson and --cityjson carry), or null.
+  const HeightReading* first_reading(std::size_t footprint) const;
 };
 
 // id,method,height_m,low_m,high_m,signals,i8,iinf,roof_m,ground_m,reference_m

@@ -127,11 +127,11 @@ void write_curves_png(const std::filesystem::path& path, const std::string& titl
       {{228, 26, 28}, {55, 126, 184}, {77, 175, 74}, {152, 78, 163}, {255, 127, 0}, {0, 0, 0}}};
   std::size_t k = 0;
   for (const MethodEstimate& m : e.methods) {
-    if (m.curve.x.empty() || m.method == HeightMethod::edge ||
-        m.method == HeightMethod::logistic_b || m.method == HeightMethod::logistic_inflection)
+    if (m.curve.x.empty() || m.method == HeightMethod::edge || m.method == HeightMethod::logistic_b)
       continue;
     const auto rgb = colours[k++ % colours.size()];
-    const std::string name = fmt::format("{} ({:.1f} m)", method_name(m.method), m.roof_m);
+    const std::string name =
+        fmt::format("{} ({:.1f} m)", method_name(m.method), m.readings[0].roof_m);
     values.series.push_back({name, m.curve.x, m.curve.value, rgb, false});
     slopes.series.push_back({name, m.curve.x, m.curve.gradient, rgb, false});
   }

@@ -88,11 +88,11 @@ TEST(SplineKnots, AtTheGreaterOfFiveMetresAndATenthOfTheData) {
 TEST(HeightEstimators, EachFindsAKnownRoofWithinAMetre) {
   const HeightSamples s = roof_at(20.0, 6000, 3);
   HeightSettings st;
-  for (const HeightMethod m : {HeightMethod::edge, HeightMethod::logistic_inflection,
-                               HeightMethod::lowess, HeightMethod::spline}) {
+  for (const HeightMethod m : {HeightMethod::edge, HeightMethod::lowess, HeightMethod::spline}) {
     const HeightCurve c = estimate_curve(m, s, st);
     EXPECT_NEAR(c.height_m, 20.0, 1.0) << method_name(m);
   }
+  EXPECT_NEAR(estimate_curve(HeightMethod::logistic, s, st).inflection_m, 20.0, 1.0);
   // The 4PL's diffraction-corrected height sits 1.5 / b below the inflection (b ~ 1 / 0.7 m).
   const auto fit = fit_logistic_least_squares(bin_samples(s, 0.25));
   ASSERT_TRUE(fit);
@@ -158,17 +158,31 @@ TEST(HeightJob, BootstrapRangesAreTheSameAtAnyThreadCountAndBracketTheEstimate) 
   const auto b = estimate_heights(sig, st);
   ASSERT_EQ(a[0].methods.size(), 2u);
   for (std::size_t m = 0; m < 2; ++m) {
-    const MethodEstimate& e = a[0].methods[m];
-    EXPECT_EQ(e.low_m, b[0].methods[m].low_m);
-    EXPECT_EQ(e.high_m, b[0].methods[m].high_m);
+    ASSERT_EQ(a[0].methods[m].readings.size(), 1u);
+    const HeightReading& e = a[0].methods[m].readings[0];
+    EXPECT_EQ(e.low_m, b[0].methods[m].readings[0].low_m);
+    EXPECT_EQ(e.high_m, b[0].methods[m].readings[0].high_m);
     EXPECT_LE(e.low_m, e.high_m);
     EXPECT_NEAR(e.roof_m, 15.0, 1.0);
     EXPECT_GT(e.high_m - e.low_m, 0.0);
     EXPECT_LT(e.high_m - e.low_m, 4.0);
-    EXPECT_EQ(e.signals, 3000u);
+    EXPECT_EQ(a[0].methods[m].signals, 3000u);
     EXPECT_GT(e.i8, 1000u);
   }
   EXPECT_EQ(a[0].iinf, 3000u);
+  // One 4PL fit gives both of its readings, each with its own bootstrap range.
+  st.methods = parse_methods("4pl");
+  ASSERT_EQ(st.methods.size(), 1u);
+  const auto l = estimate_heights(sig, st);
+  ASSERT_EQ(l[0].methods[0].readings.size(), 2u);
+  const HeightReading& corrected = l[0].methods[0].readings[0];
+  const HeightReading& inflection = l[0].methods[0].readings[1];
+  EXPECT_EQ(corrected.name, "4pl");
+  EXPECT_EQ(inflection.name, "4pl_inflection");
+  EXPECT_NEAR(inflection.roof_m, 15.0, 1.0);
+  EXPECT_LT(corrected.roof_m, inflection.roof_m);  // c - 1.5 / b with b > 0
+  EXPECT_LE(inflection.low_m, inflection.roof_m + 1.0);
+  EXPECT_GE(inflection.high_m, inflection.roof_m - 1.0);
   EXPECT_THROW(parse_methods("edge,sobel"), Error);
 }
 
