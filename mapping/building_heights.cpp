@@ -27,13 +27,12 @@ HeightCurve logistic_b(const HeightSamples& s, const HeightSettings& settings) {
   double intercept = -0.5 * (p10 + p90) * 8.0 / std::max(p90 - p10, 1.0);
   double slope = 8.0 / std::max(p90 - p10, 1.0);
   double previous = NAN;
+  HeightProfile profile = bin_samples(s, settings.step_m);  // its grid; refilled with labels
   for (int it = 0; it < settings.logistic_b_iterations; ++it) {
     std::vector<double> p_los(s.size());
     for (std::size_t i = 0; i < s.size(); ++i)
       p_los[i] = 1.0 / (1.0 + std::exp(-(intercept + slope * s.cn0_dbhz[i])));
-    HeightSamples labels = s;
-    labels.cn0_dbhz = p_los;
-    HeightProfile profile = bin_samples(labels, settings.step_m);
+    rebin(profile, s.height_m, p_los, nullptr);
     const auto fit = fit_logistic_binomial(profile);
     if (!fit) break;
     best = logistic_curve(*fit, profile);

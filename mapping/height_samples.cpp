@@ -7,7 +7,7 @@
 
 namespace umbra::mapping {
 
-HeightProfile bin_samples(const HeightSamples& s, double step, const std::vector<double>* weights) {
+HeightProfile bin_samples(const HeightSamples& s, double step) {
   HeightProfile p;
   p.step = step;
   if (s.size() == 0) return p;
@@ -21,18 +21,25 @@ HeightProfile bin_samples(const HeightSamples& s, double step, const std::vector
   p.low = std::floor(low / step) * step;
   const auto bins = static_cast<std::size_t>(std::max(1.0, std::ceil((high - p.low) / step)));
   p.count.assign(bins, 0.0);
+  rebin(p, s.height_m, s.cn0_dbhz, nullptr);
+  return p;
+}
+
+void rebin(HeightProfile& p, const std::vector<double>& heights, const std::vector<double>& values,
+           const std::vector<double>* weights) {
+  const std::size_t bins = p.bins();
+  std::fill(p.count.begin(), p.count.end(), 0.0);
   p.weight.assign(bins, 0.0);
   p.weighted_sum.assign(bins, 0.0);
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    const double b = std::floor((s.height_m[i] - p.low) / step);
+  for (std::size_t i = 0; i < heights.size(); ++i) {
+    const double b = std::floor((heights[i] - p.low) / p.step);
     if (b < 0 || b >= static_cast<double>(bins)) continue;
     const auto k = static_cast<std::size_t>(b);
     const double w = weights ? (*weights)[i] : 1.0;
     p.count[k] += 1.0;
     p.weight[k] += w;
-    p.weighted_sum[k] += w * s.cn0_dbhz[i];
+    p.weighted_sum[k] += w * values[i];
   }
-  return p;
 }
 
 HeightSamples resample(const HeightSamples& s, std::uint64_t seed, std::uint64_t footprint,

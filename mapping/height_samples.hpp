@@ -26,9 +26,13 @@ struct HeightProfile {
 
 // The grid over the 1st..95th percentile of the heights (the sparse high tail makes every
 // smoother's end swing, and the strongest gradient would often be there), `step` metres per bin;
-// weights 1 unless given per sample.
-HeightProfile bin_samples(const HeightSamples& s, double step,
-                          const std::vector<double>* weights = nullptr);
+// every signal weighing 1.
+HeightProfile bin_samples(const HeightSamples& s, double step);
+
+// The same grid filled again: `values` per height (C/N0, or P(LOS) labels), each weighted by
+// `weights` (robustness weights) or 1.
+void rebin(HeightProfile& profile, const std::vector<double>& heights,
+           const std::vector<double>& values, const std::vector<double>* weights);
 
 // A resample with replacement, drawn by key (seed, footprint, replicate): the same at any
 // thread count.

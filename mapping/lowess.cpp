@@ -43,7 +43,7 @@ HeightCurve lowess(const HeightSamples& s, const LowessSettings& settings) {
   const double wanted = std::max(1.0, std::ceil(settings.span * total));
   const int terms = settings.degree + 1;
   for (int iteration = 0; iteration <= settings.robustness_iterations; ++iteration) {
-    if (iteration > 0) p = bin_samples(s, settings.step_m, &robustness);
+    if (iteration > 0) rebin(p, s.height_m, s.cn0_dbhz, &robustness);
     curve.x.assign(bins, 0.0);
     curve.value.assign(bins, NAN);
     curve.gradient.assign(bins, NAN);
