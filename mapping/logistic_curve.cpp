@@ -5,6 +5,8 @@
 #include <unsupported/Eigen/NonLinearOptimization>
 #include <unsupported/Eigen/NumericalDiff>
 
+#include "sampling/four_pl.hpp"
+
 namespace umbra::mapping {
 namespace {
 
@@ -22,38 +24,6 @@ std::vector<Bin> occupied(const HeightProfile& p, bool means) {
 }
 
 double logistic(double z) { return 1.0 / (1.0 + std::exp(-z)); }
-
-// Weighted residuals sqrt(w) (y - 4PL(x)); parameters a, d, b, c.
-struct LeastSquares {
-  using Scalar = double;
-  using InputType = Eigen::VectorXd;
-  using ValueType = Eigen::VectorXd;
-  using JacobianType = Eigen::MatrixXd;
-  enum { InputsAtCompileTime = Eigen::Dynamic, ValuesAtCompileTime = Eigen::Dynamic };
-  const std::vector<Bin>& bins;
-  int inputs() const { return 4; }
-  int values() const { return static_cast<int>(bins.size()); }
-  int operator()(const Eigen::VectorXd& p, Eigen::VectorXd& r) const {
-    for (std::size_t i = 0; i < bins.size(); ++i) {
-      const double s = logistic(p[2] * (bins[i].x - p[3]));
-      r[static_cast<Eigen::Index>(i)] =
-          std::sqrt(bins[i].w) * (bins[i].y - (p[1] + (p[0] - p[1]) * s));
-    }
-    return 0;
-  }
-  int df(const Eigen::VectorXd& p, Eigen::MatrixXd& j) const {
-    for (std::size_t i = 0; i < bins.size(); ++i) {
-      const double s = logistic(p[2] * (bins[i].x - p[3]));
-      const double ds = (p[0] - p[1]) * s * (1.0 - s), w = std::sqrt(bins[i].w);
-      const auto row = static_cast<Eigen::Index>(i);
-      j(row, 0) = -w * s;
-      j(row, 1) = -w * (1.0 - s);
-      j(row, 2) = -w * ds * (bins[i].x - p[3]);
-      j(row, 3) = w * ds * p[2];
-    }
-    return 0;
-  }
-};
 
 // Bounded parameters through smooth maps: a = 0.5 + 0.5 sigma(u0), d = 0.5 sigma(u1),
 // b = exp(u2), c = u3. Residuals: the square roots of each bin's binomial deviance, so the sum
@@ -112,14 +82,12 @@ std::optional<LogisticParameters> fit_logistic_least_squares(const HeightProfile
   std::optional<LogisticParameters> best;
   double best_sse = std::numeric_limits<double>::infinity();
   // Several starting inflections: least squares has local minima where the data are uneven.
+  std::vector<double> x, y, w;
+  for (const Bin& b : bins) x.push_back(b.x), y.push_back(b.y), w.push_back(b.w);
   for (const double f : {0.25, 0.5, 0.75}) {
-    Eigen::VectorXd p(4);
-    p << yhi, ylo, 8.0 / span, x0 + f * span;
-    LeastSquares functor{bins};
-    Eigen::LevenbergMarquardt<LeastSquares> lm(functor);
-    lm.parameters.maxfev = 200;
-    lm.minimize(p);
-    LogisticParameters q{p[0], p[1], p[2], p[3]};
+    const sampling::FourPl p =
+        sampling::fit_four_pl(x, y, w, {yhi, ylo, 8.0 / span, x0 + f * span}, 200);
+    LogisticParameters q{p.upper, p.lower, p.slope, p.midpoint};
     if (q.b < 0) q = {q.d, q.a, -q.b, q.c};  // the same curve, named the other way round
     if (!std::isfinite(q.c) || !(q.a > q.d) || q.b <= 0) continue;
     const double sse = weighted_sse(bins, q);

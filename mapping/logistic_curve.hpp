@@ -1,10 +1,10 @@
 #pragma once
 // The four-parameter logistic of the 3D-mapping paper (seed 000, eq. 5),
 //   y = d + (a - d) / (1 + exp(-b (x - c))),
-// fitted to C/N0 against intersection height by least squares (Eigen's Levenberg-Marquardt, on
-// the binned profile with count weights: the same sum of squares as on the signals) and, for
-// the 4PL-B baseline (Lines & Basiri 2021), to P(LOS) labels by bounded binomial maximum
-// likelihood (a in (0.5, 1), d in (0, 0.5), b > 0).
+// fitted to C/N0 against intersection height by least squares (sampling::fit_four_pl on the
+// binned profile with count weights: the same sum of squares as on the signals) and, for the
+// 4PL-B baseline (Lines & Basiri 2021), to P(LOS) labels by bounded binomial maximum likelihood
+// (a in (0.5, 1), d in (0, 0.5), b > 0).
 #include <optional>
 
 #include "mapping/height_curve.hpp"

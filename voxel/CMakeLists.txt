@@ -23,5 +23,5 @@ add_library(umbra_voxel
   voxel_job.cpp
   voxel_bench.cpp)
 target_link_libraries(umbra_voxel PUBLIC umbra_core umbra_kernels umbra_raster umbra_gnss
-  PRIVATE umbra_options ${OCTOMAP_LIBRARIES} ZLIB::ZLIB nlohmann_json::nlohmann_json Eigen3::Eigen)
+  PRIVATE umbra_options umbra_sampling ${OCTOMAP_LIBRARIES} ZLIB::ZLIB nlohmann_json::nlohmann_json Eigen3::Eigen)
 target_include_directories(umbra_voxel SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})

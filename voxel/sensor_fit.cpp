@@ -4,11 +4,11 @@
 #include <cmath>
 #include <fstream>
 #include <map>
-#include <unsupported/Eigen/NonLinearOptimization>
 
 #include "core/csv.hpp"
 #include "core/error.hpp"
 #include "core/line_reader.hpp"
+#include "sampling/four_pl.hpp"
 
 namespace umbra::voxel {
 namespace {
@@ -16,40 +16,6 @@ namespace {
 double excess(const SensorModel& m, const LabelledSignal& s) {
   return s.cn0_dbhz - m.los_cn0_dbhz(s.el_deg);
 }
-
-double four_pl(const Eigen::VectorXd& p, double x) {
-  return p[1] + (p[0] - p[1]) / (1.0 + std::exp(-p[2] * (x - p[3])));
-}
-
-// Residuals label - 4PL(x) of the received signals; parameters upper, lower, slope, midpoint.
-struct FourPlFunctor {
-  using Scalar = double;
-  using InputType = Eigen::VectorXd;
-  using ValueType = Eigen::VectorXd;
-  using JacobianType = Eigen::MatrixXd;
-  enum { InputsAtCompileTime = Eigen::Dynamic, ValuesAtCompileTime = Eigen::Dynamic };
-  const std::vector<double>& x;
-  const std::vector<double>& y;
-  int inputs() const { return 4; }
-  int values() const { return static_cast<int>(x.size()); }
-  int operator()(const Eigen::VectorXd& p, Eigen::VectorXd& r) const {
-    for (std::size_t i = 0; i < x.size(); ++i)
-      r[static_cast<Eigen::Index>(i)] = y[i] - four_pl(p, x[i]);
-    return 0;
-  }
-  int df(const Eigen::VectorXd& p, Eigen::MatrixXd& j) const {
-    for (std::size_t i = 0; i < x.size(); ++i) {
-      const double e = std::exp(-p[2] * (x[i] - p[3])), s = 1.0 / (1.0 + e);
-      const auto row = static_cast<Eigen::Index>(i);
-      j(row, 0) = -s;
-      j(row, 1) = -(1.0 - s);
-      const double ds = (p[0] - p[1]) * s * s * e;  // d4PL / d(slope * (x - mid))
-      j(row, 2) = -ds * (x[i] - p[3]);
-      j(row, 3) = ds * p[2];
-    }
-    return 0;
-  }
-};
 
 }  // namespace
 
@@ -165,12 +131,11 @@ SensorFit fit_sensor(const std::vector<LabelledSignal>& signals, const SensorMod
          los_n, blk_n);
 
   // 4PL by least squares from the starting model's curve.
-  Eigen::VectorXd p(4);
-  p << start.logistic_upper, start.logistic_lower, start.logistic_slope_per_db,
-      start.logistic_midpoint_db;
-  FourPlFunctor functor{x, y};
-  Eigen::LevenbergMarquardt<FourPlFunctor> lm(functor);
-  lm.minimize(p);
+  const sampling::FourPl q =
+      sampling::fit_four_pl(x, y, {},
+                            {start.logistic_upper, start.logistic_lower,
+                             start.logistic_slope_per_db, start.logistic_midpoint_db});
+  const double p[4] = {q.upper, q.lower, q.slope, q.midpoint};
   fit.logistic = start;
   fit.logistic.kind = SensorKind::logistic;
   fit.logistic.logistic_upper = std::clamp(std::max(p[0], p[1]), 0.5001, 0.9999);
