@@ -15,8 +15,8 @@
 #include <sstream>
 
 #include "core/error.hpp"
-#include "mapping/building_footprints.hpp"
 #include "mapping/footprint_cells.hpp"
+#include "raster/building_footprints.hpp"
 #include "raster/footprint_geometry.hpp"
 #include "raster/gdal_io.hpp"
 
@@ -38,9 +38,9 @@ int main(int argc, char** argv) {
   try {
     const auto dsm = raster::RasterSource::open(dsm_path, raster::GridCheck::any).read_all();
     const auto dtm = raster::RasterSource::open(dtm_path, raster::GridCheck::any).read_all();
-    const mapping::BuildingSet set = mapping::read_buildings(footprints, {});
+    const raster::BuildingSet set = raster::read_buildings(footprints, {});
     std::map<std::string, double> truth;
-    for (const mapping::Building& b : set.buildings) {
+    for (const raster::Building& b : set.buildings) {
       const raster::PlanPolygon p = raster::make_plan_polygon(b.rings);
       const double roof = mapping::percentile(mapping::cells_inside(dsm, p), 90);
       const double ground = mapping::percentile(mapping::cells_inside(dtm, p), 50);

@@ -16,11 +16,11 @@
 #include "gnss/dsm_frame.hpp"
 #include "gnss/map_observations.hpp"
 #include "kernels/footprint_rays_common.h"
-#include "mapping/building_footprints.hpp"
 #include "mapping/building_heights.hpp"
 #include "mapping/footprint_cells.hpp"
 #include "mapping/height_outputs.hpp"
 #include "mapping/height_plots.hpp"
+#include "raster/building_footprints.hpp"
 #include "raster/footprint_geometry.hpp"
 #include "raster/gdal_io.hpp"
 
@@ -30,7 +30,7 @@ namespace {
 struct HeightsOptions {
   std::string observations, footprints, output, geojson, cityjson, plots, peaks, dtm;
   std::string method = "edge", occluders = "first", derivative = "sg", impute = "10";
-  mapping::BuildingOptions buildings;
+  raster::BuildingOptions buildings;
   mapping::SignalSettings signals;
   mapping::HeightSettings heights;
   int max_plots = 50;
@@ -62,7 +62,7 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
   o.heights.validate();
 
   const auto start = std::chrono::steady_clock::now();
-  const mapping::BuildingSet buildings = mapping::read_buildings(o.footprints, o.buildings);
+  const raster::BuildingSet buildings = raster::read_buildings(o.footprints, o.buildings);
   log::info("heights: {} footprints from {} ({})", buildings.buildings.size(), o.footprints,
             raster::crs_name(buildings.crs_wkt));
   const std::vector<gnss::Observation> table = gnss::read_observations(o.observations);

@@ -2,7 +2,7 @@
 # footprints from OGR and CityJSON, the footprint crossing kernel's signals, composite images
 # and edges (OpenCV), the univariate estimators (Eigen), the 4PL-B baseline, and their outputs.
 add_library(umbra_mapping
-  building_footprints.cpp
+
   footprint_cells.cpp
   footprint_signals.cpp
   height_samples.cpp
@@ -18,6 +18,6 @@ add_library(umbra_mapping
   height_plots.cpp)
 target_link_libraries(umbra_mapping
   PUBLIC umbra_core umbra_kernels umbra_raster umbra_gnss
-  PRIVATE umbra_options umbra_sampling umbra_core GDAL::GDAL TBB::tbb Eigen3::Eigen opencv_core opencv_imgproc
+  PRIVATE umbra_options umbra_sampling TBB::tbb Eigen3::Eigen opencv_core opencv_imgproc
           nlohmann_json::nlohmann_json)
 target_include_directories(umbra_mapping PRIVATE ${OpenCV_INCLUDE_DIRS})

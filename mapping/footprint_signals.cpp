@@ -21,14 +21,15 @@ void SignalSettings::validate() const {
     fail("--height-offset {} m is not a geoid undulation (|N| <= 200)", height_offset_m);
 }
 
-FootprintSignals cross_footprints(const gnss::MapObservations& obs, const BuildingSet& buildings,
+FootprintSignals cross_footprints(const gnss::MapObservations& obs,
+                                  const raster::BuildingSet& buildings,
                                   const SignalSettings& settings, kernels::Backend& backend) {
   settings.validate();
   FootprintSignals out;
   // The footprints as edges in a local frame (floats hold centimetres within 100 km of it).
   double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
   std::vector<raster::PlanPolygon> polygons;
-  for (const Building& b : buildings.buildings) {
+  for (const raster::Building& b : buildings.buildings) {
     polygons.push_back(raster::make_plan_polygon(b.rings));
     const raster::PlanPolygon& p = polygons.back();
     x0 = std::min(x0, p.xmin), y0 = std::min(y0, p.ymin);

@@ -10,7 +10,7 @@
 
 #include "gnss/map_observations.hpp"
 #include "kernels/backend.hpp"
-#include "mapping/building_footprints.hpp"
+#include "raster/building_footprints.hpp"
 
 namespace umbra::mapping {
 
@@ -40,7 +40,8 @@ struct FootprintSignals {
   std::size_t paths() const { return cn0_dbhz.size(); }
 };
 
-FootprintSignals cross_footprints(const gnss::MapObservations& obs, const BuildingSet& buildings,
+FootprintSignals cross_footprints(const gnss::MapObservations& obs,
+                                  const raster::BuildingSet& buildings,
                                   const SignalSettings& settings, kernels::Backend& backend);
 
 }  // namespace umbra::mapping

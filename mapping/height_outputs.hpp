@@ -6,15 +6,15 @@
 #include <string>
 #include <vector>
 
-#include "mapping/building_footprints.hpp"
 #include "mapping/building_heights.hpp"
+#include "raster/building_footprints.hpp"
 
 namespace umbra::mapping {
 
 // Per footprint: the ground its height is measured from (NaN: unknown, heights are then roof
 // elevations in the receivers' height frame).
 struct HeightReport {
-  const BuildingSet& buildings;
+  const raster::BuildingSet& buildings;
   const std::vector<FootprintEstimate>& estimates;
   std::vector<double> ground_m;
   // roof - ground, or the roof where the ground is unknown (NaN stays NaN).

@@ -15,7 +15,8 @@ add_library(umbra_raster
   synthetic_city.cpp
   visible_satellites.cpp
   footprints.cpp
-  footprint_geometry.cpp)
+  footprint_geometry.cpp
+  building_footprints.cpp)
 target_link_libraries(umbra_raster
   PUBLIC umbra_kernels
   PRIVATE GDAL::GDAL

@@ -22,6 +22,50 @@ PlanPolygon make_plan_polygon(const std::vector<Ring>& rings) {
   return p;
 }
 
+double signed_area(const Ring& r) {
+  double a = 0;
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    const auto& p = r[i];
+    const auto& q = r[(i + 1) % r.size()];
+    a += p[0] * q[1] - q[0] * p[1];
+  }
+  return 0.5 * a;
+}
+
+std::vector<std::vector<Ring>> polygons_of(std::vector<Ring> rings) {
+  for (auto& r : rings)
+    if (r.size() > 1 && r.front() == r.back()) r.pop_back();
+  std::vector<int> parent(rings.size(), -1);
+  std::vector<bool> hole(rings.size(), false);
+  for (std::size_t i = 0; i < rings.size(); ++i) {
+    int depth = 0;
+    double smallest = std::numeric_limits<double>::infinity();
+    for (std::size_t j = 0; j < rings.size(); ++j) {
+      if (i == j || rings[j].size() < 3 || rings[i].empty()) continue;
+      const PlanPolygon pj = make_plan_polygon({rings[j]});
+      if (!contains(pj, rings[i][0][0], rings[i][0][1])) continue;
+      ++depth;
+      const double a = std::abs(signed_area(rings[j]));
+      if (a < smallest) smallest = a, parent[i] = static_cast<int>(j);
+    }
+    hole[i] = depth % 2 == 1;
+  }
+  std::vector<std::vector<Ring>> out;
+  std::vector<int> slot(rings.size(), -1);
+  for (std::size_t i = 0; i < rings.size(); ++i)
+    if (!hole[i] && rings[i].size() >= 3) {
+      if (signed_area(rings[i]) < 0) std::reverse(rings[i].begin(), rings[i].end());
+      slot[i] = static_cast<int>(out.size());
+      out.push_back({rings[i]});
+    }
+  for (std::size_t i = 0; i < rings.size(); ++i)
+    if (hole[i] && parent[i] >= 0 && slot[static_cast<std::size_t>(parent[i])] >= 0) {
+      if (signed_area(rings[i]) > 0) std::reverse(rings[i].begin(), rings[i].end());
+      out[static_cast<std::size_t>(slot[static_cast<std::size_t>(parent[i])])].push_back(rings[i]);
+    }
+  return out;
+}
+
 bool contains(const PlanPolygon& polygon, double x, double y) {
   if (x < polygon.xmin || x > polygon.xmax || y < polygon.ymin || y > polygon.ymax) return false;
   bool inside = false;  // even-odd rule over every ring: holes count out

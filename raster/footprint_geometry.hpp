@@ -38,6 +38,13 @@ struct RayHit {
 RayHit first_entry(const PlanPolygon& polygon, double x, double y, double sin_az, double cos_az);
 
 bool contains(const PlanPolygon& polygon, double x, double y);
+
+// The signed area of a ring (counter-clockwise positive), m^2.
+double signed_area(const Ring& ring);
+// Flat rings (outer rings and holes in any order and orientation) as polygons: each outer ring
+// counter-clockwise, open (no repeated first point), followed by the holes inside it, clockwise;
+// a ring inside an odd number of others is a hole of the smallest of them.
+std::vector<std::vector<Ring>> polygons_of(std::vector<Ring> rings);
 // Euclidean distance to the nearest point of the footprint (0 inside).
 double distance_to(const PlanPolygon& polygon, double x, double y);
 

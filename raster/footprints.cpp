@@ -11,23 +11,10 @@
 #include "core/error.hpp"
 #include "core/output_file.hpp"
 #include "raster/gdal_io.hpp"
+#include "raster/vector_dataset.hpp"
 
 namespace umbra::raster {
 namespace {
-
-struct DatasetCloser {
-  void operator()(GDALDataset* d) const { GDALClose(d); }
-};
-using DatasetPtr = std::unique_ptr<GDALDataset, DatasetCloser>;
-
-DatasetPtr open_vector(const std::filesystem::path& path) {
-  ensure_gdal_registered();
-  DatasetPtr ds(static_cast<GDALDataset*>(
-      GDALOpenEx(path.c_str(), GDAL_OF_VECTOR | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
-  if (!ds || ds->GetLayerCount() == 0)
-    fail("{}: not a vector layer GDAL/OGR can read", path.string());
-  return ds;
-}
 
 void add_rings(const OGRPolygon& polygon, std::vector<Ring>& rings) {
   const auto add = [&](const OGRLinearRing* r) {
@@ -65,6 +52,15 @@ double number_field(OGRFeature& f, int index, const std::string& name,
 }
 
 }  // namespace
+
+DatasetPtr open_vector(const std::filesystem::path& path) {
+  ensure_gdal_registered();
+  DatasetPtr ds(static_cast<GDALDataset*>(
+      GDALOpenEx(path.c_str(), GDAL_OF_VECTOR | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
+  if (!ds || ds->GetLayerCount() == 0)
+    fail("{}: not a vector layer GDAL/OGR can read", path.string());
+  return ds;
+}
 
 FootprintSet read_footprints(const std::filesystem::path& path, const FootprintFields& fields) {
   DatasetPtr ds = open_vector(path);

@@ -460,6 +460,18 @@ void translate_to_geotiff(const std::filesystem::path& input, const std::filesys
   file.commit();
 }
 
+std::optional<int> crs_epsg_code(const std::string& wkt) {
+  if (wkt.empty()) return std::nullopt;
+  OGRSpatialReference srs;
+  CPLPushErrorHandler(CPLQuietErrorHandler);
+  const OGRErr parsed = srs.SetFromUserInput(wkt.c_str());
+  CPLPopErrorHandler();
+  const char* authority = parsed == OGRERR_NONE ? srs.GetAuthorityName(nullptr) : nullptr;
+  const char* code = authority != nullptr ? srs.GetAuthorityCode(nullptr) : nullptr;
+  if (code == nullptr || std::string(authority) != "EPSG") return std::nullopt;
+  return std::atoi(code);
+}
+
 std::string crs_name(const std::string& wkt) {
   if (wkt.empty()) return "none";
   OGRSpatialReference srs;

@@ -69,6 +69,8 @@ class RasterSource {
 // "ETRS89 / UTM zone 33N (EPSG:25833)" from WKT or a user definition (EPSG:n); "none" without
 // a CRS.
 std::string crs_name(const std::string& crs_wkt);
+// The EPSG code of a CRS given as WKT or a user definition, when it has one.
+std::optional<int> crs_epsg_code(const std::string& crs_wkt);
 // The unit of the CRS's x and y: "m", "deg", "ft", ...; "unknown" without a CRS.
 std::string crs_linear_unit(const std::string& crs_wkt);
 

@@ -7,7 +7,6 @@
 #include <random>
 
 #include "core/error.hpp"
-#include "mapping/building_footprints.hpp"
 #include "mapping/building_heights.hpp"
 #include "mapping/composite_image.hpp"
 #include "mapping/curve_peaks.hpp"
@@ -15,6 +14,7 @@
 #include "mapping/lowess.hpp"
 #include "mapping/regression_spline.hpp"
 #include "mapping/savitzky_golay.hpp"
+#include "raster/building_footprints.hpp"
 #include "tests/test_support.hpp"
 
 namespace umbra {
@@ -187,12 +187,12 @@ TEST(HeightJob, BootstrapRangesAreTheSameAtAnyThreadCountAndBracketTheEstimate) 
 }
 
 TEST(BuildingFootprints, CityJsonGroundSurfacesBecomeOneOutlinePerBuilding) {
-  BuildingOptions o;
+  raster::BuildingOptions o;
   o.crs = "EPSG:28992";  // the file names none
-  const BuildingSet set =
-      read_buildings(test::source_dir() / "data/cityjson/DH_01_subs.city.json", o);
+  const raster::BuildingSet set =
+      raster::read_buildings(test::source_dir() / "data/cityjson/DH_01_subs.city.json", o);
   ASSERT_EQ(set.buildings.size(), 4u);  // the 8 parts merge into their 4 buildings
-  for (const Building& b : set.buildings) {
+  for (const raster::Building& b : set.buildings) {
     ASSERT_FALSE(b.rings.empty()) << b.id;
     EXPECT_GT(b.ground_m, 3.0);  // the file's z runs 3.45 .. 14.74 m
     EXPECT_LT(b.ground_m, 6.0);
@@ -204,13 +204,13 @@ TEST(BuildingFootprints, CityJsonGroundSurfacesBecomeOneOutlinePerBuilding) {
         EXPECT_LT(p[1], 458160);
       }
   }
-  EXPECT_THROW(read_buildings(test::source_dir() / "data/cityjson/DH_01_subs.city.json", {}),
-               Error);
+  EXPECT_THROW(
+      raster::read_buildings(test::source_dir() / "data/cityjson/DH_01_subs.city.json", {}), Error);
 }
 
 TEST(BuildingFootprints, OgrPolygonsKeepTheirIdsAndOrder) {
-  const BuildingSet set =
-      read_buildings(test::source_dir() / "data/delft/bgt_footprints.geojson", {});
+  const raster::BuildingSet set =
+      raster::read_buildings(test::source_dir() / "data/delft/bgt_footprints.geojson", {});
   ASSERT_EQ(set.buildings.size(), 160u);
   EXPECT_EQ(set.id_field, "gml_id");
   EXPECT_EQ(set.buildings[0].id, "b31e1feb1-00ba-11e6-b420-2bdcc4ab5d7f");

@@ -11,11 +11,11 @@
 
 #include "raster/footprints.hpp"
 
-namespace umbra::mapping {
+namespace umbra::raster {
 
 struct Building {
   std::string id;
-  std::vector<raster::Ring> rings;  // in plan, in the set's frame; outer rings and holes
+  std::vector<Ring> rings;          // in plan, in the set's frame; outer rings and holes
   double reference_height_m = NAN;  // a height attribute of the source (measuredHeight, ...)
   double ground_m = NAN;            // a 3D source's ground-surface height, in its height frame
   // A CityJSON object's scalar attributes, as text (OGR sources keep their fields in the file).
@@ -40,4 +40,10 @@ struct BuildingOptions {
 // a CityJSON with no buildings, a source without a CRS when --crs is not given.
 BuildingSet read_buildings(const std::filesystem::path& path, const BuildingOptions& options);
 
-}  // namespace umbra::mapping
+// The buildings as GeoJSON in their frame (one MultiPolygon each): id, their attributes as text
+// and the real field `field` with values[building] (NaN: null). For sources OGR cannot copy
+// feature by feature (CityJSON); OGR sources go through annotate_footprints, keeping every field.
+void write_buildings_geojson(const std::filesystem::path& path, const BuildingSet& set,
+                             const std::string& field, const std::vector<double>& values);
+
+}  // namespace umbra::raster

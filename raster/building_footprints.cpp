@@ -1,4 +1,4 @@
-#include "mapping/building_footprints.hpp"
+#include "raster/building_footprints.hpp"
 
 #include <gdal_priv.h>
 #include <ogr_spatialref.h>
@@ -14,9 +14,12 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.hpp"
+#include "core/output_file.hpp"
+#include "raster/footprint_geometry.hpp"
 #include "raster/gdal_io.hpp"
+#include "raster/vector_dataset.hpp"
 
-namespace umbra::mapping {
+namespace umbra::raster {
 namespace {
 
 using Point3 = std::array<double, 3>;
@@ -52,11 +55,11 @@ OGRPolygon plan_polygon(const Face& face) {
   return polygon;
 }
 
-void append_rings(const OGRGeometry& g, std::vector<raster::Ring>& rings) {
+void append_rings(const OGRGeometry& g, std::vector<Ring>& rings) {
   const auto add_polygon = [&](const OGRPolygon& polygon) {
     const auto add = [&](const OGRLinearRing* r) {
       if (r == nullptr || r->getNumPoints() < 4) return;
-      raster::Ring ring;
+      Ring ring;
       for (int i = 0; i < r->getNumPoints(); ++i) ring.push_back({r->getX(i), r->getY(i)});
       rings.push_back(std::move(ring));
     };
@@ -166,10 +169,6 @@ void collect_faces(const OGRGeometry& g, Faces& out) {
   }
 }
 
-struct DatasetCloser {
-  void operator()(GDALDataset* d) const { GDALClose(d); }
-};
-
 std::string pick_id_field(OGRFeatureDefn& defn, const std::string& requested,
                           const std::filesystem::path& path) {
   if (!requested.empty()) {
@@ -185,11 +184,7 @@ std::string pick_id_field(OGRFeatureDefn& defn, const std::string& requested,
 
 BuildingSet read_ogr(const std::filesystem::path& path, const BuildingOptions& options,
                      std::unique_ptr<OGRSpatialReference>& srs) {
-  raster::ensure_gdal_registered();
-  std::unique_ptr<GDALDataset, DatasetCloser> ds(static_cast<GDALDataset*>(
-      GDALOpenEx(path.c_str(), GDAL_OF_VECTOR | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
-  if (!ds || ds->GetLayerCount() == 0)
-    fail("{}: not a vector layer GDAL/OGR can read", path.string());
+  const DatasetPtr ds = open_vector(path);
   OGRLayer& layer = *ds->GetLayer(0);
   if (const OGRSpatialReference* s = layer.GetSpatialRef()) srs.reset(s->Clone());
   BuildingSet set;
@@ -454,6 +449,56 @@ nlohmann::json cityjson_document(const std::filesystem::path& path) {
 
 }  // namespace
 
+void write_buildings_geojson(const std::filesystem::path& path, const BuildingSet& set,
+                             const std::string& field, const std::vector<double>& values) {
+  ensure_gdal_registered();
+  GDALDriver* driver = GetGDALDriverManager()->GetDriverByName("GeoJSON");
+  if (driver == nullptr) fail("{}: this GDAL has no GeoJSON driver", path.string());
+  OutputFile file(path);
+  {
+    DatasetPtr out(driver->Create(file.temp_path().c_str(), 0, 0, 0, GDT_Unknown, nullptr));
+    if (!out) fail("{}: cannot create the GeoJSON file", path.string());
+    OGRSpatialReference srs;
+    srs.importFromWkt(set.crs_wkt.c_str());
+    OGRLayer* layer = out->CreateLayer("buildings", &srs, wkbMultiPolygon, nullptr);
+    if (layer == nullptr) fail("{}: cannot create its layer", path.string());
+    std::vector<std::string> names{"id"};
+    for (const Building& b : set.buildings)
+      for (const auto& [name, value] : b.attributes)
+        if (name != field && std::find(names.begin(), names.end(), name) == names.end())
+          names.push_back(name);
+    for (const std::string& name : names) {
+      OGRFieldDefn text(name.c_str(), OFTString);
+      layer->CreateField(&text);
+    }
+    OGRFieldDefn real(field.c_str(), OFTReal);
+    layer->CreateField(&real);
+    for (std::size_t f = 0; f < set.buildings.size(); ++f) {
+      const Building& b = set.buildings[f];
+      OGRFeature feature(layer->GetLayerDefn());
+      feature.SetField("id", b.id.c_str());
+      for (const auto& [name, value] : b.attributes)
+        if (name != field) feature.SetField(name.c_str(), value.c_str());
+      if (std::isfinite(values[f])) feature.SetField(field.c_str(), values[f]);
+      OGRMultiPolygon geometry;
+      for (const auto& polygon : polygons_of(b.rings)) {
+        OGRPolygon p;
+        for (const Ring& ring : polygon) {
+          OGRLinearRing lr;
+          for (const auto& v : ring) lr.addPoint(v[0], v[1]);
+          lr.closeRings();
+          p.addRing(&lr);
+        }
+        geometry.addGeometry(&p);
+      }
+      feature.SetGeometry(&geometry);
+      if (layer->CreateFeature(&feature) != OGRERR_NONE)
+        fail("{}: cannot write building {}", path.string(), b.id);
+    }
+  }
+  file.commit();
+}
+
 BuildingSet read_buildings(const std::filesystem::path& path, const BuildingOptions& options) {
   if (!std::filesystem::is_regular_file(path) && !std::filesystem::is_directory(path))
     fail("{}: no such file", path.string());
@@ -474,4 +519,4 @@ BuildingSet read_buildings(const std::filesystem::path& path, const BuildingOpti
   return set;
 }
 
-}  // namespace umbra::mapping
+}  // namespace umbra::raster
