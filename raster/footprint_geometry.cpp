@@ -94,9 +94,9 @@ RayHit first_entry(const PlanPolygon& polygon, double x, double y, double sin_az
   if (contains(polygon, x, y)) return {RayHitKind::inside, 0, 0, 0, 0};
   RayHit hit;
   double nearest = std::numeric_limits<double>::infinity();
+  double along = 0;  // perimeter up to vertex i, over the rings in order
   for (std::size_t k = 0; k < polygon.rings.size(); ++k) {
     const Ring& r = polygon.rings[k];
-    double along = 0;  // perimeter up to vertex i
     for (std::size_t i = 0; i + 1 < r.size(); ++i) {
       // Solve (x, y) + t (sin, cos) = a + s (b - a) for t >= 0, s in [0, 1].
       const double ex = r[i + 1][0] - r[i][0], ey = r[i + 1][1] - r[i][1];

@@ -27,8 +27,10 @@ struct RayHit {
   RayHitKind kind = RayHitKind::miss;
   double distance_m = 0;  // horizontal distance from the receiver to the crossing (enters only)
   // The wall crossed (enters only): ring index (0 the outer ring, as given), edge index in the
-  // ring (edge k runs from vertex k to k + 1), and the crossing's distance along the ring's
-  // perimeter from its first vertex, in metres.
+  // ring (edge k runs from vertex k to k + 1), and the crossing's distance along the perimeter
+  // from the first vertex of ring 0, running on over the rings in order (a courtyard's wall
+  // comes after the outer ring's length): the composite image's x axis and the footprint
+  // crossing kernel's, in metres.
   std::size_t ring = 0, wall = 0;
   double perimeter_m = 0;
 };

@@ -94,14 +94,7 @@ TEST(FootprintCrossings, CpuAgreesWithTheDoublePrecisionBruteForce) {
       const raster::RayHit h = raster::first_entry(s.polygons[f], p[0], p[1], p[2], p[3]);
       if (h.kind == raster::RayHitKind::enters && h.distance_m <= p[4]) {
         expected.push_back({h.distance_m, f});
-        // The kernel's perimeter runs on over the rings in order: add the earlier rings'.
-        double before = 0;
-        for (std::size_t ring = 0; ring < h.ring; ++ring)
-          for (std::size_t v = 0; v + 1 < s.polygons[f].rings[ring].size(); ++v)
-            before +=
-                std::hypot(s.polygons[f].rings[ring][v + 1][0] - s.polygons[f].rings[ring][v][0],
-                           s.polygons[f].rings[ring][v + 1][1] - s.polygons[f].rings[ring][v][1]);
-        perimeter[f] = before + h.perimeter_m;
+        perimeter[f] = h.perimeter_m;
       }
     }
     std::sort(expected.begin(), expected.end());

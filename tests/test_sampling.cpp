@@ -62,10 +62,11 @@ TEST(FootprintGeometry, HolesAreOutside) {
   const auto hit = raster::first_entry(courtyard, 0, 0, 0, 1);  // north from the yard
   EXPECT_EQ(hit.kind, raster::RayHitKind::enters);
   EXPECT_NEAR(hit.distance_m, 5, 1e-12);
-  // The courtyard's own wall: ring 1, its north edge (5,5) -> (-5,5) = edge 2, 25 m along.
+  // The courtyard's own wall: ring 1, its north edge (5,5) -> (-5,5) = edge 2, 25 m along it,
+  // after the 80 m of the outer ring.
   EXPECT_EQ(hit.ring, 1u);
   EXPECT_EQ(hit.wall, 2u);
-  EXPECT_NEAR(hit.perimeter_m, 25, 1e-12);
+  EXPECT_NEAR(hit.perimeter_m, 80 + 25, 1e-12);
 }
 
 TEST(Metrics, WindowAndIntersectionCountsOfAHandList) {
