@@ -15,8 +15,8 @@
 #include <sstream>
 
 #include "core/error.hpp"
-#include "mapping/footprint_cells.hpp"
 #include "raster/building_footprints.hpp"
+#include "raster/footprint_cells.hpp"
 #include "raster/footprint_geometry.hpp"
 #include "raster/gdal_io.hpp"
 
@@ -42,8 +42,8 @@ int main(int argc, char** argv) {
     std::map<std::string, double> truth;
     for (const raster::Building& b : set.buildings) {
       const raster::PlanPolygon p = raster::make_plan_polygon(b.rings);
-      const double roof = mapping::percentile(mapping::cells_inside(dsm, p), 90);
-      const double ground = mapping::percentile(mapping::cells_inside(dtm, p), 50);
+      const double roof = raster::percentile(raster::cells_inside(dsm, p), 90);
+      const double ground = raster::percentile(raster::cells_inside(dtm, p), 50);
       if (roof - ground >= min_height) truth[b.id] = roof - ground;
     }
     std::ifstream in(heights);
@@ -73,8 +73,8 @@ int main(int argc, char** argv) {
     const auto stats = [](const std::vector<Row>& r) {
       std::vector<double> a, e;
       for (const Row& x : r) a.push_back(std::abs(x.error)), e.push_back(x.error);
-      return fmt::format("{:.2f} | {:.2f} | {:+.2f} | {}", mapping::percentile(a, 50),
-                         mapping::percentile(a, 90), mapping::percentile(e, 50), r.size());
+      return fmt::format("{:.2f} | {:.2f} | {:+.2f} | {}", raster::percentile(a, 50),
+                         raster::percentile(a, 90), raster::percentile(e, 50), r.size());
     };
     for (const std::string& m : order) {
       std::cout << fmt::format("| {} | {} | {} | {} |\n", label, m, stats(rows[m]), missing[m]);

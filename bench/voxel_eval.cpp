@@ -12,6 +12,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "raster/footprint_cells.hpp"
 #include "raster/footprint_geometry.hpp"
 #include "raster/footprints.hpp"
 #include "raster/gdal_io.hpp"
@@ -20,14 +21,7 @@ using namespace umbra;
 
 namespace {
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const double pos = p / 100.0 * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
+using raster::percentile;
 
 float sample(const raster::Raster<float>& r, double x, double y) {
   const CellIndex c = r.georef.transform.cell_at(x, y);
@@ -70,8 +64,9 @@ int main(int argc, char** argv) {
     for (const raster::Footprint& f : fp.footprints) {
       const raster::PlanPolygon poly = raster::make_plan_polygon(f.rings);
       std::vector<double> roof, ground, est;
-      const auto cells = [&](const raster::Raster<float>& r, std::vector<double>& out,
-                             const raster::Raster<float>* mask) {
+      // The height raster's columns inside it that some ray crossed.
+      const auto crossed_columns = [&](const raster::Raster<float>& r, std::vector<double>& out,
+                                       const raster::Raster<float>& mask) {
         const raster::GeoTransform& t = r.georef.transform;
         for (std::int64_t row = 0; row < r.height(); ++row)
           for (std::int64_t col = 0; col < r.width(); ++col) {
@@ -79,15 +74,13 @@ int main(int argc, char** argv) {
             if (x < poly.xmin || x > poly.xmax || y < poly.ymin || y > poly.ymax) continue;
             if (!raster::contains(poly, x, y)) continue;
             const float v = r.data[static_cast<std::size_t>(row * r.width() + col)];
-            if (mask != nullptr &&
-                !(mask->data[static_cast<std::size_t>(row * r.width() + col)] > 0))
-              continue;
+            if (!(mask.data[static_cast<std::size_t>(row * r.width() + col)] > 0)) continue;
             if (std::isfinite(v)) out.push_back(v);
           }
       };
-      cells(dsm, roof, nullptr);
-      cells(dtm, ground, nullptr);
-      cells(height, est, &rays);
+      roof = raster::cells_inside(dsm, poly);
+      ground = raster::cells_inside(dtm, poly);
+      crossed_columns(height, est, rays);
       if (roof.empty()) continue;
       const double roof_m = percentile(roof, 90), ground_m = percentile(ground, 10);
       if (roof_m - ground_m < min_height) {

@@ -17,10 +17,10 @@
 #include "gnss/map_observations.hpp"
 #include "kernels/footprint_rays_common.h"
 #include "mapping/building_heights.hpp"
-#include "mapping/footprint_cells.hpp"
 #include "mapping/height_outputs.hpp"
 #include "mapping/height_plots.hpp"
 #include "raster/building_footprints.hpp"
+#include "raster/footprint_cells.hpp"
 #include "raster/footprint_geometry.hpp"
 #include "raster/gdal_io.hpp"
 
@@ -89,8 +89,8 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
     const auto source = raster::RasterSource::open(o.dtm, raster::GridCheck::metric_north_up);
     const raster::Raster<float> dtm = source.read_all();
     for (std::size_t f = 0; f < buildings.buildings.size(); ++f)
-      report.ground_m[f] = mapping::percentile(
-          mapping::cells_inside(dtm, raster::make_plan_polygon(buildings.buildings[f].rings)), 50);
+      report.ground_m[f] = raster::percentile(
+          raster::cells_inside(dtm, raster::make_plan_polygon(buildings.buildings[f].rings)), 50);
   } else {
     for (std::size_t f = 0; f < buildings.buildings.size(); ++f)
       report.ground_m[f] = buildings.buildings[f].ground_m;

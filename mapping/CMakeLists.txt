@@ -3,7 +3,7 @@
 # and edges (OpenCV), the univariate estimators (Eigen), the 4PL-B baseline, and their outputs.
 add_library(umbra_mapping
 
-  footprint_cells.cpp
+
   footprint_signals.cpp
   height_samples.cpp
   curve_peaks.cpp

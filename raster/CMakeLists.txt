@@ -16,7 +16,8 @@ add_library(umbra_raster
   visible_satellites.cpp
   footprints.cpp
   footprint_geometry.cpp
-  building_footprints.cpp)
+  building_footprints.cpp
+  footprint_cells.cpp)
 target_link_libraries(umbra_raster
   PUBLIC umbra_kernels
   PRIVATE GDAL::GDAL

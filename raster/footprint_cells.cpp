@@ -1,20 +1,20 @@
-#include "mapping/footprint_cells.hpp"
+#include "raster/footprint_cells.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-namespace umbra::mapping {
+namespace umbra::raster {
 
-std::vector<double> cells_inside(const raster::Raster<float>& r, const raster::PlanPolygon& poly) {
+std::vector<double> cells_inside(const Raster<float>& r, const PlanPolygon& poly) {
   std::vector<double> out;
-  const raster::GeoTransform& t = r.georef.transform;
+  const GeoTransform& t = r.georef.transform;
   const CellIndex a = t.cell_at(poly.xmin, poly.ymax), b = t.cell_at(poly.xmax, poly.ymin);
   for (std::int64_t row = std::max<std::int64_t>(0, a.row);
        row <= std::min<std::int64_t>(r.height() - 1, b.row); ++row)
     for (std::int64_t col = std::max<std::int64_t>(0, a.col);
          col <= std::min<std::int64_t>(r.width() - 1, b.col); ++col) {
       const double x = t.col_centre_x(col), y = t.row_centre_y(row);
-      if (!raster::contains(poly, x, y)) continue;
+      if (!contains(poly, x, y)) continue;
       const float v = r.at(row, col);
       if (std::isfinite(v) && !(r.nodata && v == *r.nodata)) out.push_back(v);
     }
@@ -24,9 +24,10 @@ std::vector<double> cells_inside(const raster::Raster<float>& r, const raster::P
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return NAN;
   std::sort(v.begin(), v.end());
-  const double rank = p / 100.0 * static_cast<double>(v.size() - 1);
-  const auto k = static_cast<std::size_t>(std::lround(rank));
-  return v[std::min(k, v.size() - 1)];
+  const double pos = p / 100.0 * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
 
-}  // namespace umbra::mapping
+}  // namespace umbra::raster

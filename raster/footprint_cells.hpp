@@ -6,13 +6,13 @@
 #include "raster/footprint_geometry.hpp"
 #include "raster/raster.hpp"
 
-namespace umbra::mapping {
+namespace umbra::raster {
 
 // The finite values of the cells of `r` whose centre is inside `polygon` (same CRS).
-std::vector<double> cells_inside(const raster::Raster<float>& r,
-                                 const raster::PlanPolygon& polygon);
+std::vector<double> cells_inside(const Raster<float>& r, const PlanPolygon& polygon);
 
-// The p-th percentile (0..100, nearest rank on the sorted values); NaN when empty.
+// The p-th percentile (0..100, linear between the sorted values, numpy's default); NaN when
+// empty.
 double percentile(std::vector<double> values, double p);
 
-}  // namespace umbra::mapping
+}  // namespace umbra::raster
