@@ -133,7 +133,7 @@ TEST(CompositeImage, NormalisedConvolutionFillsEmptyPixelsWithNeighbourMeans) {
   ASSERT_EQ(img.cols, 10);
   const auto at = [&](int r, int c) { return img.mean_cn0[static_cast<std::size_t>(r) * 10 + c]; };
   // Mid-way round the wrap (column 0 and 9 are 1 m apart) the mean, never a zero.
-  EXPECT_NEAR(at(10, 0), 30 + 10 * (std::exp(-0.5) / (1 + std::exp(-0.5))), 0.2);
+  EXPECT_NEAR(at(10, 0), 30 + 10 * (std::exp(-0.5) / (1 + std::exp(-0.5))), 1e-4);
   EXPECT_GT(at(10, 2), 30.0);  // both signals reach it, the nearer more
   EXPECT_LT(at(10, 2), 35.0);
   EXPECT_TRUE(std::isnan(at(10, 5)));  // 4.5 m from both: beyond the 3-sigma kernel

@@ -1,0 +1,158 @@
+// umbra heights from the command line, end to end: a day of simulated signals around one 18 m
+// block (umbra simulate --footprints, exact positions, no diffraction), then every method, the
+// CSV columns the issue names, --id-field, --geojson, --cityjson, --plots, --seed; bad input.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "test_support.hpp"
+
+namespace umbra {
+namespace {
+
+const std::string kNav =
+    (test::data_dir() / "gnss/smartloc_berlin/BRDC00WRD_U_20161580000_01D_MN.rnx").string();
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// method -> fields of its row.
+std::map<std::string, std::vector<std::string>> rows(const std::filesystem::path& csv,
+                                                     std::string& header) {
+  std::ifstream in(csv);
+  std::getline(in, header);
+  std::map<std::string, std::vector<std::string>> out;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> f(1);
+    for (const char c : line) {
+      if (c == ',')
+        f.emplace_back();
+      else
+        f.back().push_back(c);
+    }
+    out[f[1]] = f;
+  }
+  return out;
+}
+
+class CliHeights : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir;
+    // A 20 m x 30 m block, 18 m tall, on flat ground at 0 m; six receivers 10 m from its walls.
+    std::ofstream(*dir_ / "b.geojson") << R"({"type": "FeatureCollection",
+      "crs": {"type": "name", "properties": {"name": "urn:ogc:def:crs:EPSG::3007"}},
+      "features": [{"type": "Feature", "properties": {"name": "B1", "height": 18},
+        "geometry": {"type": "Polygon", "coordinates": [[[149990, 6399985], [150010, 6399985],
+          [150010, 6400015], [149990, 6400015], [149990, 6399985]]]}}]})";
+    std::ofstream(*dir_ / "pts.csv") << "x,y\n150000,6399975\n150000,6400025\n149980,6400000\n"
+                                        "150020,6400000\n149982,6399977\n150018,6400023\n";
+    std::ofstream(*dir_ / "exact.json")
+        << R"({"position_sigma_open_m": 0, "position_sigma_canyon_m": 0, "diffraction_max_deg": 0})";
+    const auto r = test::run_umbra(
+        "-q simulate --footprints " + (*dir_ / "b.geojson").string() + " --nav " + kNav +
+        " --static " + (*dir_ / "pts.csv").string() +
+        " --time 2016-06-06T00:00:00 --until 2016-06-07T00:00:00 --rate 120 --config " +
+        (*dir_ / "exact.json").string() + " -o " + (*dir_ / "sim.csv").string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static test::TempDir* dir_;
+};
+test::TempDir* CliHeights::dir_ = nullptr;
+
+TEST_F(CliHeights, EveryMethodFindsTheBlocksRoofAndWritesEveryOutput) {
+  const test::TempDir& d = *dir_;
+  const auto r = test::run_umbra(
+      "-q heights " + (d / "sim.csv").string() + " " + (d / "b.geojson").string() +
+      " --method all -o " + (d / "h.csv").string() + " --id-field name --impute 10 --seed 3" +
+      " --bootstrap 8 --geojson " + (d / "h.geojson").string() + " --cityjson " +
+      (d / "h.city.json").string() + " --plots " + (d / "plots").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::string header;
+  const auto by_method = rows(d / "h.csv", header);
+  EXPECT_EQ(header, "id,method,height_m,low_m,high_m,signals,i8,iinf,roof_m,ground_m,reference_m");
+  ASSERT_EQ(by_method.size(), 6u);
+  // The DSM's wall stands at the centre of the first roof cell, half a metre inside the
+  // footprint, so a path reaching the footprint's edge must be ~0.5 tan(el) m lower to clear it:
+  // the estimates sit a little below 18 m.
+  for (const std::string m : {"edge", "4pl_inflection", "lowess", "spline"}) {
+    ASSERT_TRUE(by_method.count(m)) << m;
+    const auto& f = by_method.at(m);
+    EXPECT_EQ(f[0], "B1");
+    const double h = std::stod(f[2]), lo = std::stod(f[3]), hi = std::stod(f[4]);
+    EXPECT_NEAR(h, 17.0, 1.0) << m;
+    EXPECT_LE(lo, hi) << m;
+    EXPECT_LT(hi - lo, 3.0) << m;
+    const auto signals = std::stoull(f[5]), i8 = std::stoull(f[6]), iinf = std::stoull(f[7]);
+    EXPECT_GT(signals, 5000u);
+    EXPECT_EQ(signals, iinf);  // one footprint: every crossing is a first crossing
+    EXPECT_GT(i8, 0u);
+    EXPECT_LT(i8, signals);
+    EXPECT_EQ(f[9], "");  // no --dtm, no 3D ground: height_m is the roof elevation
+  }
+  // 4PL's corrected height lies below its inflection (c - 1.5 / b).
+  EXPECT_LT(std::stod(by_method.at("4pl")[2]), std::stod(by_method.at("4pl_inflection")[2]));
+  // GeoJSON: the input's fields kept, height_m of the first method (edge).
+  const auto g = nlohmann::json::parse(slurp(d / "h.geojson"));
+  ASSERT_EQ(g["features"].size(), 1u);
+  const auto& p = g["features"][0]["properties"];
+  EXPECT_EQ(p["name"], "B1");
+  EXPECT_EQ(p["height"], 18);
+  EXPECT_NEAR(p["height_m"].get<double>(), std::stod(by_method.at("edge")[2]), 0.006);
+  // CityJSON 2.0 LOD1: the schema's required members; one Solid from 0 m to the edge height.
+  const auto c = nlohmann::json::parse(slurp(d / "h.city.json"));
+  EXPECT_EQ(c["type"], "CityJSON");
+  EXPECT_EQ(c["version"], "2.0");
+  ASSERT_TRUE(c.contains("transform") && c.contains("vertices") && c.contains("CityObjects"));
+  EXPECT_EQ(c["metadata"]["referenceSystem"], "https://www.opengis.net/def/crs/EPSG/0/3007");
+  ASSERT_TRUE(c["CityObjects"].contains("B1"));
+  const auto& solid = c["CityObjects"]["B1"]["geometry"][0];
+  EXPECT_EQ(solid["type"], "Solid");
+  EXPECT_EQ(solid["boundaries"][0].size(), 6u);  // 4 walls, floor, roof
+  EXPECT_EQ(c["vertices"].size(), 8u);
+  double top = -1;
+  for (const auto& v : c["vertices"]) top = std::max(top, v[2].get<double>() * 0.001);
+  EXPECT_NEAR(top, std::stod(by_method.at("edge")[2]), 0.006);
+  for (const char* f : {"B1_composite.png", "B1_composite.tif", "B1_curves.png"})
+    EXPECT_TRUE(std::filesystem::is_regular_file(d / "plots" / f)) << f;
+}
+
+TEST_F(CliHeights, TheSameSeedGivesTheSameRangesAtAnyThreadCount) {
+  const test::TempDir& d = *dir_;
+  const std::string common = " heights " + (d / "sim.csv").string() + " " +
+                             (d / "b.geojson").string() + " --method spline,lowess --seed 5 -o ";
+  ASSERT_EQ(test::run_umbra("-q --threads 1" + common + (d / "t1.csv").string()).exit_code, 0);
+  ASSERT_EQ(test::run_umbra("-q --threads 2" + common + (d / "t2.csv").string()).exit_code, 0);
+  EXPECT_EQ(slurp(d / "t1.csv"), slurp(d / "t2.csv"));
+  EXPECT_NE(slurp(d / "t1.csv").find(",spline,"), std::string::npos);
+}
+
+TEST_F(CliHeights, BadInputIsOneLineAndLeavesNoOutput) {
+  const test::TempDir& d = *dir_;
+  const auto out = d / "bad.csv";
+  auto r = test::run_umbra("heights " + (d / "sim.csv").string() + " " +
+                           (d / "b.geojson").string() + " --method sobel -o " + out.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--method 'sobel' is unknown"), std::string::npos) << r.err;
+  r = test::run_umbra("heights " + (d / "sim.csv").string() + " " +
+                      (test::data_dir() / "cityjson/DH_01_subs.city.json").string() + " -o " +
+                      out.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("names no CRS"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+}  // namespace
+}  // namespace umbra
