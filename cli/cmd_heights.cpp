@@ -163,7 +163,7 @@ void add_heights_command(CLI::App& app, const GlobalOptions& global) {
       ->required();
   cmd->add_option(
          "footprints", o->footprints,
-         "Footprints: any OGR vector (GeoJSON, Shapefile, GeoPackage, SpatiaLite, CityGML) "
+         "Footprints: any OGR vector (GeoJSON, Shapefile, GeoPackage, SpatiaLite), CityGML 2.0 "
          "or CityJSON 1.0/1.1/2.0")
       ->required();
   cmd->add_option("--method", o->method,

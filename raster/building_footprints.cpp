@@ -1,5 +1,6 @@
 #include "raster/building_footprints.hpp"
 
+#include <cpl_minixml.h>
 #include <gdal_priv.h>
 #include <ogr_spatialref.h>
 #include <ogrsf_frmts.h>
@@ -7,11 +8,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "core/error.hpp"
 #include "core/output_file.hpp"
@@ -376,6 +379,145 @@ BuildingSet read_cityjson(const nlohmann::json& doc, const std::filesystem::path
   }
 }
 
+// ---- CityGML 2.0 ----------------------------------------------------------------------
+// GDAL's GML driver reads a CityGML building's attributes but not its lod2Solid when the solid
+// refers to its faces by xlink (the Berlin sample, and most exports): its geometry comes back
+// empty. So the surfaces are read here with GDAL's XML parser (cpl_minixml): GroundSurface
+// polygons when the building has them, else every polygon of the building (walls and roofs
+// too; outline_of keeps the lowest horizontal ones).
+
+std::string local_name(const char* name) {
+  const char* colon = std::strrchr(name, ':');
+  return colon != nullptr ? colon + 1 : name;
+}
+
+const char* attribute(const CPLXMLNode* node, const char* local) {
+  for (const CPLXMLNode* c = node->psChild; c != nullptr; c = c->psNext)
+    if (c->eType == CXT_Attribute && local_name(c->pszValue) == local && c->psChild != nullptr)
+      return c->psChild->pszValue;
+  return nullptr;
+}
+
+std::string text_of(const CPLXMLNode* node) {
+  std::string t;
+  for (const CPLXMLNode* c = node->psChild; c != nullptr; c = c->psNext)
+    if (c->eType == CXT_Text) t += c->pszValue;
+  return t;
+}
+
+template <class Visit>
+void for_each_element(const CPLXMLNode* node, const Visit& visit) {
+  for (const CPLXMLNode* c = node->psChild; c != nullptr; c = c->psNext)
+    if (c->eType == CXT_Element && visit(c)) for_each_element(c, visit);
+}
+
+Ring3 gml_ring(const CPLXMLNode* ring, const std::string& where) {
+  Ring3 r;
+  std::vector<double> v;
+  int dimension = 3;
+  for_each_element(ring, [&](const CPLXMLNode* e) {
+    const std::string name = local_name(e->pszValue);
+    if (name != "posList" && name != "pos") return true;
+    if (const char* d = attribute(e, "srsDimension")) dimension = std::atoi(d);
+    std::istringstream in(text_of(e));
+    for (double x; in >> x;) v.push_back(x);
+    return false;
+  });
+  if (dimension != 3 && dimension != 2) fail("{}: srsDimension {} is not 2 or 3", where, dimension);
+  for (std::size_t i = 0; i + dimension <= v.size(); i += static_cast<std::size_t>(dimension))
+    r.push_back({v[i], v[i + 1], dimension == 3 ? v[i + 2] : 0.0});
+  if (r.size() > 1 && r.front() == r.back()) r.pop_back();
+  return r;
+}
+
+// Every gml:Polygon under `node` (and its boundary surfaces) as faces.
+void gml_polygons(const CPLXMLNode* node, bool ground, const std::string& where, Faces& out) {
+  for_each_element(node, [&](const CPLXMLNode* e) {
+    if (local_name(e->pszValue) != "Polygon") return true;
+    Face face;
+    for (const CPLXMLNode* c = e->psChild; c != nullptr; c = c->psNext) {
+      if (c->eType != CXT_Element) continue;
+      const std::string part = local_name(c->pszValue);
+      if (part != "exterior" && part != "interior") continue;
+      Ring3 r = gml_ring(c, where);
+      if (r.size() >= 3) face.push_back(std::move(r));
+    }
+    if (!face.empty()) {
+      out.faces.push_back(std::move(face));
+      out.ground.push_back(ground);
+    }
+    return false;
+  });
+}
+
+struct XmlCloser {
+  void operator()(CPLXMLNode* n) const { CPLDestroyXMLNode(n); }
+};
+
+// The file's root when it is CityGML (a .gml or .xml whose root element is CityModel).
+std::unique_ptr<CPLXMLNode, XmlCloser> citygml_document(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  if (ext != ".gml" && ext != ".xml") return nullptr;
+  std::unique_ptr<CPLXMLNode, XmlCloser> doc(CPLParseXMLFile(path.c_str()));
+  if (!doc) fail("{}: not an XML file GDAL can parse", path.string());
+  for (const CPLXMLNode* n = doc.get(); n != nullptr; n = n->psNext)
+    if (n->eType == CXT_Element && local_name(n->pszValue) == "CityModel") return doc;
+  return nullptr;
+}
+
+BuildingSet read_citygml(const CPLXMLNode* root, const std::filesystem::path& path,
+                         const BuildingOptions& options, std::string& crs) {
+  BuildingSet set;
+  set.id_field = options.id_field.empty() ? "gml:id" : options.id_field;
+  for (const CPLXMLNode* n = root; n != nullptr && crs.empty(); n = n->psNext)
+    for_each_element(n, [&](const CPLXMLNode* e) {
+      if (const char* srs = attribute(e, "srsName")) crs = crs_from_cityjson(srs);
+      return crs.empty();
+    });
+  for (const CPLXMLNode* n = root; n != nullptr; n = n->psNext)
+    for_each_element(n, [&](const CPLXMLNode* e) {
+      if (local_name(e->pszValue) != "Building") return true;
+      Building b;
+      const char* gml_id = attribute(e, "id");
+      b.id = gml_id != nullptr ? gml_id : std::to_string(set.buildings.size());
+      const std::string where = fmt::format("{}: building {}", path.string(), b.id);
+      // Its simple properties (function, roofType, measuredHeight, ...) as attributes.
+      for (const CPLXMLNode* c = e->psChild; c != nullptr; c = c->psNext) {
+        if (c->eType != CXT_Element) continue;
+        bool leaf = true;
+        for (const CPLXMLNode* g = c->psChild; g != nullptr; g = g->psNext)
+          leaf = leaf && g->eType != CXT_Element;
+        const std::string t = text_of(c);
+        if (leaf && !t.empty()) b.attributes.emplace_back(local_name(c->pszValue), t);
+      }
+      Faces ground, all;
+      for_each_element(e, [&](const CPLXMLNode* c) {
+        const std::string name = local_name(c->pszValue);
+        if (name == "GroundSurface") {
+          gml_polygons(c, true, where, ground);
+          return false;
+        }
+        if (!options.reference_field.empty() && name == options.reference_field) {
+          char* end = nullptr;
+          const std::string t = text_of(c);
+          const double v = std::strtod(t.c_str(), &end);
+          if (end != t.c_str() && std::isfinite(v)) b.reference_height_m = v;
+        }
+        if (!options.id_field.empty() && name == options.id_field) b.id = text_of(c);
+        return true;
+      });
+      gml_polygons(e, false, where, all);
+      if (all.faces.empty()) return false;  // no geometry of its own or its parts'
+      outline_of(ground.faces.empty() ? all : ground, where, b);
+      set.buildings.push_back(std::move(b));
+      return false;  // its BuildingParts belong to it
+    });
+  if (set.buildings.empty()) fail("{}: no Building with a polygon", path.string());
+  return set;
+}
+
 // ---- the frame -------------------------------------------------------------------------
 
 std::array<double, 4> extent(const BuildingSet& set) {
@@ -511,6 +653,14 @@ BuildingSet read_buildings(const std::filesystem::path& path, const BuildingOpti
       srs = std::make_unique<OGRSpatialReference>();
       if (srs->SetFromUserInput(crs.c_str()) != OGRERR_NONE)
         fail("{}: referenceSystem '{}' is not a CRS GDAL knows", path.string(), crs);
+    }
+  } else if (const auto gml = citygml_document(path)) {
+    std::string crs;
+    set = read_citygml(gml.get(), path, options, crs);
+    if (!crs.empty()) {
+      srs = std::make_unique<OGRSpatialReference>();
+      if (srs->SetFromUserInput(crs.c_str()) != OGRERR_NONE)
+        fail("{}: srsName '{}' is not a CRS GDAL knows", path.string(), crs);
     }
   } else {
     set = read_ogr(path, options, srs);

@@ -1,8 +1,9 @@
 #pragma once
 // Building footprints for height estimation, from any OGR vector source (GeoJSON, Shapefile,
-// GeoPackage, SpatiaLite, CityGML through GDAL's GML driver) or from CityJSON 1.0/1.1/2.0, in
-// one projected frame. A 2D polygon is the footprint as given; a 3D building (a CityGML solid, a
-// CityJSON Solid or MultiSurface) gives its ground surface (CityJSON semantics "GroundSurface"),
+// GeoPackage, SpatiaLite), from CityGML 2.0 (read here: GDAL's GML driver loses solids whose faces
+// are xlinks) or from CityJSON 1.0/1.1/2.0, in one projected frame. A 2D polygon is the
+// footprint as given; a 3D building (a CityGML or CityJSON solid or surface set) gives its ground
+// surface (CityGML GroundSurface, CityJSON semantics "GroundSurface"),
 // or else its lowest horizontal faces, or else its whole outline in plan, merged into one
 // outline (so a triangulated floor has no inner walls).
 #include <filesystem>
@@ -18,7 +19,8 @@ struct Building {
   std::vector<Ring> rings;          // in plan, in the set's frame; outer rings and holes
   double reference_height_m = NAN;  // a height attribute of the source (measuredHeight, ...)
   double ground_m = NAN;            // a 3D source's ground-surface height, in its height frame
-  // A CityJSON object's scalar attributes, as text (OGR sources keep their fields in the file).
+  // A CityJSON object's scalar attributes or a CityGML building's simple properties, as text
+  // (OGR sources keep their fields in the file).
   std::vector<std::pair<std::string, std::string>> attributes;
 };
 

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <random>
 
 #include "core/error.hpp"
@@ -15,6 +16,8 @@
 #include "mapping/regression_spline.hpp"
 #include "mapping/savitzky_golay.hpp"
 #include "raster/building_footprints.hpp"
+#include "raster/footprint_geometry.hpp"
+#include "raster/gdal_io.hpp"
 #include "tests/test_support.hpp"
 
 namespace umbra {
@@ -206,6 +209,48 @@ TEST(BuildingFootprints, CityJsonGroundSurfacesBecomeOneOutlinePerBuilding) {
   }
   EXPECT_THROW(
       raster::read_buildings(test::source_dir() / "data/cityjson/DH_01_subs.city.json", {}), Error);
+}
+
+TEST(BuildingFootprints, CityGmlGroundSurfaceWithItsIdHeightAndCrs) {
+  // One building whose lod2Solid only refers to its faces by xlink (as the Berlin export does):
+  // the footprint comes from its GroundSurface, a 10 x 6 m rectangle at 34.5 m.
+  test::TempDir dir;
+  std::ofstream(dir / "b.gml") << R"(<?xml version="1.0" encoding="UTF-8"?>
+<CityModel xmlns="http://www.opengis.net/citygml/2.0" xmlns:gml="http://www.opengis.net/gml"
+    xmlns:bldg="http://www.opengis.net/citygml/building/2.0" xmlns:xlink="http://www.w3.org/1999/xlink">
+  <cityObjectMember><bldg:Building gml:id="B7">
+    <bldg:function>1000</bldg:function>
+    <bldg:measuredHeight uom="urn:adv:uom:m">12.25</bldg:measuredHeight>
+    <bldg:lod2Solid><gml:Solid><gml:exterior><gml:CompositeSurface>
+      <gml:surfaceMember xlink:href="#g1"/></gml:CompositeSurface></gml:exterior></gml:Solid>
+    </bldg:lod2Solid>
+    <bldg:boundedBy><bldg:GroundSurface><bldg:lod2MultiSurface><gml:MultiSurface>
+      <gml:surfaceMember><gml:Polygon gml:id="g1"><gml:exterior><gml:LinearRing>
+        <gml:posList srsDimension="3">391250 5819010 34.5 391250 5819016 34.5 391260 5819016 34.5
+          391260 5819010 34.5 391250 5819010 34.5</gml:posList>
+      </gml:LinearRing></gml:exterior></gml:Polygon></gml:surfaceMember>
+    </gml:MultiSurface></bldg:lod2MultiSurface></bldg:GroundSurface></bldg:boundedBy>
+    <bldg:boundedBy><bldg:RoofSurface><bldg:lod2MultiSurface><gml:MultiSurface>
+      <gml:surfaceMember><gml:Polygon><gml:exterior><gml:LinearRing>
+        <gml:posList srsName="urn:ogc:def:crs:EPSG::25833" srsDimension="3">391250 5819010 46.75
+          391260 5819010 46.75 391260 5819016 46.75 391250 5819016 46.75 391250 5819010 46.75
+        </gml:posList></gml:LinearRing></gml:exterior></gml:Polygon></gml:surfaceMember>
+    </gml:MultiSurface></bldg:lod2MultiSurface></bldg:RoofSurface></bldg:boundedBy>
+  </bldg:Building></cityObjectMember>
+</CityModel>)";
+  const raster::BuildingSet set = raster::read_buildings(dir / "b.gml", {});
+  ASSERT_EQ(set.buildings.size(), 1u);
+  const raster::Building& b = set.buildings[0];
+  EXPECT_EQ(b.id, "B7");
+  EXPECT_DOUBLE_EQ(b.reference_height_m, 12.25);
+  EXPECT_DOUBLE_EQ(b.ground_m, 34.5);  // the ground surface, not the roof
+  EXPECT_EQ(raster::crs_epsg_code(set.crs_wkt), 25833);
+  ASSERT_EQ(b.rings.size(), 1u);
+  EXPECT_NEAR(std::abs(raster::signed_area(b.rings[0])), 60.0, 1e-6);
+  for (const auto& p : b.rings[0]) {
+    EXPECT_TRUE(p[0] == 391250 || p[0] == 391260);
+    EXPECT_TRUE(p[1] == 5819010 || p[1] == 5819016);
+  }
 }
 
 TEST(BuildingFootprints, OgrPolygonsKeepTheirIdsAndOrder) {
