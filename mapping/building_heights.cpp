@@ -228,8 +228,10 @@ std::vector<FootprintEstimate> estimate_heights(const FootprintSignals& sig,
   tbb::parallel_for(std::size_t{0}, footprints, [&](std::size_t f) {
     FootprintEstimate& e = out[f];
     e.iinf = pass.crossings_of[f].size();
-    for (std::size_t m = 0; m < methods; ++m) {
-      const auto keep = [&](std::uint32_t c) {
+    // Only the estimated-occluder rule depends on the method (through its first-pass roofs):
+    // under the others every method reads the same samples, gathered once.
+    const auto keep_for = [&](std::size_t m) {
+      return [&, m](std::uint32_t c) {
         switch (st.occluders) {
           case Occluders::ignore:
             return true;
@@ -244,7 +246,12 @@ std::vector<FootprintEstimate> estimate_heights(const FootprintSignals& sig,
         }
         return true;
       };
-      HeightSamples s = samples_of(sig, pass, f, keep);
+    };
+    HeightSamples shared, own;
+    if (st.occluders != Occluders::estimated) shared = samples_of(sig, pass, f, keep_for(0));
+    for (std::size_t m = 0; m < methods; ++m) {
+      if (st.occluders == Occluders::estimated) own = samples_of(sig, pass, f, keep_for(m));
+      const HeightSamples& s = st.occluders == Occluders::estimated ? own : shared;
       MethodEstimate me;
       me.method = st.methods[m];
       me.signals = s.size();
@@ -271,7 +278,7 @@ std::vector<FootprintEstimate> estimate_heights(const FootprintSignals& sig,
         }
       }
       e.methods.push_back(std::move(me));
-      if (keep_samples && m == 0) e.samples = std::move(s);
+      if (keep_samples && m == 0) e.samples = s;
     }
   });
   return out;
