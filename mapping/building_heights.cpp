@@ -148,9 +148,16 @@ std::vector<std::string> reading_names(HeightMethod m) {
 }
 
 // The heights of reading_names(m) in a curve.
+// The heights of reading_names(m) in a curve; one outside the heights the signals cover (the
+// curve's grid) is no reading: the 4PL's c - 1.5 / b of a shallow fit lands tens of metres
+// below the ground.
 std::vector<double> readings_of(HeightMethod m, const HeightCurve& c) {
-  if (m == HeightMethod::logistic) return {c.height_m, c.inflection_m};
-  return {c.height_m};
+  std::vector<double> r = m == HeightMethod::logistic
+                              ? std::vector<double>{c.height_m, c.inflection_m}
+                              : std::vector<double>{c.height_m};
+  for (double& h : r)
+    if (c.x.empty() || h < c.x.front() || h > c.x.back()) h = NAN;
+  return r;
 }
 
 Occluders parse_occluders(const std::string& text) {
@@ -221,7 +228,8 @@ std::vector<FootprintEstimate> estimate_heights(const FootprintSignals& sig,
           samples_of(sig, pass, f, [&](std::uint32_t c) { return order[c] == 0; });
       if (s.size() < st.min_signals) return;
       for (std::size_t m = 0; m < methods; ++m)
-        first_roof[f * methods + m] = estimate_curve(st.methods[m], s, st).height_m;  // reading 0
+        first_roof[f * methods + m] =
+            readings_of(st.methods[m], estimate_curve(st.methods[m], s, st))[0];
     });
   }
   std::vector<FootprintEstimate> out(footprints);
