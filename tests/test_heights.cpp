@@ -122,6 +122,34 @@ TEST(HeightEstimators, LowessHoldsTheRoofUnderNearerBlockage) {
   EXPECT_NEAR(lowess(s, plain).height_m, 18.0, 1.5);
 }
 
+TEST(HeightJob, AReadingOutsideTheSignalsHeightsIsNone) {
+  // A wide rise centred 3 m up (slope 0.5 / m): the 4PL's corrected height c - 1.5 / b = 0 m
+  // lies below every signal (heights from 1 m), its inflection inside.
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> h(1, 40);
+  std::normal_distribution<double> noise(0, 0.5);
+  FootprintSignals sig;
+  sig.perimeter_length_m = {80};
+  sig.first.push_back(0);
+  for (int i = 0; i < 4000; ++i) {
+    const double z = h(rng);
+    sig.cn0_dbhz.push_back(
+        static_cast<float>(20 + 20 / (1 + std::exp(-0.5 * (z - 3))) + noise(rng)));
+    sig.crossings.push_back({0, static_cast<float>(z), 1.0f});
+    sig.first.push_back(static_cast<std::uint32_t>(sig.crossings.size()));
+  }
+  HeightSettings st;
+  st.methods = parse_methods("4pl");
+  st.bootstrap = 0;
+  const auto e = estimate_heights(sig, st);
+  const auto& r = e[0].methods[0].readings;
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_LT(e[0].methods[0].curve.height_m, 1.0);  // what the fit itself gives
+  EXPECT_TRUE(std::isnan(r[0].roof_m));
+  EXPECT_EQ(r[0].i8, 0u);
+  EXPECT_NEAR(r[1].roof_m, 3.0, 0.5);
+}
+
 TEST(CompositeImage, NormalisedConvolutionFillsEmptyPixelsWithNeighbourMeans) {
   HeightSamples s;
   s.perimeter_length_m = 10;
