@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include "cli/commands.hpp"
 #include "cli/number_checks.hpp"
@@ -65,6 +66,18 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
   const raster::BuildingSet buildings = raster::read_buildings(o.footprints, o.buildings);
   log::info("heights: {} footprints from {} ({})", buildings.buildings.size(), o.footprints,
             raster::crs_name(buildings.crs_wkt));
+  // The terrain is read (and its CRS checked) before the work, not after it.
+  std::optional<raster::Raster<float>> dtm;
+  if (!o.dtm.empty()) {
+    dtm = raster::RasterSource::open(o.dtm, raster::GridCheck::metric_north_up).read_all();
+    const auto dtm_code = raster::crs_epsg_code(dtm->georef.crs_wkt);
+    const auto frame_code = raster::crs_epsg_code(buildings.crs_wkt);
+    if (dtm_code && frame_code && *dtm_code != *frame_code)
+      fail(
+          "{}: the DTM is in EPSG:{}, the footprints are placed in EPSG:{}; give --crs EPSG:{} "
+          "or reproject the DTM",
+          o.dtm, *dtm_code, *frame_code, *dtm_code);
+  }
   const std::vector<gnss::Observation> table = gnss::read_observations(o.observations);
   if (table.empty()) fail("{}: no observations", o.observations);
   const gnss::MapObservations obs =
@@ -85,12 +98,18 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
 
   mapping::HeightReport report{buildings, estimates, {}};
   report.ground_m.assign(buildings.buildings.size(), NAN);
-  if (!o.dtm.empty()) {
-    const auto source = raster::RasterSource::open(o.dtm, raster::GridCheck::metric_north_up);
-    const raster::Raster<float> dtm = source.read_all();
-    for (std::size_t f = 0; f < buildings.buildings.size(); ++f)
+  if (dtm) {
+    std::size_t covered = 0;
+    for (std::size_t f = 0; f < buildings.buildings.size(); ++f) {
       report.ground_m[f] = raster::percentile(
-          raster::cells_inside(dtm, raster::make_plan_polygon(buildings.buildings[f].rings)), 50);
+          raster::cells_inside(*dtm, raster::make_plan_polygon(buildings.buildings[f].rings)), 50);
+      covered += std::isfinite(report.ground_m[f]);
+    }
+    if (covered < buildings.buildings.size())
+      log::warn(
+          "heights: {} of {} footprints have no DTM cell inside them: their heights are roof "
+          "elevations",
+          buildings.buildings.size() - covered, buildings.buildings.size());
   } else {
     for (std::size_t f = 0; f < buildings.buildings.size(); ++f)
       report.ground_m[f] = buildings.buildings[f].ground_m;
