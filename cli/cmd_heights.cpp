@@ -74,9 +74,9 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
     const auto frame_code = raster::crs_epsg_code(buildings.crs_wkt);
     if (dtm_code && frame_code && *dtm_code != *frame_code)
       fail(
-          "{}: the DTM is in EPSG:{}, the footprints are placed in EPSG:{}; give --crs EPSG:{} "
-          "or reproject the DTM",
-          o.dtm, *dtm_code, *frame_code, *dtm_code);
+          "{}: the DTM is in EPSG:{}, the footprints are placed in EPSG:{}; reproject the DTM "
+          "(gdalwarp -t_srs EPSG:{})",
+          o.dtm, *dtm_code, *frame_code, *frame_code);
   }
   const std::vector<gnss::Observation> table = gnss::read_observations(o.observations);
   if (table.empty()) fail("{}: no observations", o.observations);

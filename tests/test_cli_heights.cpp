@@ -152,6 +152,15 @@ TEST_F(CliHeights, BadInputIsOneLineAndLeavesNoOutput) {
   EXPECT_NE(r.err.find("names no CRS"), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_FALSE(std::filesystem::exists(out));
+  // A DTM in another CRS than the footprints' frame: refused before any work.
+  r = test::run_umbra("-q heights " + (d / "sim.csv").string() + " " + (d / "b.geojson").string() +
+                      " --dtm " + (test::data_dir() / "delft/dtm_0p5m.tif").string() + " -o " +
+                      out.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("the DTM is in EPSG:28992, the footprints are placed in EPSG:3007"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
 }
 
 }  // namespace
