@@ -47,43 +47,6 @@ Point3 newell_normal(const Ring3& r) {
   return n;
 }
 
-OGRPolygon plan_polygon(const Face& face) {
-  OGRPolygon polygon;
-  for (const Ring3& r : face) {
-    OGRLinearRing ring;
-    for (const Point3& p : r) ring.addPoint(p[0], p[1]);
-    ring.closeRings();
-    polygon.addRing(&ring);
-  }
-  return polygon;
-}
-
-void append_rings(const OGRGeometry& g, std::vector<Ring>& rings) {
-  const auto add_polygon = [&](const OGRPolygon& polygon) {
-    const auto add = [&](const OGRLinearRing* r) {
-      if (r == nullptr || r->getNumPoints() < 4) return;
-      Ring ring;
-      for (int i = 0; i < r->getNumPoints(); ++i) ring.push_back({r->getX(i), r->getY(i)});
-      rings.push_back(std::move(ring));
-    };
-    add(polygon.getExteriorRing());
-    for (int i = 0; i < polygon.getNumInteriorRings(); ++i) add(polygon.getInteriorRing(i));
-  };
-  switch (wkbFlatten(g.getGeometryType())) {
-    case wkbPolygon:
-      add_polygon(*g.toPolygon());
-      break;
-    case wkbMultiPolygon:
-      for (const OGRPolygon* p : *g.toMultiPolygon()) add_polygon(*p);
-      break;
-    case wkbGeometryCollection:
-      for (const OGRGeometry* p : *g.toGeometryCollection()) append_rings(*p, rings);
-      break;
-    default:
-      break;  // lines and points of a union of slivers: not part of the outline
-  }
-}
-
 void add_polygons(const OGRGeometry& g, OGRMultiPolygon& parts) {
   const auto type = wkbFlatten(g.getGeometryType());
   if (type == wkbPolygon) {
@@ -122,7 +85,7 @@ void outline_of(const Faces& f, const std::string& where, Building& b) {
     const Point3 n = newell_normal(f.faces[i].front());
     if (std::abs(n[2]) < 0.02) continue;  // a wall: no area in plan
     for (const Point3& q : f.faces[i].front()) ground = std::min(ground, q[2]);
-    OGRPolygon p = plan_polygon(f.faces[i]);
+    OGRPolygon p = ogr_polygon(f.faces[i]);
     if (p.IsValid()) {
       parts.addGeometry(&p);
     } else if (std::unique_ptr<OGRGeometry> fixed{p.MakeValid()}) {
@@ -132,7 +95,7 @@ void outline_of(const Faces& f, const std::string& where, Building& b) {
   if (parts.getNumGeometries() == 0) fail("{}: no face with an area in plan", where);
   std::unique_ptr<OGRGeometry> merged(parts.UnionCascaded());
   if (!merged) fail("{}: could not merge its faces into one outline", where);
-  append_rings(*merged, b.rings);
+  append_plan_rings(*merged, b.rings);
   if (b.rings.empty()) fail("{}: its faces merge into no polygon", where);
   b.ground_m = whole_outline ? zmin : ground;
 }
@@ -212,7 +175,7 @@ BuildingSet read_ogr(const std::filesystem::path& path, const BuildingOptions& o
     if (g == nullptr) fail("{} has no geometry", where);
     const auto type = wkbFlatten(g->getGeometryType());
     if (!g->Is3D() && (type == wkbPolygon || type == wkbMultiPolygon)) {
-      append_rings(*g, b.rings);
+      append_plan_rings(*g, b.rings);
     } else {
       Faces faces;
       collect_faces(*g, faces);
@@ -220,8 +183,8 @@ BuildingSet read_ogr(const std::filesystem::path& path, const BuildingOptions& o
         fail("{} is a {}, not a polygon or surface", where, g->getGeometryName());
       if (!g->Is3D()) {
         for (const Face& face : faces.faces) {
-          const OGRPolygon p = plan_polygon(face);
-          append_rings(p, b.rings);
+          const OGRPolygon p = ogr_polygon(face);
+          append_plan_rings(p, b.rings);
         }
       } else {
         outline_of(faces, where, b);
@@ -379,6 +342,13 @@ BuildingSet read_cityjson(const nlohmann::json& doc, const std::filesystem::path
   }
 }
 
+std::string lower_extension(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
 // ---- CityGML 2.0 ----------------------------------------------------------------------
 // GDAL's GML driver reads a CityGML building's attributes but not its lod2Solid when the solid
 // refers to its faces by xlink (the Berlin sample, and most exports): its geometry comes back
@@ -456,9 +426,7 @@ struct XmlCloser {
 
 // The file's root when it is CityGML (a .gml or .xml whose root element is CityModel).
 std::unique_ptr<CPLXMLNode, XmlCloser> citygml_document(const std::filesystem::path& path) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return std::tolower(c); });
+  const std::string ext = lower_extension(path);
   if (ext != ".gml" && ext != ".xml") return nullptr;
   std::unique_ptr<CPLXMLNode, XmlCloser> doc(CPLParseXMLFile(path.c_str()));
   if (!doc) fail("{}: not an XML file GDAL can parse", path.string());
@@ -578,9 +546,7 @@ void place_in_frame(BuildingSet& set, std::unique_ptr<OGRSpatialReference> sourc
 // The parsed document when the file is CityJSON (a .json or .cityjson whose "type" is
 // "CityJSON"), else null.
 nlohmann::json cityjson_document(const std::filesystem::path& path) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return std::tolower(c); });
+  const std::string ext = lower_extension(path);
   if (ext != ".json" && ext != ".cityjson" && ext != ".jsonl") return nullptr;
   std::ifstream in(path);
   nlohmann::json doc = nlohmann::json::parse(in, nullptr, false);
@@ -624,13 +590,7 @@ void write_buildings_geojson(const std::filesystem::path& path, const BuildingSe
       if (std::isfinite(values[f])) feature.SetField(field.c_str(), values[f]);
       OGRMultiPolygon geometry;
       for (const auto& polygon : polygons_of(b.rings)) {
-        OGRPolygon p;
-        for (const Ring& ring : polygon) {
-          OGRLinearRing lr;
-          for (const auto& v : ring) lr.addPoint(v[0], v[1]);
-          lr.closeRings();
-          p.addRing(&lr);
-        }
+        const OGRPolygon p = ogr_polygon(polygon);
         geometry.addGeometry(&p);
       }
       feature.SetGeometry(&geometry);

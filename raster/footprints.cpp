@@ -16,17 +16,6 @@
 namespace umbra::raster {
 namespace {
 
-void add_rings(const OGRPolygon& polygon, std::vector<Ring>& rings) {
-  const auto add = [&](const OGRLinearRing* r) {
-    if (r == nullptr || r->getNumPoints() < 3) return;
-    Ring ring;
-    for (int i = 0; i < r->getNumPoints(); ++i) ring.push_back({r->getX(i), r->getY(i)});
-    rings.push_back(std::move(ring));
-  };
-  add(polygon.getExteriorRing());
-  for (int i = 0; i < polygon.getNumInteriorRings(); ++i) add(polygon.getInteriorRing(i));
-}
-
 int field_index(OGRLayer& layer, const std::string& name, const std::filesystem::path& path) {
   const int i = layer.GetLayerDefn()->GetFieldIndex(name.c_str());
   if (i < 0) {
@@ -52,6 +41,28 @@ double number_field(OGRFeature& f, int index, const std::string& name,
 }
 
 }  // namespace
+
+void append_plan_rings(const OGRGeometry& g, std::vector<Ring>& rings) {
+  const auto add = [&](const OGRLinearRing* r) {
+    if (r == nullptr || r->getNumPoints() < 4) return;
+    Ring ring;
+    for (int i = 0; i < r->getNumPoints(); ++i) ring.push_back({r->getX(i), r->getY(i)});
+    rings.push_back(std::move(ring));
+  };
+  switch (wkbFlatten(g.getGeometryType())) {
+    case wkbPolygon:
+      add(g.toPolygon()->getExteriorRing());
+      for (int i = 0; i < g.toPolygon()->getNumInteriorRings(); ++i)
+        add(g.toPolygon()->getInteriorRing(i));
+      break;
+    case wkbMultiPolygon:
+    case wkbGeometryCollection:
+      for (const OGRGeometry* part : *g.toGeometryCollection()) append_plan_rings(*part, rings);
+      break;
+    default:
+      break;
+  }
+}
 
 DatasetPtr open_vector(const std::filesystem::path& path) {
   ensure_gdal_registered();
@@ -93,10 +104,8 @@ FootprintSet read_footprints(const std::filesystem::path& path, const FootprintF
     if (geometry == nullptr) fail("{}: feature {} has no geometry", path.string(), fp.id);
     switch (wkbFlatten(geometry->getGeometryType())) {
       case wkbPolygon:
-        add_rings(*geometry->toPolygon(), fp.rings);
-        break;
       case wkbMultiPolygon:
-        for (const OGRPolygon* part : *geometry->toMultiPolygon()) add_rings(*part, fp.rings);
+        append_plan_rings(*geometry, fp.rings);
         break;
       default:
         fail("{}: feature {} is a {}, not a polygon", path.string(), fp.id,
