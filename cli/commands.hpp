@@ -38,5 +38,6 @@ void add_simulate_command(CLI::App& app, const GlobalOptions& global);
 void add_sampling_command(CLI::App& app, const GlobalOptions& global);
 void add_voxel_command(CLI::App& app, const GlobalOptions& global);
 void add_heights_command(CLI::App& app, const GlobalOptions& global);
+void add_context_command(CLI::App& app, const GlobalOptions& global);
 
 }  // namespace umbra::cli

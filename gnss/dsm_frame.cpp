@@ -67,8 +67,9 @@ std::vector<Vec3> map_receivers_to_ecef(const std::string& crs, const std::vecto
   return ecef;
 }
 
-std::vector<Observation> read_observations(const std::filesystem::path& path) {
-  return read_observation_table(path, map_receivers_to_ecef);
+std::vector<Observation> read_observations(const std::filesystem::path& path,
+                                           ReceiverColumn* receivers) {
+  return read_observation_table(path, map_receivers_to_ecef, receivers);
 }
 
 }  // namespace umbra::gnss

@@ -38,7 +38,9 @@ class EcefToDsm {
 std::vector<Vec3> map_receivers_to_ecef(const std::string& crs, const std::vector<Vec3>& enh);
 
 // The observation table in either form and either receiver frame, receivers in ECEF.
-std::vector<Observation> read_observations(const std::filesystem::path& path);
+// `receivers`, when given, gets the table's receiver column (empty without one).
+std::vector<Observation> read_observations(const std::filesystem::path& path,
+                                           ReceiverColumn* receivers = nullptr);
 
 // The grid convergence at the DSM's centre (see EcefToDsm::grid_convergence_deg): one value
 // serves a DSM tile, whose extent changes it by hundredths of a degree.

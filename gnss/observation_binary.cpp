@@ -122,9 +122,11 @@ std::vector<Observation> read_observation_binary(const std::filesystem::path& pa
 }
 
 std::vector<Observation> read_observation_table(const std::filesystem::path& path,
-                                                const ReceiverToEcef& to_ecef) {
+                                                const ReceiverToEcef& to_ecef,
+                                                ReceiverColumn* receivers) {
+  if (receivers) *receivers = {};
   return is_observation_binary(path) ? read_observation_binary(path)
-                                     : read_observation_csv(path, to_ecef);
+                                     : read_observation_csv(path, to_ecef, receivers);
 }
 
 }  // namespace umbra::gnss

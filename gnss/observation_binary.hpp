@@ -34,8 +34,9 @@ class ObservationBinaryWriter {
 bool is_observation_binary(const std::filesystem::path& path);
 std::vector<Observation> read_observation_binary(const std::filesystem::path& path);
 
-// Either form, by its first bytes.
+// Either form, by its first bytes. The binary form has no receiver column.
 std::vector<Observation> read_observation_table(const std::filesystem::path& path,
-                                                const ReceiverToEcef& to_ecef = {});
+                                                const ReceiverToEcef& to_ecef = {},
+                                                ReceiverColumn* receivers = nullptr);
 
 }  // namespace umbra::gnss

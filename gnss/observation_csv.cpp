@@ -11,7 +11,8 @@
 namespace umbra::gnss {
 
 std::vector<Observation> read_observation_csv(const std::filesystem::path& path,
-                                              const ReceiverToEcef& to_ecef) {
+                                              const ReceiverToEcef& to_ecef,
+                                              ReceiverColumn* receivers) {
   std::ifstream in(path);
   if (!in) fail("{}: cannot open", path.string());
   std::string line;
@@ -43,6 +44,9 @@ std::vector<Observation> read_observation_csv(const std::filesystem::path& path,
       fail("{}:{}: no '{}' column (an observation CSV as `umbra obs` writes it is expected)",
            path.string(), header_line, name);
   const bool has_received = column.count("received") > 0;
+  const bool has_receiver = receivers && column.count("receiver") > 0;
+  std::map<std::string, std::uint32_t> receiver_index;
+  if (receivers) *receivers = {};
   std::vector<Observation> rows;
   std::vector<std::int64_t> row_lines;
   while (lines.next(line)) {
@@ -91,6 +95,13 @@ std::vector<Observation> read_observation_csv(const std::filesystem::path& path,
           "CRS names its columns rx_e,rx_n,rx_h under a '# receiver_crs=' line, as `umbra obs "
           "--crs` writes it)",
           path.string(), n, o.receiver.x(), o.receiver.y(), o.receiver.z());
+    if (has_receiver) {
+      const std::string& id = f[column.at("receiver")];
+      const auto [it, added] =
+          receiver_index.emplace(id, static_cast<std::uint32_t>(receivers->names.size()));
+      if (added) receivers->names.push_back(id);
+      receivers->index.push_back(it->second);
+    }
     rows.push_back(o);
     row_lines.push_back(n);
   }

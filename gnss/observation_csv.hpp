@@ -2,6 +2,7 @@
 // Reads the observation table's CSV (the columns `umbra obs` writes, found by name; others are
 // ignored). Receivers come back in ECEF: a table in a map CRS (its "# receiver_crs=" line and
 // rx_e,rx_n,rx_h columns) is converted by `to_ecef`, and refused when none is given.
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -15,7 +16,16 @@ namespace umbra::gnss {
 using ReceiverToEcef =
     std::function<std::vector<Vec3>(const std::string& crs, const std::vector<Vec3>& enh)>;
 
+// The optional `receiver` column (the simulator's receiver ids): per row an index into `names`,
+// in first-seen order. Empty when the table has no such column (one receiver).
+struct ReceiverColumn {
+  std::vector<std::uint32_t> index;
+  std::vector<std::string> names;
+  bool empty() const { return names.empty(); }
+};
+
 std::vector<Observation> read_observation_csv(const std::filesystem::path& path,
-                                              const ReceiverToEcef& to_ecef = {});
+                                              const ReceiverToEcef& to_ecef = {},
+                                              ReceiverColumn* receivers = nullptr);
 
 }  // namespace umbra::gnss
