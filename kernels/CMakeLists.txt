@@ -13,6 +13,9 @@ add_library(umbra_kernels
 # The voxel maths must be the shader's bit for bit: no fused multiply-adds on any -march.
 set_source_files_properties(cpu/voxel_rays.cpp cpu/footprint_rays.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_link_libraries(umbra_kernels PUBLIC umbra_core TBB::tbb PRIVATE umbra_options)
+# File by file: the generated SPIR-V sources each define kWords, and the -ffp-contract=off files
+# must not share a translation unit with code compiled otherwise.
+set_target_properties(umbra_kernels PROPERTIES UNITY_BUILD OFF)
 
 if(UMBRA_VULKAN)
   include(UmbraShaders)

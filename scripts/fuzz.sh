@@ -15,7 +15,7 @@ fi
 seconds=${FUZZ_SECONDS:-20}
 cmake -S . -B build-fuzz -G Ninja -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo -DUMBRA_FUZZ=ON -DUMBRA_VULKAN=OFF -DUMBRA_BUILD_TESTS=OFF \
-  -DUMBRA_BUILD_BENCH=OFF >/dev/null
+  -DUMBRA_BUILD_BENCH=OFF -DUMBRA_UNITY_BUILD=OFF >/dev/null
 targets=(fuzz_rinex_nav fuzz_rinex_obs fuzz_sp3 fuzz_gnsslogger fuzz_observation_csv)
 cmake --build build-fuzz -j 2 --target "${targets[@]}"
 
