@@ -39,5 +39,6 @@ void add_sampling_command(CLI::App& app, const GlobalOptions& global);
 void add_voxel_command(CLI::App& app, const GlobalOptions& global);
 void add_heights_command(CLI::App& app, const GlobalOptions& global);
 void add_context_command(CLI::App& app, const GlobalOptions& global);
+void add_shadowmatch_command(CLI::App& app, const GlobalOptions& global);
 
 }  // namespace umbra::cli
