@@ -176,6 +176,16 @@ void add_shadowmatch_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--static-radius", o->settings.static_radius_m, "m")
       ->check(finite_in(0, 1000, "m"))
       ->capture_default_str();
+  cmd->add_option("--fix-sigma", o->settings.fix_sigma_m,
+                  "The fix as evidence: Gaussian sigma around the first fix (static) or each "
+                  "epoch's (moving), m; 0: the fix only centres the search")
+      ->check(finite_in(0, 1000, "m"))
+      ->capture_default_str();
+  cmd->add_option("--decorrelation", o->settings.decorrelation_s,
+                  "Static: an epoch counts min(1, dt / this) of its score (successive skies are "
+                  "not independent), s; 0: every epoch in full")
+      ->check(finite_in(0, 3600, "s"))
+      ->capture_default_str();
   cmd->add_option("--speed", o->settings.speed_mps, "Moving: random-walk speed, m/s")
       ->check(finite_in(0.01, 100, "m/s"))
       ->capture_default_str();

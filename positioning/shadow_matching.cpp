@@ -24,6 +24,8 @@ void ShadowSettings::validate() const {
   if (!(p_min > 0 && p_min < p_max && p_max < 1)) fail("need 0 < p_min < p_max < 1");
   if (!(p_missing > 0 && p_missing < 1)) fail("p_missing must lie in (0, 1)");
   if (top < 1) fail("--top must be >= 1");
+  if (!(fix_sigma_m >= 0) || !(decorrelation_s >= 0))
+    fail("--fix-sigma and --decorrelation must be >= 0");
 }
 
 namespace {
@@ -296,14 +298,22 @@ ShadowRun shadow_match(const gnss::MapObservations& obs, const gnss::ReceiverCol
       const auto terms = terms_of(e.signals, az_count, step, s);
       std::vector<double> ll(now.size());
       for (std::size_t k = 0; k < now.size(); ++k) ll[k] = score_of(now[k].boundary, terms);
+      const auto fix_term = [&](const Candidate& c) {
+        if (!(s.fix_sigma_m > 0)) return 0.0;
+        const double dx = c.x - e.fix_x, dy = c.y - e.fix_y;
+        return -(dx * dx + dy * dy) / (2 * s.fix_sigma_m * s.fix_sigma_m);
+      };
       if (candidates.empty()) {
         lp = ll;
+        for (std::size_t k = 0; k < lp.size(); ++k) lp[k] += fix_term(now[k]);
       } else if (stationary) {
-        for (std::size_t k = 0; k < lp.size(); ++k) lp[k] += ll[k];
+        const double weight =
+            s.decorrelation_s > 0 ? std::min(1.0, (t - last_time) / s.decorrelation_s) : 1.0;
+        for (std::size_t k = 0; k < lp.size(); ++k) lp[k] += weight * ll[k];
       } else {
         const double sigma_m = std::max(s.grid_m, s.speed_mps * std::max(0.0, t - last_time));
         lp = predicted_prior(candidates, lp, now, sigma_m / s.grid_m);
-        for (std::size_t k = 0; k < lp.size(); ++k) lp[k] += ll[k];
+        for (std::size_t k = 0; k < lp.size(); ++k) lp[k] += ll[k] + fix_term(now[k]);
       }
       candidates = std::move(now);
       last_time = t;

@@ -37,9 +37,16 @@ struct ShadowSettings {
   // binary: received at or above this is "visible", everything else "blocked"; a match scores
   // log p_max, a mismatch log p_min.
   double binary_threshold_dbhz = 30;
-  double cutoff_deg = 10;          // satellites below are left out
-  double speed_mps = 2.0;          // moving: random-walk sigma per second of the predict step
-  double static_radius_m = 15.0;   // automatic: fixes this close (RMS) to their median: static
+  double cutoff_deg = 10;         // satellites below are left out
+  double speed_mps = 2.0;         // moving: random-walk sigma per second of the predict step
+  double static_radius_m = 15.0;  // automatic: fixes this close (RMS) to their median: static
+  // The reported fix as evidence too: a Gaussian of this sigma around the first fix (static:
+  // the prior) or around each epoch's fix (moving: one more measurement). 0: the fix only
+  // centres the search.
+  double fix_sigma_m = 10.0;
+  // Static: successive epochs see almost the same sky, so their scores are not independent
+  // evidence; each epoch counts min(1, dt / decorrelation) of its log-likelihood.
+  double decorrelation_s = 10.0;
   double building_height_m = 2.0;  // DSM - DTM above this: a building cell, never a candidate
   std::optional<double> street_azimuth_deg;  // gives along_m / cross_m
   void validate() const;
