@@ -25,6 +25,7 @@ struct ShadowOptions {
   std::string dsm, observations, output, likelihood, dtm, cube, score = "probabilistic",
                                                                 estimate = "mean", motion = "auto";
   bool every_epoch = false;
+  double building_height = 2.0;
   std::optional<double> street_azimuth;
   positioning::ShadowSettings settings;
   SemFlags sem;
@@ -86,14 +87,13 @@ void run_shadowmatch(ShadowOptions o, const GlobalOptions& global) {
   const auto placed = gnss::place_observations(table, heights.georef.crs_wkt, o.dsm,
                                                gnss::dsm_grid_convergence_deg(dsm));
   auto backend = make_backend(global);
-  positioning::BoundaryStore store(dsm, sem, *backend, cube ? &*cube : nullptr);
+  positioning::DsmBoundaries store(dsm, heights, dtm ? &*dtm : nullptr, sem,
+                                   {o.settings.grid_m, o.building_height}, *backend,
+                                   cube ? &*cube : nullptr);
   if (cube && std::abs(store.settings().observer_height_m - antenna) > 1e-9)
     log::warn("{}: the cube's masks are at {} m above the DSM, not --observer-height {} m", o.cube,
               store.settings().observer_height_m, antenna);
-  positioning::ShadowInputs in{&dsm, &heights, dtm ? &*dtm : nullptr,
-                               store.settings().observer_height_m};
-  const auto run =
-      positioning::shadow_match(placed, receivers, in, store, o.settings, o.every_epoch);
+  const auto run = positioning::shadow_match(placed, receivers, store, o.settings, o.every_epoch);
 
   write_text_file(o.output.empty() ? "-" : o.output, [&](std::ostream& out) {
     out << "receiver,gps_week,tow_s,x,y,z,score,fix_x,fix_y,candidates,satellites,motion";
@@ -189,7 +189,7 @@ void add_shadowmatch_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--speed", o->settings.speed_mps, "Moving: random-walk speed, m/s")
       ->check(finite_in(0.01, 100, "m/s"))
       ->capture_default_str();
-  cmd->add_option("--building-height", o->settings.building_height_m,
+  cmd->add_option("--building-height", o->building_height,
                   "DSM - DTM above this is a building cell, m")
       ->check(finite_in(0.1, 100, "m"))
       ->capture_default_str();

@@ -1,6 +1,7 @@
 #include "positioning/building_boundaries.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <string>
 #include <unordered_set>
@@ -15,9 +16,23 @@ std::uint8_t quantise_elevation(double elevation_deg) {
   return static_cast<std::uint8_t>(steps);
 }
 
-BoundaryStore::BoundaryStore(const raster::RasterSource& dsm, const kernels::SemSettings& settings,
-                             kernels::Backend& backend, const raster::RasterSource* cube)
-    : dsm_(dsm), settings_(settings), backend_(backend), cube_(cube) {
+Lattice dsm_lattice(const raster::Georef& dsm, double spacing_m) {
+  return {dsm.transform.col_centre_x(0), dsm.transform.row_centre_y(0), spacing_m};
+}
+
+DsmBoundaries::DsmBoundaries(const raster::RasterSource& dsm,
+                             const raster::Raster<float>& dsm_heights,
+                             const raster::Raster<float>* dtm, const kernels::SemSettings& settings,
+                             const DsmCandidateRules& rules, kernels::Backend& backend,
+                             const raster::RasterSource* cube)
+    : dsm_(dsm),
+      heights_(dsm_heights),
+      dtm_(dtm),
+      settings_(settings),
+      rules_(rules),
+      backend_(backend),
+      cube_(cube),
+      lattice_(dsm_lattice(dsm_heights.georef, rules.spacing_m)) {
   settings_.validate();
   if (cube_) {
     cube_info_ = raster::read_cube_info(*cube_);
@@ -35,12 +50,40 @@ BoundaryStore::BoundaryStore(const raster::RasterSource& dsm, const kernels::Sem
   azimuths_ = settings_.azimuth_count();
 }
 
-std::vector<const std::uint8_t*> BoundaryStore::boundaries(
-    const Lattice& lattice, std::span<const std::pair<std::int64_t, std::int64_t>> cells) {
+std::optional<double> DsmBoundaries::ground_if_open(std::int64_t i, std::int64_t j) const {
+  const double x = lattice_.x(i), y = lattice_.y(j);
+  const auto c = heights_.georef.transform.cell_at(x, y);
+  if (c.row < 0 || c.col < 0 || c.row >= heights_.height() || c.col >= heights_.width())
+    return std::nullopt;
+  const float z = heights_.data[static_cast<std::size_t>(c.row * heights_.width() + c.col)];
+  if (!std::isfinite(z)) return std::nullopt;
+  if (dtm_) {
+    const auto d = dtm_->georef.transform.cell_at(x, y);
+    if (d.row < 0 || d.col < 0 || d.row >= dtm_->height() || d.col >= dtm_->width())
+      return std::nullopt;
+    const float ground = dtm_->data[static_cast<std::size_t>(d.row * dtm_->width() + d.col)];
+    if (!std::isfinite(ground) || z - ground > rules_.building_height_m) return std::nullopt;
+  }
+  return z;
+}
+
+std::vector<CandidateCell> DsmBoundaries::candidates(
+    std::span<const std::pair<std::int64_t, std::int64_t>> cells) {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<CandidateCell> out(cells.size());
+  std::vector<std::pair<std::int64_t, std::int64_t>> open;
+  std::vector<std::size_t> where;
+  for (std::size_t k = 0; k < cells.size(); ++k)
+    if (const auto z = ground_if_open(cells[k].first, cells[k].second)) {
+      out[k].z = *z + settings_.observer_height_m;
+      open.push_back(cells[k]);
+      where.push_back(k);
+    }
+  const Lattice& lattice = lattice_;
   std::vector<raster::WorldPoint> missing;
   std::vector<std::uint64_t> missing_keys;
   std::unordered_set<std::uint64_t> asked;
-  for (const auto& [i, j] : cells) {
+  for (const auto& [i, j] : open) {
     const std::uint64_t key = Lattice::key(i, j);
     if (masks_.count(key) || !asked.insert(key).second) continue;
     missing.push_back({std::to_string(missing.size()), lattice.x(i), lattice.y(j)});
@@ -51,7 +94,7 @@ std::vector<const std::uint8_t*> BoundaryStore::boundaries(
     if (cube_) {
       // The cube holds every cell; points outside it or on nodata have no mask.
       std::vector<raster::WorldPoint> inside;
-      std::vector<std::size_t> where;
+      std::vector<std::size_t> in_cube;
       const auto& g = cube_->georef();
       if (!cube_first_band_) cube_first_band_ = raster::cube_band_deg(*cube_, *cube_info_, 0.0);
       for (std::size_t k = 0; k < missing.size(); ++k) {
@@ -59,11 +102,11 @@ std::vector<const std::uint8_t*> BoundaryStore::boundaries(
         if (c.row >= 0 && c.col >= 0 && c.row < g.height && c.col < g.width &&
             std::isfinite(
                 cube_first_band_->data[static_cast<std::size_t>(c.row * g.width + c.col)]))
-          inside.push_back(missing[k]), where.push_back(k);
+          inside.push_back(missing[k]), in_cube.push_back(k);
       }
       masks.assign(missing.size(), std::nullopt);
       auto read = raster::cube_masks_at(*cube_, *cube_info_, inside);
-      for (std::size_t k = 0; k < read.size(); ++k) masks[where[k]] = std::move(read[k]);
+      for (std::size_t k = 0; k < read.size(); ++k) masks[in_cube[k]] = std::move(read[k]);
     } else {
       masks = raster::sem_at_points_or_skip(dsm_, missing, settings_, backend_);
     }
@@ -77,12 +120,11 @@ std::vector<const std::uint8_t*> BoundaryStore::boundaries(
     }
     computed_ += missing.size();
   }
-  std::vector<const std::uint8_t*> out;
-  out.reserve(cells.size());
-  for (const auto& [i, j] : cells) {
-    const auto& m = masks_.at(Lattice::key(i, j));
-    out.push_back(m.empty() ? nullptr : m.data());
+  for (std::size_t n = 0; n < open.size(); ++n) {
+    const auto& m = masks_.at(Lattice::key(open[n].first, open[n].second));
+    if (!m.empty()) out[where[n]].boundary = m.data();
   }
+  seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }
 

@@ -1,11 +1,14 @@
 #pragma once
 // Building boundaries for shadow matching (seed 001, Section 3): the SEM of each candidate
-// position, one byte per azimuth (elevation in 0.5° steps, rounded to nearest: error <= 0.25°),
-// computed once per lattice cell by the SEM kernel (or read from a bulk SEM cube) and kept.
-// The byte form is the tiles' form too, so matching from tiles gives the same answers.
+// position, one byte per azimuth (elevation in 0.5° steps, rounded to nearest: error <= 0.25°).
+// A BoundarySource answers, per node of the candidate lattice, whether it is a candidate (on
+// the map, not inside a building), its height and its boundary: from a DSM through the SEM
+// kernel (DsmBoundaries, computed once per node and kept) or from packed map tiles
+// (positioning/map_tiles.hpp), which hold the same bytes, so both give the same matches.
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <string>
 #include <unordered_map>
 #include <vector>
 
@@ -21,8 +24,8 @@ inline constexpr double kBoundaryStepDeg = 0.5;  // one byte: 0..90° in 0.5° s
 std::uint8_t quantise_elevation(double elevation_deg);
 inline double boundary_elevation_deg(std::uint8_t b) { return b * kBoundaryStepDeg; }
 
-// A candidate lattice: x = x0 + i * spacing, y = y0 + j * spacing (x0, y0: the DSM's first cell
-// centre, so a spacing equal to the cell size puts candidates on cell centres).
+// The candidate lattice: x = x0 + i * spacing, y = y0 + j * spacing (x0, y0: the DSM's first
+// cell centre, so a spacing equal to the cell size puts candidates on cell centres).
 struct Lattice {
   double x0 = 0, y0 = 0, spacing = 1;
   double x(std::int64_t i) const { return x0 + static_cast<double>(i) * spacing; }
@@ -32,30 +35,64 @@ struct Lattice {
            static_cast<std::uint32_t>(j);
   }
 };
+Lattice dsm_lattice(const raster::Georef& dsm, double spacing_m);
 
-class BoundaryStore {
+struct CandidateCell {
+  const std::uint8_t* boundary = nullptr;  // nullptr: not a candidate
+  double z = 0;                            // antenna height in the map's height frame
+};
+
+class BoundarySource {
  public:
-  // From the DSM through the SEM kernel; `cube` (optional) is a bulk SEM cube of the same grid
-  // whose masks are read instead of computed.
-  BoundaryStore(const raster::RasterSource& dsm, const kernels::SemSettings& settings,
-                kernels::Backend& backend, const raster::RasterSource* cube = nullptr);
-  int azimuth_count() const { return azimuths_; }
+  virtual ~BoundarySource() = default;
+  virtual const Lattice& lattice() const = 0;
+  virtual int azimuth_count() const = 0;
+  virtual double azimuth_step_deg() const = 0;
+  virtual const std::string& crs_wkt() const = 0;
+  // Pointers stay valid until the next call.
+  virtual std::vector<CandidateCell> candidates(
+      std::span<const std::pair<std::int64_t, std::int64_t>> cells) = 0;
+  virtual std::size_t computed() const = 0;  // boundaries made (or read) so far
+  double seconds = 0;                        // time spent making them
+};
+
+struct DsmCandidateRules {
+  double spacing_m = 1.0;
+  double building_height_m = 2.0;  // DSM - DTM above this: a building cell
+};
+
+class DsmBoundaries final : public BoundarySource {
+ public:
+  // `dsm_heights` is the DSM read whole; `dtm` (optional, same CRS) excludes building cells;
+  // `cube` (optional) is a bulk SEM cube of the same grid whose masks are read, not computed.
+  DsmBoundaries(const raster::RasterSource& dsm, const raster::Raster<float>& dsm_heights,
+                const raster::Raster<float>* dtm, const kernels::SemSettings& settings,
+                const DsmCandidateRules& rules, kernels::Backend& backend,
+                const raster::RasterSource* cube = nullptr);
+  const Lattice& lattice() const override { return lattice_; }
+  int azimuth_count() const override { return azimuths_; }
+  double azimuth_step_deg() const override { return settings_.azimuth_step_deg; }
+  const std::string& crs_wkt() const override { return heights_.georef.crs_wkt; }
+  std::vector<CandidateCell> candidates(
+      std::span<const std::pair<std::int64_t, std::int64_t>> cells) override;
+  std::size_t computed() const override { return computed_; }
   const kernels::SemSettings& settings() const { return settings_; }
-  // The boundaries of the lattice cells asked (computing the missing ones in one batch);
-  // nullptr for a cell outside the DSM or on nodata. Pointers stay valid until the next call.
-  std::vector<const std::uint8_t*> boundaries(
-      const Lattice& lattice, std::span<const std::pair<std::int64_t, std::int64_t>> cells);
-  std::size_t computed() const { return computed_; }
+  // The DSM height at a node when it may be a candidate (on the DSM, valid, not a building).
+  std::optional<double> ground_if_open(std::int64_t i, std::int64_t j) const;
 
  private:
   const raster::RasterSource& dsm_;
+  const raster::Raster<float>& heights_;
+  const raster::Raster<float>* dtm_;
   kernels::SemSettings settings_;
+  DsmCandidateRules rules_;
   kernels::Backend& backend_;
   const raster::RasterSource* cube_;
   std::optional<raster::SemCubeInfo> cube_info_;
   std::optional<raster::Raster<float>> cube_first_band_;  // where the cube has masks
+  Lattice lattice_;
   int azimuths_ = 360;
-  std::unordered_map<std::uint64_t, std::vector<std::uint8_t>> masks_;  // empty vector: no mask
+  std::unordered_map<std::uint64_t, std::vector<std::uint8_t>> masks_;  // empty: no mask
   std::size_t computed_ = 0;
 };
 

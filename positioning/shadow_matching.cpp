@@ -85,57 +85,31 @@ struct Epoch {
 
 class CandidateMaker {
  public:
-  CandidateMaker(const ShadowInputs& in, BoundaryStore& store, const ShadowSettings& s)
-      : in_(in), store_(store), s_(s) {
-    const auto& t = in.dsm_heights->georef.transform;
-    lattice_ = {t.col_centre_x(0), t.row_centre_y(0), s.grid_m};
-  }
-  const Lattice& lattice() const { return lattice_; }
+  CandidateMaker(BoundarySource& source, const ShadowSettings& s) : source_(source), s_(s) {}
+  const Lattice& lattice() const { return source_.lattice(); }
 
-  std::vector<Candidate> around(double cx, double cy, double& seconds) {
+  std::vector<Candidate> around(double cx, double cy) {
+    const Lattice& l = source_.lattice();
     const double h = s_.search_m / 2;
-    const auto i0 = static_cast<std::int64_t>(std::ceil((cx - h - lattice_.x0) / lattice_.spacing));
-    const auto i1 =
-        static_cast<std::int64_t>(std::floor((cx + h - lattice_.x0) / lattice_.spacing));
-    const auto j0 = static_cast<std::int64_t>(std::ceil((cy - h - lattice_.y0) / lattice_.spacing));
-    const auto j1 =
-        static_cast<std::int64_t>(std::floor((cy + h - lattice_.y0) / lattice_.spacing));
-    std::vector<Candidate> out;
+    const auto i0 = static_cast<std::int64_t>(std::ceil((cx - h - l.x0) / l.spacing));
+    const auto i1 = static_cast<std::int64_t>(std::floor((cx + h - l.x0) / l.spacing));
+    const auto j0 = static_cast<std::int64_t>(std::ceil((cy - h - l.y0) / l.spacing));
+    const auto j1 = static_cast<std::int64_t>(std::floor((cy + h - l.y0) / l.spacing));
     std::vector<std::pair<std::int64_t, std::int64_t>> cells;
-    const auto& dsm = *in_.dsm_heights;
     for (std::int64_t j = j0; j <= j1; ++j)
-      for (std::int64_t i = i0; i <= i1; ++i) {
-        const double x = lattice_.x(i), y = lattice_.y(j);
-        const auto c = dsm.georef.transform.cell_at(x, y);
-        if (c.row < 0 || c.col < 0 || c.row >= dsm.height() || c.col >= dsm.width()) continue;
-        const float z = dsm.data[static_cast<std::size_t>(c.row * dsm.width() + c.col)];
-        if (!std::isfinite(z)) continue;
-        if (in_.dtm) {
-          const auto d = in_.dtm->georef.transform.cell_at(x, y);
-          if (d.row < 0 || d.col < 0 || d.row >= in_.dtm->height() || d.col >= in_.dtm->width())
-            continue;
-          const float ground =
-              in_.dtm->data[static_cast<std::size_t>(d.row * in_.dtm->width() + d.col)];
-          if (!std::isfinite(ground) || z - ground > s_.building_height_m) continue;
-        }
-        out.push_back({i, j, x, y, z + in_.antenna_height_m, nullptr});
-        cells.emplace_back(i, j);
-      }
-    const auto start = Clock::now();
-    const auto b = store_.boundaries(lattice_, cells);
-    seconds += seconds_since(start);
-    std::size_t kept = 0;
-    for (std::size_t k = 0; k < out.size(); ++k)
-      if (b[k]) out[kept] = out[k], out[kept].boundary = b[k], ++kept;
-    out.resize(kept);
+      for (std::int64_t i = i0; i <= i1; ++i) cells.emplace_back(i, j);
+    const auto found = source_.candidates(cells);
+    std::vector<Candidate> out;
+    for (std::size_t k = 0; k < cells.size(); ++k)
+      if (found[k].boundary)
+        out.push_back({cells[k].first, cells[k].second, l.x(cells[k].first), l.y(cells[k].second),
+                       found[k].z, found[k].boundary});
     return out;
   }
 
  private:
-  const ShadowInputs& in_;
-  BoundaryStore& store_;
+  BoundarySource& source_;
   const ShadowSettings& s_;
-  Lattice lattice_;
 };
 
 // Estimate from log posteriors: arg-max, or the posterior-weighted mean of the top candidates.
@@ -242,7 +216,7 @@ double epoch_log_likelihood(const std::uint8_t* boundary, int azimuth_count, dou
 }
 
 ShadowRun shadow_match(const gnss::MapObservations& obs, const gnss::ReceiverColumn& receivers,
-                       const ShadowInputs& inputs, BoundaryStore& store, const ShadowSettings& s,
+                       BoundarySource& store, const ShadowSettings& s,
                        bool likelihood_every_epoch) {
   s.validate();
   if (!receivers.empty() && receivers.index.size() != obs.size())
@@ -256,9 +230,9 @@ ShadowRun shadow_match(const gnss::MapObservations& obs, const gnss::ReceiverCol
     e.signals.push_back({obs.grid_az_deg[k], obs.el_deg[k], obs.cn0_dbhz[k], obs.received[k] != 0});
   }
   ShadowRun run;
-  CandidateMaker maker(inputs, store, s);
+  CandidateMaker maker(store, s);
   const int az_count = store.azimuth_count();
-  const double step = store.settings().azimuth_step_deg;
+  const double step = store.azimuth_step_deg();
   for (std::size_t r = 0; r < receiver_count; ++r) {
     if (epochs[r].empty()) continue;
     const std::string name = receivers.empty() ? "1" : receivers.names[r];
@@ -287,7 +261,7 @@ ShadowRun shadow_match(const gnss::MapObservations& obs, const gnss::ReceiverCol
       if (stationary && !candidates.empty()) {
         now = candidates;
       } else {
-        now = maker.around(e.fix_x, e.fix_y, run.boundary_seconds);
+        now = maker.around(e.fix_x, e.fix_y);
         if (now.empty())
           fail(
               "receiver {}: no candidate position within {} m of the fix ({:.1f}, {:.1f}) at "
@@ -334,8 +308,7 @@ ShadowRun shadow_match(const gnss::MapObservations& obs, const gnss::ReceiverCol
       ++run.epochs;
       if (keep_likelihood) {
         if (!run.likelihood || !stationary) {
-          grid = lattice_georef(candidates, maker.lattice(), inputs.dsm_heights->georef.crs_wkt,
-                                gi0, gj1);
+          grid = lattice_georef(candidates, maker.lattice(), store.crs_wkt(), gi0, gj1);
           run.likelihood = LikelihoodRaster{grid, {}};
         }
         auto band = posterior_band(candidates, post, grid, gi0, gj1);
@@ -352,6 +325,7 @@ ShadowRun shadow_match(const gnss::MapObservations& obs, const gnss::ReceiverCol
           name);
   }
   run.boundaries = store.computed();
+  run.boundary_seconds = store.seconds;
   return run;
 }
 

@@ -47,7 +47,6 @@ struct ShadowSettings {
   // Static: successive epochs see almost the same sky, so their scores are not independent
   // evidence; each epoch counts min(1, dt / decorrelation) of its log-likelihood.
   double decorrelation_s = 10.0;
-  double building_height_m = 2.0;  // DSM - DTM above this: a building cell, never a candidate
   std::optional<double> street_azimuth_deg;  // gives along_m / cross_m
   void validate() const;
 };
@@ -70,13 +69,6 @@ struct LikelihoodRaster {
   std::vector<std::vector<float>> bands;  // posterior probability per cell
 };
 
-struct ShadowInputs {
-  const raster::RasterSource* dsm = nullptr;
-  const raster::Raster<float>* dsm_heights = nullptr;  // the whole DSM, read once
-  const raster::Raster<float>* dtm = nullptr;          // optional terrain (same CRS)
-  double antenna_height_m = 1.5;
-};
-
 struct ShadowRun {
   std::vector<TrackPoint> track;
   std::optional<LikelihoodRaster> likelihood;
@@ -84,9 +76,10 @@ struct ShadowRun {
   std::size_t boundaries = 0, epochs = 0;
 };
 
+// `obs` in the boundaries' CRS. Throws naming the receiver when a fix has no candidate near it.
 ShadowRun shadow_match(const gnss::MapObservations& obs, const gnss::ReceiverColumn& receivers,
-                       const ShadowInputs& inputs, BoundaryStore& boundaries,
-                       const ShadowSettings& settings, bool likelihood_every_epoch = false);
+                       BoundarySource& boundaries, const ShadowSettings& settings,
+                       bool likelihood_every_epoch = false);
 
 // log P(observation | candidate) summed over an epoch's satellites, for one boundary.
 struct EpochSignal {

@@ -66,9 +66,16 @@ share() {  # share LABEL FILE FLAGS...
     share "UCL quad, Galaxy S10, full log, all systems" "$f"
     share "UCL quad, Galaxy S10, full log, GPS + GLONASS" "$f" --systems G,R
   done
-  share "GSDC 2021 Pixel 4 drive, Mountain View" $a/gsdc2021_pixel4/Pixel4_GnssLog.txt
-  share "GSDC 2023 Pixel 7 Pro drive, California" $a/gsdc2023_pixel7pro/gnss_log.txt
-  share "Pixel 7, Stanford" $a/pixel7_stanford/gnss_log_pixel7.txt
+  # The drives: the full logs of ../shared/data when this checkout sits beside it, else the
+  # bundled excerpts.
+  s=../shared/data/gnss_lib_py_android_gsdc
+  pick() { if [ -f "$s/$1" ]; then echo "$s/$1"; else echo "$a/$2"; fi; }
+  share "GSDC 2021 Pixel 4 drive, Mountain View" \
+    "$(pick gsdc2021_2020-05-14-US-MTV-1_pixel4/Pixel4_GnssLog.txt gsdc2021_pixel4/Pixel4_GnssLog.txt)"
+  share "GSDC 2023 Pixel 7 Pro drive, California" \
+    "$(pick gsdc2023_2023-09-07-18-59-us-ca_pixel7pro/gnss_log.txt gsdc2023_pixel7pro/gnss_log.txt)"
+  share "Pixel 7, Stanford" \
+    "$(pick pixel7_2023-11-07_stanford/gnss_log_pixel7.txt pixel7_stanford/gnss_log_pixel7.txt)"
   share "GnssLogger demo, open sky, Mountain View 2016" $a/gnsslogger_demo/pseudoranges_log_2016_06_30_21_26_07.txt
 } >"$out"
 cat "$out"
