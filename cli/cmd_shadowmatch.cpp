@@ -15,6 +15,7 @@
 #include "gnss/map_observations.hpp"
 #include "gnss/time.hpp"
 #include "positioning/building_boundaries.hpp"
+#include "positioning/map_tiles.hpp"
 #include "positioning/shadow_matching.hpp"
 #include "raster/gdal_io.hpp"
 
@@ -63,37 +64,50 @@ void run_shadowmatch(ShadowOptions o, const GlobalOptions& global) {
   check_outputs_distinct(inputs, outputs);
   if (!o.likelihood.empty()) check_seekable_output(o.likelihood, "--likelihood");
 
-  const auto dsm = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
-  const raster::Raster<float> heights = dsm.read_all();
-  std::optional<raster::Raster<float>> dtm;
-  if (!o.dtm.empty()) {
-    dtm = raster::RasterSource::open(o.dtm, raster::GridCheck::metric_north_up).read_all();
-    const auto a = raster::crs_epsg_code(dtm->georef.crs_wkt);
-    const auto b = raster::crs_epsg_code(heights.georef.crs_wkt);
-    if (a && b && *a != *b)
-      fail(
-          "{}: the DTM is in EPSG:{}, the DSM in EPSG:{}; reproject it (gdalwarp -t_srs "
-          "EPSG:{})",
-          o.dtm, *a, *b, *b);
-  } else {
-    log::warn("no --dtm: candidates on roofs are not excluded (give the terrain model)");
-  }
-  std::optional<raster::RasterSource> cube;
-  if (!o.cube.empty())
-    cube = raster::RasterSource::open(o.cube, raster::GridCheck::metric_north_up);
-
   gnss::ReceiverColumn receivers;
   const auto table = gnss::read_observations(o.observations, &receivers);
-  const auto placed = gnss::place_observations(table, heights.georef.crs_wkt, o.dsm,
-                                               gnss::dsm_grid_convergence_deg(dsm));
-  auto backend = make_backend(global);
-  positioning::DsmBoundaries store(dsm, heights, dtm ? &*dtm : nullptr, sem,
-                                   {o.settings.grid_m, o.building_height}, *backend,
-                                   cube ? &*cube : nullptr);
-  if (cube && std::abs(store.settings().observer_height_m - antenna) > 1e-9)
-    log::warn("{}: the cube's masks are at {} m above the DSM, not --observer-height {} m", o.cube,
-              store.settings().observer_height_m, antenna);
-  const auto run = positioning::shadow_match(placed, receivers, store, o.settings, o.every_epoch);
+  positioning::ShadowRun run;
+  if (positioning::is_tile_file(o.dsm)) {
+    // From packed tiles: the candidates, boundaries and heights as packed; no DSM needed.
+    if (!o.dtm.empty() || !o.cube.empty())
+      log::warn("{} is a tile file: --dtm and --cube are not used", o.dsm);
+    positioning::TileBoundaries tiles(o.dsm);
+    if (std::abs(tiles.lattice().spacing - o.settings.grid_m) > 1e-9)
+      fail("{}: the tiles hold a {} m candidate grid, not --grid {}", o.dsm,
+           tiles.lattice().spacing, o.settings.grid_m);
+    const auto placed =
+        gnss::place_observations(table, tiles.crs_wkt(), o.dsm, tiles.grid_convergence_deg());
+    run = positioning::shadow_match(placed, receivers, tiles, o.settings, o.every_epoch);
+  } else {
+    const auto dsm = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
+    const raster::Raster<float> heights = dsm.read_all();
+    std::optional<raster::Raster<float>> dtm;
+    if (!o.dtm.empty()) {
+      dtm = raster::RasterSource::open(o.dtm, raster::GridCheck::metric_north_up).read_all();
+      const auto a = raster::crs_epsg_code(dtm->georef.crs_wkt);
+      const auto b = raster::crs_epsg_code(heights.georef.crs_wkt);
+      if (a && b && *a != *b)
+        fail(
+            "{}: the DTM is in EPSG:{}, the DSM in EPSG:{}; reproject it (gdalwarp -t_srs "
+            "EPSG:{})",
+            o.dtm, *a, *b, *b);
+    } else {
+      log::warn("no --dtm: candidates on roofs are not excluded (give the terrain model)");
+    }
+    std::optional<raster::RasterSource> cube;
+    if (!o.cube.empty())
+      cube = raster::RasterSource::open(o.cube, raster::GridCheck::metric_north_up);
+    const auto placed = gnss::place_observations(table, heights.georef.crs_wkt, o.dsm,
+                                                 gnss::dsm_grid_convergence_deg(dsm));
+    auto backend = make_backend(global);
+    positioning::DsmBoundaries store(dsm, heights, dtm ? &*dtm : nullptr, sem,
+                                     {o.settings.grid_m, o.building_height}, *backend,
+                                     cube ? &*cube : nullptr);
+    if (cube && std::abs(store.settings().observer_height_m - antenna) > 1e-9)
+      log::warn("{}: the cube's masks are at {} m above the DSM, not --observer-height {} m",
+                o.cube, store.settings().observer_height_m, antenna);
+    run = positioning::shadow_match(placed, receivers, store, o.settings, o.every_epoch);
+  }
 
   write_text_file(o.output.empty() ? "-" : o.output, [&](std::ostream& out) {
     out << "receiver,gps_week,tow_s,x,y,z,score,fix_x,fix_y,candidates,satellites,motion";
@@ -143,7 +157,9 @@ void add_shadowmatch_command(CLI::App& app, const GlobalOptions& global) {
       "--p-missing). Static receivers accumulate over epochs; moving ones run a grid filter.\n"
       "  umbra shadowmatch dsm.tif sim.csv --dtm dtm.tif -o track.csv --likelihood l.tif\n"
       "  umbra shadowmatch dsm.tif walk.csv --dtm dtm.tif --motion moving --street-azimuth 35");
-  cmd->add_option("dsm", o->dsm, "DSM (projected CRS in metres)")->required();
+  cmd->add_option("dsm", o->dsm,
+                  "DSM (projected CRS in metres), or a tile file from `umbra tiles pack`")
+      ->required();
   cmd->add_option("observations", o->observations,
                   "Observation table (umbra obs / simulate); its fixes are the initial positions, "
                   "a 'receiver' column separates receivers")

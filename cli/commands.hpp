@@ -40,5 +40,6 @@ void add_voxel_command(CLI::App& app, const GlobalOptions& global);
 void add_heights_command(CLI::App& app, const GlobalOptions& global);
 void add_context_command(CLI::App& app, const GlobalOptions& global);
 void add_shadowmatch_command(CLI::App& app, const GlobalOptions& global);
+void add_tiles_command(CLI::App& app, const GlobalOptions& global);
 
 }  // namespace umbra::cli
