@@ -11,11 +11,6 @@
 
 namespace umbra::positioning {
 
-std::uint8_t quantise_elevation(double elevation_deg) {
-  const double steps = std::round(std::clamp(elevation_deg, 0.0, 90.0) / kBoundaryStepDeg);
-  return static_cast<std::uint8_t>(steps);
-}
-
 Lattice dsm_lattice(const raster::Georef& dsm, double spacing_m) {
   return {dsm.transform.col_centre_x(0), dsm.transform.row_centre_y(0), spacing_m};
 }

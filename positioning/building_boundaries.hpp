@@ -1,6 +1,6 @@
 #pragma once
 // Building boundaries for shadow matching (seed 001, Section 3): the SEM of each candidate
-// position, one byte per azimuth (elevation in 0.5° steps, rounded to nearest: error <= 0.25°).
+// position, one byte per azimuth (elevation in 0.5° steps, rounded up: 0 <= error < 0.5°).
 // A BoundarySource answers, per node of the candidate lattice, whether it is a candidate (on
 // the map, not inside a building), its height and its boundary: from a DSM through the SEM
 // kernel (DsmBoundaries, computed once per node and kept) or from packed map tiles
@@ -17,12 +17,17 @@
 #include "raster/gdal_io.hpp"
 #include "raster/points.hpp"
 #include "raster/sem_cube.hpp"
+#include "raster/sem_products.hpp"
 
 namespace umbra::positioning {
 
-inline constexpr double kBoundaryStepDeg = 0.5;  // one byte: 0..90° in 0.5° steps
-std::uint8_t quantise_elevation(double elevation_deg);
-inline double boundary_elevation_deg(std::uint8_t b) { return b * kBoundaryStepDeg; }
+// A boundary byte is the SEM cube's (raster/sem_products.hpp): 0.5° steps rounded up, so a
+// satellite predicted visible clears the true mask; reading a cube or tiles gives the same bytes.
+inline constexpr double kBoundaryStepDeg = raster::kCubeStepDeg;
+inline std::uint8_t quantise_elevation(double elevation_deg) {
+  return raster::quantise_mask(static_cast<float>(elevation_deg));
+}
+inline double boundary_elevation_deg(std::uint8_t b) { return raster::dequantise_mask(b); }
 
 // The candidate lattice: x = x0 + i * spacing, y = y0 + j * spacing (x0, y0: the DSM's first
 // cell centre, so a spacing equal to the cell size puts candidates on cell centres).

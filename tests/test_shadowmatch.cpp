@@ -20,9 +20,10 @@ using positioning::EpochSignal;
 using positioning::ShadowSettings;
 
 TEST(ShadowBoundary, OneBytePerAzimuthInHalfDegrees) {
-  EXPECT_EQ(positioning::quantise_elevation(0.24), 0);
-  EXPECT_EQ(positioning::quantise_elevation(0.26), 1);
-  EXPECT_EQ(positioning::quantise_elevation(45.1), 90);
+  // The SEM cube's byte: rounded up (never under-predicts blockage).
+  EXPECT_EQ(positioning::quantise_elevation(0.24), 1);
+  EXPECT_EQ(positioning::quantise_elevation(0.5), 1);
+  EXPECT_EQ(positioning::quantise_elevation(45.1), 91);
   EXPECT_EQ(positioning::quantise_elevation(-3), 0);
   EXPECT_EQ(positioning::quantise_elevation(95), 180);
   EXPECT_DOUBLE_EQ(positioning::boundary_elevation_deg(61), 30.5);
@@ -78,7 +79,7 @@ const std::string kDem = (test::data_dir() / "gothenburg/DEM_KRbig.tif").string(
 TEST(CliShadowmatch, TruePositionScoresBestOnNoiseFreeSignals) {
   test::TempDir dir;
   // Street cells of the Gothenburg DSM (cell centres), 60 m from the edges.
-  std::ofstream(dir / "pts.csv") << "id,x,y\na,147770.5,6398729.5\nb,147845.5,6398704.5\n";
+  std::ofstream(dir / "pts.csv") << "id,x,y\na,147770.5,6398729.5\nb,147870.5,6398679.5\n";
   std::ofstream(dir / "exact.json")
       << R"({"position_sigma_open_m": 0, "position_sigma_canyon_m": 0, "diffraction_max_deg": 0,
             "nlos_probability": 0, "cn0_noise_sigma_db": 0})";
@@ -91,7 +92,7 @@ TEST(CliShadowmatch, TruePositionScoresBestOnNoiseFreeSignals) {
   // Binary score at 20 dB-Hz: every received signal is LOS here, every blocked one missing. The
   // expected score at the truth from the simulator's own mask (mask_deg, an independent SEM
   // lookup) at the boundaries' 0.5-degree steps: log 0.9 / log 0.95 for a match, log 0.1 /
-  // log 0.05 for a mismatch (a satellite within 0.25 degrees of the mask).
+  // log 0.05 for a mismatch (a satellite less than 0.5 degrees above the mask).
   std::map<std::string, double> expected, all_matched;
   std::map<std::string, int> mismatches;
   {
@@ -105,7 +106,7 @@ TEST(CliShadowmatch, TruePositionScoresBestOnNoiseFreeSignals) {
       f = split(line);
       const double el = std::stod(f[col["el_deg"]]);
       if (el < 10) continue;
-      const double mask = std::round(std::stod(f[col["mask_deg"]]) * 2) / 2;
+      const double mask = std::ceil(std::stod(f[col["mask_deg"]]) * 2) / 2;
       const bool received = !f[col["cn0_dbhz"]].empty(), visible = el > mask;
       const std::string& id = f[col["receiver"]];
       all_matched[id] += std::log(received ? 0.9 : 0.95);
@@ -129,7 +130,7 @@ TEST(CliShadowmatch, TruePositionScoresBestOnNoiseFreeSignals) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto truth = last_rows(dir / "truth.csv"), best = last_rows(dir / "track.csv");
   const std::map<std::string, std::pair<double, double>> where = {{"a", {147770.5, 6398729.5}},
-                                                                  {"b", {147845.5, 6398704.5}}};
+                                                                  {"b", {147870.5, 6398679.5}}};
   for (const auto& [id, xy] : where) {
     SCOPED_TRACE(id);
     ASSERT_TRUE(truth.count(id) && best.count(id));
