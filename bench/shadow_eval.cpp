@@ -1,8 +1,11 @@
 // Scores an `umbra shadowmatch` track against the simulator's truth (docs/shadowmatch.md): per
 // epoch the horizontal error of the reported fix and of the estimate, split along / across the
 // direction of travel (the true positions of the neighbouring epochs; a walk's legs follow the
-// streets, so "across" is cross-street). Static receivers get the horizontal error only.
-//   shadow_eval DSM SIM.csv TRACK.csv [--label TEXT]
+// streets, so "across" is cross-street). Static receivers get the horizontal error only. With
+// --dtm, the street's centre line across the direction of travel (half-way between the first
+// building cells, DSM - DTM > 2 m, within 40 m either side) gives the share of epochs whose
+// fix / estimate lies on the truth's side of the street (epochs within 1 m of the centre left out).
+//   shadow_eval DSM SIM.csv TRACK.csv [--dtm DTM] [--label TEXT]
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
@@ -10,6 +13,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -52,15 +56,38 @@ double share_at_most(const std::vector<double>& v, double limit) {
 
 int main(int argc, char** argv) {
   CLI::App app{"Shadow matching track against the simulator's truth"};
-  std::string dsm_path, sim_path, track_path, label = "run";
+  std::string dsm_path, sim_path, track_path, dtm_path, label = "run";
   app.add_option("dsm", dsm_path)->required();
   app.add_option("sim", sim_path)->required();
   app.add_option("track", track_path)->required();
   app.add_option("--label", label);
+  app.add_option("--dtm", dtm_path);
   CLI11_PARSE(app, argc, argv);
   try {
     const auto dsm = umbra::raster::RasterSource::open(dsm_path, umbra::raster::GridCheck::any);
     const umbra::gnss::EcefToDsm to_dsm(dsm);
+    const auto dsm_heights = dsm.read_all();
+    std::optional<umbra::raster::Raster<float>> dtm;
+    if (!dtm_path.empty())
+      dtm = umbra::raster::RasterSource::open(dtm_path, umbra::raster::GridCheck::any).read_all();
+    // Distance along (nx, ny) to the first building cell, or NaN within 40 m.
+    const auto wall = [&](double x, double y, double nx, double ny) -> double {
+      for (double d = 0.25; d <= 40; d += 0.25) {
+        const double px = x + d * nx, py = y + d * ny;
+        const auto c = dsm_heights.georef.transform.cell_at(px, py);
+        const auto g = dtm->georef.transform.cell_at(px, py);
+        if (c.row < 0 || c.col < 0 || c.row >= dsm_heights.height() ||
+            c.col >= dsm_heights.width() || g.row < 0 || g.col < 0 || g.row >= dtm->height() ||
+            g.col >= dtm->width())
+          return static_cast<double>(NAN);
+        const float top =
+            dsm_heights.data[static_cast<std::size_t>(c.row * dsm_heights.width() + c.col)];
+        const float ground = dtm->data[static_cast<std::size_t>(g.row * dtm->width() + g.col)];
+        if (std::isfinite(top) && std::isfinite(ground) && top - ground > 2) return d;
+      }
+      return static_cast<double>(NAN);
+    };
+    std::size_t sided = 0, right_side = 0, fix_right_side = 0;
     std::map<Key, std::array<double, 2>> truth;
     {
       std::ifstream in(sim_path);
@@ -107,11 +134,26 @@ int main(int argc, char** argv) {
       dx /= n, dy /= n;
       fix_cross.push_back(fx * dy - fy * dx);
       est_cross.push_back(ex * dy - ey * dx);
+      if (dtm) {
+        // n = (dy, -dx); walls at +plus and -minus along it; the centre line at (plus - minus) / 2.
+        const double plus = wall(tx, ty, dy, -dx), minus = wall(tx, ty, -dy, dx);
+        const double centre = (plus - minus) / 2;
+        if (std::isfinite(centre) && std::abs(centre) >= 1) {
+          ++sided;
+          right_side += (est_cross.back() - centre > 0) == (0 - centre > 0);
+          fix_right_side += (fix_cross.back() - centre > 0) == (0 - centre > 0);
+        }
+      }
       est_along.push_back(ex * dx + ey * dy);
     }
+    const double n = static_cast<double>(sided);
+    const std::string side = sided ? fmt::format(" {:.0f} % / {:.0f} % ({}) |",
+                                                 100.0 * static_cast<double>(fix_right_side) / n,
+                                                 100.0 * static_cast<double>(right_side) / n, sided)
+                                   : std::string(dtm ? " - |" : "");
     fmt::print(
         "| {} | {} | {:.2f} / {:.2f} | {:.2f} / {:.2f} | {:.2f} | {:.2f} | {:.0f} % | {:.0f} % | "
-        "{:.2f} |\n",
+        "{:.2f} |{}\n",
         label, est_h.size(), quantile(fix_h, 0.5), quantile(fix_h, 0.8), quantile(est_h, 0.5),
         quantile(est_h, 0.8),
         quantile(std::vector<double>(fix_cross.begin(), fix_cross.end()), 0.5),
@@ -129,7 +171,8 @@ int main(int argc, char** argv) {
               for (double c : est_along) a.push_back(std::abs(c));
               return a;
             }(),
-            0.5));
+            0.5),
+        side);
   } catch (const std::exception& e) {
     fmt::print(stderr, "shadow_eval: {}\n", e.what());
     return 1;

@@ -24,10 +24,12 @@ box[delft]=84828,447432,85052,447622 fp[delft]=data/delft/bgt_footprints.geojson
   echo
   echo "BRDC 2016-06-06 11:00 UTC; \`umbra shadowmatch\` defaults (1 m grid, 100 m search, probabilistic"
   echo "score, posterior-weighted mean of the top 10). Errors in metres against the simulator's truth;"
-  echo "cross = across the direction of travel (walks only)."
+  echo "cross = across the direction of travel (walks only); right side: the fix / estimate on the truth's side"
+  echo "of the street's centre line (half-way between the building walls across the direction of travel;"
+  echo "epochs with the truth within 1 m of it left out)."
   echo
-  echo "| run | epochs | fix median / p80 | estimate median / p80 | fix cross median | estimate abs cross median | fix cross <= 3 m | estimate cross <= 3 m | estimate abs along median |"
-  echo "|---|---|---|---|---|---|---|---|---|"
+  echo "| run | epochs | fix median / p80 | estimate median / p80 | fix cross median | estimate abs cross median | fix cross <= 3 m | estimate cross <= 3 m | estimate abs along median | right side of the street: fix / estimate (epochs) |"
+  echo "|---|---|---|---|---|---|---|---|---|---|"
 } >"$out"
 for city in gothenburg delft; do
   "$build/bench/pick_street_points" "${dsm[$city]}" "${dtm[$city]}" "${fp[$city]}" --every 40 \
@@ -52,7 +54,7 @@ for city in gothenburg delft; do
     # The three walks as one table, receivers kept apart.
     { head -1 "$work/walk1.csv"; for seed in 1 2 3; do tail -n +2 "$work/walk$seed.csv" | sed "s/,[^,]*\$/,walk$seed/"; done; } >"$work/walks.csv"
     "$umbra" -q shadowmatch "${dsm[$city]}" "$work/walks.csv" --dtm "${dtm[$city]}" -o "$work/t.csv"
-    "$build/bench/shadow_eval" "${dsm[$city]}" "$work/walks.csv" "$work/t.csv" \
+    "$build/bench/shadow_eval" "${dsm[$city]}" "$work/walks.csv" "$work/t.csv" --dtm "${dtm[$city]}" \
       --label "$city 3 walks, ${sigma} m" >>"$out"
   done
 done
