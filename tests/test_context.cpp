@@ -9,6 +9,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "core/csv.hpp"
 #include "gnss/observation_csv.hpp"
 #include "positioning/context_epochs.hpp"
 #include "positioning/context_hmm.hpp"
@@ -222,13 +223,7 @@ TEST(CliContext, TableToContextCsvAndPlot) {
   std::map<std::string, std::map<std::string, int>> states;
   int rows = 0;
   while (std::getline(in, line)) {
-    std::vector<std::string> f(1);
-    for (char c : line) {
-      if (c == ',')
-        f.emplace_back();
-      else
-        f.back().push_back(c);
-    }
+    const std::vector<std::string> f = csv::split_line(line);
     ASSERT_EQ(f.size(), 9u);
     ++states[f[0]][f[5]];
     if (f[0] == "out" && rows < 200) {

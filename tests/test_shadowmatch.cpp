@@ -8,6 +8,7 @@
 #include <map>
 #include <vector>
 
+#include "core/csv.hpp"
 #include "positioning/building_boundaries.hpp"
 #include "positioning/shadow_matching.hpp"
 #include "raster/gdal_io.hpp"
@@ -47,16 +48,7 @@ TEST(ShadowScore, EpochLogLikelihoodByHand) {
   EXPECT_NEAR(positioning::epoch_log_likelihood(boundary.data(), 360, 1.0, sigs, s), binary, 1e-12);
 }
 
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> f(1);
-  for (char c : line) {
-    if (c == ',')
-      f.emplace_back();
-    else
-      f.back().push_back(c);
-  }
-  return f;
-}
+std::vector<std::string> split(const std::string& line) { return csv::split_line(line); }
 
 // receiver -> the fields of its last row.
 std::map<std::string, std::vector<std::string>> last_rows(const std::filesystem::path& csv) {

@@ -11,6 +11,7 @@
 #include <set>
 #include <sstream>
 
+#include "core/csv.hpp"
 #include "raster/gdal_io.hpp"
 #include "test_support.hpp"
 
@@ -22,16 +23,7 @@ const std::string kDem = (test::data_dir() / "gothenburg/DEM_KRbig.tif").string(
 const std::string kNav =
     (test::data_dir() / "gnss/smartloc_berlin/BRDC00WRD_U_20161580000_01D_MN.rnx").string();
 
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> f(1);
-  for (char c : line) {
-    if (c == ',')
-      f.emplace_back();
-    else
-      f.back().push_back(c);
-  }
-  return f;
-}
+std::vector<std::string> split(const std::string& line) { return csv::split_line(line); }
 
 class CliTiles : public ::testing::Test {
  protected:
