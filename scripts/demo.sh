@@ -39,6 +39,37 @@ for rule in noisy-or octomap; do
     --dtm data/gothenburg/DEM_KRbig.tif --footprints data/gothenburg/buildings.shp \
     --markdown-row "$rule"
 done
+# Building heights from a simulated 12 h walk around the blocks (seed 000, `umbra heights`): every
+# method's error against the DSM, and one footprint's composite image (Fig. 8).
+cmake --build build -j 2 --target street_loop heights_eval shadow_eval >/dev/null
+dtm=data/gothenburg/DEM_KRbig.tif
+build/bench/street_loop "$dsm" "$dtm" --box 147740,6398577,147934,6398760 --segments 20 --seed 1 \
+  -o "$out/walk_loop.csv" >/dev/null
+echo '{"position_sigma_open_m": 2, "position_sigma_canyon_m": 2}' >"$out/walk_2m.json"
+build/umbra -q simulate "$dsm" --nav "$nav" --walk "$out/walk_loop.csv" --speed 1.2 \
+  --time 2016-06-06T06:00:00 --until 2016-06-06T18:00:00 --rate 2 --config "$out/walk_2m.json" \
+  --seed 1 -o "$out/walk.csv"
+rm -rf "$out/heights"
+build/umbra -q heights "$out/walk.csv" data/gothenburg/buildings.shp --method all --dtm "$dtm" \
+  --bootstrap 0 --plots "$out/heights" --max-plots 1 -o "$out/heights.csv"
+echo
+echo "building heights from the walk ($(($(wc -l <"$out/walk.csv") - 1)) observations, 2 m position error) against the DSM:"
+echo "| run | method | median abs error m | p90 abs error m | median error m | footprints | no height |"
+echo "|---|---|---|---|---|---|---|"
+build/bench/heights_eval --label walk --heights "$out/heights.csv" \
+  --footprints data/gothenburg/buildings.shp --dsm "$dsm" --dtm "$dtm"
+# Shadow matching (seed 001) on 20 min of the same loop with a 5 m, 30 s-correlated fix error.
+echo '{"position_sigma_open_m": 5, "position_sigma_canyon_m": 5, "position_correlation_s": 30}' \
+  >"$out/walk_5m.json"
+build/umbra -q simulate "$dsm" --nav "$nav" --walk "$out/walk_loop.csv" --speed 1.2 \
+  --time 2016-06-06T11:00:00 --until 2016-06-06T11:20:00 --config "$out/walk_5m.json" --seed 2 \
+  -o "$out/walk_5m.csv"
+build/umbra -q shadowmatch "$dsm" "$out/walk_5m.csv" --dtm "$dtm" -o "$out/track.csv"
+echo
+echo "shadow matching the 20 min walk (errors in m against the truth):"
+echo "| run | epochs | fix median / p80 | estimate median / p80 | fix cross median | estimate abs cross median | fix cross <= 3 m | estimate cross <= 3 m | estimate abs along median | right side: fix / estimate (epochs) |"
+echo "|---|---|---|---|---|---|---|---|---|---|"
+build/bench/shadow_eval "$dsm" "$out/walk_5m.csv" "$out/track.csv" --dtm "$dtm" --label "walk, 5 m"
 # Seed 000's sampling study (Table 3, eq. 6, Fig. 15-16) on the bundled multi-GNSS nav file.
 build/umbra sampling study --out-dir "$out/sampling-study"
 echo
@@ -54,3 +85,6 @@ echo "  voxel_map.ot        the noisy-or occupancy map (OctoMap .ot, map frame: 
 echo "  voxel_heights.tif   its height raster (height, band, rays / LOS / blocked per column)"
 echo "  voxel_heights.png, dsm.png   the voxel map's heights beside the DSM's, same scale"
 echo "  voxel_footprints.geojson     every building footprint with height_m, band and rays"
+echo "  walk.csv, heights.csv         a simulated 12 h walk and every method's footprint heights"
+echo "  heights/                      one footprint's composite image (Fig. 8) and curves (Fig. 5)"
+echo "  walk_5m.csv, track.csv        a 20 min walk with a 5 m fix error and its shadow-matched track"
