@@ -70,13 +70,8 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
   std::optional<raster::Raster<float>> dtm;
   if (!o.dtm.empty()) {
     dtm = raster::RasterSource::open(o.dtm, raster::GridCheck::metric_north_up).read_all();
-    const auto dtm_code = raster::crs_epsg_code(dtm->georef.crs_wkt);
-    const auto frame_code = raster::crs_epsg_code(buildings.crs_wkt);
-    if (dtm_code && frame_code && *dtm_code != *frame_code)
-      fail(
-          "{}: the DTM is in EPSG:{}, the footprints are placed in EPSG:{}; reproject the DTM "
-          "(gdalwarp -t_srs EPSG:{})",
-          o.dtm, *dtm_code, *frame_code, *frame_code);
+    raster::require_frame_crs(o.dtm, dtm->georef.crs_wkt, buildings.crs_wkt,
+                              "the footprints are placed");
   }
   const std::vector<gnss::Observation> table = gnss::read_observations(o.observations);
   if (table.empty()) fail("{}: no observations", o.observations);

@@ -84,13 +84,7 @@ void run_shadowmatch(ShadowOptions o, const GlobalOptions& global) {
     std::optional<raster::Raster<float>> dtm;
     if (!o.dtm.empty()) {
       dtm = raster::RasterSource::open(o.dtm, raster::GridCheck::metric_north_up).read_all();
-      const auto a = raster::crs_epsg_code(dtm->georef.crs_wkt);
-      const auto b = raster::crs_epsg_code(heights.georef.crs_wkt);
-      if (a && b && *a != *b)
-        fail(
-            "{}: the DTM is in EPSG:{}, the DSM in EPSG:{}; reproject it (gdalwarp -t_srs "
-            "EPSG:{})",
-            o.dtm, *a, *b, *b);
+      raster::require_frame_crs(o.dtm, dtm->georef.crs_wkt, heights.georef.crs_wkt, "the DSM is");
     } else {
       log::warn("no --dtm: candidates on roofs are not excluded (give the terrain model)");
     }

@@ -472,6 +472,14 @@ std::optional<int> crs_epsg_code(const std::string& wkt) {
   return std::atoi(code);
 }
 
+void require_frame_crs(const std::filesystem::path& path, const std::string& crs_wkt,
+                       const std::string& frame_wkt, const std::string& frame_what) {
+  const auto code = crs_epsg_code(crs_wkt), frame = crs_epsg_code(frame_wkt);
+  if (code && frame && *code != *frame)
+    fail("{}: the DTM is in EPSG:{}, {} in EPSG:{}; reproject the DTM (gdalwarp -t_srs EPSG:{})",
+         path.string(), *code, frame_what, *frame, *frame);
+}
+
 std::string crs_name(const std::string& wkt) {
   if (wkt.empty()) return "none";
   OGRSpatialReference srs;

@@ -71,6 +71,10 @@ class RasterSource {
 std::string crs_name(const std::string& crs_wkt);
 // The EPSG code of a CRS given as WKT or a user definition, when it has one.
 std::optional<int> crs_epsg_code(const std::string& crs_wkt);
+// Refuses a terrain raster `path` whose EPSG code differs from the work frame's (`frame_what`
+// says what that frame is, e.g. "the DSM is"), naming the gdalwarp that fixes it.
+void require_frame_crs(const std::filesystem::path& path, const std::string& crs_wkt,
+                       const std::string& frame_wkt, const std::string& frame_what);
 // The unit of the CRS's x and y: "m", "deg", "ft", ...; "unknown" without a CRS.
 std::string crs_linear_unit(const std::string& crs_wkt);
 
