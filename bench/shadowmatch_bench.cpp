@@ -40,14 +40,14 @@ int main(int argc, char** argv) {
     return std::chrono::duration<double>(Clock::now() - t).count();
   };
   std::vector<std::pair<std::int64_t, std::int64_t>> cells;
-  positioning::DsmBoundaries probe(dsm, heights, &dtm, sem, {1.0, 2.0}, *backend);
+  positioning::DsmBoundaries probe(dsm, heights, &dtm, sem, {1.0, 2.0, {}}, *backend);
   const auto& l = probe.lattice();
   for (std::int64_t j = std::llround((c.y - 50 - l.y0)); j < std::llround((c.y + 50 - l.y0)); ++j)
     for (std::int64_t i = std::llround((c.x - 50 - l.x0)); i < std::llround((c.x + 50 - l.x0)); ++i)
       cells.emplace_back(i, j);
   // Every cell a candidate (no building test), so the area really holds 10^4 boundaries.
   auto t = Clock::now();
-  positioning::DsmBoundaries store(dsm, heights, &dtm, sem, {1.0, 1e9}, *backend);
+  positioning::DsmBoundaries store(dsm, heights, &dtm, sem, {1.0, 1e9, {}}, *backend);
   const auto found = store.candidates(cells);
   const double boundary_s = seconds(t);
   std::vector<const std::uint8_t*> boundaries;

@@ -17,14 +17,17 @@
 #include "positioning/building_boundaries.hpp"
 #include "positioning/map_tiles.hpp"
 #include "positioning/shadow_matching.hpp"
+#include "raster/building_footprints.hpp"
+#include "raster/footprint_cells.hpp"
+#include "raster/footprint_geometry.hpp"
 #include "raster/gdal_io.hpp"
 
 namespace umbra::cli {
 namespace {
 
 struct ShadowOptions {
-  std::string dsm, observations, output, likelihood, dtm, cube, score = "probabilistic",
-                                                                estimate = "mean", motion = "auto";
+  std::string dsm, observations, output, likelihood, dtm, footprints, cube,
+      score = "probabilistic", estimate = "mean", motion = "auto";
   bool every_epoch = false;
   double building_height = 2.0;
   std::optional<double> street_azimuth;
@@ -58,8 +61,11 @@ void run_shadowmatch(ShadowOptions o, const GlobalOptions& global) {
   kernels::SemSettings sem = o.sem.settings();
   const double antenna = sem.observer_height_m;
 
-  const NamedPath inputs[] = {
-      {"DSM", o.dsm}, {"OBSERVATIONS", o.observations}, {"--dtm", o.dtm}, {"--cube", o.cube}};
+  const NamedPath inputs[] = {{"DSM", o.dsm},
+                              {"OBSERVATIONS", o.observations},
+                              {"--dtm", o.dtm},
+                              {"--cube", o.cube},
+                              {"--footprints", o.footprints}};
   const NamedPath outputs[] = {{"-o", o.output}, {"--likelihood", o.likelihood}};
   check_outputs_distinct(inputs, outputs);
   if (!o.likelihood.empty()) check_seekable_output(o.likelihood, "--likelihood");
@@ -69,8 +75,8 @@ void run_shadowmatch(ShadowOptions o, const GlobalOptions& global) {
   positioning::ShadowRun run;
   if (positioning::is_tile_file(o.dsm)) {
     // From packed tiles: the candidates, boundaries and heights as packed; no DSM needed.
-    if (!o.dtm.empty() || !o.cube.empty())
-      log::warn("{} is a tile file: --dtm and --cube are not used", o.dsm);
+    if (!o.dtm.empty() || !o.cube.empty() || !o.footprints.empty())
+      log::warn("{} is a tile file: --dtm, --footprints and --cube are not used", o.dsm);
     positioning::TileBoundaries tiles(o.dsm);
     if (std::abs(tiles.lattice().spacing - o.settings.grid_m) > 1e-9)
       fail("{}: the tiles hold a {} m candidate grid, not --grid {}", o.dsm,
@@ -85,8 +91,20 @@ void run_shadowmatch(ShadowOptions o, const GlobalOptions& global) {
     if (!o.dtm.empty()) {
       dtm = raster::RasterSource::open(o.dtm, raster::GridCheck::metric_north_up).read_all();
       raster::require_frame_crs(o.dtm, dtm->georef.crs_wkt, heights.georef.crs_wkt, "the DSM is");
-    } else {
-      log::warn("no --dtm: candidates on roofs are not excluded (give the terrain model)");
+    } else if (o.footprints.empty()) {
+      log::warn("no --dtm or --footprints: candidates on roofs are not excluded");
+    }
+    positioning::DsmCandidateRules rules{o.settings.grid_m, o.building_height, {}};
+    if (!o.footprints.empty()) {
+      raster::BuildingOptions read;
+      read.crs = heights.georef.crs_wkt;
+      const raster::BuildingSet buildings = raster::read_buildings(o.footprints, read);
+      std::vector<raster::PlanPolygon> polygons;
+      for (const auto& b : buildings.buildings)
+        polygons.push_back(raster::make_plan_polygon(b.rings));
+      rules.inside_footprint = raster::inside_mask(heights.georef, polygons);
+      log::info("shadowmatch: {} footprints from {} exclude their cells", polygons.size(),
+                o.footprints);
     }
     std::optional<raster::RasterSource> cube;
     if (!o.cube.empty())
@@ -94,8 +112,7 @@ void run_shadowmatch(ShadowOptions o, const GlobalOptions& global) {
     const auto placed = gnss::place_observations(table, heights.georef.crs_wkt, o.dsm,
                                                  gnss::dsm_grid_convergence_deg(dsm));
     auto backend = make_backend(global);
-    positioning::DsmBoundaries store(dsm, heights, dtm ? &*dtm : nullptr, sem,
-                                     {o.settings.grid_m, o.building_height}, *backend,
+    positioning::DsmBoundaries store(dsm, heights, dtm ? &*dtm : nullptr, sem, rules, *backend,
                                      cube ? &*cube : nullptr);
     if (cube && std::abs(store.settings().observer_height_m - antenna) > 1e-9)
       log::warn("{}: the cube's masks are at {} m above the DSM, not --observer-height {} m",
@@ -166,6 +183,9 @@ void add_shadowmatch_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_flag("--every-epoch", o->every_epoch,
                 "--likelihood gets one band per epoch (static receivers)");
   cmd->add_option("--dtm", o->dtm, "Terrain model: excludes building cells from the candidates");
+  cmd->add_option("--footprints", o->footprints,
+                  "Building footprints (any OGR source, CityJSON, CityGML): their cells are never "
+                  "candidates (with or instead of --dtm)");
   cmd->add_option("--cube", o->cube, "Bulk SEM cube of the DSM: boundaries read, not computed");
   cmd->add_option("--grid", o->settings.grid_m, "Candidate spacing, m")
       ->check(finite_in(0.1, 100, "m"))

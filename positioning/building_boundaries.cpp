@@ -50,8 +50,10 @@ std::optional<double> DsmBoundaries::ground_if_open(std::int64_t i, std::int64_t
   const auto c = heights_.georef.transform.cell_at(x, y);
   if (c.row < 0 || c.col < 0 || c.row >= heights_.height() || c.col >= heights_.width())
     return std::nullopt;
-  const float z = heights_.data[static_cast<std::size_t>(c.row * heights_.width() + c.col)];
+  const auto cell = static_cast<std::size_t>(c.row * heights_.width() + c.col);
+  const float z = heights_.data[cell];
   if (!std::isfinite(z)) return std::nullopt;
+  if (!rules_.inside_footprint.empty() && rules_.inside_footprint[cell]) return std::nullopt;
   if (dtm_) {
     const auto d = dtm_->georef.transform.cell_at(x, y);
     if (d.row < 0 || d.col < 0 || d.row >= dtm_->height() || d.col >= dtm_->width())

@@ -64,6 +64,8 @@ class BoundarySource {
 struct DsmCandidateRules {
   double spacing_m = 1.0;
   double building_height_m = 2.0;  // DSM - DTM above this: a building cell
+  // Per DSM cell (row-major), 1 inside a building footprint: never a candidate. Empty: none.
+  std::vector<std::uint8_t> inside_footprint;
 };
 
 class DsmBoundaries final : public BoundarySource {

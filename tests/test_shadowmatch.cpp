@@ -156,6 +156,21 @@ TEST(CliShadowmatch, TruePositionScoresBestOnNoiseFreeSignals) {
   for (std::string line; std::getline(track, line);) ++rows;
   EXPECT_EQ(rows, 2 * 41);  // two receivers, 20 min every 30 s
 
+  // Footprints instead of the DTM: their cells are never candidates (fewer than with no rule).
+  r = test::run_umbra("-q shadowmatch " + kDsm + " " + (dir / "sim.csv").string() +
+                      " --footprints " + (test::data_dir() / "gothenburg/buildings.shp").string() +
+                      " -o " + (dir / "fp.csv").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = test::run_umbra("-q shadowmatch " + kDsm + " " + (dir / "sim.csv").string() + " -o " +
+                      (dir / "none.csv").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("roofs are not excluded"), std::string::npos) << r.err;
+  const auto with_fp = last_rows(dir / "fp.csv"), without = last_rows(dir / "none.csv");
+  EXPECT_LT(std::stoi(with_fp.at("a")[9]), std::stoi(without.at("a")[9]));
+  // Every node of the 100 m square (100 or 101 a side: the fix is a millimetre off the centre).
+  EXPECT_GE(std::stoi(without.at("a")[9]), 100 * 100);
+  EXPECT_LE(std::stoi(without.at("a")[9]), 101 * 101);
+
   // Refusals: a fix off the DSM, absurd flags.
   r = test::run_umbra("-q shadowmatch " + kDsm + " " + (dir / "sim.csv").string() + " --grid 0");
   EXPECT_NE(r.exit_code, 0);
