@@ -73,6 +73,8 @@ done
   echo
   echo "Error against the contributing signals (Delft walks, 2 m):"
   echo
+  echo "| run, signals | method | median abs error m | p90 abs error m | median error m | footprints | no height |"
+  echo "|---|---|---|---|---|---|---|"
   "$build/bench/heights_eval" --label "delft walks, 2 m" --heights "$work/h_delft_2.csv" \
     --footprints "$fp" --dsm "$dsm" --dtm "$dtm" --by-signals
 } >>"$out"
