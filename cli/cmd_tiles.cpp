@@ -12,6 +12,9 @@
 #include "core/log.hpp"
 #include "core/output_file.hpp"
 #include "positioning/map_tiles.hpp"
+#include "raster/building_footprints.hpp"
+#include "raster/footprint_cells.hpp"
+#include "raster/footprint_geometry.hpp"
 #include "raster/gdal_io.hpp"
 #include "raster/points.hpp"
 
@@ -19,7 +22,7 @@ namespace umbra::cli {
 namespace {
 
 struct PackOptions {
-  std::string dsm, dtm, output;
+  std::string dsm, dtm, footprints, output;
   positioning::TileSettings tiles;
   positioning::DsmCandidateRules rules;
   SemFlags sem;
@@ -27,7 +30,7 @@ struct PackOptions {
 };
 
 void run_pack(const PackOptions& o, const GlobalOptions& global) {
-  const NamedPath inputs[] = {{"DSM", o.dsm}, {"--dtm", o.dtm}};
+  const NamedPath inputs[] = {{"DSM", o.dsm}, {"--dtm", o.dtm}, {"--footprints", o.footprints}};
   const NamedPath outputs[] = {{"-o", o.output}};
   check_outputs_distinct(inputs, outputs);
   o.tiles.validate(o.rules.spacing_m);
@@ -35,9 +38,18 @@ void run_pack(const PackOptions& o, const GlobalOptions& global) {
   const auto dsm = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
   const auto heights = dsm.read_all();
   const auto dtm = raster::RasterSource::open(o.dtm, raster::GridCheck::metric_north_up).read_all();
+  positioning::DsmCandidateRules rules = o.rules;
+  if (!o.footprints.empty()) {
+    raster::BuildingOptions read;
+    read.crs = heights.georef.crs_wkt;
+    std::vector<raster::PlanPolygon> polygons;
+    for (const auto& b : raster::read_buildings(o.footprints, read).buildings)
+      polygons.push_back(raster::make_plan_polygon(b.rings));
+    rules.inside_footprint = raster::inside_mask(heights.georef, polygons);
+  }
   auto backend = make_backend(global);
   const auto s =
-      positioning::pack_tiles(o.output, dsm, heights, dtm, sem, o.rules, o.tiles, *backend);
+      positioning::pack_tiles(o.output, dsm, heights, dtm, sem, rules, o.tiles, *backend);
   const double km2 = s.area_km2;
   if (o.json) {
     nlohmann::ordered_json j;
@@ -139,6 +151,8 @@ void add_tiles_command(CLI::App& app, const GlobalOptions& global) {
   pack->add_option("dsm", p->dsm, "DSM (projected CRS in metres)")->required();
   pack->add_option("--dtm", p->dtm, "Terrain model (heights, building test)")->required();
   pack->add_option("-o,--output", p->output, "Tile file (.umt)")->required();
+  pack->add_option("--footprints", p->footprints,
+                   "Building footprints whose cells are no candidates (as shadowmatch)");
   pack->add_option("--tile", p->tiles.tile_m, "Tile side, m")
       ->check(finite_in(10, 10000, "m"))
       ->capture_default_str();

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <vector>
 
 #include "core/csv.hpp"
@@ -185,6 +186,31 @@ TEST(CliShadowmatch, TruePositionScoresBestOnNoiseFreeSignals) {
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("no candidate position"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("receiver a"), std::string::npos) << r.err;
+}
+
+TEST(CliShadowmatchParity, VulkanBoundariesGiveTheCpuTrack) {
+  // The boundaries come from the SEM kernel: on lavapipe (or a GPU) the same bytes, so the same
+  // track to the last digit.
+  test::TempDir dir;
+  std::ofstream(dir / "pts.csv") << "id,x,y\na,147770.5,6398729.5\n";
+  auto r = test::run_umbra("-q simulate " + kDsm + " --nav " + kNav + " --static " +
+                           (dir / "pts.csv").string() +
+                           " --time 2016-06-06T11:00:00 --until 2016-06-06T11:05:00 --rate 30"
+                           " -o " +
+                           (dir / "sim.csv").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string common = " shadowmatch " + kDsm + " " + (dir / "sim.csv").string() + " --dtm " +
+                             kDem + " --search 40 -o ";
+  r = test::run_umbra("-q --backend cpu" + common + (dir / "cpu.csv").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = test::run_umbra("-q --backend vulkan" + common + (dir / "vk.csv").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream a(dir / "cpu.csv"), b(dir / "vk.csv");
+  std::stringstream sa, sb;
+  sa << a.rdbuf();
+  sb << b.rdbuf();
+  EXPECT_GT(sa.str().size(), 200u);
+  EXPECT_EQ(sa.str(), sb.str());
 }
 
 }  // namespace
