@@ -149,6 +149,19 @@ TEST_F(CliTiles, ShadowMatchingFromTilesEqualsFromTheDsm) {
     EXPECT_FALSE(std::getline(d, ld));
     EXPECT_EQ(rows, 1 + 2 * 31);
   }
+  // From a bulk SEM cube of the same DSM: the same bytes as computing them, the same track.
+  r = test::run_umbra("-q sem " + kDsm + " --all --observer-height 1.5 --max-distance 500 -o " +
+                      (*dir_ / "cube.tif").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = test::run_umbra("-q shadowmatch " + kDsm + " " + (*dir_ / "sim.csv").string() + " --dtm " +
+                      kDem + " --motion moving --cube " + (*dir_ / "cube.tif").string() + " -o " +
+                      (*dir_ / "from_cube.csv").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream c(*dir_ / "from_cube.csv"), d(*dir_ / "from_dsm.csv");
+  std::stringstream sc, sd;
+  sc << c.rdbuf();
+  sd << d.rdbuf();
+  EXPECT_EQ(sc.str(), sd.str());
 }
 
 TEST_F(CliTiles, DamagedFilesAndAbsurdPackingAreRefused) {
