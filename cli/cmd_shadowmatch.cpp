@@ -232,10 +232,12 @@ void add_shadowmatch_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--cn0-high", o->settings.cn0_high_dbhz, "C/N0 at which P(visible) = --p-max")
       ->check(finite_in(0, 70, "dB-Hz"))
       ->capture_default_str();
-  cmd->add_option("--p-min", o->settings.p_min, "")
+  cmd->add_option("--p-min", o->settings.p_min,
+                  "P(visible) at or below --cn0-low (binary: of a weak signal)")
       ->check(finite_in(0.001, 0.999))
       ->capture_default_str();
-  cmd->add_option("--p-max", o->settings.p_max, "")
+  cmd->add_option("--p-max", o->settings.p_max,
+                  "P(visible) at or above --cn0-high (binary: of a strong signal)")
       ->check(finite_in(0.001, 0.999))
       ->capture_default_str();
   cmd->add_option("--p-missing", o->settings.p_missing,
