@@ -20,9 +20,11 @@ void ShadowSettings::validate() const {
   if (!(search_m >= grid_m && search_m <= 5000))
     fail("--search {} m: use --grid ({}) to 5000 m", search_m, grid_m);
   if (search_m / grid_m > 2000) fail("--search / --grid gives over 2000 x 2000 candidates");
-  if (!(cn0_high_dbhz > cn0_low_dbhz)) fail("the C/N0 ramp needs high > low");
-  if (!(p_min > 0 && p_min < p_max && p_max < 1)) fail("need 0 < p_min < p_max < 1");
-  if (!(p_missing > 0 && p_missing < 1)) fail("p_missing must lie in (0, 1)");
+  if (!(cn0_high_dbhz > cn0_low_dbhz))
+    fail("--cn0-high {} must exceed --cn0-low {}", cn0_high_dbhz, cn0_low_dbhz);
+  if (!(p_min > 0 && p_min < p_max && p_max < 1))
+    fail("--p-min {} and --p-max {}: need 0 < p-min < p-max < 1", p_min, p_max);
+  if (!(p_missing > 0 && p_missing < 1)) fail("--p-missing {} must lie in (0, 1)", p_missing);
   if (top < 1) fail("--top must be >= 1");
   if (!(fix_sigma_m >= 0) || !(decorrelation_s >= 0))
     fail("--fix-sigma and --decorrelation must be >= 0");
