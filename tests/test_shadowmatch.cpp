@@ -14,6 +14,7 @@
 #include "positioning/shadow_matching.hpp"
 #include "raster/gdal_io.hpp"
 #include "test_support.hpp"
+#include "tests/test_backends.hpp"
 
 namespace umbra {
 namespace {
@@ -190,7 +191,10 @@ TEST(CliShadowmatch, TruePositionScoresBestOnNoiseFreeSignals) {
 
 TEST(CliShadowmatchParity, VulkanBoundariesGiveTheCpuTrack) {
   // The boundaries come from the SEM kernel: on lavapipe (or a GPU) the same bytes, so the same
-  // track to the last digit.
+  // track to the last digit. A build without Vulkan skips this test (never passes it).
+  std::unique_ptr<kernels::Backend> vulkan;
+  UMBRA_OPEN_BACKEND_OR_SKIP(vulkan, "vulkan");
+  vulkan.reset();
   test::TempDir dir;
   std::ofstream(dir / "pts.csv") << "id,x,y\na,147770.5,6398729.5\n";
   auto r = test::run_umbra("-q simulate " + kDsm + " --nav " + kNav + " --static " +
