@@ -37,6 +37,7 @@ void text(cv::Mat& image, const std::string& s, cv::Point at, double scale, int 
 }
 
 std::string tick_label(double v, double step) {
+  if (std::abs(v) < 1e-9 * step) v = 0;  // ceil(-0.2 / 0.5) * 0.5 is -0: no "-0.0" label
   const int decimals = step >= 1 ? 0 : static_cast<int>(std::ceil(-std::log10(step) - 1e-9));
   return fmt::format("{:.{}f}", v, decimals);
 }
