@@ -56,6 +56,17 @@ for city in gothenburg delft; do
     "$umbra" -q shadowmatch "${dsm[$city]}" "$work/walks.csv" --dtm "${dtm[$city]}" -o "$work/t.csv"
     "$build/bench/shadow_eval" "${dsm[$city]}" "$work/walks.csv" "$work/t.csv" --dtm "${dtm[$city]}" \
       --label "$city 3 walks, ${sigma} m" >>"$out"
+    if [ "$sigma" = 5 ]; then
+      # The simple binary score beside the probabilistic one, and the fix left out as evidence.
+      "$umbra" -q shadowmatch "${dsm[$city]}" "$work/walks.csv" --dtm "${dtm[$city]}" --score binary \
+        -o "$work/t.csv"
+      "$build/bench/shadow_eval" "${dsm[$city]}" "$work/walks.csv" "$work/t.csv" --dtm "${dtm[$city]}" \
+        --label "$city 3 walks, ${sigma} m, --score binary" >>"$out"
+      "$umbra" -q shadowmatch "${dsm[$city]}" "$work/walks.csv" --dtm "${dtm[$city]}" --fix-sigma 0 \
+        -o "$work/t.csv"
+      "$build/bench/shadow_eval" "${dsm[$city]}" "$work/walks.csv" "$work/t.csv" --dtm "${dtm[$city]}" \
+        --label "$city 3 walks, ${sigma} m, --fix-sigma 0" >>"$out"
+    fi
   done
 done
 cat "$out"
