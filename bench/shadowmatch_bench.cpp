@@ -40,8 +40,8 @@ int main(int argc, char** argv) {
     return std::chrono::duration<double>(Clock::now() - t).count();
   };
   std::vector<std::pair<std::int64_t, std::int64_t>> cells;
-  positioning::DsmBoundaries probe(dsm, heights, &dtm, sem, {1.0, 2.0, {}}, *backend);
-  const auto& l = probe.lattice();
+  // Exactly 100 x 100 nodes of the 1 m lattice, south-west corner 50 m from the centre.
+  const positioning::Lattice l = positioning::dsm_lattice(heights.georef, 1.0);
   for (std::int64_t j = std::llround((c.y - 50 - l.y0)); j < std::llround((c.y + 50 - l.y0)); ++j)
     for (std::int64_t i = std::llround((c.x - 50 - l.x0)); i < std::llround((c.x + 50 - l.x0)); ++i)
       cells.emplace_back(i, j);

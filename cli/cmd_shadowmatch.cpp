@@ -69,7 +69,11 @@ void run_shadowmatch(ShadowOptions o, const GlobalOptions& global) {
   const NamedPath outputs[] = {{"-o", o.output}, {"--likelihood", o.likelihood}};
   check_outputs_distinct(inputs, outputs);
   if (!o.likelihood.empty()) check_seekable_output(o.likelihood, "--likelihood");
+  if (o.every_epoch && o.likelihood.empty()) fail("--every-epoch needs --likelihood FILE.tif");
 
+  const auto keep = o.likelihood.empty() ? positioning::LikelihoodKeep::none
+                    : o.every_epoch      ? positioning::LikelihoodKeep::every_epoch
+                                         : positioning::LikelihoodKeep::last;
   gnss::ReceiverColumn receivers;
   const auto table = gnss::read_observations(o.observations, &receivers);
   positioning::ShadowRun run;
@@ -83,7 +87,7 @@ void run_shadowmatch(ShadowOptions o, const GlobalOptions& global) {
            tiles.lattice().spacing, o.settings.grid_m);
     const auto placed =
         gnss::place_observations(table, tiles.crs_wkt(), o.dsm, tiles.grid_convergence_deg());
-    run = positioning::shadow_match(placed, receivers, tiles, o.settings, o.every_epoch);
+    run = positioning::shadow_match(placed, receivers, tiles, o.settings, keep);
   } else {
     const auto dsm = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
     const raster::Raster<float> heights = dsm.read_all();
@@ -117,7 +121,7 @@ void run_shadowmatch(ShadowOptions o, const GlobalOptions& global) {
     if (cube && std::abs(store.settings().observer_height_m - antenna) > 1e-9)
       log::warn("{}: the cube's masks are at {} m above the DSM, not --observer-height {} m",
                 o.cube, store.settings().observer_height_m, antenna);
-    run = positioning::shadow_match(placed, receivers, store, o.settings, o.every_epoch);
+    run = positioning::shadow_match(placed, receivers, store, o.settings, keep);
   }
 
   write_text_file(o.output.empty() ? "-" : o.output, [&](std::ostream& out) {

@@ -5,6 +5,7 @@
 // the map, not inside a building), its height and its boundary: from a DSM through the SEM
 // kernel (DsmBoundaries, computed once per node and kept) or from packed map tiles
 // (positioning/map_tiles.hpp), which hold the same bytes, so both give the same matches.
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -35,6 +36,17 @@ struct Lattice {
   double x0 = 0, y0 = 0, spacing = 1;
   double x(std::int64_t i) const { return x0 + static_cast<double>(i) * spacing; }
   double y(std::int64_t j) const { return y0 + static_cast<double>(j) * spacing; }
+  // The nodes i0..i1 x j0..j1 (inclusive) inside the square of side `side_m` around (cx, cy).
+  struct Range {
+    std::int64_t i0 = 0, i1 = -1, j0 = 0, j1 = -1;
+  };
+  Range square(double cx, double cy, double side_m) const {
+    const double h = side_m / 2;
+    return {static_cast<std::int64_t>(std::ceil((cx - h - x0) / spacing)),
+            static_cast<std::int64_t>(std::floor((cx + h - x0) / spacing)),
+            static_cast<std::int64_t>(std::ceil((cy - h - y0) / spacing)),
+            static_cast<std::int64_t>(std::floor((cy + h - y0) / spacing))};
+  }
   static std::uint64_t key(std::int64_t i, std::int64_t j) {
     return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(i)) << 32) |
            static_cast<std::uint32_t>(j);

@@ -505,14 +505,10 @@ TileAnswer query_tiles(const std::filesystem::path& path, const TileQuery& q) {
       a.azimuth_index.push_back(index);
   }
   const Lattice& l = source.lattice();
-  const double h = q.search_m / 2;
-  const auto i0 = static_cast<std::int64_t>(std::ceil((q.centre_x - h - l.x0) / l.spacing));
-  const auto i1 = static_cast<std::int64_t>(std::floor((q.centre_x + h - l.x0) / l.spacing));
-  const auto j0 = static_cast<std::int64_t>(std::ceil((q.centre_y - h - l.y0) / l.spacing));
-  const auto j1 = static_cast<std::int64_t>(std::floor((q.centre_y + h - l.y0) / l.spacing));
-  std::vector<std::pair<std::int64_t, std::int64_t>> cells;
-  for (std::int64_t j = j1; j >= j0; --j)
-    for (std::int64_t i = i0; i <= i1; ++i) cells.emplace_back(i, j);
+  const Lattice::Range r = l.square(q.centre_x, q.centre_y, q.search_m);
+  std::vector<std::pair<std::int64_t, std::int64_t>> cells;  // rows from north, as the tiles
+  for (std::int64_t j = r.j1; j >= r.j0; --j)
+    for (std::int64_t i = r.i0; i <= r.i1; ++i) cells.emplace_back(i, j);
   const auto found = source.candidates(cells);
   Bytes answer;  // what a server would send: a bitmap of the area's nodes, then azimuth by azimuth
   answer.assign((cells.size() + 7) / 8, 0);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <numbers>
 #include <numeric>
 #include <opencv2/imgproc.hpp>
 #include <utility>
@@ -92,14 +93,10 @@ class CandidateMaker {
 
   std::vector<Candidate> around(double cx, double cy) {
     const Lattice& l = source_.lattice();
-    const double h = s_.search_m / 2;
-    const auto i0 = static_cast<std::int64_t>(std::ceil((cx - h - l.x0) / l.spacing));
-    const auto i1 = static_cast<std::int64_t>(std::floor((cx + h - l.x0) / l.spacing));
-    const auto j0 = static_cast<std::int64_t>(std::ceil((cy - h - l.y0) / l.spacing));
-    const auto j1 = static_cast<std::int64_t>(std::floor((cy + h - l.y0) / l.spacing));
+    const Lattice::Range r = l.square(cx, cy, s_.search_m);
     std::vector<std::pair<std::int64_t, std::int64_t>> cells;
-    for (std::int64_t j = j0; j <= j1; ++j)
-      for (std::int64_t i = i0; i <= i1; ++i) cells.emplace_back(i, j);
+    for (std::int64_t j = r.j0; j <= r.j1; ++j)
+      for (std::int64_t i = r.i0; i <= r.i1; ++i) cells.emplace_back(i, j);
     const auto found = source_.candidates(cells);
     std::vector<Candidate> out;
     for (std::size_t k = 0; k < cells.size(); ++k)
@@ -203,7 +200,7 @@ std::vector<double> predicted_prior(const std::vector<Candidate>& before,
 
 void split_along_street(TrackPoint& p, const ShadowSettings& s) {
   if (!s.street_azimuth_deg) return;
-  const double a = *s.street_azimuth_deg * M_PI / 180;  // clockwise from grid north
+  const double a = *s.street_azimuth_deg * std::numbers::pi / 180;  // clockwise from grid north
   const double dx = p.x - p.fix_x, dy = p.y - p.fix_y;
   p.along_m = dx * std::sin(a) + dy * std::cos(a);
   p.cross_m = dx * std::cos(a) - dy * std::sin(a);
@@ -218,8 +215,7 @@ double epoch_log_likelihood(const std::uint8_t* boundary, int azimuth_count, dou
 }
 
 ShadowRun shadow_match(const gnss::MapObservations& obs, const gnss::ReceiverColumn& receivers,
-                       BoundarySource& store, const ShadowSettings& s,
-                       bool likelihood_every_epoch) {
+                       BoundarySource& store, const ShadowSettings& s, LikelihoodKeep keep) {
   s.validate();
   if (!receivers.empty() && receivers.index.size() != obs.size())
     fail("the receiver column has {} rows, the table {}", receivers.index.size(), obs.size());
@@ -252,24 +248,26 @@ ShadowRun shadow_match(const gnss::MapObservations& obs, const gnss::ReceiverCol
     const bool stationary = s.motion == ShadowMotion::stationary ||
                             (s.motion == ShadowMotion::automatic &&
                              std::sqrt(ss / static_cast<double>(xs.size())) < s.static_radius_m);
-    const bool keep_likelihood = r == 0;
+    const bool keep_likelihood = r == 0 && keep != LikelihoodKeep::none;
+    const bool every_epoch = keep == LikelihoodKeep::every_epoch;
     std::vector<Candidate> candidates;
     std::vector<double> lp;
     gnss::GpsSeconds last_time = 0;
     raster::Georef grid;
     std::int64_t gi0 = 0, gj1 = 0;
     for (const auto& [t, e] : epochs[r]) {
-      std::vector<Candidate> now;
-      if (stationary && !candidates.empty()) {
-        now = candidates;
-      } else {
-        now = maker.around(e.fix_x, e.fix_y);
-        if (now.empty())
+      // A static receiver keeps the candidates of its first fix; a moving one's follow the fix.
+      const bool new_candidates = candidates.empty() || !stationary;
+      std::vector<Candidate> fresh;
+      if (new_candidates) {
+        fresh = maker.around(e.fix_x, e.fix_y);
+        if (fresh.empty())
           fail(
               "receiver {}: no candidate position within {} m of the fix ({:.1f}, {:.1f}) at "
               "GPS {:.1f} (outside the DSM, nodata, or all buildings)",
               name, s.search_m / 2, e.fix_x, e.fix_y, t);
       }
+      const std::vector<Candidate>& now = new_candidates ? fresh : candidates;
       const auto start = Clock::now();
       const auto terms = terms_of(e.signals, az_count, step, s);
       std::vector<double> ll(now.size());
@@ -291,7 +289,7 @@ ShadowRun shadow_match(const gnss::MapObservations& obs, const gnss::ReceiverCol
         lp = predicted_prior(candidates, lp, now, sigma_m / s.grid_m);
         for (std::size_t k = 0; k < lp.size(); ++k) lp[k] += ll[k] + fix_term(now[k]);
       }
-      candidates = std::move(now);
+      if (new_candidates) candidates = std::move(fresh);
       last_time = t;
       // Static: the accumulated log-likelihood; moving: the log posterior (normalised).
       std::vector<double> post = lp;
@@ -314,13 +312,13 @@ ShadowRun shadow_match(const gnss::MapObservations& obs, const gnss::ReceiverCol
           run.likelihood = LikelihoodRaster{grid, {}};
         }
         auto band = posterior_band(candidates, post, grid, gi0, gj1);
-        if (likelihood_every_epoch && stationary)
+        if (every_epoch && stationary)
           run.likelihood->bands.push_back(std::move(band));
         else
           run.likelihood->bands = {std::move(band)};
       }
     }
-    if (keep_likelihood && likelihood_every_epoch && !stationary)
+    if (keep_likelihood && every_epoch && !stationary)
       log::warn(
           "receiver {} moves: --every-epoch keeps only the last epoch (the grid follows "
           "the fix)",

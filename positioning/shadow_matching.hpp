@@ -69,6 +69,9 @@ struct LikelihoodRaster {
   std::vector<std::vector<float>> bands;  // posterior probability per cell
 };
 
+// What of the first receiver's posterior to keep (building it costs a raster per epoch).
+enum class LikelihoodKeep { none, last, every_epoch };
+
 struct ShadowRun {
   std::vector<TrackPoint> track;
   std::optional<LikelihoodRaster> likelihood;
@@ -79,7 +82,7 @@ struct ShadowRun {
 // `obs` in the boundaries' CRS. Throws naming the receiver when a fix has no candidate near it.
 ShadowRun shadow_match(const gnss::MapObservations& obs, const gnss::ReceiverColumn& receivers,
                        BoundarySource& boundaries, const ShadowSettings& settings,
-                       bool likelihood_every_epoch = false);
+                       LikelihoodKeep keep = LikelihoodKeep::none);
 
 // log P(observation | candidate) summed over an epoch's satellites, for one boundary.
 struct EpochSignal {
