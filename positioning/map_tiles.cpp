@@ -396,7 +396,11 @@ PackStats pack_tiles(const std::filesystem::path& output, const raster::RasterSo
       std::ceil(static_cast<double>(dsm_heights.height()) * t.cell_height_m / tiles.tile_m - 1e-9));
   PackStats stats;
   Json index = Json::array();
-  std::vector<Bytes> parts;
+  // The parts go to a temporary file as they are made (a city's boundaries do not fit in
+  // memory); the header, which indexes them, is written first once they are all known.
+  OutputFile parts_file(output.string() + ".parts");
+  std::ofstream parts(parts_file.temp_path(), std::ios::binary);
+  if (!parts) fail("{}: cannot write its temporary parts file", output.string());
   std::uint64_t offset = 0;
   Progress progress("tiles", static_cast<std::uint64_t>(grid.tiles_x * grid.tiles_y));
   int azimuths = 0;
@@ -440,7 +444,8 @@ PackStats pack_tiles(const std::filesystem::path& output, const raster::RasterSo
                                                            : *raw;
         entry[name] = {offset, kept.size(), raw->size()};
         offset += kept.size();
-        parts.push_back(kept);
+        parts.write(reinterpret_cast<const char*>(kept.data()),
+                    static_cast<std::streamsize>(kept.size()));
         const bool is_terrain = std::string(name) == "terrain";
         (is_terrain ? stats.terrain_raw : stats.boundary_raw) += raw->size();
         (is_terrain ? stats.terrain_deflate : stats.boundary_deflate) += deflated.size();
@@ -477,14 +482,16 @@ PackStats pack_tiles(const std::filesystem::path& output, const raster::RasterSo
   header["grid_convergence_deg"] = gnss::dsm_grid_convergence_deg(dsm);
   header["tiles"] = index;
   const std::string text = header.dump();
+  parts.close();
+  if (!parts) fail("{}: writing its temporary parts file failed (disk full?)", output.string());
   write_text_file(output, [&](std::ostream& out) {
     const auto length = static_cast<std::uint32_t>(text.size());
     out.write(kTileMagic, 8);
     out.write(reinterpret_cast<const char*>(&kTileFormat), 4);
     out.write(reinterpret_cast<const char*>(&length), 4);
     out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    for (const Bytes& b : parts)
-      out.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+    std::ifstream in(parts_file.temp_path(), std::ios::binary);
+    out << in.rdbuf();
   });
   return stats;
 }
