@@ -60,16 +60,12 @@ void run_context(const ContextOptions& o) {
       log_rows ? std::move(*log_rows) : gnss::read_observations(o.observations, &receivers);
   const auto sequences =
       positioning::context_sequences(table, receivers, model.threshold_dbhz, o.max_gap_s, systems);
-  std::vector<positioning::ContextInference> inferences;
+  const auto inferences = positioning::infer_sequences(model, sequences);
   std::array<std::size_t, positioning::kContextStates> counts{};
   std::size_t epochs = 0;
-  for (const auto& seq : sequences) {
-    std::vector<positioning::ContextFeatures> features;
-    features.reserve(seq.epochs.size());
-    for (const auto& e : seq.epochs) features.push_back(e.features);
-    inferences.push_back(positioning::infer_context(model, features));
-    for (const auto s : inferences.back().viterbi) ++counts[static_cast<int>(s)];
-    epochs += seq.epochs.size();
+  for (const auto& inference : inferences) {
+    for (const auto s : inference.viterbi) ++counts[static_cast<int>(s)];
+    epochs += inference.viterbi.size();
   }
 
   write_text_file(o.output.empty() ? "-" : o.output, [&](std::ostream& out) {

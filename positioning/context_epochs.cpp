@@ -43,4 +43,17 @@ std::vector<ContextSequence> context_sequences(std::span<const gnss::Observation
   return out;
 }
 
+std::vector<ContextInference> infer_sequences(const ContextModel& model,
+                                              std::span<const ContextSequence> sequences) {
+  std::vector<ContextInference> out;
+  out.reserve(sequences.size());
+  std::vector<ContextFeatures> features;
+  for (const ContextSequence& seq : sequences) {
+    features.clear();
+    for (const ContextEpoch& e : seq.epochs) features.push_back(e.features);
+    out.push_back(infer_context(model, features));
+  }
+  return out;
+}
+
 }  // namespace umbra::positioning

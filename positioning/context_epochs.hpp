@@ -33,4 +33,8 @@ std::vector<ContextSequence> context_sequences(std::span<const gnss::Observation
                                                double threshold_dbhz, double max_gap_s,
                                                const std::string& systems = "");
 
+// The HMM over each sequence: `result[i]` belongs to `sequences[i]`.
+std::vector<ContextInference> infer_sequences(const ContextModel& model,
+                                              std::span<const ContextSequence> sequences);
+
 }  // namespace umbra::positioning

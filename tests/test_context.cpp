@@ -226,10 +226,10 @@ TEST(CliContext, TableToContextCsvAndPlot) {
     const std::vector<std::string> f = csv::split_line(line);
     ASSERT_EQ(f.size(), 9u);
     ++states[f[0]][f[5]];
-    if (f[0] == "out" && rows < 200) {
-      EXPECT_EQ(f[3], "10");
-      EXPECT_EQ(f[4], "360.00");
-    }
+    // By hand: "in" receives 3 signals of 27 dB-Hz (the 9 missing rows add nothing), "out" 10
+    // of 36.
+    EXPECT_EQ(f[3], f[0] == "out" ? "10" : "3") << line;
+    EXPECT_EQ(f[4], f[0] == "out" ? "360.00" : "81.00") << line;
     ++rows;
   }
   EXPECT_EQ(rows, 120);
