@@ -18,8 +18,6 @@
 #include "positioning/map_tiles.hpp"
 #include "positioning/shadow_matching.hpp"
 #include "raster/building_footprints.hpp"
-#include "raster/footprint_cells.hpp"
-#include "raster/footprint_geometry.hpp"
 #include "raster/gdal_io.hpp"
 
 namespace umbra::cli {
@@ -99,17 +97,8 @@ void run_shadowmatch(ShadowOptions o, const GlobalOptions& global) {
       log::warn("no --dtm or --footprints: candidates on roofs are not excluded");
     }
     positioning::DsmCandidateRules rules{o.settings.grid_m, o.building_height, {}};
-    if (!o.footprints.empty()) {
-      raster::BuildingOptions read;
-      read.crs = heights.georef.crs_wkt;
-      const raster::BuildingSet buildings = raster::read_buildings(o.footprints, read);
-      std::vector<raster::PlanPolygon> polygons;
-      for (const auto& b : buildings.buildings)
-        polygons.push_back(raster::make_plan_polygon(b.rings));
-      rules.inside_footprint = raster::inside_mask(heights.georef, polygons);
-      log::info("shadowmatch: {} footprints from {} exclude their cells", polygons.size(),
-                o.footprints);
-    }
+    if (!o.footprints.empty())
+      rules.inside_footprint = raster::inside_buildings_mask(o.footprints, heights.georef);
     std::optional<raster::RasterSource> cube;
     if (!o.cube.empty())
       cube = raster::RasterSource::open(o.cube, raster::GridCheck::metric_north_up);

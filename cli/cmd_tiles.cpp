@@ -13,8 +13,6 @@
 #include "core/output_file.hpp"
 #include "positioning/map_tiles.hpp"
 #include "raster/building_footprints.hpp"
-#include "raster/footprint_cells.hpp"
-#include "raster/footprint_geometry.hpp"
 #include "raster/gdal_io.hpp"
 #include "raster/points.hpp"
 
@@ -38,15 +36,10 @@ void run_pack(const PackOptions& o, const GlobalOptions& global) {
   const auto dsm = raster::RasterSource::open(o.dsm, raster::GridCheck::metric_north_up);
   const auto heights = dsm.read_all();
   const auto dtm = raster::RasterSource::open(o.dtm, raster::GridCheck::metric_north_up).read_all();
+  raster::require_frame_crs(o.dtm, dtm.georef.crs_wkt, heights.georef.crs_wkt, "the DSM is");
   positioning::DsmCandidateRules rules = o.rules;
-  if (!o.footprints.empty()) {
-    raster::BuildingOptions read;
-    read.crs = heights.georef.crs_wkt;
-    std::vector<raster::PlanPolygon> polygons;
-    for (const auto& b : raster::read_buildings(o.footprints, read).buildings)
-      polygons.push_back(raster::make_plan_polygon(b.rings));
-    rules.inside_footprint = raster::inside_mask(heights.georef, polygons);
-  }
+  if (!o.footprints.empty())
+    rules.inside_footprint = raster::inside_buildings_mask(o.footprints, heights.georef);
   auto backend = make_backend(global);
   const auto s =
       positioning::pack_tiles(o.output, dsm, heights, dtm, sem, rules, o.tiles, *backend);

@@ -18,6 +18,7 @@
 
 #include "core/error.hpp"
 #include "core/output_file.hpp"
+#include "raster/footprint_cells.hpp"
 #include "raster/footprint_geometry.hpp"
 #include "raster/gdal_io.hpp"
 #include "raster/vector_dataset.hpp"
@@ -627,6 +628,16 @@ BuildingSet read_buildings(const std::filesystem::path& path, const BuildingOpti
   }
   place_in_frame(set, std::move(srs), options, path);
   return set;
+}
+
+std::vector<std::uint8_t> inside_buildings_mask(const std::filesystem::path& path,
+                                                const Georef& grid) {
+  BuildingOptions read;
+  read.crs = grid.crs_wkt;
+  std::vector<PlanPolygon> polygons;
+  for (const Building& b : read_buildings(path, read).buildings)
+    polygons.push_back(make_plan_polygon(b.rings));
+  return inside_mask(grid, polygons);
 }
 
 }  // namespace umbra::raster

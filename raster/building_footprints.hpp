@@ -6,11 +6,13 @@
 // surface (CityGML GroundSurface, CityJSON semantics "GroundSurface"),
 // or else its lowest horizontal faces, or else its whole outline in plan, merged into one
 // outline (so a triangulated floor has no inner walls).
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include "raster/footprints.hpp"
+#include "raster/raster.hpp"
 
 namespace umbra::raster {
 
@@ -41,6 +43,11 @@ struct BuildingOptions {
 // Throws naming the file and the feature for an unreadable file, a feature without a polygon,
 // a CityJSON with no buildings, a source without a CRS when --crs is not given.
 BuildingSet read_buildings(const std::filesystem::path& path, const BuildingOptions& options);
+
+// Per cell of `grid` (row-major): 1 where its centre is inside a building of `path`, read into
+// the grid's CRS (shadow matching's and the tiles' "never a candidate" cells).
+std::vector<std::uint8_t> inside_buildings_mask(const std::filesystem::path& path,
+                                                const Georef& grid);
 
 // The buildings as GeoJSON in their frame (one MultiPolygon each): id, their attributes as text
 // and the real field `field` with values[building] (NaN: null). For sources OGR cannot copy
