@@ -45,6 +45,11 @@ double quantile(std::vector<double> v, double q) {
   return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
 }
 
+std::vector<double> magnitudes(std::vector<double> v) {
+  for (double& e : v) e = std::abs(e);
+  return v;
+}
+
 double share_at_most(const std::vector<double>& v, double limit) {
   if (v.empty()) return NAN;
   return static_cast<double>(
@@ -155,24 +160,9 @@ int main(int argc, char** argv) {
         "| {} | {} | {:.2f} / {:.2f} | {:.2f} / {:.2f} | {:.2f} | {:.2f} | {:.0f} % | {:.0f} % | "
         "{:.2f} |{}\n",
         label, est_h.size(), quantile(fix_h, 0.5), quantile(fix_h, 0.8), quantile(est_h, 0.5),
-        quantile(est_h, 0.8),
-        quantile(std::vector<double>(fix_cross.begin(), fix_cross.end()), 0.5),
-        quantile(
-            [&] {
-              std::vector<double> a;
-              for (double c : est_cross) a.push_back(std::abs(c));
-              return a;
-            }(),
-            0.5),
+        quantile(est_h, 0.8), quantile(fix_cross, 0.5), quantile(magnitudes(est_cross), 0.5),
         100 * share_at_most(fix_cross, 3.0), 100 * share_at_most(est_cross, 3.0),
-        quantile(
-            [&] {
-              std::vector<double> a;
-              for (double c : est_along) a.push_back(std::abs(c));
-              return a;
-            }(),
-            0.5),
-        side);
+        quantile(magnitudes(est_along), 0.5), side);
   } catch (const std::exception& e) {
     fmt::print(stderr, "shadow_eval: {}\n", e.what());
     return 1;
