@@ -28,16 +28,11 @@ ObservationStats observations_from_rinex(const std::filesystem::path& rinex,
         "(ECEF metres) or a trajectory with --truth",
         rinex.string());
   ObservationStats stats;
-  std::map<System, int> cn0_index;  // the C/N0 observable of each system the file records
+  const std::map<System, int> cn0_index = reader.cn0_columns();
   std::set<System> tracked;
-  for (const auto& [system, types] : header.types) {
-    const bool recorded =
-        header.version >= 3.0 || header.system == 'M' || static_cast<char>(system) == header.system;
-    if (!recorded) continue;
-    const std::string t = reader.cn0_type(system);
+  for (const auto& [system, column] : cn0_index) {
     // Without a C/N0 observable the epochs still say which satellites were received.
-    if (t.empty()) stats.systems_without_cn0.push_back(std::string(system_name(system)));
-    cn0_index[system] = t.empty() ? -1 : reader.type_index(system, t);
+    if (column < 0) stats.systems_without_cn0.push_back(std::string(system_name(system)));
     tracked.insert(system);
   }
   EpochEmitter emitter(orbits, options, sink, stats);
@@ -45,13 +40,7 @@ ObservationStats observations_from_rinex(const std::filesystem::path& rinex,
   ObsEpoch epoch;
   std::vector<std::pair<SatId, double>> signals;
   while (reader.next(epoch)) {
-    signals.clear();
-    for (const SatObservation& s : epoch.sats) {
-      auto index = cn0_index.find(s.sat.system);
-      if (index != cn0_index.end())
-        signals.emplace_back(
-            s.sat, index->second < 0 ? NAN : s.values[static_cast<std::size_t>(index->second)]);
-    }
+    signals = RinexObsReader::signals_of(epoch, cn0_index);
     std::optional<Vec3> at = receiver;
     if (options.trajectory) {
       at = options.trajectory->at(epoch.time);
@@ -115,6 +104,21 @@ ObservationStats observations_from_gnsslogger(const std::filesystem::path& path,
     if (r.sat) tracked.insert(r.sat->system);
   EpochEmitter emitter(orbits, options, sink, stats);
   emitter.track(tracked);
+  for_each_gnsslogger_epoch(log, [&](GpsSeconds t, int line, const auto& signals) {
+    const std::optional<Vec3> at = receiver_at(t, line);
+    if (!at) {
+      ++stats.epochs_without_position;
+      return;
+    }
+    emitter.epoch(t, *at, signals);
+  });
+  require_orbit_coverage(path, stats);
+  return stats;
+}
+
+void for_each_gnsslogger_epoch(
+    const GnssLoggerLog& log,
+    const std::function<void(GpsSeconds, int, const std::vector<std::pair<SatId, double>>&)>& f) {
   std::vector<std::pair<SatId, double>> signals;
   for (std::size_t i = 0; i < log.raw.size();) {
     const std::int64_t epoch = log.raw[i].time_nanos;
@@ -125,15 +129,8 @@ ObservationStats observations_from_gnsslogger(const std::filesystem::path& path,
       const GnssLoggerRaw& r = log.raw[i];
       if (r.sat && l1_band(r.carrier_hz)) signals.emplace_back(*r.sat, r.cn0_dbhz);
     }
-    const std::optional<Vec3> at = receiver_at(t, line);
-    if (!at) {
-      ++stats.epochs_without_position;
-      continue;
-    }
-    emitter.epoch(t, *at, signals);
+    f(t, line, signals);
   }
-  require_orbit_coverage(path, stats);
-  return stats;
 }
 
 bool is_gnsslogger_log(const std::filesystem::path& path) {

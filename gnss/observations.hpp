@@ -64,6 +64,12 @@ ObservationStats observations_from_gnsslogger(const std::filesystem::path& path,
                                               const OrbitSource& orbits,
                                               const ObservationOptions& options,
                                               const std::function<void(const Observation&)>& sink);
+struct GnssLoggerLog;
+// Each epoch of a parsed GnssLogger log (the Raw rows sharing a TimeNanos): its GPS time, its
+// first line and its L1-band signals (satellite, C/N0), in file order; orbits not needed.
+void for_each_gnsslogger_epoch(
+    const GnssLoggerLog& log,
+    const std::function<void(GpsSeconds, int, const std::vector<std::pair<SatId, double>>&)>& f);
 // True for a GnssLogger log (a "# Version" or "# Raw," line among the first ones).
 bool is_gnsslogger_log(const std::filesystem::path& path);
 

@@ -132,6 +132,30 @@ int RinexObsReader::type_index(System system, const std::string& type) const {
   return -1;
 }
 
+std::map<System, int> RinexObsReader::cn0_columns() const {
+  std::map<System, int> out;
+  for (const auto& [system, types] : header_.types) {
+    const bool recorded = header_.version >= 3.0 || header_.system == 'M' ||
+                          static_cast<char>(system) == header_.system;
+    if (!recorded) continue;
+    const std::string t = cn0_type(system);
+    out[system] = t.empty() ? -1 : type_index(system, t);
+  }
+  return out;
+}
+
+std::vector<std::pair<SatId, double>> RinexObsReader::signals_of(
+    const ObsEpoch& epoch, const std::map<System, int>& columns) {
+  std::vector<std::pair<SatId, double>> out;
+  for (const SatObservation& s : epoch.sats) {
+    const auto index = columns.find(s.sat.system);
+    if (index != columns.end())
+      out.emplace_back(s.sat,
+                       index->second < 0 ? NAN : s.values[static_cast<std::size_t>(index->second)]);
+  }
+  return out;
+}
+
 std::string RinexObsReader::cn0_type(System system) const {
   auto it = header_.types.find(system);
   if (it == header_.types.end()) return "";

@@ -51,6 +51,11 @@ class RinexObsReader {
   // The C/N0 observable umbra uses for a system: the first S1* type (S2I for BeiDou B1I when
   // it has no S1*); empty when the file records no signal strength for it.
   std::string cn0_type(System system) const;
+  // Every system the file records, with the index of its C/N0 observable (-1: none recorded).
+  std::map<System, int> cn0_columns() const;
+  // One epoch's received signals of the recorded systems: (satellite, C/N0 or NaN).
+  static std::vector<std::pair<SatId, double>> signals_of(const ObsEpoch& epoch,
+                                                          const std::map<System, int>& columns);
 
  private:
   bool read_line(std::string& line);

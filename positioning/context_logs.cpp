@@ -1,13 +1,14 @@
 #include "positioning/context_logs.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <map>
 #include <set>
 #include <string>
 
 #include "core/error.hpp"
-#include "gnss/epoch_emitter.hpp"
 #include "gnss/gnsslogger.hpp"
+#include "gnss/observations.hpp"
 #include "gnss/rinex_obs.hpp"
 
 namespace umbra::positioning {
@@ -35,38 +36,25 @@ std::vector<gnss::Observation> gnsslogger_signals(const std::filesystem::path& p
   if (log.raw.empty()) fail("{}: no Raw measurement with a GPS time", path.string());
   std::vector<gnss::Observation> rows;
   std::set<gnss::SatId> seen;
-  for (std::size_t i = 0; i < log.raw.size();) {
-    const std::int64_t epoch = log.raw[i].time_nanos;
-    const gnss::GpsSeconds t = log.raw[i].gps_time();
+  gnss::for_each_gnsslogger_epoch(log, [&](gnss::GpsSeconds t, int, const auto& signals) {
     seen.clear();
-    for (; i < log.raw.size() && log.raw[i].time_nanos == epoch; ++i) {
-      const gnss::GnssLoggerRaw& r = log.raw[i];
-      if (r.sat && gnss::l1_band(r.carrier_hz) && seen.insert(*r.sat).second)
-        rows.push_back(received(t, *r.sat, r.cn0_dbhz));
-    }
-  }
+    for (const auto& [sat, cn0] : signals)  // one row per satellite and epoch, as the table
+      if (seen.insert(sat).second) rows.push_back(received(t, sat, cn0));
+  });
   return rows;
 }
 
 std::vector<gnss::Observation> rinex_signals(const std::filesystem::path& path) {
   gnss::RinexObsReader reader(path);
-  std::map<gnss::System, int> cn0_index;
-  for (const auto& [system, types] : reader.header().types) {
-    const std::string t = reader.cn0_type(system);
-    if (!t.empty()) cn0_index[system] = reader.type_index(system, t);
-  }
-  if (cn0_index.empty())
+  const std::map<gnss::System, int> columns = reader.cn0_columns();
+  if (std::none_of(columns.begin(), columns.end(), [](const auto& c) { return c.second >= 0; }))
     fail("{}: no C/N0 observable (S1*) for any system: context detection needs signal strength",
          path.string());
   std::vector<gnss::Observation> rows;
   gnss::ObsEpoch epoch;
   while (reader.next(epoch))
-    for (const gnss::SatObservation& s : epoch.sats) {
-      const auto index = cn0_index.find(s.sat.system);
-      if (index != cn0_index.end())
-        rows.push_back(
-            received(epoch.time, s.sat, s.values[static_cast<std::size_t>(index->second)]));
-    }
+    for (const auto& [sat, cn0] : gnss::RinexObsReader::signals_of(epoch, columns))
+      rows.push_back(received(epoch.time, sat, cn0));
   if (rows.empty()) fail("{}: no observation epochs after the header", path.string());
   return rows;
 }
