@@ -1,6 +1,6 @@
 add_executable(umbra main.cpp global_options.cpp cmd_sem.cpp cmd_convert.cpp cmd_info.cpp
                      cmd_devices.cpp cmd_bench.cpp cmd_obs.cpp cmd_visibility.cpp cmd_skyplot.cpp
-                     cmd_simulate.cpp cmd_sampling.cpp cmd_voxel.cpp cmd_heights.cpp cmd_context.cpp cmd_shadowmatch.cpp cmd_tiles.cpp
+                     cmd_simulate.cpp cmd_sampling.cpp cmd_voxel.cpp cmd_heights.cpp cmd_context.cpp cmd_shadowmatch.cpp cmd_tiles.cpp cmd_roadside.cpp
                      sem_flags.cpp orbit_loading.cpp)
 target_link_libraries(umbra PRIVATE umbra_raster umbra_gnss umbra_sim umbra_sampling umbra_voxel umbra_mapping umbra_positioning CLI11::CLI11 nlohmann_json::nlohmann_json
                                     umbra_options)

@@ -41,5 +41,6 @@ void add_heights_command(CLI::App& app, const GlobalOptions& global);
 void add_context_command(CLI::App& app, const GlobalOptions& global);
 void add_shadowmatch_command(CLI::App& app, const GlobalOptions& global);
 void add_tiles_command(CLI::App& app, const GlobalOptions& global);
+void add_roadside_command(CLI::App& app, const GlobalOptions& global);
 
 }  // namespace umbra::cli

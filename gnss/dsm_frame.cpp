@@ -68,8 +68,9 @@ std::vector<Vec3> map_receivers_to_ecef(const std::string& crs, const std::vecto
 }
 
 std::vector<Observation> read_observations(const std::filesystem::path& path,
-                                           ReceiverColumn* receivers) {
-  return read_observation_table(path, map_receivers_to_ecef, receivers);
+                                           ReceiverColumn* receivers,
+                                           std::vector<TextColumn>* text_columns) {
+  return read_observation_table(path, map_receivers_to_ecef, receivers, text_columns);
 }
 
 }  // namespace umbra::gnss

@@ -40,7 +40,8 @@ std::vector<Vec3> map_receivers_to_ecef(const std::string& crs, const std::vecto
 // The observation table in either form and either receiver frame, receivers in ECEF.
 // `receivers`, when given, gets the table's receiver column (empty without one).
 std::vector<Observation> read_observations(const std::filesystem::path& path,
-                                           ReceiverColumn* receivers = nullptr);
+                                           ReceiverColumn* receivers = nullptr,
+                                           std::vector<TextColumn>* text_columns = nullptr);
 
 // The grid convergence at the DSM's centre (see EcefToDsm::grid_convergence_deg): one value
 // serves a DSM tile, whose extent changes it by hundredths of a degree.

@@ -123,10 +123,14 @@ std::vector<Observation> read_observation_binary(const std::filesystem::path& pa
 
 std::vector<Observation> read_observation_table(const std::filesystem::path& path,
                                                 const ReceiverToEcef& to_ecef,
-                                                ReceiverColumn* receivers) {
+                                                ReceiverColumn* receivers,
+                                                std::vector<TextColumn>* text_columns) {
   if (receivers) *receivers = {};
-  return is_observation_binary(path) ? read_observation_binary(path)
-                                     : read_observation_csv(path, to_ecef, receivers);
+  if (!is_observation_binary(path))
+    return read_observation_csv(path, to_ecef, receivers, text_columns);
+  if (text_columns)
+    for (TextColumn& c : *text_columns) c.found = false, c.values.clear();
+  return read_observation_binary(path);
 }
 
 }  // namespace umbra::gnss

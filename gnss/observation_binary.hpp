@@ -37,6 +37,7 @@ std::vector<Observation> read_observation_binary(const std::filesystem::path& pa
 // Either form, by its first bytes. The binary form has no receiver column.
 std::vector<Observation> read_observation_table(const std::filesystem::path& path,
                                                 const ReceiverToEcef& to_ecef = {},
-                                                ReceiverColumn* receivers = nullptr);
+                                                ReceiverColumn* receivers = nullptr,
+                                                std::vector<TextColumn>* text_columns = nullptr);
 
 }  // namespace umbra::gnss

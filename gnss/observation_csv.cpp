@@ -12,7 +12,8 @@ namespace umbra::gnss {
 
 std::vector<Observation> read_observation_csv(const std::filesystem::path& path,
                                               const ReceiverToEcef& to_ecef,
-                                              ReceiverColumn* receivers) {
+                                              ReceiverColumn* receivers,
+                                              std::vector<TextColumn>* text_columns) {
   std::ifstream in(path);
   if (!in) fail("{}: cannot open", path.string());
   std::string line;
@@ -47,6 +48,13 @@ std::vector<Observation> read_observation_csv(const std::filesystem::path& path,
   const bool has_receiver = receivers && column.count("receiver") > 0;
   std::map<std::string, std::uint32_t> receiver_index;
   if (receivers) *receivers = {};
+  std::vector<std::pair<TextColumn*, std::size_t>> wanted;  // column, its field index
+  if (text_columns)
+    for (TextColumn& c : *text_columns) {
+      c.values.clear();
+      c.found = column.count(c.name) > 0;
+      if (c.found) wanted.emplace_back(&c, column.at(c.name));
+    }
   std::vector<Observation> rows;
   std::vector<std::int64_t> row_lines;
   while (lines.next(line)) {
@@ -102,6 +110,7 @@ std::vector<Observation> read_observation_csv(const std::filesystem::path& path,
       if (added) receivers->names.push_back(id);
       receivers->index.push_back(it->second);
     }
+    for (auto& [c, field] : wanted) c->values.push_back(f[field]);
     rows.push_back(o);
     row_lines.push_back(n);
   }

@@ -24,8 +24,17 @@ struct ReceiverColumn {
   bool empty() const { return names.empty(); }
 };
 
+// Further columns a caller reads by name (a class label, a discriminator output): per row its
+// text, in row order; `found` false (and no values) when the table has no such column.
+struct TextColumn {
+  std::string name;
+  bool found = false;
+  std::vector<std::string> values;
+};
+
 std::vector<Observation> read_observation_csv(const std::filesystem::path& path,
                                               const ReceiverToEcef& to_ecef = {},
-                                              ReceiverColumn* receivers = nullptr);
+                                              ReceiverColumn* receivers = nullptr,
+                                              std::vector<TextColumn>* text_columns = nullptr);
 
 }  // namespace umbra::gnss

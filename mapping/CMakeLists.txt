@@ -1,6 +1,7 @@
 # The mapping module: building heights from the signals that cross footprints (seed 000):
 # footprints from OGR and CityJSON, the footprint crossing kernel's signals, composite images
-# and edges (OpenCV), the univariate estimators (Eigen), the 4PL-B baseline, and their outputs.
+# and edges (OpenCV), the univariate estimators (Eigen), the 4PL-B baseline, and their outputs;
+# and the road-side cuboid model from classified signals (seed 002).
 add_library(umbra_mapping
 
 
@@ -15,7 +16,12 @@ add_library(umbra_mapping
   building_heights.cpp
   crossing_bench.cpp
   height_outputs.cpp
-  height_plots.cpp)
+  height_plots.cpp
+  road_geometry.cpp
+  signal_classes.cpp
+  roadside_constraints.cpp
+  roadside_solver.cpp
+  roadside_outputs.cpp)
 target_link_libraries(umbra_mapping
   PUBLIC umbra_core umbra_kernels umbra_raster umbra_gnss
   PRIVATE umbra_options umbra_sampling TBB::tbb Eigen3::Eigen opencv_core opencv_imgproc

@@ -17,7 +17,10 @@ add_library(umbra_raster
   footprints.cpp
   footprint_geometry.cpp
   building_footprints.cpp
-  footprint_cells.cpp)
+  footprint_cells.cpp
+  vector_frame.cpp
+  road_line.cpp
+  polygon_features.cpp)
 target_link_libraries(umbra_raster
   PUBLIC umbra_kernels
   PRIVATE GDAL::GDAL

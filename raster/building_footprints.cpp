@@ -489,59 +489,14 @@ BuildingSet read_citygml(const CPLXMLNode* root, const std::filesystem::path& pa
 
 // ---- the frame -------------------------------------------------------------------------
 
-std::array<double, 4> extent(const BuildingSet& set) {
-  std::array<double, 4> e{
-      std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
-      -std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
-  for (const Building& b : set.buildings)
-    for (const auto& r : b.rings)
-      for (const auto& p : r) {
-        e[0] = std::min(e[0], p[0]), e[1] = std::min(e[1], p[1]);
-        e[2] = std::max(e[2], p[0]), e[3] = std::max(e[3], p[1]);
-      }
-  return e;
-}
-
-std::string wkt_of(const OGRSpatialReference& srs) {
-  char* wkt = nullptr;
-  srs.exportToWkt(&wkt);
-  std::string s = wkt;
-  CPLFree(wkt);
-  return s;
-}
-
 void place_in_frame(BuildingSet& set, std::unique_ptr<OGRSpatialReference> source,
                     const BuildingOptions& options, const std::filesystem::path& path) {
-  if (source && source->IsCompound()) source->StripVertical();
-  OGRSpatialReference target;
-  target.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-  if (!options.crs.empty()) {
-    if (target.SetFromUserInput(options.crs.c_str()) != OGRERR_NONE)
-      fail("--crs '{}': not a CRS GDAL knows", options.crs);
-    if (target.IsCompound()) target.StripVertical();
-    if (!target.IsProjected()) fail("--crs '{}': not a projected CRS (metres)", options.crs);
-  } else if (!source) {
-    fail("{}: the file names no CRS; give the footprints' CRS with --crs", path.string());
-  } else if (source->IsProjected()) {
-    target = *source;
-  } else {
-    const auto e = extent(set);
-    const double lon = 0.5 * (e[0] + e[2]), lat = 0.5 * (e[1] + e[3]);
-    target.SetWellKnownGeogCS("WGS84");
-    target.SetUTM(static_cast<int>(std::floor((lon + 180.0) / 6.0)) + 1, lat >= 0);
-  }
-  target.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-  set.crs_wkt = wkt_of(target);
-  if (!source || source->IsSame(&target)) return;
-  source->SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-  std::unique_ptr<OGRCoordinateTransformation> transform(
-      OGRCreateCoordinateTransformation(source.get(), &target));
-  if (!transform) fail("{}: cannot transform its CRS into the frame's", path.string());
+  std::vector<std::array<double, 2>*> points;
   for (Building& b : set.buildings)
     for (auto& r : b.rings)
-      for (auto& p : r)
-        if (!transform->Transform(1, &p[0], &p[1]))
-          fail("{}: building {}: a vertex does not transform into the frame", path.string(), b.id);
+      for (auto& p : r) points.push_back(&p);
+  set.crs_wkt = place_points_in_frame(source.get(), options.crs, points, path,
+                                      "the footprints' CRS with --crs");
 }
 
 // The parsed document when the file is CityJSON (a .json or .cityjson whose "type" is
