@@ -39,3 +39,6 @@ add_executable(context_scenes context_scenes.cpp)
 target_link_libraries(context_scenes PRIVATE umbra_core CLI11::CLI11 fmt::fmt umbra_options)
 add_executable(shadowmatch_bench shadowmatch_bench.cpp)
 target_link_libraries(shadowmatch_bench PRIVATE umbra_positioning CLI11::CLI11 fmt::fmt umbra_options)
+
+add_executable(roadside_eval roadside_eval.cpp)
+target_link_libraries(roadside_eval PRIVATE umbra_mapping umbra_raster CLI11::CLI11 fmt::fmt umbra_options)

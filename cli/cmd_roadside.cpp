@@ -42,14 +42,13 @@ RoadInput read_road(const RoadsideOptions& o) {
     double v[4];
     for (int i = 0; i < 4; ++i) {
       const auto x = csv::to_number(fields[i]);
-      if (!x) fail("--road '{}': '{}' is not a number (X0,Y0,X1,Y1 or a vector file)", o.road,
-                   fields[i]);
+      if (!x)
+        fail("--road '{}': '{}' is not a number (X0,Y0,X1,Y1 or a vector file)", o.road, fields[i]);
       v[i] = *x;
     }
     if (o.crs.empty()) fail("--road '{}': two points need --crs (the CRS they are in)", o.road);
     if (v[0] == v[2] && v[1] == v[3]) fail("--road '{}': the two points coincide", o.road);
-    raster::RoadLine line =
-        raster::road_from_points({{v[0], v[1]}, {v[2], v[3]}}, o.crs, "--road");
+    raster::RoadLine line = raster::road_from_points({{v[0], v[1]}, {v[2], v[3]}}, o.crs, "--road");
     road.points = std::move(line.points);
     road.crs_wkt = std::move(line.crs_wkt);
     return road;
@@ -92,21 +91,24 @@ ClassifiedTable read_classified(const RoadsideOptions& o) {
     for (std::size_t i = 0; i < 3 && f.size() == 3; ++i) v[i] = csv::to_number(f[i]).value_or(NAN);
     const double a = v[0], n = v[1], w = v[2];
     if (!(a > 0) || !(n >= 0) || n != std::floor(n) || n > 1e6 || !(w > 0) || w > 3600)
-      fail("--classify '{}': discriminator:THRESHOLD,N,WINDOW wants a threshold > 0 (chips), a "
-           "count N >= 0 and a window in (0, 3600] s",
-           o.classify);
+      fail(
+          "--classify '{}': discriminator:THRESHOLD,N,WINDOW wants a threshold > 0 (chips), a "
+          "count N >= 0 and a window in (0, 3600] s",
+          o.classify);
     rule = {a, static_cast<int>(n), w};
   }
   for (const std::string& path : o.observations) {
     std::vector<gnss::TextColumn> columns;
-    if (kind.empty() || kind == "flag") columns.emplace_back().name = kind.empty() ? o.class_column : argument;
+    if (kind.empty() || kind == "flag")
+      columns.emplace_back().name = kind.empty() ? o.class_column : argument;
     if (kind == "discriminator") columns.emplace_back().name = "discriminator";
     gnss::ReceiverColumn receivers;
     std::vector<gnss::Observation> rows = gnss::read_observations(path, &receivers, &columns);
     if (!columns.empty() && !columns[0].found && kind.empty())
-      fail("{}: no '{}' class column (the simulator's state; name another with --class-column, "
-           "or derive classes with --classify cn0:THRESHOLD)",
-           path, columns[0].name);
+      fail(
+          "{}: no '{}' class column (the simulator's state; name another with --class-column, "
+          "or derive classes with --classify cn0:THRESHOLD)",
+          path, columns[0].name);
     if (!columns.empty() && !columns[0].found)
       fail("{}: no '{}' column for --classify {}", path, columns[0].name, kind);
     std::vector<std::optional<mapping::SignalClass>> classes;
@@ -115,8 +117,8 @@ ClassifiedTable read_classified(const RoadsideOptions& o) {
     } else if (kind == "flag") {
       classes = mapping::classify_by_flag(rows, columns[0].values, path);
     } else if (kind == "discriminator") {
-      classes = mapping::classify_by_discriminator(rows, columns[0].values, receivers.index, rule,
-                                                   path);
+      classes =
+          mapping::classify_by_discriminator(rows, columns[0].values, receivers.index, rule, path);
     } else {
       for (std::size_t i = 0; i < rows.size(); ++i)
         classes.push_back(mapping::signal_class_from_label(
@@ -131,7 +133,8 @@ ClassifiedTable read_classified(const RoadsideOptions& o) {
 void run_roadside(RoadsideOptions& o) {
   if (o.output.empty() && o.profile.empty() && o.cityjson.empty() && o.obj.empty() &&
       o.plot.empty())
-    fail("roadside: no output: give -o cuboids.geojson and/or --profile, --cityjson, --obj, --plot");
+    fail(
+        "roadside: no output: give -o cuboids.geojson and/or --profile, --cityjson, --obj, --plot");
   std::vector<NamedPath> inputs;
   for (const auto& path : o.observations) inputs.push_back({"OBSERVATIONS", path});
   if (std::filesystem::exists(o.road)) inputs.push_back({"--road", o.road});
@@ -143,8 +146,8 @@ void run_roadside(RoadsideOptions& o) {
   check_outputs_distinct(inputs, outputs);
   if (!o.output.empty()) check_seekable_output(o.output, "-o");
   if (!o.plot.empty()) check_seekable_output(o.plot, "--plot");
-  o.p.lateral = o.lateral == "centre" ? mapping::LateralPosition::centre
-                                      : mapping::LateralPosition::reported;
+  o.p.lateral =
+      o.lateral == "centre" ? mapping::LateralPosition::centre : mapping::LateralPosition::reported;
 
   const RoadInput road_input = read_road(o);
   const mapping::Road road(road_input.points);
@@ -154,13 +157,15 @@ void run_roadside(RoadsideOptions& o) {
   const mapping::ConstraintSet set = mapping::build_constraints(placed, table.classes, road, o.p);
   const auto& st = set.stats;
   if (st.receivers_on_road == 0)
-    fail("{}: no receiver within {} m of the road (W0/2 + --off-road); is --road in the right "
-         "place and CRS?",
-         o.observations.front(), 0.5 * o.p.road_width_m + o.p.off_road_m);
+    fail(
+        "{}: no receiver within {} m of the road (W0/2 + --off-road); is --road in the right "
+        "place and CRS?",
+        o.observations.front(), 0.5 * o.p.road_width_m + o.p.off_road_m);
   if (st.used == 0)
-    fail("{}: no signal left after the selection (within {} deg of cross-street, elevation >= {} "
-         "deg, classified, reaching the facades within the road's length)",
-         o.observations.front(), o.p.cross_street_deg, o.p.min_elevation_deg);
+    fail(
+        "{}: no signal left after the selection (within {} deg of cross-street, elevation >= {} "
+        "deg, classified, reaching the facades within the road's length)",
+        o.observations.front(), o.p.cross_street_deg, o.p.min_elevation_deg);
   const mapping::RoadsideModel model =
       mapping::solve_roadside(set, o.p, road_input.crs_wkt, o.ground_height);
 
@@ -218,7 +223,8 @@ void add_roadside_command(CLI::App& app, const GlobalOptions& global) {
       "building; similar neighbours merge into cuboids of depth W1.\n"
       "  umbra roadside drives.csv --road road.geojson --road-width 20 --depth 15 \\\n"
       "      --antenna-height 1.5 -o cuboids.geojson --profile profile.csv --plot profile.png\n"
-      "  umbra roadside pass1.csv pass2.csv --road 147800,6398650,147900,6398650 --crs EPSG:3006 \\\n"
+      "  umbra roadside pass1.csv pass2.csv --road 147800,6398650,147900,6398650 --crs EPSG:3006 "
+      "\\\n"
       "      --road-width 18 --depth 12 --antenna-height 1.8 --cityjson city.json --obj city.obj\n"
       "  umbra roadside log.csv --classify cn0:30 ... (BS = predicted, not received; NLOS below "
       "30 dB-Hz)");
@@ -279,6 +285,12 @@ void add_roadside_command(CLI::App& app, const GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--min-elevation", o->p.min_elevation_deg, "Eq. 2: lowest elevation used, deg")
       ->check(finite_in(0, 90, "deg"))
+      ->capture_default_str();
+  cmd->add_option("--diffraction-allowance", o->p.diffraction_allowance_deg,
+                  "Raise every elevation by this before the height is taken: signals diffracted "
+                  "up to this far below a roof edge are received and classified LOS (seed 000: "
+                  "5 deg); 0 is the paper's rule, which then finds the roof this far too low, deg")
+      ->check(finite_in(0, 20, "deg"))
       ->capture_default_str();
   cmd->add_option("--lateral", o->lateral,
                   "Receiver across the road: reported (its position, clamped to the road) or "

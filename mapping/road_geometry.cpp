@@ -31,9 +31,7 @@ Road::Road(const std::vector<PlanPoint>& points) {
   }
 }
 
-double Road::length_m() const {
-  return segments_.back().chainage_m + segments_.back().length_m;
-}
+double Road::length_m() const { return segments_.back().chainage_m + segments_.back().length_m; }
 
 std::optional<RoadPlacement> Road::place(double x, double y) const {
   std::optional<RoadPlacement> best;

@@ -17,9 +17,9 @@ const char* road_side_name(RoadSide side);
 struct RoadSegment {
   PlanPoint start, end;
   double length_m = 0;
-  double chainage_m = 0;    // distance along the road to `start`
-  double azimuth_deg = 0;   // direction start -> end, clockwise from grid north, [0, 360)
-  PlanPoint along, left;    // unit vectors: along the road, and to its left
+  double chainage_m = 0;   // distance along the road to `start`
+  double azimuth_deg = 0;  // direction start -> end, clockwise from grid north, [0, 360)
+  PlanPoint along, left;   // unit vectors: along the road, and to its left
 };
 
 struct RoadPlacement {

@@ -21,8 +21,8 @@ double relative_azimuth_deg(double grid_az_deg, double road_azimuth_deg) {
 
 }  // namespace
 
-std::optional<RoadSide> select_signal(double grid_az_deg, double el_deg,
-                                      double road_azimuth_deg, const RoadsideParameters& p) {
+std::optional<RoadSide> select_signal(double grid_az_deg, double el_deg, double road_azimuth_deg,
+                                      const RoadsideParameters& p) {
   if (el_deg < p.min_elevation_deg - kEdgeAllowanceDeg) return std::nullopt;
   const double d = relative_azimuth_deg(grid_az_deg, road_azimuth_deg);
   if (std::abs(std::abs(d) - 90.0) > p.cross_street_deg + kEdgeAllowanceDeg) return std::nullopt;
@@ -37,7 +37,8 @@ FacadeHit facade_hit(double s_m, double offset_m, double grid_az_deg, double el_
   const double d_rad = deg_to_rad(relative_azimuth_deg(grid_az_deg, road_azimuth_deg));
   const double distance = perpendicular / std::abs(std::sin(d_rad));
   return {s_m + distance * std::cos(d_rad),
-          p.antenna_height_m + distance * std::tan(deg_to_rad(el_deg))};
+          p.antenna_height_m + distance * std::tan(deg_to_rad(std::min(
+                                              89.0, el_deg + p.diffraction_allowance_deg)))};
 }
 
 ConstraintSet build_constraints(const gnss::MapObservations& obs,

@@ -22,22 +22,26 @@ enum class LateralPosition : std::uint8_t {
 };
 
 struct RoadsideParameters {
-  double road_width_m = 0;      // W0, facade to facade (sidewalks included)
-  double depth_m = 0;           // W1, the common depth of the cuboids
-  double antenna_height_m = 0;  // H0, above the road
-  double cell_m = 1.0;          // along-road grid
+  double road_width_m = 0;          // W0, facade to facade (sidewalks included)
+  double depth_m = 0;               // W1, the common depth of the cuboids
+  double antenna_height_m = 0;      // H0, above the road
+  double cell_m = 1.0;              // along-road grid
   double cross_street_deg = 45.0;   // eq. 1: at most this far from the cross-street direction
   double min_elevation_deg = 15.0;  // eq. 2
   double min_height_m = 3.0;        // lower: no building (Section 2.3)
   double merge_tolerance_m = 2.0;   // cells within this of a cuboid's mean height join it
   double off_road_m = 5.0;  // receivers farther than this outside the road edge are not on it
+  // Elevations are raised by this before the height is taken: a receiver that tracks signals
+  // diffracted up to this far below a roof edge (seed 000 after Bradbury 2007: 5 deg) sees the
+  // LOS / blocked boundary that far below the roof. 0: the paper's rule as printed.
+  double diffraction_allowance_deg = 0.0;
   LateralPosition lateral = LateralPosition::reported;
 };
 
 // Edge angles count as selected: exactly 45 deg from cross-street, exactly 15 deg elevation
 // (a 1e-9 deg allowance absorbs the rounding of an azimuth computed from coordinates).
-std::optional<RoadSide> select_signal(double grid_az_deg, double el_deg,
-                                      double road_azimuth_deg, const RoadsideParameters& p);
+std::optional<RoadSide> select_signal(double grid_az_deg, double el_deg, double road_azimuth_deg,
+                                      const RoadsideParameters& p);
 
 struct FacadeHit {
   double s_m = 0;  // along the segment from its start
@@ -64,8 +68,7 @@ struct SideGrid {
 
 struct ConstraintStats {
   std::size_t signals = 0, used = 0;
-  std::size_t unclassified = 0, off_road = 0, along_road = 0, low_elevation = 0,
-              beyond_segment = 0;
+  std::size_t unclassified = 0, off_road = 0, along_road = 0, low_elevation = 0, beyond_segment = 0;
   std::size_t receivers_on_road = 0, receivers_off_road = 0;
 };
 

@@ -55,10 +55,9 @@ std::vector<PlanPoint> cuboid_footprint(const Cuboid& c, const Road& road,
                                         const RoadsideParameters& p) {
   const double sign = c.side == RoadSide::left ? 1.0 : -1.0;
   const double near = sign * 0.5 * p.road_width_m, far = sign * (0.5 * p.road_width_m + p.depth_m);
-  std::vector<PlanPoint> ring{road.point(c.segment, c.s_start_m, near),
-                              road.point(c.segment, c.s_end_m, near),
-                              road.point(c.segment, c.s_end_m, far),
-                              road.point(c.segment, c.s_start_m, far)};
+  std::vector<PlanPoint> ring{
+      road.point(c.segment, c.s_start_m, near), road.point(c.segment, c.s_end_m, near),
+      road.point(c.segment, c.s_end_m, far), road.point(c.segment, c.s_start_m, far)};
   if (c.side == RoadSide::right) std::reverse(ring.begin(), ring.end());
   return ring;
 }
@@ -80,8 +79,8 @@ void write_cuboids_vector(const std::filesystem::path& path, const RoadsideModel
     f.texts = {cuboid_id(c, i), road_side_name(c.side)};
     f.integers = {static_cast<long long>(c.segment), c.cells, c.violations, c.constraints};
     const double chainage = road.segments()[c.segment].chainage_m;
-    f.reals = {c.height_m,           c.s_end_m - c.s_start_m, p.depth_m,
-               chainage + c.s_start_m, chainage + c.s_end_m,  model.ground_m};
+    f.reals = {c.height_m,           c.s_end_m - c.s_start_m, p.depth_m, chainage + c.s_start_m,
+               chainage + c.s_end_m, model.ground_m};
     layer.features.push_back(std::move(f));
   }
   raster::write_polygon_layer(path, layer);
@@ -112,9 +111,8 @@ void write_cuboids_cityjson(const std::filesystem::path& path, const RoadsideMod
           {"violations", c.violations},
           {"constraints", c.constraints}}},
         {"geometry",
-         nlohmann::json::array({{{"type", "Solid"},
-                                 {"lod", "1"},
-                                 {"boundaries", nlohmann::json::array({shell})}}})}};
+         nlohmann::json::array(
+             {{{"type", "Solid"}, {"lod", "1"}, {"boundaries", nlohmann::json::array({shell})}}})}};
   }
   std::array<double, 3> origin{0, 0, 0};
   if (!vertices.empty()) {
@@ -129,13 +127,13 @@ void write_cuboids_cityjson(const std::filesystem::path& path, const RoadsideMod
     for (int k = 0; k < 3; ++k) q.push_back(std::llround((v[k] - origin[k]) / kScale));
     verts.push_back(q);
   }
-  nlohmann::json doc = {{"type", "CityJSON"},
-                        {"version", "2.0"},
-                        {"transform",
-                         {{"scale", {kScale, kScale, kScale}},
-                          {"translate", {origin[0], origin[1], origin[2]}}}},
-                        {"CityObjects", objects},
-                        {"vertices", verts}};
+  nlohmann::json doc = {
+      {"type", "CityJSON"},
+      {"version", "2.0"},
+      {"transform",
+       {{"scale", {kScale, kScale, kScale}}, {"translate", {origin[0], origin[1], origin[2]}}}},
+      {"CityObjects", objects},
+      {"vertices", verts}};
   if (const auto epsg = raster::crs_epsg_code(model.crs_wkt))
     doc["metadata"] = {
         {"referenceSystem", fmt::format("https://www.opengis.net/def/crs/EPSG/0/{}", *epsg)}};
@@ -193,15 +191,14 @@ void write_roadside_plot_png(const std::filesystem::path& path, const RoadsideMo
     for (const Cuboid& c : model.cuboids) {
       if (static_cast<int>(c.side) != side) continue;
       const double chainage = road.segments()[c.segment].chainage_m;
-      cuboids.x.insert(cuboids.x.end(), {chainage + c.s_start_m, chainage + c.s_start_m,
-                                         chainage + c.s_end_m, chainage + c.s_end_m,
-                                         chainage + c.s_end_m});
+      cuboids.x.insert(cuboids.x.end(),
+                       {chainage + c.s_start_m, chainage + c.s_start_m, chainage + c.s_end_m,
+                        chainage + c.s_end_m, chainage + c.s_end_m});
       cuboids.y.insert(cuboids.y.end(), {0, c.height_m, c.height_m, 0, NAN});
     }
     panel.series = {std::move(cells), std::move(cuboids)};
   }
-  sampling::write_chart_png(path, "Road-side building model (cells and merged cuboids)", panels,
-                            1);
+  sampling::write_chart_png(path, "Road-side building model (cells and merged cuboids)", panels, 1);
 }
 
 }  // namespace umbra::mapping

@@ -6,8 +6,7 @@ namespace umbra::mapping {
 
 std::uint32_t violations_at(std::span<const Constraint> constraints, double height_m) {
   std::uint32_t v = 0;
-  for (const Constraint& c : constraints)
-    v += c.blocked ? (c.z_m > height_m) : (c.z_m <= height_m);
+  for (const Constraint& c : constraints) v += c.blocked ? (c.z_m > height_m) : (c.z_m <= height_m);
   return v;
 }
 
@@ -21,7 +20,8 @@ CellHeight solve_cell(std::span<const Constraint> constraints, double min_height
   std::sort(blocked.begin(), blocked.end());
   const auto violations = [&](double h) {
     const auto los_violated = std::upper_bound(los.begin(), los.end(), h) - los.begin();
-    const auto blocked_violated = blocked.end() - std::upper_bound(blocked.begin(), blocked.end(), h);
+    const auto blocked_violated =
+        blocked.end() - std::upper_bound(blocked.begin(), blocked.end(), h);
     return static_cast<std::uint32_t>(los_violated + blocked_violated);
   };
   double best_h = 0;

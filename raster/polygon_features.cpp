@@ -51,8 +51,7 @@ void write_polygon_layer(const std::filesystem::path& path, const PolygonLayer& 
       for (std::size_t k = 0; k < layer.text_fields.size(); ++k)
         feature.SetField(layer.text_fields[k].c_str(), pf.texts.at(k).c_str());
       for (std::size_t k = 0; k < layer.integer_fields.size(); ++k)
-        feature.SetField(layer.integer_fields[k].c_str(),
-                         static_cast<GIntBig>(pf.integers.at(k)));
+        feature.SetField(layer.integer_fields[k].c_str(), static_cast<GIntBig>(pf.integers.at(k)));
       for (std::size_t k = 0; k < layer.real_fields.size(); ++k)
         if (std::isfinite(pf.reals.at(k)))
           feature.SetField(layer.real_fields[k].c_str(), pf.reals[k]);

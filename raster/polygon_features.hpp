@@ -1,5 +1,6 @@
 #pragma once
-// Polygons with attributes written through OGR (GeoJSON or GeoPackage by the output's extension): the one writer of derived vector products such as road-side cuboids.
+// Polygons with attributes written through OGR (GeoJSON or GeoPackage by the output's extension):
+// the one writer of derived vector products such as road-side cuboids.
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -9,10 +10,10 @@
 namespace umbra::raster {
 
 struct PolygonFeature {
-  std::vector<Ring> rings;         // outer ring first (counter-clockwise), then holes
-  std::vector<double> reals;       // one per PolygonLayer::real_fields; NaN: null
+  std::vector<Ring> rings;          // outer ring first (counter-clockwise), then holes
+  std::vector<double> reals;        // one per PolygonLayer::real_fields; NaN: null
   std::vector<long long> integers;  // one per PolygonLayer::integer_fields
-  std::vector<std::string> texts;  // one per PolygonLayer::text_fields
+  std::vector<std::string> texts;   // one per PolygonLayer::text_fields
 };
 
 struct PolygonLayer {
