@@ -47,7 +47,10 @@ std::optional<RoadPlacement> Road::place(double x, double y) const {
     if (distance < best_distance) {
       best_distance = distance;
       best = RoadPlacement{i, s, offset};
-      best_beyond_end = (i == 0 && t < 0) || (i + 1 == segments_.size() && t > seg.length_m);
+      // A millimetre's grace: a receiver placed on an end point stays on the road after the
+      // round trip through ECEF.
+      best_beyond_end =
+          (i == 0 && t < -1e-3) || (i + 1 == segments_.size() && t > seg.length_m + 1e-3);
     }
   }
   if (best_beyond_end) return std::nullopt;
