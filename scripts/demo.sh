@@ -70,6 +70,31 @@ echo "shadow matching the 20 min walk (errors in m against the truth):"
 echo "| run | epochs | fix median / p80 | estimate median / p80 | fix cross median | estimate abs cross median | fix cross <= 3 m | estimate cross <= 3 m | estimate abs along median | right side: fix / estimate (epochs) |"
 echo "|---|---|---|---|---|---|---|---|---|---|"
 build/bench/shadow_eval "$dsm" "$out/walk_5m.csv" "$out/track.csv" --dtm "$dtm" --label "walk, 5 m"
+# Road-side cuboids (seed 002): ten simulated drives 2 h 24 min apart along the straightest
+# Gothenburg street with buildings on both sides, classes from the simulator's states.
+cmake --build build -j 2 --target roadside_eval >/dev/null
+read -r road w0 _ < <(build/bench/roadside_eval street "$dsm" "$dtm" \
+  --box 147725,6398562,147949,6398775 --length 100 --min-width 12 -o "$out/drive.csv")
+echo '{"position_sigma_open_m": 0, "position_sigma_canyon_m": 0}' >"$out/exact.json"
+drives=()
+for k in 0 1 2 3 4 5 6 7 8 9; do
+  start=$(date -u -d "2016-06-06 00:00:00 UTC + $((k * 144)) min" +%Y-%m-%dT%H:%M:%S)
+  until=$(date -u -d "2016-06-06 00:00:20 UTC + $((k * 144)) min" +%Y-%m-%dT%H:%M:%S)
+  build/umbra -q simulate "$dsm" --nav "$nav" --walk "$out/drive.csv" --speed 10 --pause 0 \
+    --rate 0.1 --time "$start" --until "$until" --config "$out/exact.json" --seed "$k" \
+    -o "$out/drive_$k.csv"
+  drives+=("$out/drive_$k.csv")
+done
+build/umbra -q roadside "${drives[@]}" --road "$road" --crs EPSG:3007 --road-width "$w0" \
+  --depth 15 --antenna-height 1.5 --diffraction-allowance 5 -o "$out/cuboids.geojson" \
+  --profile "$out/roadside_profile.csv" --plot "$out/roadside_profile.png" \
+  --cityjson "$out/cuboids.city.json" --obj "$out/cuboids.obj"
+echo
+echo "road-side cuboids from 10 drives along $road (W0 $w0 m) against the DSM:"
+echo "| run | cells | reached | building cells | median abs error (m) | p80 abs error (m) | median signed error (m) | buildings found | false buildings |"
+echo "|---|---|---|---|---|---|---|---|---|"
+build/bench/roadside_eval score "$dsm" "$dtm" "$out/roadside_profile.csv" --road "$road" \
+  --road-width "$w0" --depth 15 --label "10 drives"
 # Seed 000's sampling study (Table 3, eq. 6, Fig. 15-16) on the bundled multi-GNSS nav file.
 build/umbra sampling study --out-dir "$out/sampling-study"
 echo
@@ -88,3 +113,5 @@ echo "  voxel_footprints.geojson     every building footprint with height_m, ban
 echo "  walk.csv, heights.csv         a simulated 12 h walk and every method's footprint heights"
 echo "  heights/                      one footprint's composite image (Fig. 8) and curves (Fig. 5)"
 echo "  walk_5m.csv, track.csv        a 20 min walk with a 5 m fix error and its shadow-matched track"
+echo "  cuboids.geojson, cuboids.city.json, cuboids.obj   road-side cuboids (seed 002) from 10 drives"
+echo "  roadside_profile.csv, roadside_profile.png        their per-cell heights, both sides (Fig. 5)"
