@@ -51,7 +51,8 @@ ConstraintSet build_constraints(const gnss::MapObservations& obs,
     for (RoadSide side : {RoadSide::left, RoadSide::right}) {
       SideGrid g;
       g.segment = s, g.side = side, g.length_m = segments[s].length_m;
-      g.cells.resize(static_cast<std::size_t>(std::ceil(g.length_m / p.cell_m - 1e-9)));
+      // A last cell shorter than a thousandth of a cell (a rounding of the length) is left out.
+      g.cells.resize(static_cast<std::size_t>(std::ceil(g.length_m / p.cell_m - 1e-3)));
       if (g.cells.empty()) g.cells.resize(1);
       set.grids.push_back(std::move(g));
     }

@@ -47,6 +47,30 @@ TEST(RoadsideSelection, EdgeAnglesAreSelectedAndTheSideIsTheSatellites) {
   EXPECT_EQ(mapping::select_signal(180.0, 89.0, a, p), RoadSide::right);
 }
 
+TEST(RoadsideGeometry, PolylineSegmentsChainageAndPlacement) {
+  // East 30 m, then north 40 m.
+  const mapping::Road road({{0.0, 0.0}, {30.0, 0.0}, {30.0, 40.0}});
+  ASSERT_EQ(road.segments().size(), 2u);
+  EXPECT_DOUBLE_EQ(road.length_m(), 70.0);
+  EXPECT_DOUBLE_EQ(road.segments()[1].chainage_m, 30.0);
+  EXPECT_NEAR(road.segments()[1].azimuth_deg, 0.0, 1e-12);
+  auto at = road.place(10, 3);  // 3 m left of the first segment
+  ASSERT_TRUE(at);
+  EXPECT_EQ(at->segment, 0u);
+  EXPECT_NEAR(at->s_m, 10, 1e-12);
+  EXPECT_NEAR(at->offset_m, 3, 1e-12);
+  at = road.place(32, 25);  // 2 m right of the second
+  ASSERT_TRUE(at);
+  EXPECT_EQ(at->segment, 1u);
+  EXPECT_NEAR(at->s_m, 25, 1e-12);
+  EXPECT_NEAR(at->offset_m, -2, 1e-12);
+  EXPECT_FALSE(road.place(-5, 0));      // before the first point
+  EXPECT_FALSE(road.place(30, 45));     // after the last
+  const auto q = road.point(1, 10, 4);  // 4 m left of the northward segment: west of it
+  EXPECT_NEAR(q[0], 26, 1e-12);
+  EXPECT_NEAR(q[1], 10, 1e-12);
+}
+
 TEST(RoadsideGeometry, FacadeHitsByHand) {
   const auto p = street(20, 1.5);
   // Perpendicular, from the centre line: d = W0/2 = 10 m, z = H0 + 10 tan(45) = 11.5.
@@ -366,6 +390,45 @@ TEST_F(RoadsideCli, BadInputIsRefusedWithOneLineAndNoOutput) {
                       out);
   EXPECT_NE(r.exit_code, 0);
   EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+TEST_F(RoadsideCli, AGeographicRoadFileIsPlacedInItsUtmZone) {
+  // The same road as a GeoJSON LineString in WGS 84 (RFC 7946): its UTM zone is 33N, the
+  // observations' frame, so the profile is the two-point road's.
+  const auto& d = *dir_;
+  OGRSpatialReference utm, wgs;
+  utm.importFromEPSG(32633);
+  wgs.importFromEPSG(4326);
+  utm.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+  wgs.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+  std::unique_ptr<OGRCoordinateTransformation> t(OGRCreateCoordinateTransformation(&utm, &wgs));
+  double x[2] = {kX0, kX0 + 100}, y[2] = {kY0, kY0};
+  ASSERT_TRUE(t->Transform(2, x, y));
+  {
+    std::ofstream f(d / "road.geojson");
+    f << fmt::format(
+        R"({{"type":"FeatureCollection","features":[{{"type":"Feature","properties":{{}},)"
+        R"("geometry":{{"type":"LineString","coordinates":[[{:.10f},{:.10f}],[{:.10f},{:.10f}]]}}}}]}})",
+        x[0], y[0], x[1], y[1]);
+  }
+  const std::string common =
+      (d / "obs.csv").string() + " --road-width 20 --depth 15 --antenna-height 1.5 --profile ";
+  auto r = test::run_umbra("-q roadside " + common + (d / "geo.csv").string() + " --road " +
+                           (d / "road.geojson").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = test::run_umbra("-q roadside " + common + (d / "two.csv").string() + " --road " + road() +
+                      " --crs EPSG:32633");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream a(d / "geo.csv"), b(d / "two.csv");
+  std::string la, lb;
+  int rows = 0, same = 0;
+  std::string first_difference;
+  while (std::getline(a, la) && std::getline(b, lb)) {
+    ++rows, same += la == lb;
+    if (la != lb && first_difference.empty()) first_difference = la + " vs " + lb;
+  }
+  EXPECT_EQ(rows, 201);
+  EXPECT_GE(same, rows - 2) << first_difference;  // the round trip moves the line by micrometres
 }
 
 TEST_F(RoadsideCli, CnoThresholdClassesMatchTheStates) {
