@@ -7,22 +7,29 @@
 #include <optional>
 #include <vector>
 
+#include "core/error.hpp"
 #include "core/progress.hpp"
 
 namespace umbra::raster {
 
 SemIteration for_each_sem_batch(const RasterSource& dsm, const TargetMask& targets,
                                 const kernels::SemSettings& settings, std::int64_t tile,
-                                kernels::Backend& backend, SemBatchConsumer& consumer) {
+                                kernels::Backend& backend, SemBatchConsumer& consumer,
+                                std::optional<GridRegion> region) {
   const Georef& g = dsm.georef();
+  const GridRegion area = region ? *region : whole_grid(g);
+  if (area.row < 0 || area.col < 0 || area.width < 1 || area.height < 1 ||
+      area.row + area.height > g.height || area.col + area.width > g.width)
+    fail("internal: region {}x{} at ({}, {}) is not inside the {}x{} grid", area.width,
+         area.height, area.row, area.col, g.width, g.height);
   const GeoTransform& t = g.transform;
   const int azimuths = settings.azimuth_count();
   const std::int64_t whole = std::max(g.width, g.height);
   const std::int64_t halo = halo_cells(t, settings.max_distance_m, whole);
   kernels::SemKernel& sem = backend.get<kernels::SemKernel>();
 
-  const std::int64_t tiles_x = (g.width + tile - 1) / tile;
-  const std::int64_t tiles_y = (g.height + tile - 1) / tile;
+  const std::int64_t tiles_x = (area.width + tile - 1) / tile;
+  const std::int64_t tiles_y = (area.height + tile - 1) / tile;
   // Rays that reach the whole DSM: one window and one plan serve every tile.
   const bool whole_window = halo >= whole;
   std::optional<Raster<float>> whole_dsm;
@@ -38,11 +45,12 @@ SemIteration for_each_sem_batch(const RasterSource& dsm, const TargetMask& targe
   std::vector<CellIndex> window_cells;  // the same in window coordinates
   std::vector<float> elevation;
   SemIteration summary;
-  Progress progress("sem", static_cast<std::uint64_t>(g.width * g.height));
+  Progress progress("sem", static_cast<std::uint64_t>(area.width * area.height));
 
   for (std::int64_t ty = 0; ty < tiles_y; ++ty) {
     for (std::int64_t tx = 0; tx < tiles_x; ++tx) {
-      const TileWindow tw = tile_window(g, ty * tile, tx * tile, tile, halo);
+      const TileWindow tw =
+          tile_window(g, area.row + ty * tile, area.col + tx * tile, tile, halo, area);
       const std::int64_t w = tw.width, h = tw.height;
       std::optional<Raster<float>> window_storage;
       if (!whole_window)

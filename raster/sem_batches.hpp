@@ -4,6 +4,7 @@
 // consumer with their masks. The GeoTIFF writer of `umbra sem --all` is one consumer; shadow
 // matching's candidate grids and voxel seeding are others.
 #include <cstdint>
+#include <optional>
 #include <span>
 
 #include "kernels/backend.hpp"
@@ -37,8 +38,11 @@ struct SemIteration {
 };
 
 // Validated settings (clamp_max_distance first); tile_size in cells. Shows a progress bar.
+// With `region`, only its cells: tiles from its corner (a corner on the tile grid reads the same
+// windows, so gives the same masks, as the whole grid's run).
 SemIteration for_each_sem_batch(const RasterSource& dsm, const TargetMask& targets,
                                 const kernels::SemSettings& settings, std::int64_t tile_size,
-                                kernels::Backend& backend, SemBatchConsumer& consumer);
+                                kernels::Backend& backend, SemBatchConsumer& consumer,
+                                std::optional<GridRegion> region = std::nullopt);
 
 }  // namespace umbra::raster

@@ -92,8 +92,8 @@ class BulkOutputConsumer final : public SemBatchConsumer {
 
   void begin_tile(const TileWindow& tw, std::size_t targets) override {
     buffers_ = async_.acquire();
-    buffers_.row = tw.row;
-    buffers_.col = tw.col;
+    buffers_.row = tw.row - (outputs_.region ? outputs_.region->row : 0);
+    buffers_.col = tw.col - (outputs_.region ? outputs_.region->col : 0);
     buffers_.width = tw.width;
     buffers_.height = tw.height;
     prepare_tile(buffers_, writers_, outputs_.float_cube, azimuths_,
@@ -133,12 +133,15 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
                          kernels::Backend& backend) {
   check_bulk_plan(dsm, settings, outputs);
   dsm.min_max();  // refuses a DSM that is nodata everywhere before any output is created
-  BulkWriters writers(dsm.georef(), settings, outputs);
+  BulkWriters writers(
+      outputs.region ? region_georef(dsm.georef(), *outputs.region) : dsm.georef(), settings,
+      outputs);
   AsyncTileWriter async(writers);
   BulkSummary summary;
   BulkOutputConsumer consumer(writers, async, outputs, settings, summary);
   static_cast<SemIteration&>(summary) =
-      for_each_sem_batch(dsm, targets, settings, outputs.tile_size, backend, consumer);
+      for_each_sem_batch(dsm, targets, settings, outputs.tile_size, backend, consumer,
+                         outputs.region);
   if (summary.targets == 0 && summary.nodata_targets == 0)
     fail(
         "--mask: 0 target cells ({}): the mask selects no cell of the DSM (does it overlap the "

@@ -9,6 +9,7 @@
 #include "raster/gdal_io.hpp"
 #include "raster/sem_batches.hpp"
 #include "raster/target_mask.hpp"
+#include "raster/tile_window.hpp"
 #include "raster/visible_satellites.hpp"
 
 namespace umbra::raster {
@@ -28,6 +29,9 @@ struct BulkOutputs {
   std::uint64_t memory_budget = 0;  // working-memory bytes (--memory); 0: 3/4 of physical memory
   std::int64_t tile_size = 128;     // cells; a multiple of the cube's 128-cell GeoTIFF block keeps
                                     // writes whole
+  // Only this part of the DSM, written as rasters of its size (a tile of a plan); its corner on
+  // the tile_size grid gives the same values as the whole run's.
+  std::optional<GridRegion> region;
 };
 
 // The iteration's counts and kernel time (nodata targets are written as nodata), and the

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
 
 #include "core/log.hpp"
 #include "kernels/sem_settings.hpp"
@@ -39,6 +40,17 @@ inline kernels::SemSettings clamp_max_distance(kernels::SemSettings s, const Geo
   return s;
 }
 
+// A rectangle of grid cells (a tile of a `umbra sem --plan`): rows [row, row + height), columns
+// [col, col + width).
+struct GridRegion {
+  std::int64_t row = 0, col = 0, width = 0, height = 0;
+};
+inline GridRegion whole_grid(const Georef& g) { return {0, 0, g.width, g.height}; }
+// The region's own grid: its size, the origin moved to its corner, the same CRS.
+inline Georef region_georef(const Georef& g, const GridRegion& r) {
+  return {r.width, r.height, g.transform.window(r.row, r.col), g.crs_wkt};
+}
+
 struct TileWindow {
   std::int64_t row = 0, col = 0, width = 0, height = 0;  // the tile
   std::int64_t window_row = 0, window_col = 0, window_width = 0, window_height = 0;
@@ -49,13 +61,17 @@ struct TileWindow {
   }
 };
 
+// The tile at (row, col), clipped to `region` (default the grid), and its window clipped to the
+// grid: a region's tiles read the same windows as the whole grid's.
 inline TileWindow tile_window(const Georef& g, std::int64_t row, std::int64_t col,
-                              std::int64_t tile, std::int64_t halo) {
+                              std::int64_t tile, std::int64_t halo,
+                              std::optional<GridRegion> region = std::nullopt) {
+  const GridRegion r = region ? *region : whole_grid(g);
   TileWindow w;
   w.row = row;
   w.col = col;
-  w.height = std::min(tile, g.height - row);
-  w.width = std::min(tile, g.width - col);
+  w.height = std::min(tile, r.row + r.height - row);
+  w.width = std::min(tile, r.col + r.width - col);
   w.window_row = std::max<std::int64_t>(0, row - halo);
   w.window_col = std::max<std::int64_t>(0, col - halo);
   w.window_height = std::min(g.height, row + w.height + halo) - w.window_row;
