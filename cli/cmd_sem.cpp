@@ -11,6 +11,7 @@
 #include "cli/number_checks.hpp"
 #include "cli/orbit_loading.hpp"
 #include "cli/sem_flags.hpp"
+#include "cli/sem_plans.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/output_file.hpp"
@@ -39,6 +40,9 @@ struct SemOptions {
   std::string compress = "deflate";
   std::int64_t tile = 128;
   std::string memory;
+  // Tile plans (docs/scale.md)
+  std::string plan;
+  std::int64_t tiles = 0, tile_size = 0;
   // --visible-count
   std::string visible;
   std::vector<std::string> nav;
@@ -232,8 +236,7 @@ void add_sem_command(CLI::App& app, const GlobalOptions& global) {
   SemOptions& o = *options;
   cmd->add_option("dsm", o.dsm,
                   "DSM raster (any single-band raster GDAL reads; projected CRS "
-                  "in metres, north-up)")
-      ->required();
+                  "in metres, north-up); not with --plan PLAN --tile K, which reads the plan's");
   auto* point =
       cmd->add_option("--point", o.points, "Target point X,Y in the DSM's CRS (repeatable)");
   auto* points = cmd->add_option("--points", o.points_file,
@@ -267,7 +270,20 @@ void add_sem_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--compress", o.compress, "GeoTIFF compression: deflate or zstd")
       ->check(CLI::IsMember({"deflate", "zstd"}))
       ->capture_default_str();
-  cmd->add_option("--tile", o.tile, "Bulk: tile size in cells (16 .. 8192)")->capture_default_str();
+  auto* tile = cmd->add_option("--tile", o.tile,
+                               "Bulk: tile size in cells (16 .. 8192). With --plan PLAN and no "
+                               "DSM: the plan's tile to compute, 0-based")
+                   ->capture_default_str();
+  cmd->add_option("--plan", o.plan,
+                  "Tile plan (docs/scale.md). With a DSM, --all/--mask and --tiles N or "
+                  "--tile-size CELLS: write the plan (the cube and the derived rasters named; "
+                  "their paths are ignored, umbra mosaic writes them). Without a DSM, with "
+                  "--tile K [-o DIR/]: compute tile K into DIR (default PLAN_STEM.tiles/); a "
+                  "complete tile is skipped");
+  cmd->add_option("--tiles", o.tiles, "--plan: about this many tiles")
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{1000000}));
+  cmd->add_option("--tile-size", o.tile_size, "--plan: tiles of this many cells a side")
+      ->check(CLI::Range(std::int64_t{16}, std::int64_t{1} << 30));
   cmd->add_option("--memory", o.memory,
                   "Bulk: working-memory budget, e.g. 4G (default: 3/4 of the physical memory); "
                   "a run that needs more is refused before it starts");
@@ -285,9 +301,17 @@ void add_sem_command(CLI::App& app, const GlobalOptions& global) {
                   "--visible-count: satellites below this elevation never count, degrees")
       ->capture_default_str()
       ->check(finite_in(0, 89.9, "deg"));
-  cmd->callback([options, &global] {
+  cmd->callback([options, tile, &global] {
     apply_global_options(global);
     const SemOptions& opt = *options;
+    if (!opt.plan.empty() && opt.dsm.empty()) {
+      if (tile->count() == 0)
+        fail("sem --plan {}: give the tile to compute with --tile K", opt.plan);
+      auto backend = make_backend(global);
+      run_plan_tile({opt.plan, opt.output, opt.memory, opt.tile}, *backend);
+      return;
+    }
+    if (opt.dsm.empty()) fail("sem: DSM is required (or --plan PLAN --tile K)");
     const kernels::SemSettings settings = opt.sem.settings();
     const bool point_mode = !opt.points.empty() || !opt.points_file.empty();
     const bool bulk_mode = opt.all || !opt.mask.empty();
@@ -300,6 +324,20 @@ void add_sem_command(CLI::App& app, const GlobalOptions& global) {
           "outputs; use them with --all or --mask");
     if (bulk_mode && (opt.json || !opt.skyplot.empty()))
       fail("sem: --json and --skyplot are point-mode outputs; use them with --point or --points");
+    if (!opt.plan.empty()) {
+      if (!bulk_mode) fail("sem --plan: a plan is of a bulk run; give --all or --mask");
+      if (!opt.visible.empty()) fail("sem --plan: --visible-count is not tiled yet; run it whole");
+      PlanRequest request{opt.dsm,  opt.plan,       opt.mask, opt.tiles,  opt.tile_size, opt.tile,
+                          settings, opt.float_cube, {},       opt.cutoff, opt.compress};
+      const std::pair<const char*, const std::string*> derived[] = {{"svf", &opt.svf},
+                                                                    {"vsf", &opt.vsf},
+                                                                    {"mean_mask", &opt.mean_mask},
+                                                                    {"open_sky", &opt.open_sky}};
+      for (const auto& [name, path] : derived)
+        if (!path->empty()) request.derived.push_back(name);
+      write_plan(request);
+      return;
+    }
     auto backend = make_backend(global);
     if (point_mode)
       run_point_mode(opt, settings, *backend);

@@ -42,5 +42,6 @@ void add_context_command(CLI::App& app, const GlobalOptions& global);
 void add_shadowmatch_command(CLI::App& app, const GlobalOptions& global);
 void add_tiles_command(CLI::App& app, const GlobalOptions& global);
 void add_roadside_command(CLI::App& app, const GlobalOptions& global);
+void add_mosaic_command(CLI::App& app, const GlobalOptions& global);
 
 }  // namespace umbra::cli

@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
   cli::add_shadowmatch_command(app, global);
   cli::add_tiles_command(app, global);
   cli::add_roadside_command(app, global);
+  cli::add_mosaic_command(app, global);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -20,7 +20,8 @@ add_library(umbra_raster
   footprint_cells.cpp
   vector_frame.cpp
   road_line.cpp
-  polygon_features.cpp)
+  polygon_features.cpp
+  sem_plan.cpp)
 target_link_libraries(umbra_raster
   PUBLIC umbra_kernels
   PRIVATE GDAL::GDAL

@@ -20,8 +20,8 @@ SemIteration for_each_sem_batch(const RasterSource& dsm, const TargetMask& targe
   const GridRegion area = region ? *region : whole_grid(g);
   if (area.row < 0 || area.col < 0 || area.width < 1 || area.height < 1 ||
       area.row + area.height > g.height || area.col + area.width > g.width)
-    fail("internal: region {}x{} at ({}, {}) is not inside the {}x{} grid", area.width,
-         area.height, area.row, area.col, g.width, g.height);
+    fail("internal: region {}x{} at ({}, {}) is not inside the {}x{} grid", area.width, area.height,
+         area.row, area.col, g.width, g.height);
   const GeoTransform& t = g.transform;
   const int azimuths = settings.azimuth_count();
   const std::int64_t whole = std::max(g.width, g.height);

@@ -133,16 +133,14 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
                          kernels::Backend& backend) {
   check_bulk_plan(dsm, settings, outputs);
   dsm.min_max();  // refuses a DSM that is nodata everywhere before any output is created
-  BulkWriters writers(
-      outputs.region ? region_georef(dsm.georef(), *outputs.region) : dsm.georef(), settings,
-      outputs);
+  BulkWriters writers(outputs.region ? region_georef(dsm.georef(), *outputs.region) : dsm.georef(),
+                      settings, outputs);
   AsyncTileWriter async(writers);
   BulkSummary summary;
   BulkOutputConsumer consumer(writers, async, outputs, settings, summary);
-  static_cast<SemIteration&>(summary) =
-      for_each_sem_batch(dsm, targets, settings, outputs.tile_size, backend, consumer,
-                         outputs.region);
-  if (summary.targets == 0 && summary.nodata_targets == 0)
+  static_cast<SemIteration&>(summary) = for_each_sem_batch(
+      dsm, targets, settings, outputs.tile_size, backend, consumer, outputs.region);
+  if (!outputs.region && summary.targets == 0 && summary.nodata_targets == 0)
     fail(
         "--mask: 0 target cells ({}): the mask selects no cell of the DSM (does it overlap the "
         "DSM, in the same CRS?)",

@@ -7,6 +7,7 @@ packages=(
   libgdal-dev gdal-bin zlib1g-dev libtbb-dev libeigen3-dev libopencv-dev liboctomap-dev
   libvulkan-dev glslc mesa-vulkan-drivers
   libcli11-dev libfmt-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev
+  parallel  # GNU parallel: the tile-plan test runs its tiles as 4 processes through it
 )
 missing=()
 for p in "${packages[@]}"; do

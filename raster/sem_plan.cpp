@@ -1,0 +1,207 @@
+#include "raster/sem_plan.hpp"
+
+#include <fmt/format.h>
+#include <gdal_priv.h>
+#include <gdal_utils.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "core/output_file.hpp"
+
+namespace umbra::raster {
+namespace {
+
+std::uint64_t fnv1a(const char* data, std::size_t n, std::uint64_t h) {
+  for (std::size_t i = 0; i < n; ++i) {
+    h ^= static_cast<unsigned char>(data[i]);
+    h *= 0x100000001b3ull;
+  }
+  return h;
+}
+constexpr std::uint64_t kFnvOffset = 0xcbf29ce484222325ull;
+
+nlohmann::json plan_json(const SemPlan& p) {
+  nlohmann::json tiles = nlohmann::json::array();
+  for (std::size_t k = 0; k < p.tiles.size(); ++k) {
+    const GridRegion& t = p.tiles[k];
+    tiles.push_back(
+        {{"index", k}, {"row", t.row}, {"col", t.col}, {"width", t.width}, {"height", t.height}});
+  }
+  return {{"format", kSemPlanFormat},
+          {"version", kSemPlanVersion},
+          {"dsm", p.dsm.string()},
+          {"dsm_checksum", p.dsm_checksum},
+          {"dsm_width", p.dsm_width},
+          {"dsm_height", p.dsm_height},
+          {"plan_tile_cells", p.plan_tile},
+          {"halo_cells", p.halo_cells},
+          {"whole_dsm_halo", p.whole_dsm_halo},
+          {"memory_estimate_bytes", p.memory_estimate_bytes},
+          {"bulk", p.bulk},
+          {"products", p.products},
+          {"tiles", tiles}};
+}
+
+}  // namespace
+
+std::string file_checksum(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) fail("{}: cannot open", path.string());
+  std::vector<char> buffer(1 << 20);
+  std::uint64_t h = kFnvOffset;
+  while (in) {
+    in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+    h = fnv1a(buffer.data(), static_cast<std::size_t>(in.gcount()), h);
+  }
+  return fmt::format("{:016x}", h);
+}
+
+std::vector<GridRegion> plan_tiles(std::int64_t width, std::int64_t height, std::int64_t plan_tile,
+                                   std::int64_t bulk_tile) {
+  const std::int64_t t = (plan_tile + bulk_tile - 1) / bulk_tile * bulk_tile;
+  std::vector<GridRegion> tiles;
+  for (std::int64_t row = 0; row < height; row += t)
+    for (std::int64_t col = 0; col < width; col += t)
+      tiles.push_back({row, col, std::min(t, width - col), std::min(t, height - row)});
+  return tiles;
+}
+
+std::int64_t plan_tile_for_count(std::int64_t width, std::int64_t height, std::int64_t count,
+                                 std::int64_t bulk_tile) {
+  for (std::int64_t t = bulk_tile;; t += bulk_tile) {
+    const std::int64_t n = ((width + t - 1) / t) * ((height + t - 1) / t);
+    if (n <= count) return t;
+  }
+}
+
+void write_sem_plan(const std::filesystem::path& path, const SemPlan& plan) {
+  write_text_file(path, [&](std::ostream& out) { out << plan_json(plan).dump(2) << '\n'; });
+}
+
+SemPlan read_sem_plan(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) fail("{}: cannot open the plan", path.string());
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    fail("{}: not a plan (JSON: {})", path.string(), e.what());
+  }
+  if (!j.is_object() || j.value("format", "") != kSemPlanFormat)
+    fail("{}: not an umbra SEM plan (no \"format\": \"{}\")", path.string(), kSemPlanFormat);
+  if (j.value("version", 0) != kSemPlanVersion)
+    fail("{}: plan version {} (this umbra reads version {})", path.string(), j.value("version", 0),
+         kSemPlanVersion);
+  try {
+    SemPlan p;
+    p.dsm = j.at("dsm").get<std::string>();
+    p.dsm_checksum = j.at("dsm_checksum").get<std::string>();
+    p.dsm_width = j.at("dsm_width").get<std::int64_t>();
+    p.dsm_height = j.at("dsm_height").get<std::int64_t>();
+    p.plan_tile = j.at("plan_tile_cells").get<std::int64_t>();
+    p.halo_cells = j.at("halo_cells").get<std::int64_t>();
+    p.whole_dsm_halo = j.at("whole_dsm_halo").get<bool>();
+    p.memory_estimate_bytes = j.at("memory_estimate_bytes").get<double>();
+    p.bulk = j.at("bulk");
+    p.products = j.at("products").get<std::vector<std::string>>();
+    for (const auto& t : j.at("tiles"))
+      p.tiles.push_back({t.at("row").get<std::int64_t>(), t.at("col").get<std::int64_t>(),
+                         t.at("width").get<std::int64_t>(), t.at("height").get<std::int64_t>()});
+    if (p.tiles.empty()) fail("no tiles");
+    return p;
+  } catch (const nlohmann::json::exception& e) {
+    fail("{}: damaged plan ({})", path.string(), e.what());
+  } catch (const Error& e) {
+    fail("{}: damaged plan ({})", path.string(), e.what());
+  }
+}
+
+std::string plan_checksum(const SemPlan& plan) {
+  const std::string text = plan_json(plan).dump();
+  return fmt::format("{:016x}", fnv1a(text.data(), text.size(), kFnvOffset));
+}
+
+std::filesystem::path tile_product_path(const std::filesystem::path& dir, std::size_t tile,
+                                        const std::string& product) {
+  return dir / (product == "cube" ? fmt::format("tile_{}.tif", tile)
+                                  : fmt::format("tile_{}.{}.tif", tile, product));
+}
+
+std::filesystem::path tile_marker_path(const std::filesystem::path& dir, std::size_t tile) {
+  return dir / fmt::format("tile_{}.done", tile);
+}
+
+bool tile_complete(const SemPlan& plan, const std::filesystem::path& dir, std::size_t tile) {
+  std::ifstream in(tile_marker_path(dir, tile));
+  std::string checksum;
+  if (!(in >> checksum) || checksum != plan_checksum(plan)) return false;
+  for (const auto& product : plan.products)
+    if (!std::filesystem::is_regular_file(tile_product_path(dir, tile, product))) return false;
+  return true;
+}
+
+void mark_tile_complete(const SemPlan& plan, const std::filesystem::path& dir, std::size_t tile) {
+  write_text_file(tile_marker_path(dir, tile),
+                  [&](std::ostream& out) { out << plan_checksum(plan) << '\n'; });
+}
+
+std::filesystem::path default_tiles_dir(const std::filesystem::path& plan_path) {
+  return plan_path.parent_path() / (plan_path.stem().string() + ".tiles");
+}
+
+void mosaic_product(const SemPlan& plan, const std::filesystem::path& dir,
+                    const std::string& product, const std::filesystem::path& output,
+                    Compression compression) {
+  std::vector<std::string> files;
+  for (std::size_t k = 0; k < plan.tiles.size(); ++k) {
+    if (!tile_complete(plan, dir, k))
+      fail(
+          "{}: tile {} of {} is missing or incomplete ({}): run `umbra sem --plan PLAN --tile "
+          "{}`",
+          dir.string(), k, plan.tiles.size(), tile_product_path(dir, k, product).string(), k);
+    files.push_back(std::filesystem::absolute(tile_product_path(dir, k, product)).string());
+  }
+  ensure_gdal_registered();
+  std::vector<const char*> names;
+  for (const auto& f : files) names.push_back(f.c_str());
+  const bool vrt = output.extension() == ".vrt";
+  OutputFile file(output);
+  // A COG goes through a VRT beside it (GDAL reads VRT sources by path).
+  const std::filesystem::path vrt_path =
+      vrt ? file.temp_path() : std::filesystem::path(file.temp_path().string() + ".vrt");
+  CPLErrorReset();
+  int usage_error = 0;
+  GDALDatasetH mosaic = GDALBuildVRT(vrt_path.c_str(), static_cast<int>(names.size()), nullptr,
+                                     names.data(), nullptr, &usage_error);
+  if (mosaic == nullptr)
+    fail("{}: building the VRT failed ({})", output.string(), CPLGetLastErrorMsg());
+  {
+    // The tiles' own metadata (the SEM settings, the encoding) and band names, as the
+    // one-process cube has them.
+    GDALDataset* first =
+        GDALDataset::Open(files.front().c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY);
+    if (first == nullptr) fail("{}: cannot open", files.front());
+    auto* m = GDALDataset::FromHandle(mosaic);
+    m->SetMetadata(first->GetMetadata());
+    for (int b = 1; b <= first->GetRasterCount() && b <= m->GetRasterCount(); ++b)
+      m->GetRasterBand(b)->SetDescription(first->GetRasterBand(b)->GetDescription());
+    GDALClose(first);
+  }
+  GDALClose(mosaic);
+  if (vrt) {
+    file.commit();
+    return;
+  }
+  try {
+    translate_to_geotiff(vrt_path, output, true, compression);
+  } catch (...) {
+    std::filesystem::remove(vrt_path);
+    throw;
+  }
+  std::filesystem::remove(vrt_path);
+}
+
+}  // namespace umbra::raster

@@ -1,0 +1,111 @@
+// Bulk SEM beyond one process: a tile plan of the Bilbao DSM computed by 4 processes (GNU
+// parallel, or xargs -P where it is not installed) and mosaicked gives the one-process cube's
+// values, and the same COG byte for byte; tiles are idempotent; a changed DSM, a missing tile
+// and a tile outside the plan are refused with one line.
+#include <gdal_priv.h>
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
+
+#include "test_support.hpp"
+
+namespace umbra {
+namespace {
+
+const std::string kSettings = " --all --azimuth-step 30 --max-distance 200 ";
+
+std::vector<std::uint8_t> all_bands(const std::filesystem::path& path) {
+  GDALAllRegister();
+  std::unique_ptr<GDALDataset> ds(
+      GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
+  EXPECT_TRUE(ds) << path;
+  if (!ds) return {};
+  const int w = ds->GetRasterXSize(), h = ds->GetRasterYSize(), n = ds->GetRasterCount();
+  const GDALDataType type = ds->GetRasterBand(1)->GetRasterDataType();
+  const int size = GDALGetDataTypeSizeBytes(type);
+  std::vector<std::uint8_t> v(static_cast<std::size_t>(w) * h * n * size);
+  EXPECT_EQ(ds->RasterIO(GF_Read, 0, 0, w, h, v.data(), w, h, type, n, nullptr, 0, 0, 0, nullptr),
+            CE_None);
+  return v;
+}
+
+std::string bytes_of(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+TEST(TilePlan, FourProcessesGiveTheOneProcessCube) {
+  test::TempDir dir;
+  const std::string dsm = (test::data_dir() / "bilbao/BDSM.tif").string();
+  const std::string plan = (dir / "plan.json").string();
+  auto r = test::run_umbra("-q sem " + dsm + kSettings + "-o " + (dir / "one.tif").string() +
+                           " --svf " + (dir / "one_svf.tif").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = test::run_umbra("sem " + dsm + kSettings + "--svf svf --plan " + plan + " --tiles 4");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("4 tiles of 768 cells"), std::string::npos) << r.err;
+
+  const std::string umbra = test::umbra_binary().string();
+  const bool have_parallel = std::system("command -v parallel >/dev/null 2>&1") == 0;
+  const std::string engine =
+      have_parallel ? "parallel -j 4 " + umbra + " -q sem --plan " + plan + " --tile {} ::: 0 1 2 3"
+                    : "printf '0\\n1\\n2\\n3\\n' | xargs -P 4 -I{} " + umbra + " -q sem --plan " +
+                          plan + " --tile {}";
+  if (!have_parallel) std::fprintf(stderr, "GNU parallel not installed: xargs -P 4 instead\n");
+  ASSERT_EQ(std::system(engine.c_str()), 0) << engine;
+
+  r = test::run_umbra("-q mosaic " + plan + " -o " + (dir / "m.vrt").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = test::run_umbra("-q mosaic " + plan + " -o " + (dir / "m.tif").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto one = all_bands(dir / "one.tif");
+  ASSERT_EQ(one.size(), 1359u * 1359u * 12u);
+  EXPECT_TRUE(one == all_bands(dir / "m.vrt"));
+  EXPECT_TRUE(one == all_bands(dir / "m.tif"));
+  EXPECT_TRUE(all_bands(dir / "one_svf.tif") == all_bands(dir / "m.svf.vrt"));
+  // The mosaic's COG is the one-process cube's COG, byte for byte.
+  r = test::run_umbra("-q convert " + (dir / "one.tif").string() + " " +
+                      (dir / "one_cog.tif").string() + " --cog");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(bytes_of(dir / "one_cog.tif") == bytes_of(dir / "m.tif"));
+
+  // A complete tile is not recomputed; an incomplete one stops the mosaic with its name.
+  r = test::run_umbra("sem --plan " + plan + " --tile 2");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("tile 2 of 4: already complete"), std::string::npos) << r.err;
+  std::filesystem::remove(dir / "plan.tiles/tile_3.done");
+  r = test::run_umbra("-q mosaic " + plan + " -o " + (dir / "again.vrt").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("tile 3 of 4 is missing or incomplete"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "again.vrt"));
+  r = test::run_umbra("-q sem --plan " + plan + " --tile 4");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--tile 4: the plan"), std::string::npos) << r.err;
+}
+
+TEST(TilePlan, AChangedDsmIsRefused) {
+  test::TempDir dir;
+  const auto dsm = dir / "dsm.tif";
+  std::filesystem::copy_file(test::data_dir() / "bilbao/BDSM.tif", dsm);
+  const std::string plan = (dir / "plan.json").string();
+  auto r =
+      test::run_umbra("-q sem " + dsm.string() + kSettings + "--plan " + plan + " --tile-size 700");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  {
+    std::fstream f(dsm, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(5000);
+    f.put('\x01');
+  }
+  r = test::run_umbra("-q sem --plan " + plan + " --tile 0");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("the DSM changed since the plan"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "plan.tiles/tile_0.tif"));
+  r = test::run_umbra("-q sem " + dsm.string() + kSettings + "--plan " + plan);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--tiles N or --tile-size"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace umbra
