@@ -442,6 +442,12 @@ void translate_to_geotiff(const std::filesystem::path& input, const std::filesys
       args.add("-co");
       args.add(option);
     }
+  } else if (source.band_count() > kCogOverviewMaxBands) {
+    // GDAL's overview pass over hundreds of pixel-interleaved bands takes minutes where the copy
+    // takes seconds (Bilbao's 360-band cube: over 5 min against 17 s), and nobody zooms out of
+    // a cube's azimuth bands: a cube's COG has no overviews.
+    args.add("-co");
+    args.add("OVERVIEWS=NONE");
   }
   GDALTranslateOptions* options = GDALTranslateOptionsNew(args.get(), nullptr);
   CPLErrorReset();

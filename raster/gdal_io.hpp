@@ -120,6 +120,8 @@ void write_png(const std::filesystem::path& path, int width, int height, int cha
                const std::uint8_t* pixels);
 
 // Copies any raster GDAL reads into a tiled GeoTIFF, or a Cloud Optimized GeoTIFF when `cog`.
+// A COG of a raster with more bands than this (a SEM cube) is written without overviews.
+inline constexpr int kCogOverviewMaxBands = 16;
 void translate_to_geotiff(const std::filesystem::path& input, const std::filesystem::path& output,
                           bool cog, Compression compression);
 
