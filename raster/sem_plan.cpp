@@ -152,6 +152,82 @@ std::filesystem::path default_tiles_dir(const std::filesystem::path& plan_path) 
   return plan_path.parent_path() / (plan_path.stem().string() + ".tiles");
 }
 
+namespace {
+
+// The tiles copied into one tiled, pixel-interleaved GeoTIFF at `path`, strip by strip of 128
+// rows reading all bands at once (GDAL's VRT reads a 360-band cube band by band and decompresses
+// every block 360 times: minutes instead of seconds), with the first tile's georeference,
+// metadata, band names and nodata.
+void copy_tiles_into_geotiff(const SemPlan& plan, const std::vector<std::string>& files,
+                             const std::filesystem::path& path, Compression compression) {
+  GDALDataset* first = GDALDataset::Open(files.front().c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY);
+  if (first == nullptr) fail("{}: cannot open", files.front());
+  const int bands = first->GetRasterCount();
+  const GDALDataType type = first->GetRasterBand(1)->GetRasterDataType();
+  GDALDriver* gtiff = GetGDALDriverManager()->GetDriverByName("GTiff");
+  const std::string compress =
+      std::string("COMPRESS=") + (compression == Compression::zstd ? "ZSTD" : "DEFLATE");
+  const char* options[] = {
+      "TILED=YES",      "BLOCKXSIZE=128",   "BLOCKYSIZE=128", "INTERLEAVE=PIXEL",
+      compress.c_str(), "BIGTIFF=IF_SAFER", nullptr};
+  GDALDataset* out =
+      gtiff->Create(path.c_str(), static_cast<int>(plan.dsm_width),
+                    static_cast<int>(plan.dsm_height), bands, type, const_cast<char**>(options));
+  if (out == nullptr) {
+    GDALClose(first);
+    fail("{}: cannot create ({})", path.string(), CPLGetLastErrorMsg());
+  }
+  // The whole grid's georeference: the first tile's origin is the DSM's (tile 0 is at 0, 0).
+  double t[6];
+  first->GetGeoTransform(t);
+  out->SetGeoTransform(t);
+  out->SetProjection(first->GetProjectionRef());
+  out->SetMetadata(first->GetMetadata());
+  for (int b = 1; b <= bands; ++b) {
+    GDALRasterBand* src = first->GetRasterBand(b);
+    GDALRasterBand* dst = out->GetRasterBand(b);
+    dst->SetDescription(src->GetDescription());
+    int has_nodata = 0;
+    const double nodata = src->GetNoDataValue(&has_nodata);
+    if (has_nodata) dst->SetNoDataValue(nodata);
+    dst->SetColorInterpretation(src->GetColorInterpretation());
+  }
+  GDALClose(first);
+  const int size = GDALGetDataTypeSizeBytes(type);
+  std::vector<std::uint8_t> strip;
+  for (std::size_t k = 0; k < plan.tiles.size(); ++k) {
+    GDALDataset* tile = GDALDataset::Open(files[k].c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY);
+    const GridRegion& r = plan.tiles[k];
+    if (tile == nullptr || tile->GetRasterXSize() != r.width ||
+        tile->GetRasterYSize() != r.height || tile->GetRasterCount() != bands) {
+      if (tile) GDALClose(tile);
+      GDALClose(out);
+      fail("{}: not tile {}'s {}x{} raster of {} bands", files[k], k, r.width, r.height, bands);
+    }
+    for (std::int64_t row = 0; row < r.height; row += 128) {
+      const int rows = static_cast<int>(std::min<std::int64_t>(128, r.height - row));
+      const int w = static_cast<int>(r.width);
+      strip.resize(static_cast<std::size_t>(w) * rows * bands * size);
+      const GSpacing pixel = static_cast<GSpacing>(bands) * size;
+      const bool ok =
+          tile->RasterIO(GF_Read, 0, static_cast<int>(row), w, rows, strip.data(), w, rows, type,
+                         bands, nullptr, pixel, pixel * w, size, nullptr) == CE_None &&
+          out->RasterIO(GF_Write, static_cast<int>(r.col), static_cast<int>(r.row + row), w, rows,
+                        strip.data(), w, rows, type, bands, nullptr, pixel, pixel * w, size,
+                        nullptr) == CE_None;
+      if (!ok) {
+        GDALClose(tile);
+        GDALClose(out);
+        fail("{}: copying tile {} failed ({})", path.string(), k, CPLGetLastErrorMsg());
+      }
+    }
+    GDALClose(tile);
+  }
+  GDALClose(out);
+}
+
+}  // namespace
+
 void mosaic_product(const SemPlan& plan, const std::filesystem::path& dir,
                     const std::string& product, const std::filesystem::path& output,
                     Compression compression) {
@@ -165,17 +241,21 @@ void mosaic_product(const SemPlan& plan, const std::filesystem::path& dir,
     files.push_back(std::filesystem::absolute(tile_product_path(dir, k, product)).string());
   }
   ensure_gdal_registered();
+  if (output.extension() != ".vrt") {
+    // One COG: the tiles into a GeoTIFF beside the output (a temporary file, removed at the end
+    // or on a signal), then the COG from it.
+    OutputFile staging(std::filesystem::path(output.string() + ".mosaic.tif"));
+    copy_tiles_into_geotiff(plan, files, staging.temp_path(), compression);
+    translate_to_geotiff(staging.temp_path(), output, true, compression);
+    return;
+  }
   std::vector<const char*> names;
   for (const auto& f : files) names.push_back(f.c_str());
-  const bool vrt = output.extension() == ".vrt";
   OutputFile file(output);
-  // A COG goes through a VRT beside it (GDAL reads VRT sources by path).
-  const std::filesystem::path vrt_path =
-      vrt ? file.temp_path() : std::filesystem::path(file.temp_path().string() + ".vrt");
   CPLErrorReset();
   int usage_error = 0;
-  GDALDatasetH mosaic = GDALBuildVRT(vrt_path.c_str(), static_cast<int>(names.size()), nullptr,
-                                     names.data(), nullptr, &usage_error);
+  GDALDatasetH mosaic = GDALBuildVRT(file.temp_path().c_str(), static_cast<int>(names.size()),
+                                     nullptr, names.data(), nullptr, &usage_error);
   if (mosaic == nullptr)
     fail("{}: building the VRT failed ({})", output.string(), CPLGetLastErrorMsg());
   {
@@ -191,17 +271,7 @@ void mosaic_product(const SemPlan& plan, const std::filesystem::path& dir,
     GDALClose(first);
   }
   GDALClose(mosaic);
-  if (vrt) {
-    file.commit();
-    return;
-  }
-  try {
-    translate_to_geotiff(vrt_path, output, true, compression);
-  } catch (...) {
-    std::filesystem::remove(vrt_path);
-    throw;
-  }
-  std::filesystem::remove(vrt_path);
+  file.commit();
 }
 
 }  // namespace umbra::raster
