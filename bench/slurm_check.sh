@@ -3,7 +3,7 @@
 # job-array example is known to work: installs Debian's slurm-wlm and munge, writes a minimal
 # slurm.conf for this host, starts munged, slurmctld and slurmd, plans the Bilbao DSM in 4 tiles,
 # submits the array (sbatch --wait), mosaics it and compares the COG with the one-process cube's;
-# stops the daemons at the end. Needs root. Not part of CI (it starts system daemons).
+# stops the daemons it started at the end. Needs root. Not part of CI (it starts system daemons).
 #   bash bench/slurm_check.sh [build]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -40,14 +40,20 @@ NodeName=$host CPUs=$(nproc) RealMemory=$(($(awk '/MemTotal/ {print $2}' /proc/m
 PartitionName=debug Nodes=ALL Default=YES MaxTime=INFINITE State=UP
 CONF
 export SLURM_CONF=$work/slurm.conf
+started_munge=0
 stop() {
+  [ "$started_munge" = 1 ] && pkill -x munged 2>/dev/null || true
   [ -f "$work/slurmd.pid" ] && kill "$(cat "$work/slurmd.pid")" 2>/dev/null || true
   [ -f "$work/slurmctld.pid" ] && kill "$(cat "$work/slurmctld.pid")" 2>/dev/null || true
   sleep 1
   rm -rf "$work"
 }
 trap stop EXIT
-pgrep -x munged >/dev/null || { mkdir -p /run/munge && chown munge: /run/munge 2>/dev/null || true; runuser -u munge -- munged || munged --force; }
+if ! pgrep -x munged >/dev/null; then
+  mkdir -p /run/munge && chown munge: /run/munge 2>/dev/null || true
+  runuser -u munge -- munged || munged --force
+  started_munge=1
+fi
 slurmctld -f "$SLURM_CONF"
 slurmd -f "$SLURM_CONF"
 for _ in $(seq 30); do sinfo -h -o %T 2>/dev/null | grep -qE "idle|mixed" && break; sleep 1; done
