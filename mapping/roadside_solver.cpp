@@ -51,6 +51,7 @@ std::vector<Cuboid> merge_cuboids(std::span<const SideProfile> profiles,
   std::vector<Cuboid> cuboids;
   for (const SideProfile& prof : profiles) {
     std::vector<double> heights;  // of the open cuboid
+    double height_sum = 0;
     Cuboid open;
     const auto close = [&] {
       if (heights.empty()) return;
@@ -61,6 +62,7 @@ std::vector<Cuboid> merge_cuboids(std::span<const SideProfile> profiles,
       open.cells = static_cast<std::uint32_t>(n);
       cuboids.push_back(open);
       heights.clear();
+      height_sum = 0;
     };
     for (std::size_t k = 0; k < prof.cells.size(); ++k) {
       const CellHeight& c = prof.cells[k];
@@ -69,18 +71,17 @@ std::vector<Cuboid> merge_cuboids(std::span<const SideProfile> profiles,
         close();
         continue;
       }
-      if (!heights.empty()) {
-        double mean = 0;
-        for (double h : heights) mean += h;
-        mean /= static_cast<double>(heights.size());
-        if (std::abs(c.height_m - mean) > p.merge_tolerance_m) close();
-      }
+      if (!heights.empty() &&
+          std::abs(c.height_m - height_sum / static_cast<double>(heights.size())) >
+              p.merge_tolerance_m)
+        close();
       if (heights.empty()) {
         open = Cuboid{};
         open.segment = prof.segment, open.side = prof.side;
         open.s_start_m = prof.cell_start(k);
       }
       heights.push_back(c.height_m);
+      height_sum += c.height_m;
       open.s_end_m = prof.cell_end(k);
       open.violations += c.violations;
       open.constraints += c.constraints;
