@@ -41,12 +41,30 @@ kernels::SemSettings settings_of(const nlohmann::json& b) {
   return s;
 }
 
-raster::BulkOutputs outputs_of(const nlohmann::json& b) {
+// Tile k's outputs: the plan's encoding and its products, each at its path in `dir`.
+raster::BulkOutputs outputs_of(const raster::SemPlan& plan, const std::filesystem::path& dir,
+                               std::size_t k) {
+  const nlohmann::json& b = plan.bulk;
   raster::BulkOutputs outputs;
   outputs.float_cube = b.at("float").get<bool>();
   outputs.open_sky_cutoff_deg = b.at("cutoff_deg").get<double>();
   outputs.compression = raster::parse_compression(b.at("compress").get<std::string>());
   outputs.tile_size = b.at("bulk_tile_cells").get<std::int64_t>();
+  for (const auto& product : plan.products) {
+    const auto path = raster::tile_product_path(dir, k, product);
+    if (product == "cube")
+      outputs.cube = path;
+    else if (product == "svf")
+      outputs.svf = path;
+    else if (product == "vsf")
+      outputs.vsf = path;
+    else if (product == "mean_mask")
+      outputs.mean_mask = path;
+    else if (product == "open_sky")
+      outputs.open_sky = path;
+    else
+      fail("unknown product '{}'", product);
+  }
   return outputs;
 }
 
@@ -74,8 +92,7 @@ void write_plan(const PlanRequest& r) {
   plan.bulk = bulk_json(stored);
   plan.products = {"cube"};
   for (const auto& d : r.derived) plan.products.push_back(d);
-  raster::BulkOutputs outputs = outputs_of(plan.bulk);
-  outputs.cube = "cube.tif";
+  const raster::BulkOutputs outputs = outputs_of(plan, ".", 0);  // every tile's products
   plan.memory_estimate_bytes =
       raster::estimate_bulk_budget(g, settings, outputs, plan.halo_cells).working_bytes;
   if (plan.whole_dsm_halo)
@@ -116,25 +133,12 @@ void run_plan_tile(const TileRequest& r, kernels::Backend& backend) {
   std::string mask;
   try {
     settings = settings_of(plan.bulk);
-    outputs = outputs_of(plan.bulk);
+    outputs = outputs_of(plan, dir, k);
     mask = plan.bulk.at("mask").get<std::string>();
   } catch (const nlohmann::json::exception& e) {
     fail("{}: damaged plan settings ({})", r.plan, e.what());
-  }
-  for (const auto& product : plan.products) {
-    const auto path = raster::tile_product_path(dir, k, product);
-    if (product == "cube")
-      outputs.cube = path;
-    else if (product == "svf")
-      outputs.svf = path;
-    else if (product == "vsf")
-      outputs.vsf = path;
-    else if (product == "mean_mask")
-      outputs.mean_mask = path;
-    else if (product == "open_sky")
-      outputs.open_sky = path;
-    else
-      fail("{}: unknown product '{}'", r.plan, product);
+  } catch (const Error& e) {
+    fail("{}: damaged plan settings ({})", r.plan, e.what());
   }
   if (!r.memory.empty()) outputs.memory_budget = parse_memory_size(r.memory, "--memory");
   outputs.region = plan.tiles[k];
