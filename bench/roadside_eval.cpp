@@ -149,23 +149,16 @@ int score(const std::string& dsm, const std::string& dtm, double ground, const s
   if (!in) fail("{}: cannot open", profile);
   std::string line;
   std::getline(in, line);
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(in, line))
+    if (auto f = csv::split_line(line); f.size() >= 5) rows.push_back(std::move(f));
+  // The cell: the spacing of the first side's first two centres.
+  if (rows.size() < 2) fail("{}: fewer than two cells", profile);
+  const double cell = *csv::to_number(rows[1][1]) - *csv::to_number(rows[0][1]);
   std::vector<double> errors, signed_errors;
   std::size_t cells = 0, known = 0, truth_buildings = 0, found = 0, truth_empty = 0,
               false_found = 0;
-  double cell = NAN, previous_s = NAN;
-  while (std::getline(in, line)) {
-    const auto f = csv::split_line(line);
-    if (f.size() < 5) continue;
-    const double s = *csv::to_number(f[1]);
-    if (std::isfinite(previous_s) && s > previous_s && !std::isfinite(cell)) cell = s - previous_s;
-    previous_s = s;
-  }
-  in.clear();
-  in.seekg(0);
-  std::getline(in, line);
-  while (std::getline(in, line)) {
-    const auto f = csv::split_line(line);
-    if (f.size() < 5) continue;
+  for (const auto& f : rows) {
     const double s = *csv::to_number(f[1]);
     const double sign = f[0] == "left" ? 1.0 : -1.0;
     const double near = sign * 0.5 * width, far = sign * (0.5 * width + depth);
