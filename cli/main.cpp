@@ -3,11 +3,13 @@
 #include <cstdio>
 
 #include "cli/commands.hpp"
+#include "core/allocator_tuning.hpp"
 #include "core/error.hpp"
 #include "core/printable.hpp"
 
 int main(int argc, char** argv) {
   using namespace umbra;
+  tune_allocator_for_tiles();
   CLI::App app{
       "umbra - GNSS signal blockage from city DSMs.\n"
       "Conventions: metres, degrees, azimuth clockwise from grid north, elevation above the "

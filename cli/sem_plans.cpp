@@ -78,12 +78,17 @@ void write_plan(const PlanRequest& r) {
   const kernels::SemSettings settings = raster::clamp_max_distance(r.settings, g);
   raster::SemPlan plan;
   plan.dsm = std::filesystem::absolute(r.dsm);
-  plan.dsm_checksum = raster::file_checksum(r.dsm);
   plan.dsm_width = g.width, plan.dsm_height = g.height;
   plan.plan_tile = r.tiles > 0
                        ? raster::plan_tile_for_count(g.width, g.height, r.tiles, r.bulk_tile)
                        : (r.tile_size + r.bulk_tile - 1) / r.bulk_tile * r.bulk_tile;
   plan.tiles = raster::plan_tiles(g.width, g.height, plan.plan_tile, r.bulk_tile);
+  log::info("--plan: checksums of the DSM's values in {} tiles", plan.tiles.size());
+  raster::DsmChecksums checksums = raster::dsm_checksums(dsm, plan.tiles);
+  if (checksums.valid_cells == 0)
+    fail("{}: band 1 has no valid cell (every cell is nodata)", r.dsm);
+  plan.dsm_checksum = checksums.whole;
+  plan.dsm_tile_checksums = std::move(checksums.tiles);
   const std::int64_t whole = std::max(g.width, g.height);
   plan.halo_cells = raster::halo_cells(g.transform, settings.max_distance_m, whole);
   plan.whole_dsm_halo = plan.halo_cells >= whole;
@@ -119,15 +124,8 @@ void run_plan_tile(const TileRequest& r, kernels::Backend& backend) {
     log::info("tile {} of {}: already complete in {}", k, plan.tiles.size(), dir.string());
     return;
   }
-  const std::string checksum = raster::file_checksum(plan.dsm);
-  if (checksum != plan.dsm_checksum)
-    fail(
-        "{}: the DSM changed since the plan {} was made (checksum {} now, {} then); make a new "
-        "plan",
-        plan.dsm.string(), r.plan, checksum, plan.dsm_checksum);
   const auto dsm = raster::RasterSource::open(plan.dsm, raster::GridCheck::metric_north_up);
-  if (dsm.georef().width != plan.dsm_width || dsm.georef().height != plan.dsm_height)
-    fail("{}: not the plan's {}x{} grid", plan.dsm.string(), plan.dsm_width, plan.dsm_height);
+  raster::verify_dsm_for_tile(plan, r.plan, dsm, k);
   kernels::SemSettings settings;
   raster::BulkOutputs outputs;
   std::string mask;
@@ -149,8 +147,11 @@ void run_plan_tile(const TileRequest& r, kernels::Backend& backend) {
             t.row + t.height - 1, t.col, t.col + t.width - 1, plan.dsm.string());
   const raster::BulkSummary s = raster::run_bulk_sem(dsm, targets, settings, outputs, backend);
   raster::mark_tile_complete(plan, dir, k);
-  log::info("tile {}: {} target cells in {:.2f} s of kernel time; wrote {}", k, s.targets,
-            s.kernel_seconds, raster::tile_product_path(dir, k, "cube").string());
+  log::info(
+      "tile {}: {} target cells; time: kernel {:.2f} s, quantisation and derived rasters {:.2f} "
+      "s, waiting for GeoTIFF writes {:.2f} s; wrote {}",
+      k, s.targets, s.kernel_seconds, s.products_seconds, s.write_seconds,
+      raster::tile_product_path(dir, k, "cube").string());
 }
 
 }  // namespace umbra::cli

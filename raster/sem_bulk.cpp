@@ -132,7 +132,9 @@ BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
                          const kernels::SemSettings& settings, const BulkOutputs& outputs,
                          kernels::Backend& backend) {
   check_bulk_plan(dsm, settings, outputs);
-  dsm.min_max();  // refuses a DSM that is nodata everywhere before any output is created
+  // Refuses a DSM that is nodata everywhere before any output is created; a plan's tile (a
+  // region) does not read the whole DSM: the plan refused that DSM when it was made.
+  if (!outputs.region) dsm.min_max();
   BulkWriters writers(outputs.region ? region_georef(dsm.georef(), *outputs.region) : dsm.georef(),
                       settings, outputs);
   AsyncTileWriter async(writers);

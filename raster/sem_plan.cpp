@@ -4,6 +4,7 @@
 #include <gdal_priv.h>
 #include <gdal_utils.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -34,6 +35,7 @@ nlohmann::json plan_json(const SemPlan& p) {
           {"version", kSemPlanVersion},
           {"dsm", p.dsm.string()},
           {"dsm_checksum", p.dsm_checksum},
+          {"dsm_tile_checksums", p.dsm_tile_checksums},
           {"dsm_width", p.dsm_width},
           {"dsm_height", p.dsm_height},
           {"plan_tile_cells", p.plan_tile},
@@ -47,16 +49,71 @@ nlohmann::json plan_json(const SemPlan& p) {
 
 }  // namespace
 
-std::string file_checksum(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail("{}: cannot open", path.string());
-  std::vector<char> buffer(1 << 20);
+namespace {
+
+std::string hex(std::uint64_t h) { return fmt::format("{:016x}", h); }
+
+std::string region_checksum(const RasterSource& dsm, const GridRegion& r,
+                            std::int64_t& valid_cells) {
+  constexpr std::int64_t kStripRows = 256;
   std::uint64_t h = kFnvOffset;
-  while (in) {
-    in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-    h = fnv1a(buffer.data(), static_cast<std::size_t>(in.gcount()), h);
+  for (std::int64_t row = r.row; row < r.row + r.height; row += kStripRows) {
+    const std::int64_t rows = std::min(kStripRows, r.row + r.height - row);
+    const Raster<float> strip = dsm.read_window(row, r.col, r.width, rows);
+    h = fnv1a(reinterpret_cast<const char*>(strip.data.data()), strip.data.size() * sizeof(float),
+              h);
+    valid_cells +=
+        std::count_if(strip.data.begin(), strip.data.end(), [](float v) { return !std::isnan(v); });
   }
-  return fmt::format("{:016x}", h);
+  return hex(h);
+}
+
+std::string checksum_of_checksums(const std::vector<std::string>& tiles) {
+  std::uint64_t h = kFnvOffset;
+  for (const auto& t : tiles) h = fnv1a(t.data(), t.size(), h);
+  return hex(h);
+}
+
+}  // namespace
+
+DsmChecksums dsm_checksums(const RasterSource& dsm, const std::vector<GridRegion>& tiles) {
+  DsmChecksums c;
+  for (const GridRegion& t : tiles) c.tiles.push_back(region_checksum(dsm, t, c.valid_cells));
+  c.whole = checksum_of_checksums(c.tiles);
+  return c;
+}
+
+std::vector<std::size_t> tiles_read_by(const SemPlan& plan, std::size_t k) {
+  const GridRegion& t = plan.tiles.at(k);
+  const std::int64_t h = plan.halo_cells;
+  const std::int64_t row0 = t.row - h, row1 = t.row + t.height + h;
+  const std::int64_t col0 = t.col - h, col1 = t.col + t.width + h;
+  std::vector<std::size_t> read;
+  for (std::size_t j = 0; j < plan.tiles.size(); ++j) {
+    const GridRegion& o = plan.tiles[j];
+    if (o.row < row1 && o.row + o.height > row0 && o.col < col1 && o.col + o.width > col0)
+      read.push_back(j);
+  }
+  return read;
+}
+
+void verify_dsm_for_tile(const SemPlan& plan, const std::filesystem::path& plan_path,
+                         const RasterSource& dsm, std::size_t k) {
+  if (dsm.georef().width != plan.dsm_width || dsm.georef().height != plan.dsm_height)
+    fail("{}: {}x{} cells, not the {}x{} grid of the plan {}; make a new plan", plan.dsm.string(),
+         dsm.georef().width, dsm.georef().height, plan.dsm_width, plan.dsm_height,
+         plan_path.string());
+  for (const std::size_t j : tiles_read_by(plan, k)) {
+    std::int64_t valid = 0;
+    const std::string now = region_checksum(dsm, plan.tiles[j], valid);
+    if (now != plan.dsm_tile_checksums[j])
+      fail(
+          "{}: the DSM's values in tile {} (rows {}..{}, columns {}..{}) changed since the plan {} "
+          "was made (checksum {} now, {} then); make a new plan",
+          plan.dsm.string(), j, plan.tiles[j].row, plan.tiles[j].row + plan.tiles[j].height - 1,
+          plan.tiles[j].col, plan.tiles[j].col + plan.tiles[j].width - 1, plan_path.string(), now,
+          plan.dsm_tile_checksums[j]);
+  }
 }
 
 std::vector<GridRegion> plan_tiles(std::int64_t width, std::int64_t height, std::int64_t plan_tile,
@@ -99,6 +156,7 @@ SemPlan read_sem_plan(const std::filesystem::path& path) {
     SemPlan p;
     p.dsm = j.at("dsm").get<std::string>();
     p.dsm_checksum = j.at("dsm_checksum").get<std::string>();
+    p.dsm_tile_checksums = j.at("dsm_tile_checksums").get<std::vector<std::string>>();
     p.dsm_width = j.at("dsm_width").get<std::int64_t>();
     p.dsm_height = j.at("dsm_height").get<std::int64_t>();
     p.plan_tile = j.at("plan_tile_cells").get<std::int64_t>();
@@ -111,6 +169,8 @@ SemPlan read_sem_plan(const std::filesystem::path& path) {
       p.tiles.push_back({t.at("row").get<std::int64_t>(), t.at("col").get<std::int64_t>(),
                          t.at("width").get<std::int64_t>(), t.at("height").get<std::int64_t>()});
     if (p.tiles.empty()) fail("no tiles");
+    if (p.dsm_tile_checksums.size() != p.tiles.size())
+      fail("{} tiles but {} tile checksums", p.tiles.size(), p.dsm_tile_checksums.size());
     return p;
   } catch (const nlohmann::json::exception& e) {
     fail("{}: damaged plan ({})", path.string(), e.what());
@@ -121,7 +181,7 @@ SemPlan read_sem_plan(const std::filesystem::path& path) {
 
 std::string plan_checksum(const SemPlan& plan) {
   const std::string text = plan_json(plan).dump();
-  return fmt::format("{:016x}", fnv1a(text.data(), text.size(), kFnvOffset));
+  return hex(fnv1a(text.data(), text.size(), kFnvOffset));
 }
 
 std::filesystem::path tile_product_path(const std::filesystem::path& dir, std::size_t tile,

@@ -16,11 +16,14 @@
 namespace umbra::raster {
 
 inline constexpr const char* kSemPlanFormat = "umbra-sem-plan";
-inline constexpr int kSemPlanVersion = 1;
+inline constexpr int kSemPlanVersion = 2;
 
 struct SemPlan {
   std::filesystem::path dsm;  // absolute
-  std::string dsm_checksum;   // FNV-1a 64 of the file's bytes, hex
+  std::string dsm_checksum;   // FNV-1a 64 over the tile checksums: one value for the DSM, hex
+  // Per tile, FNV-1a 64 of the DSM's values in it as umbra reads them (float32, nodata as NaN):
+  // a tile run checks only the tiles its window reads, and a VRT DSM is checked by its values.
+  std::vector<std::string> dsm_tile_checksums;
   std::int64_t dsm_width = 0, dsm_height = 0;
   std::int64_t plan_tile = 0;  // cells, a multiple of the bulk tile
   std::int64_t halo_cells = 0;
@@ -31,8 +34,18 @@ struct SemPlan {
   std::vector<GridRegion> tiles;      // row-major
 };
 
-// FNV-1a 64 of a file's bytes, as 16 hex digits.
-std::string file_checksum(const std::filesystem::path& path);
+struct DsmChecksums {
+  std::vector<std::string> tiles;  // per tile, 16 hex digits
+  std::string whole;               // over the tile checksums
+  std::int64_t valid_cells = 0;    // not nodata
+};
+// The values of every tile of `tiles`, read in strips (bounded memory at any tile size).
+DsmChecksums dsm_checksums(const RasterSource& dsm, const std::vector<GridRegion>& tiles);
+// The tiles holding a cell that tile k's run reads: its cells and the halo around them.
+std::vector<std::size_t> tiles_read_by(const SemPlan& plan, std::size_t k);
+// Throws naming the DSM, the plan and the first tile read by tile k whose values changed.
+void verify_dsm_for_tile(const SemPlan& plan, const std::filesystem::path& plan_path,
+                         const RasterSource& dsm, std::size_t k);
 
 // Tiles of `plan_tile` cells (rounded up to a multiple of `bulk_tile`) over a width x height grid.
 std::vector<GridRegion> plan_tiles(std::int64_t width, std::int64_t height, std::int64_t plan_tile,

@@ -85,23 +85,37 @@ TEST(TilePlan, FourProcessesGiveTheOneProcessCube) {
   EXPECT_NE(r.err.find("--tile 4: the plan"), std::string::npos) << r.err;
 }
 
+// The plan keeps a checksum of the DSM's values per tile; a tile run checks the tiles its window
+// reads (the tile and its halo), so a change far away does not stop it.
 TEST(TilePlan, AChangedDsmIsRefused) {
   test::TempDir dir;
   const auto dsm = dir / "dsm.tif";
   std::filesystem::copy_file(test::data_dir() / "bilbao/BDSM.tif", dsm);
   const std::string plan = (dir / "plan.json").string();
   auto r =
-      test::run_umbra("-q sem " + dsm.string() + kSettings + "--plan " + plan + " --tile-size 700");
+      test::run_umbra("-q sem " + dsm.string() + kSettings + "--plan " + plan + " --tile-size 256");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  {
-    std::fstream f(dsm, std::ios::in | std::ios::out | std::ios::binary);
-    f.seekp(5000);
-    f.put('\x01');
+  {  // one cell of the last tile (rows and columns 1280..1358) raised by 1 m
+    GDALAllRegister();
+    std::unique_ptr<GDALDataset> ds(
+        GDALDataset::Open(dsm.c_str(), GDAL_OF_RASTER | GDAL_OF_UPDATE));
+    ASSERT_TRUE(ds);
+    float v = 0;
+    GDALRasterBand* b = ds->GetRasterBand(1);
+    ASSERT_EQ(b->RasterIO(GF_Read, 1300, 1300, 1, 1, &v, 1, 1, GDT_Float32, 0, 0), CE_None);
+    v += 1.0f;
+    ASSERT_EQ(b->RasterIO(GF_Write, 1300, 1300, 1, 1, &v, 1, 1, GDT_Float32, 0, 0), CE_None);
   }
+  // Tile 0 (rows and columns 0..255, halo 82 cells) reads tiles 0, 1, 6 and 7 only.
   r = test::run_umbra("-q sem --plan " + plan + " --tile 0");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  r = test::run_umbra("-q sem --plan " + plan + " --tile 28");
   EXPECT_NE(r.exit_code, 0);
-  EXPECT_NE(r.err.find("the DSM changed since the plan"), std::string::npos) << r.err;
-  EXPECT_FALSE(std::filesystem::exists(dir / "plan.tiles/tile_0.tif"));
+  EXPECT_NE(r.err.find("the DSM's values in tile 35 (rows 1280..1358, columns 1280..1358) changed "
+                       "since the plan"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "plan.tiles/tile_28.tif"));
   r = test::run_umbra("-q sem " + dsm.string() + kSettings + "--plan " + plan);
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("--tiles N or --tile-size"), std::string::npos) << r.err;
