@@ -98,8 +98,11 @@ void write_plan(const PlanRequest& r) {
   plan.products = {"cube"};
   for (const auto& d : r.derived) plan.products.push_back(d);
   const raster::BulkOutputs outputs = outputs_of(plan, ".", 0);  // every tile's products
+  kernels::SemSettings per_tile = settings;  // the sweep holds the masks of a tile's rows
+  if (settings.method == kernels::SemMethod::sweep)
+    per_tile.sweep_strip_rows = std::min(plan.plan_tile, g.height);
   plan.memory_estimate_bytes =
-      raster::estimate_bulk_budget(g, settings, outputs, plan.halo_cells).working_bytes;
+      raster::estimate_bulk_budget(g, per_tile, outputs, plan.halo_cells).working_bytes;
   if (plan.whole_dsm_halo)
     log::warn(
         "--plan: rays run to the DSM edge (no --max-distance), so every tile reads the whole "

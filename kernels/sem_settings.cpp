@@ -48,6 +48,7 @@ void SemSettings::validate() const {
         "--method sweep computes horizons to the DSM edge; drop --max-distance {} or use "
         "--method pyramid",
         max_distance_m);
+  if (sweep_strip_rows < 0) fail("internal: sweep strip of {} rows", sweep_strip_rows);
   if (method == SemMethod::sweep && observer_height_m < 0.0)
     fail("--method sweep needs --observer-height >= 0 (got {}); use --method pyramid",
          observer_height_m);

@@ -31,6 +31,9 @@ struct SemSettings {
   // in full: bounding chunks pays only on long rays (docs/sem.md). Same values either way; the
   // tests set 0 to force the pyramid everywhere.
   int pyramid_min_ray = 512;
+  // With `sweep`, the masks of this many rows of targets are swept and held at once (0: the
+  // whole grid): bulk SEM sets it from --memory. Same values at any strip height.
+  std::int64_t sweep_strip_rows = 0;
 
   int azimuth_count() const;
   double azimuth_deg(int index) const { return index * azimuth_step_deg; }

@@ -1,5 +1,6 @@
 #include "raster/bulk_budget.hpp"
 
+#include <gdal.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -10,6 +11,7 @@
 
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "raster/gdal_io.hpp"
 
 namespace umbra::raster {
 
@@ -49,19 +51,62 @@ BulkBudget estimate_bulk_budget(const Georef& g, const kernels::SemSettings& set
   // Tiles in flight between the kernel and the asynchronous writer, and a batch of masks.
   const double tiles_in_flight = 4.0 * tile * tile * per_cell_out;
   const double batch = 8192.0 * azimuths * 4.0;
-  b.working_bytes = window_bytes + tiles_in_flight + batch;
+  ensure_gdal_registered();  // sets GDAL's block cache: 64 MiB unless GDAL_CACHEMAX says
+  const double gdal_cache = static_cast<double>(GDALGetCacheMax64());
+  // The program itself: umbra's code and its libraries (GDAL, OpenCV, TBB, Vulkan loader) are
+  // about 60 MiB resident before any work (peak RSS of a run refused at its budget check).
+  constexpr double kProgramBytes = 64.0 * (1 << 20);
+  b.working_bytes = window_bytes + tiles_in_flight + batch + gdal_cache + kProgramBytes;
+  if (settings.method == kernels::SemMethod::sweep) {  // the masks of one strip of rows
+    const double rows = settings.sweep_strip_rows > 0
+                            ? static_cast<double>(settings.sweep_strip_rows)
+                            : static_cast<double>(g.height);
+    b.working_bytes += rows * static_cast<double>(g.width) * azimuths * 4.0;
+  }
   b.output_bytes = static_cast<double>(g.width) * static_cast<double>(g.height) * per_cell_out;
   return b;
+}
+
+namespace {
+
+double budget_bytes(const BulkOutputs& outputs) {
+  return outputs.memory_budget > 0 ? static_cast<double>(outputs.memory_budget)
+                                   : 0.75 * static_cast<double>(physical_memory_bytes());
+}
+
+}  // namespace
+
+kernels::SemSettings fit_sweep_to_budget(const Georef& g, kernels::SemSettings settings,
+                                         const BulkOutputs& outputs, std::int64_t halo) {
+  if (settings.method != kernels::SemMethod::sweep) return settings;
+  const double memory = budget_bytes(outputs);
+  if (memory <= 0) return settings;  // unknown machine: the rows asked (0: the whole grid)
+  const std::int64_t most = settings.sweep_strip_rows > 0 ? settings.sweep_strip_rows : g.height;
+  settings.sweep_strip_rows = most;
+  if (estimate_bulk_budget(g, settings, outputs, halo).working_bytes <= memory) return settings;
+  settings.sweep_strip_rows = 1;
+  const double fixed = estimate_bulk_budget(g, settings, outputs, halo).working_bytes;
+  const double per_row = static_cast<double>(g.width) * settings.azimuth_count() * 4.0;
+  const std::int64_t tile = std::max<std::int64_t>(1, outputs.tile_size);
+  const double rows = std::floor((memory - fixed) / per_row);
+  // Whole bulk tiles per strip, at least one: a tile's rows are swept together.
+  settings.sweep_strip_rows =
+      std::min(most, std::max<std::int64_t>(tile, static_cast<std::int64_t>(rows) / tile * tile));
+  return settings;
 }
 
 void check_bulk_budget(const Georef& g, const kernels::SemSettings& settings,
                        const BulkOutputs& outputs, std::int64_t halo) {
   const BulkBudget b = estimate_bulk_budget(g, settings, outputs, halo);
-  const double memory = outputs.memory_budget > 0
-                            ? static_cast<double>(outputs.memory_budget)
-                            : 0.75 * static_cast<double>(physical_memory_bytes());
+  const double memory = budget_bytes(outputs);
   if (memory > 0 && b.working_bytes > memory) {
     const bool whole = !std::isfinite(settings.max_distance_m);
+    if (settings.method == kernels::SemMethod::sweep)
+      fail(
+          "--method sweep needs about {} of working memory (the whole DSM and the masks of "
+          "strips of {} rows), over the budget of {} (--memory): give more --memory or use "
+          "--method pyramid",
+          format_bytes(b.working_bytes), settings.sweep_strip_rows, format_bytes(memory));
     fail(
         "bulk SEM needs about {} of working memory (a DSM window of {} cells{}), over the budget "
         "of {} (--memory): {}",

@@ -11,13 +11,19 @@
 namespace umbra::raster {
 
 struct BulkBudget {
-  double working_bytes = 0;  // DSM window, its max pyramid, tile buffers in flight
-  double output_bytes = 0;   // every output, uncompressed
+  // DSM window, its max pyramid, tile buffers in flight, GDAL's cache, the program's own code
+  double working_bytes = 0;
+  double output_bytes = 0;  // every output, uncompressed
   std::int64_t window_cells = 0;
 };
 
 BulkBudget estimate_bulk_budget(const Georef& g, const kernels::SemSettings& settings,
                                 const BulkOutputs& outputs, std::int64_t halo_cells);
+
+// --method sweep: the rows asked (0: the whole grid) when their masks fit the budget, else the
+// most rows (whole bulk tiles, at least one) that do; other methods unchanged.
+kernels::SemSettings fit_sweep_to_budget(const Georef& g, kernels::SemSettings settings,
+                                         const BulkOutputs& outputs, std::int64_t halo_cells);
 
 // Throws umbra::Error when the working memory exceeds `memory_budget` bytes (0: 3/4 of the
 // physical memory) or the outputs cannot fit the free space of their folders even at 4:1

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/log.hpp"
 #include "raster/bulk_budget.hpp"
 #include "raster/bulk_writers.hpp"
 #include "raster/sem_batches.hpp"
@@ -74,7 +75,8 @@ void check_bulk_plan(const RasterSource& dsm, const kernels::SemSettings& settin
     fail("--tile {} is outside 16 .. 8192 cells", outputs.tile_size);
   const Georef& g = dsm.georef();
   const std::int64_t whole = std::max(g.width, g.height);
-  check_bulk_budget(g, settings, outputs, halo_cells(g.transform, settings.max_distance_m, whole));
+  const std::int64_t halo = halo_cells(g.transform, settings.max_distance_m, whole);
+  check_bulk_budget(g, fit_sweep_to_budget(g, settings, outputs, halo), outputs, halo);
 }
 
 // The GeoTIFF outputs of `umbra sem --all|--mask` as a consumer of the batch iteration: masks
@@ -129,8 +131,21 @@ class BulkOutputConsumer final : public SemBatchConsumer {
 };
 
 BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
-                         const kernels::SemSettings& settings, const BulkOutputs& outputs,
+                         const kernels::SemSettings& asked, const BulkOutputs& outputs,
                          kernels::Backend& backend) {
+  kernels::SemSettings capped = asked;
+  if (outputs.region && asked.method == kernels::SemMethod::sweep)  // a plan's tile: its rows
+    capped.sweep_strip_rows = asked.sweep_strip_rows > 0
+                                  ? std::min(asked.sweep_strip_rows, outputs.region->height)
+                                  : outputs.region->height;
+  const kernels::SemSettings settings =
+      fit_sweep_to_budget(dsm.georef(), capped, outputs,
+                          halo_cells(dsm.georef().transform, asked.max_distance_m,
+                                     std::max(dsm.georef().width, dsm.georef().height)));
+  const std::int64_t rows_needed = outputs.region ? outputs.region->height : dsm.georef().height;
+  if (settings.sweep_strip_rows > 0 && settings.sweep_strip_rows < rows_needed)
+    log::info("--method sweep: strips of {} rows within the --memory budget",
+              settings.sweep_strip_rows);
   check_bulk_plan(dsm, settings, outputs);
   // Refuses a DSM that is nodata everywhere before any output is created; a plan's tile (a
   // region) does not read the whole DSM: the plan refused that DSM when it was made.

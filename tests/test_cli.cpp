@@ -199,6 +199,30 @@ TEST(Cli, BulkResultsDoNotDependOnThreadsOrCompression) {
   EXPECT_EQ(a, b);
 }
 
+// --method sweep under a --memory budget too small for every cell's masks sweeps strips of
+// rows: the same cube and SVF, byte for byte, as the whole-DSM sweep; a budget below one strip
+// is refused before any output exists.
+TEST(Cli, SweepInStripsWithinTheMemoryBudgetGivesTheSameCube) {
+  test::TempDir dir;
+  const std::string bilbao = (test::data_dir() / "bilbao/BDSM.tif").string();
+  const std::string common = "sem " + bilbao + " --all --method sweep --azimuth-step 30 ";
+  auto r = test::run_umbra("-q " + common + "-o " + (dir / "whole.tif").string() + " --svf " +
+                           (dir / "whole_svf.tif").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // 12 azimuths: 65 KB of masks per row (85 MB for the DSM); 64 MiB of program, 64 MiB of GDAL
+  // cache, 10 MB of DSM and pyramid, 1 MB of tiles in flight: 150 MiB leaves 1 tile of rows.
+  r = test::run_umbra(common + "--memory 150M -o " + (dir / "strips.tif").string() + " --svf " +
+                      (dir / "strips_svf.tif").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("--method sweep: strips of 128 rows"), std::string::npos) << r.err;
+  EXPECT_EQ(band_checksums(dir / "whole.tif"), band_checksums(dir / "strips.tif"));
+  EXPECT_EQ(band_checksums(dir / "whole_svf.tif"), band_checksums(dir / "strips_svf.tif"));
+  r = test::run_umbra(common + "--memory 130M -o " + (dir / "refused.tif").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--method sweep needs about"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "refused.tif"));
+}
+
 TEST(Cli, SkyplotPng) {
   test::TempDir dir;
   const auto r = test::run_umbra("-q sem " + kDsm + " --point " + kPoint + " --skyplot " +

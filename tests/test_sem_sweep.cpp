@@ -89,6 +89,61 @@ TEST(SemSweep, AgreesWithTheMarchOnARealDsm) {
   EXPECT_LT(diff[diff.size() * 9 / 10], 3.5);
 }
 
+// A strip of rows swept alone gives every cell the value of the whole-grid sweep, bit for bit,
+// at every azimuth class (rows or columns as the major axis, both directions, steep and shallow
+// lines) and any strip height, including one row and strips that end at the grid's edge.
+TEST(SemSweep, StripsEqualTheWholeGridSweep) {
+  const auto dsm = gothenburg();
+  const kernels::HeightGrid grid{dsm.view(), 1.0, 1.0};
+  const std::int64_t w = dsm.width(), h = dsm.height();
+  std::vector<float> whole(static_cast<std::size_t>(w * h)), strip;
+  for (double az : {0.0, 17.0, 45.0, 80.0, 90.0, 133.0, 180.0, 222.5, 270.0, 301.0, 359.0}) {
+    kernels::cpu::sweep_azimuth(grid, az, 1.5, whole.data());
+    for (const auto& [begin, rows] : std::vector<std::pair<std::int64_t, std::int64_t>>{
+             {0, 1}, {0, 50}, {37, 64}, {h / 2, 1}, {h - 100, 100}, {h - 1, 1}}) {
+      strip.assign(static_cast<std::size_t>(rows * w), 12345.0f);
+      kernels::cpu::sweep_azimuth(grid, az, 1.5, begin, begin + rows, strip.data());
+      for (std::int64_t r = 0; r < rows; ++r)
+        for (std::int64_t c = 0; c < w; ++c) {
+          const float a = whole[(begin + r) * w + c], b = strip[r * w + c];
+          ASSERT_TRUE(a == b || (std::isnan(a) && std::isnan(b)))
+              << "azimuth " << az << " strip " << begin << "+" << rows << " cell " << begin + r
+              << "," << c << ": " << a << " vs " << b;
+        }
+    }
+  }
+}
+
+// Through the kernel: a plan sweeping strips of 40 rows, asked for targets in strips out of
+// order (each miss sweeps a new strip), gives the masks of the whole-grid plan.
+TEST(SemSweep, KernelStripsGiveTheWholeGridMasks) {
+  const auto dsm = gothenburg();
+  auto backend = kernels::make_cpu_backend();
+  kernels::SemSettings s;
+  s.azimuth_step_deg = 15.0;
+  s.method = kernels::SemMethod::sweep;
+  std::vector<CellIndex> targets;
+  for (std::int64_t r : {dsm.height() - 3, std::int64_t{5}, dsm.height() / 2, std::int64_t{41}})
+    for (std::int64_t c = 0; c < dsm.width(); c += 7) targets.push_back({r, c});
+  const auto whole = test::run_sem(dsm, targets, s, *backend, false);
+  s.sweep_strip_rows = 40;
+  kernels::SemKernel& sem = backend->get<kernels::SemKernel>();
+  const auto plan = sem.prepare({dsm.view(), 1.0, 1.0}, s);
+  const std::size_t per_row = static_cast<std::size_t>(dsm.width() + 6) / 7;
+  std::vector<float> elevation(targets.size() * static_cast<std::size_t>(s.azimuth_count()));
+  for (std::size_t first = 0; first < targets.size(); first += per_row) {
+    const std::size_t n = std::min(per_row, targets.size() - first);
+    const std::size_t a = static_cast<std::size_t>(s.azimuth_count());
+    sem.run(*plan, std::span<const CellIndex>(targets).subspan(first, n),
+            {std::span<float>(elevation).subspan(first * a, n * a), {}, {}, {}});
+  }
+  ASSERT_EQ(elevation.size(), whole.elevation_deg.size());
+  for (std::size_t i = 0; i < elevation.size(); ++i) {
+    const float x = elevation[i], y = whole.elevation_deg[i];
+    ASSERT_TRUE(x == y || (std::isnan(x) && std::isnan(y))) << i << ": " << x << " vs " << y;
+  }
+}
+
 TEST(SemSweep, RefusesMaxDistanceAndNegativeObserver) {
   kernels::SemSettings s;
   s.method = kernels::SemMethod::sweep;

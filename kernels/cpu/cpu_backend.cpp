@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <optional>
 #include <vector>
 
@@ -56,32 +57,57 @@ class CpuPlan final : public SemPlan {
     // values bit for bit, so this only chooses the faster route.
     if (settings.method == SemMethod::pyramid && rays.longest() >= settings.pyramid_min_ray)
       pyramid.emplace(grid.heights);
-    if (settings.method == SemMethod::sweep) sweep_all_azimuths();
   }
   RayTable rays;
   std::optional<MaxPyramid> pyramid;
-  // --method sweep: tan(mask) of every cell, azimuth-major (a * cells + row * width + col).
-  std::unique_ptr<float[]> swept;
 
- private:
-  void sweep_all_azimuths() {
+  // --method sweep: tan(mask) of the strip of rows holding `targets`, azimuth-major
+  // (a * strip cells + (row - first row) * width + col), swept when the targets leave the strip
+  // held. Bulk SEM asks for tiles row by row, so each strip is swept once.
+  struct SweptStrip {
+    std::int64_t row_begin = 0, row_end = 0;
+    const float* data = nullptr;
+    float at(int azimuth, CellIndex t, std::int64_t width) const {
+      const auto cells = static_cast<std::size_t>((row_end - row_begin) * width);
+      return data[static_cast<std::size_t>(azimuth) * cells +
+                  static_cast<std::size_t>((t.row - row_begin) * width + t.col)];
+    }
+  };
+  SweptStrip swept_strip_for(std::span<const CellIndex> targets) const {
+    std::lock_guard lock(strip_mutex_);
+    std::int64_t lo = std::numeric_limits<std::int64_t>::max(), hi = -1;
+    for (const CellIndex& t : targets) lo = std::min(lo, t.row), hi = std::max(hi, t.row);
+    if (targets.empty() || (lo >= strip_begin_ && hi < strip_end_))
+      return {strip_begin_, strip_end_, strip_.get()};
     const SemSettings& s = settings();
-    const std::size_t cells = static_cast<std::size_t>(grid().heights.cell_count());
+    const std::int64_t height = grid().heights.height, width = grid().heights.width;
+    const std::int64_t rows = s.sweep_strip_rows > 0 ? s.sweep_strip_rows : height;
+    const std::int64_t begin = lo;  // bulk tiles come row by row: strips start at a tile's row
+    const std::int64_t end = std::min(height, std::max(begin + rows, hi + 1));
+    const std::size_t cells = static_cast<std::size_t>((end - begin) * width);
     const std::size_t count = static_cast<std::size_t>(s.azimuth_count());
     constexpr double kMaxBytes = 8.0 * (1ull << 30);
     if (static_cast<double>(cells * count) * sizeof(float) > kMaxBytes)
       fail(
-          "--method sweep holds every cell's mask in memory ({:.1f} GiB here, at most 8); use "
-          "--method pyramid with --max-distance for tiles of bounded memory",
-          static_cast<double>(cells * count) * sizeof(float) / (1ull << 30));
-    if (grid().heights.row_stride != grid().heights.width)
+          "--method sweep holds the masks of {} rows at once ({:.1f} GiB here, at most 8); give "
+          "--memory to sweep in strips, or use --method pyramid",
+          end - begin, static_cast<double>(cells * count) * sizeof(float) / (1ull << 30));
+    if (grid().heights.row_stride != width)
       fail("internal: --method sweep needs a contiguous grid");
-    swept.reset(new float[cells * count]);  // every value is written by the sweep
+    strip_.reset();                          // the old strip goes before the new one is allocated
+    strip_.reset(new float[cells * count]);  // every value is written by the sweep
     tbb::parallel_for(std::size_t{0}, count, [&](std::size_t a) {
-      cpu::sweep_azimuth(grid(), s.azimuth_deg(static_cast<int>(a)), s.observer_height_m,
-                         swept.get() + a * cells);
+      cpu::sweep_azimuth(grid(), s.azimuth_deg(static_cast<int>(a)), s.observer_height_m, begin,
+                         end, strip_.get() + a * cells);
     });
+    strip_begin_ = begin, strip_end_ = end;
+    return {begin, end, strip_.get()};
   }
+
+ private:
+  mutable std::mutex strip_mutex_;
+  mutable std::unique_ptr<float[]> strip_;
+  mutable std::int64_t strip_begin_ = 0, strip_end_ = 0;
 };
 
 class CpuSemKernel final : public SemKernel {
@@ -102,6 +128,8 @@ class CpuSemKernel final : public SemKernel {
     check_sem_request(grid, settings, targets, output);
 
     const MaxPyramid* pyramid_ptr = plan.pyramid ? &*plan.pyramid : nullptr;
+    const bool swept = settings.method == SemMethod::sweep;
+    const CpuPlan::SweptStrip strip = swept ? plan.swept_strip_for(targets) : CpuPlan::SweptStrip{};
     const std::vector<WorkItem> items = plan_work(targets);
 
     tbb::parallel_for(
@@ -124,13 +152,9 @@ class CpuSemKernel final : public SemKernel {
               float best[cpu::kGroupLanes];
               rays.first_outside_row(a, targets[first], lanes, end);
               std::fill(best, best + lanes, -std::numeric_limits<float>::infinity());
-              if (plan.swept) {
-                const std::size_t cells = static_cast<std::size_t>(grid.heights.cell_count());
-                for (int j = 0; j < lanes; ++j) {
-                  const CellIndex t = targets[first + j];
-                  best[j] = plan.swept[a * cells + static_cast<std::size_t>(
-                                                       t.row * grid.heights.width + t.col)];
-                }
+              if (swept) {
+                for (int j = 0; j < lanes; ++j)
+                  best[j] = strip.at(a, targets[first + j], grid.heights.width);
               } else if (lanes == cpu::kGroupLanes) {
                 cpu::march_group(rays, a, grid, pyramid_ptr, targets[first], h0, end, best);
               } else {
@@ -150,7 +174,7 @@ class CpuSemKernel final : public SemKernel {
                   output.nodata_cells[o] =
                       cpu::count_nodata(rays, a, grid, targets[first + j], end[j]);
                 if (!output.horizon_distance_m.empty()) {
-                  const int k = nodata[j] || plan.swept
+                  const int k = nodata[j] || swept
                                     ? 0
                                     : cpu::argmax_checkpoint(rays, a, grid, targets[first + j],
                                                              h0[j], end[j]);

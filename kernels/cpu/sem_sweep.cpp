@@ -1,5 +1,6 @@
 #include "kernels/cpu/sem_sweep.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -64,7 +65,7 @@ std::vector<CellIndex> sweep_line_ahead(const HeightGrid& grid, double azimuth_d
 }
 
 void sweep_azimuth(const HeightGrid& grid, double azimuth_deg, double observer_height_m,
-                   float* tangent_out) {
+                   std::int64_t row_begin, std::int64_t row_end, float* tangent_out) {
   const LineGeometry g = geometry(grid, azimuth_deg);
   const std::int64_t width = grid.heights.width, height = grid.heights.height;
   const std::int64_t major_extent = g.major_is_col ? width : height;
@@ -94,7 +95,13 @@ void sweep_azimuth(const HeightGrid& grid, double azimuth_deg, double observer_h
     const std::int64_t n = b + offset_of_step(step);
     return grows ? n < 0 : n >= minor_extent;
   };
+  // Rows along a line are monotone in the walk: a walk that has passed the strip stops. With
+  // columns as the major axis a line's rows are b + offsets, so lines wholly above or below the
+  // strip are skipped.
+  const auto [offset_min, offset_max] = std::minmax_element(offset_at.begin(), offset_at.end());
+  const bool rows_grow = g.major_is_col ? grows : g.sign < 0;
   for (std::int64_t b = lo; b <= hi; ++b) {
+    if (g.major_is_col && (b + *offset_max < row_begin || b + *offset_min >= row_end)) continue;
     hull_s.clear();
     hull_h.clear();
     std::int64_t first = 0, last = major_extent;  // first step inside
@@ -109,8 +116,11 @@ void sweep_azimuth(const HeightGrid& grid, double azimuth_deg, double observer_h
       const std::int64_t m = far_end - g.sign * step;
       const std::int64_t n = b + offset_at[m];
       const std::int64_t row = g.major_is_col ? n : m, col = g.major_is_col ? m : n;
+      if (rows_grow ? row >= row_end : row < row_begin) break;
+      const bool in_strip = row >= row_begin && row < row_end;
       const float h = grid.heights(row, col);
-      float& out = tangent_out[row * width + col];
+      float unused = 0.0f;
+      float& out = in_strip ? tangent_out[(row - row_begin) * width + col] : unused;
       if (std::isnan(h)) {
         out = std::numeric_limits<float>::quiet_NaN();
         continue;  // nodata never blocks
@@ -123,7 +133,7 @@ void sweep_azimuth(const HeightGrid& grid, double azimuth_deg, double observer_h
         hull_h.pop_back();
       }
       out = -std::numeric_limits<float>::infinity();
-      if (!hull_s.empty()) {
+      if (in_strip && !hull_s.empty()) {
         // A raised observer sees its tangent at or beyond the ground point's: walk outwards.
         const double z = static_cast<double>(h) + observer_height_m;
         std::size_t i = hull_s.size() - 1;

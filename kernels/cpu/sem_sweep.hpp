@@ -10,17 +10,27 @@
 // length. Distances are measured along the azimuth (the projection of the cell-centre offset),
 // not between cell centres as in the march: the sampling differs slightly from the march's,
 // which is why it is tested against a brute-force march of its own sampling, not the march.
+#include <cstdint>
 #include <vector>
 
 #include "kernels/sem_settings.hpp"
 
 namespace umbra::kernels::cpu {
 
-// tan(mask) of every cell at `azimuth_deg` into tangent_out[row * width + col] (-infinity when
-// nothing lies ahead, NaN on nodata cells), observer at DSM + observer_height_m (>= 0), to the
-// DSM edge. Every cell is written exactly once.
+// tan(mask) at `azimuth_deg` of every cell in rows [row_begin, row_end) into
+// tangent_out[(row - row_begin) * width + col] (-infinity when nothing lies ahead, NaN on nodata
+// cells), observer at DSM + observer_height_m (>= 0), to the DSM edge. Every cell of those rows
+// is written exactly once, with the value the whole-grid sweep gives it: each line is still
+// walked from the DSM edge, but lines that miss the rows are skipped and a walk stops once it
+// has passed them, so a strip of S rows costs about S + (its distance from the far edge) cells
+// per line instead of the whole grid's.
 void sweep_azimuth(const HeightGrid& grid, double azimuth_deg, double observer_height_m,
-                   float* tangent_out);
+                   std::int64_t row_begin, std::int64_t row_end, float* tangent_out);
+// The whole grid.
+inline void sweep_azimuth(const HeightGrid& grid, double azimuth_deg, double observer_height_m,
+                          float* tangent_out) {
+  sweep_azimuth(grid, azimuth_deg, observer_height_m, 0, grid.heights.height, tangent_out);
+}
 
 // The cells of the sweep line through `target` that lie ahead of it, as (row, col), nearest
 // first: the sampling sweep_azimuth() uses, for brute-force references.
