@@ -326,15 +326,17 @@ void add_sem_command(CLI::App& app, const GlobalOptions& global) {
       fail("sem: --json and --skyplot are point-mode outputs; use them with --point or --points");
     if (!opt.plan.empty()) {
       if (!bulk_mode) fail("sem --plan: a plan is of a bulk run; give --all or --mask");
-      if (!opt.visible.empty()) fail("sem --plan: --visible-count is not tiled yet; run it whole");
       PlanRequest request{opt.dsm,  opt.plan,       opt.mask, opt.tiles,  opt.tile_size, opt.tile,
-                          settings, opt.float_cube, {},       opt.cutoff, opt.compress};
+                          settings, opt.float_cube, {},       opt.cutoff, opt.compress,  {}};
       const std::pair<const char*, const std::string*> derived[] = {{"svf", &opt.svf},
                                                                     {"vsf", &opt.vsf},
                                                                     {"mean_mask", &opt.mean_mask},
                                                                     {"open_sky", &opt.open_sky}};
       for (const auto& [name, path] : derived)
         if (!path->empty()) request.derived.push_back(name);
+      if (!opt.visible.empty())
+        request.sky = sky_epochs(
+            opt, raster::RasterSource::open(opt.dsm, raster::GridCheck::metric_north_up));
       write_plan(request);
       return;
     }

@@ -29,6 +29,18 @@ nlohmann::json bulk_json(const PlanRequest& r) {
           {"pyramid_min_ray", s.pyramid_min_ray}};
 }
 
+nlohmann::json sky_json(const raster::SkyEpochs& sky) {
+  return {{"cutoff_deg", sky.cutoff_deg}, {"epochs", sky.directions}};
+}
+
+raster::SkyEpochs sky_of(const nlohmann::json& j) {
+  raster::SkyEpochs sky;
+  sky.cutoff_deg = j.at("cutoff_deg").get<double>();
+  sky.directions = j.at("epochs").get<std::vector<std::vector<std::array<double, 2>>>>();
+  if (sky.directions.empty()) fail("--visible-count: no epoch in the plan");
+  return sky;
+}
+
 kernels::SemSettings settings_of(const nlohmann::json& b) {
   kernels::SemSettings s;
   s.azimuth_step_deg = b.at("azimuth_step_deg").get<double>();
@@ -62,7 +74,10 @@ raster::BulkOutputs outputs_of(const raster::SemPlan& plan, const std::filesyste
       outputs.mean_mask = path;
     else if (product == "open_sky")
       outputs.open_sky = path;
-    else
+    else if (product == "visible") {
+      outputs.visible = path;
+      outputs.sky = sky_of(b.at("visible_sky"));
+    } else
       fail("unknown product '{}'", product);
   }
   return outputs;
@@ -95,8 +110,10 @@ void write_plan(const PlanRequest& r) {
   PlanRequest stored = r;
   stored.settings = settings;
   plan.bulk = bulk_json(stored);
+  if (r.sky) plan.bulk["visible_sky"] = sky_json(*r.sky);
   plan.products = {"cube"};
   for (const auto& d : r.derived) plan.products.push_back(d);
+  if (r.sky) plan.products.push_back("visible");
   const raster::BulkOutputs outputs = outputs_of(plan, ".", 0);  // every tile's products
   kernels::SemSettings per_tile = settings;  // the sweep holds the masks of a tile's rows
   if (settings.method == kernels::SemMethod::sweep)

@@ -30,7 +30,7 @@ struct SemPlan {
   bool whole_dsm_halo = false;
   double memory_estimate_bytes = 0;   // one tile's working memory
   nlohmann::json bulk;                // the bulk run's settings and products (cmd_sem's keys)
-  std::vector<std::string> products;  // "cube", "svf", "vsf", "mean_mask", "open_sky"
+  std::vector<std::string> products;  // "cube", "svf", "vsf", "mean_mask", "open_sky", "visible"
   std::vector<GridRegion> tiles;      // row-major
 };
 

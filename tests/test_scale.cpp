@@ -1,7 +1,8 @@
 // Bulk SEM beyond one process: a tile plan of the Bilbao DSM computed by 4 processes (GNU
 // parallel, or xargs -P where it is not installed) and mosaicked gives the one-process cube's
 // values, and the same COG byte for byte; tiles are idempotent; a changed DSM, a missing tile
-// and a tile outside the plan are refused with one line.
+// and a tile outside the plan are refused with one line. The derived rasters tile the same way,
+// --visible-count included.
 #include <gdal_priv.h>
 #include <gtest/gtest.h>
 
@@ -40,10 +41,16 @@ TEST(TilePlan, FourProcessesGiveTheOneProcessCube) {
   test::TempDir dir;
   const std::string dsm = (test::data_dir() / "bilbao/BDSM.tif").string();
   const std::string plan = (dir / "plan.json").string();
+  // --visible-count over three epochs: the plan stores the satellites' directions.
+  const std::string sky = " --nav " +
+                          (test::data_dir() / "gnss/smartloc_berlin/brdc1580.16n").string() +
+                          " --time 2016-06-06T11:10:00 --until 2016-06-06T12:10:00 --every 1800 ";
   auto r = test::run_umbra("-q sem " + dsm + kSettings + "-o " + (dir / "one.tif").string() +
-                           " --svf " + (dir / "one_svf.tif").string());
+                           " --svf " + (dir / "one_svf.tif").string() + " --visible-count " +
+                           (dir / "one_vis.tif").string() + sky);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  r = test::run_umbra("sem " + dsm + kSettings + "--svf svf --plan " + plan + " --tiles 4");
+  r = test::run_umbra("sem " + dsm + kSettings + "--svf svf --visible-count vis" + sky + "--plan " +
+                      plan + " --tiles 4");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("4 tiles of 768 cells"), std::string::npos) << r.err;
 
@@ -65,6 +72,9 @@ TEST(TilePlan, FourProcessesGiveTheOneProcessCube) {
   EXPECT_TRUE(one == all_bands(dir / "m.vrt"));
   EXPECT_TRUE(one == all_bands(dir / "m.tif"));
   EXPECT_TRUE(all_bands(dir / "one_svf.tif") == all_bands(dir / "m.svf.vrt"));
+  const auto visible = all_bands(dir / "one_vis.tif");
+  ASSERT_EQ(visible.size(), 1359u * 1359u * 3u * 4u);
+  EXPECT_TRUE(visible == all_bands(dir / "m.visible.vrt"));
   // The mosaic's COG is the one-process cube's COG, byte for byte.
   r = test::run_umbra("-q convert " + (dir / "one.tif").string() + " " +
                       (dir / "one_cog.tif").string() + " --cog");
