@@ -42,3 +42,6 @@ target_link_libraries(shadowmatch_bench PRIVATE umbra_positioning CLI11::CLI11 f
 
 add_executable(roadside_eval roadside_eval.cpp)
 target_link_libraries(roadside_eval PRIVATE umbra_mapping umbra_raster CLI11::CLI11 fmt::fmt umbra_options)
+# Tiles crossed per ray of a voxel run, per tile size (docs/scale.md, issue 15 part 4).
+add_executable(tile_crossings tile_crossings.cpp)
+target_link_libraries(tile_crossings PRIVATE umbra_voxel CLI11::CLI11 fmt::fmt umbra_options)
