@@ -286,7 +286,8 @@ void add_sem_command(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::Range(std::int64_t{16}, std::int64_t{1} << 30));
   cmd->add_option("--memory", o.memory,
                   "Bulk: working-memory budget, e.g. 4G (default: 3/4 of the physical memory); "
-                  "a run that needs more is refused before it starts");
+                  "a run that needs more is refused before it starts; --method sweep sweeps "
+                  "strips of rows that fit it");
   cmd->add_option("--visible-count", o.visible,
                   "Bulk: 3-band raster of the mean number of satellites above the mask, and the "
                   "mean GDOP and PDOP of that set, over --time .. --until");
