@@ -34,8 +34,8 @@ void add_sem_flags(CLI::App* cmd, SemFlags& flags) {
                   "(Dozier 1981), O(1) per cell and azimuth, slightly different sampling (median "
                   "0.02 deg from the march, but degrees where the masking cell is a few cells "
                   "away), to the DSM edge only, cpu backend only. The sweep pays for bulk runs "
-                  "with rays to the edge over many azimuths (Bilbao 1359^2, 360 azimuths: about "
-                  "half the pyramid's time); it sweeps strips of rows that fit --memory, 4 "
+                  "with rays to the edge over many azimuths (Bilbao 1359^2, 360 azimuths: 55-60 "
+                  "% of the pyramid's time); it sweeps strips of rows that fit --memory, 4 "
                   "bytes per cell of a row and azimuth (Bilbao at 360 azimuths: 2 MB a row; "
                   "docs/sem.md). The default stays "
                   "the pyramid: the march's own sampling, and any --max-distance")
