@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 umbra=${1:-build}/umbra
 shift || true
 budgets=("$@")
-[ ${#budgets[@]} -gt 0 ] || budgets=(2G 1G 600M 400M)
+[ ${#budgets[@]} -gt 0 ] || budgets=(2G 1G 600M 450M 400M)
 [ -x /usr/bin/time ] || DEBIAN_FRONTEND=noninteractive apt-get install -y -qq time
 dsm=data/bilbao/BDSM.tif
 work=$(mktemp -d)
@@ -17,7 +17,10 @@ trap 'rm -rf "$work"' EXIT
 run() {  # name, then umbra arguments
   local name=$1
   shift
-  /usr/bin/time -f "%e %M" -o "$work/t" "$umbra" sem "$dsm" --all "$@" 2>"$work/log"
+  if ! /usr/bin/time -f "%e %M" -o "$work/t" "$umbra" sem "$dsm" --all "$@" 2>"$work/log"; then
+    printf '%-22s refused: %s\n' "$name" "$(grep -m1 'error' "$work/log" | cut -c1-150)"
+    return 1
+  fi
   read -r wall rss <"$work/t"
   strips=$(grep -o 'strips of [0-9]* rows' "$work/log" || echo "one strip (every cell)")
   printf '%-22s %7.1f s  peak RSS %6.0f MiB  %s\n' "$name" "$wall" "$(echo "$rss / 1024" | bc -l)" \
@@ -27,7 +30,7 @@ echo "Bilbao 1359x1359, 360 azimuths, to the DSM edge, $(nproc) cores:"
 run "pyramid (default)" -o "$work/pyramid.tif"
 run "sweep, default budget" --method sweep -o "$work/sweep.tif"
 for b in "${budgets[@]}"; do
-  run "sweep, --memory $b" --method sweep --memory "$b" -o "$work/sweep_$b.tif"
+  run "sweep, --memory $b" --method sweep --memory "$b" -o "$work/sweep_$b.tif" || continue
   cmp -s "$work/sweep.tif" "$work/sweep_$b.tif" && echo "  cube identical to the whole-DSM sweep" ||
     echo "  cube DIFFERENT from the whole-DSM sweep"
 done

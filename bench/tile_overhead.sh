@@ -33,4 +33,8 @@ m1=$(median "${one[@]}") m2=$(median "${tiled[@]}")
 cmp -s "$work/m.tif" "$work/one_cog.tif" && same="identical (COGs byte for byte)" || same=DIFFERENT
 echo "Bilbao 1359x1359, 360 azimuths, --max-distance 300, $(nproc) cores, $rounds rounds:"
 echo "one process ${one[*]} s (median $m1); 4 tiles + VRT ${tiled[*]} s (median $m2);"
-echo "overhead $(echo "scale=1; 100 * ($m2 - $m1) / $m1" | bc) %; mosaic values $same"
+# Rounds alternate, so each round's pair shares the machine's state of the moment: the median of
+# the per-round overheads is the steadier figure on a noisy machine.
+paired=()
+for i in "${!one[@]}"; do paired+=("$(echo "100 * (${tiled[$i]} - ${one[$i]}) / ${one[$i]}" | bc -l)"); done
+echo "overhead $(echo "scale=1; 100 * ($m2 - $m1) / $m1" | bc) % (medians), $(printf '%.1f' "$(median "${paired[@]}")") % (median of the rounds' own); mosaic values $same"
