@@ -15,6 +15,17 @@
 
 #include "voxel/rays.hpp"
 
+namespace {
+
+// The tile index of coordinate v (map frame, from the box's corner) along an axis of `side`
+// metres: the box's faces belong to its edge tiles (clipped rays end on them, to float rounding).
+std::int64_t tile_of(double v, double tile, double side) {
+  const auto last = static_cast<std::int64_t>(std::ceil(side / tile)) - 1;
+  return std::clamp(static_cast<std::int64_t>(std::floor(v / tile)), std::int64_t{0}, last);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace umbra;
   CLI::App app("Tiles crossed per ray of a voxel run, per tile size");
@@ -61,11 +72,7 @@ int main(int argc, char** argv) {
       for (const voxel::VoxelRay& r : set.rays) {
         // A segment visits 1 + (x lines crossed) + (y lines crossed) tiles (one fewer through a
         // corner exactly, which the float end points make vanishingly rare).
-        // The box's faces belong to its edge tiles (clipped rays end on them, to float rounding).
-        const auto cell = [t](float v, double side) {
-          const auto last = static_cast<std::int64_t>(std::ceil(side / t)) - 1;
-          return std::clamp(static_cast<std::int64_t>(std::floor(v / t)), std::int64_t{0}, last);
-        };
+        const auto cell = [t](double v, double side) { return tile_of(v, t, side); };
         const std::uint64_t n =
             1 + static_cast<std::uint64_t>(
                     std::llabs(cell(r.end[0], side_x) - cell(r.origin[0], side_x)) +
@@ -75,8 +82,8 @@ int main(int argc, char** argv) {
         const int samples = std::max(1, static_cast<int>(std::ceil(len)));
         for (int k = 0; k < samples; ++k) {
           const double f = (k + 0.5) / samples;
-          const std::int64_t ix = cell(static_cast<float>(r.origin[0] + f * dx), side_x);
-          const std::int64_t iy = cell(static_cast<float>(r.origin[1] + f * dy), side_y);
+          const std::int64_t ix = cell(r.origin[0] + f * dx, side_x);
+          const std::int64_t iy = cell(r.origin[1] + f * dy, side_y);
           path[static_cast<std::size_t>(iy * nx + ix)] += len / samples;
         }
         total += n;
@@ -103,10 +110,7 @@ int main(int argc, char** argv) {
         const auto nx = static_cast<std::int64_t>(std::ceil(side_x / t));
         const auto ny = static_cast<std::int64_t>(std::ceil(side_y / t));
         if (nx < p || ny < p) continue;
-        const auto cell = [t](double v, double side) {
-          const auto last = static_cast<std::int64_t>(std::ceil(side / t)) - 1;
-          return std::clamp(static_cast<std::int64_t>(std::floor(v / t)), std::int64_t{0}, last);
-        };
+        const auto cell = [t](double v, double side) { return tile_of(v, t, side); };
         std::vector<double> load(static_cast<std::size_t>(R), 0.0);
         std::uint64_t copies = 0;
         std::vector<int> seen;
