@@ -45,3 +45,6 @@ target_link_libraries(roadside_eval PRIVATE umbra_mapping umbra_raster CLI11::CL
 # Tiles crossed per ray of a voxel run, per tile size (docs/scale.md, issue 15 part 4).
 add_executable(tile_crossings tile_crossings.cpp)
 target_link_libraries(tile_crossings PRIVATE umbra_voxel CLI11::CLI11 fmt::fmt umbra_options)
+# The footprint crossing kernel's grid against testing every footprint (docs/heights.md).
+add_executable(crossing_grid crossing_grid.cpp)
+target_link_libraries(crossing_grid PRIVATE umbra_kernels fmt::fmt umbra_options)

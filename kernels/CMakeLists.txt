@@ -9,6 +9,7 @@ add_library(umbra_kernels
   cpu/sem_sweep.cpp
   cpu/voxel_rays.cpp
   cpu/footprint_rays.cpp
+  cpu/footprint_grid.cpp
   cpu/cpu_backend.cpp)
 # The voxel maths must be the shader's bit for bit: no fused multiply-adds on any -march.
 set_source_files_properties(cpu/voxel_rays.cpp cpu/footprint_rays.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

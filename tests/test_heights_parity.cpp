@@ -3,11 +3,13 @@
 // cannot run.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <numbers>
 #include <random>
 
+#include "kernels/cpu/footprint_rays.hpp"
 #include "kernels/footprint_ray_kernel.hpp"
 #include "raster/footprint_geometry.hpp"
 #include "tests/test_backends.hpp"
@@ -110,6 +112,49 @@ TEST(FootprintCrossings, CpuAgreesWithTheDoublePrecisionBruteForce) {
     }
   }
   EXPECT_GT(checked, 1000u);
+}
+
+// The CPU kernel's grid of footprint boxes (from kFootprintGridMin footprints) gives what
+// testing every footprint gives, bit for bit: random paths, and the walk's hard cases — paths
+// along the axes and the diagonals, starting on lattice lines, outside the footprints' extent,
+// of length 0 — over a lattice of square footprints whose edges line up.
+TEST(FootprintCrossings, GridLookupEqualsTestingEveryFootprint) {
+  Scene s = scene(3, 400, 20000);
+  for (int gx = 0; gx < 20; ++gx)
+    for (int gy = 0; gy < 20; ++gy) {  // 10 m squares every 20 m, from (500, 0)
+      const float x0 = 500.0f + 20.0f * gx, y0 = 20.0f * gy, x1 = x0 + 10.0f, y1 = y0 + 10.0f;
+      s.boxes.insert(s.boxes.end(), {x0, y0, x1, y1});
+      const float ring[5][2] = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}, {x0, y0}};
+      for (int e = 0; e < 4; ++e)
+        s.edges.insert(s.edges.end(),
+                       {ring[e][0], ring[e][1], ring[e + 1][0], ring[e + 1][1], 10.0f * e, 10.0f});
+      s.edge_first.push_back(static_cast<std::uint32_t>(s.edges.size() / 6));
+    }
+  const float r = std::sqrt(0.5f);
+  for (float start : {490.0f, 500.0f, 505.0f, 510.0f, 515.0f, 600.0f, 880.0f})
+    for (const auto& dir : std::vector<std::array<float, 2>>{
+             {1, 0}, {-1, 0}, {0, 1}, {0, -1}, {r, r}, {-r, r}, {r, -r}, {-r, -r}})
+      for (float max_t : {0.0f, 15.0f, 500.0f})
+        s.paths.insert(s.paths.end(), {start, start - 500.0f, dir[0], dir[1], max_t});
+  const std::size_t n = s.paths.size() / 5, k = kFootprintRayCapacity;
+  Result a{std::vector<std::uint32_t>(n), std::vector<std::uint32_t>(n * k),
+           std::vector<float>(n * k), std::vector<float>(n * k)};
+  Result b = a;
+  const kernels::FootprintEdges fp{s.boxes, s.edge_first, s.edges};
+  kernels::cpu::cross_footprints(fp, s.paths, {a.count, a.footprint, a.distance, a.perimeter},
+                                 true);
+  kernels::cpu::cross_footprints(fp, s.paths, {b.count, b.footprint, b.distance, b.perimeter},
+                                 false);
+  ASSERT_EQ(a.count, b.count);
+  std::size_t crossings = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < std::min<std::size_t>(a.count[i], k); ++j, ++crossings) {
+      const std::size_t slot = i * k + j;
+      ASSERT_EQ(a.footprint[slot], b.footprint[slot]) << "path " << i;
+      ASSERT_EQ(std::memcmp(&a.distance[slot], &b.distance[slot], 4), 0) << "path " << i;
+      ASSERT_EQ(std::memcmp(&a.perimeter[slot], &b.perimeter[slot], 4), 0) << "path " << i;
+    }
+  EXPECT_GT(crossings, 20000u);
 }
 
 TEST(FootprintCrossings, VulkanGivesTheCpusCrossingsBitForBit) {
