@@ -2,6 +2,7 @@
 #include "cli/commands.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "raster/gdal_io.hpp"
 #include "raster/sem_plan.hpp"
 
 namespace umbra::cli {
@@ -26,6 +27,13 @@ void run_mosaic(const MosaicOptions& o) {
   const raster::SemPlan plan = raster::read_sem_plan(o.plan);
   const std::filesystem::path dir =
       o.tiles_dir.empty() ? raster::default_tiles_dir(o.plan) : std::filesystem::path(o.tiles_dir);
+  // A complete tile is skipped by a rerun whatever the DSM now holds: the mosaic checks the
+  // whole DSM against the plan once, so tiles of an old and a new DSM are never joined.
+  std::vector<std::size_t> every(plan.tiles.size());
+  for (std::size_t k = 0; k < every.size(); ++k) every[k] = k;
+  raster::verify_dsm_tiles(plan, o.plan,
+                           raster::RasterSource::open(plan.dsm, raster::GridCheck::metric_north_up),
+                           every);
   for (const auto& product : plan.products) {
     const auto path = product_output(out, product);
     raster::mosaic_product(plan, dir, product, path, raster::parse_compression(o.compress));

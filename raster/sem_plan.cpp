@@ -97,13 +97,13 @@ std::vector<std::size_t> tiles_read_by(const SemPlan& plan, std::size_t k) {
   return read;
 }
 
-void verify_dsm_for_tile(const SemPlan& plan, const std::filesystem::path& plan_path,
-                         const RasterSource& dsm, std::size_t k) {
+void verify_dsm_tiles(const SemPlan& plan, const std::filesystem::path& plan_path,
+                      const RasterSource& dsm, const std::vector<std::size_t>& tiles) {
   if (dsm.georef().width != plan.dsm_width || dsm.georef().height != plan.dsm_height)
     fail("{}: {}x{} cells, not the {}x{} grid of the plan {}; make a new plan", plan.dsm.string(),
          dsm.georef().width, dsm.georef().height, plan.dsm_width, plan.dsm_height,
          plan_path.string());
-  for (const std::size_t j : tiles_read_by(plan, k)) {
+  for (const std::size_t j : tiles) {
     std::int64_t valid = 0;
     const std::string now = region_checksum(dsm, plan.tiles[j], valid);
     if (now != plan.dsm_tile_checksums[j])
@@ -114,6 +114,11 @@ void verify_dsm_for_tile(const SemPlan& plan, const std::filesystem::path& plan_
           plan.tiles[j].col, plan.tiles[j].col + plan.tiles[j].width - 1, plan_path.string(), now,
           plan.dsm_tile_checksums[j]);
   }
+}
+
+void verify_dsm_for_tile(const SemPlan& plan, const std::filesystem::path& plan_path,
+                         const RasterSource& dsm, std::size_t k) {
+  verify_dsm_tiles(plan, plan_path, dsm, tiles_read_by(plan, k));
 }
 
 std::vector<GridRegion> plan_tiles(std::int64_t width, std::int64_t height, std::int64_t plan_tile,

@@ -43,7 +43,10 @@ struct DsmChecksums {
 DsmChecksums dsm_checksums(const RasterSource& dsm, const std::vector<GridRegion>& tiles);
 // The tiles holding a cell that tile k's run reads: its cells and the halo around them.
 std::vector<std::size_t> tiles_read_by(const SemPlan& plan, std::size_t k);
-// Throws naming the DSM, the plan and the first tile read by tile k whose values changed.
+// Throws naming the DSM, the plan and the first of `tiles` whose values changed.
+void verify_dsm_tiles(const SemPlan& plan, const std::filesystem::path& plan_path,
+                      const RasterSource& dsm, const std::vector<std::size_t>& tiles);
+// The same for the tiles that tile k's run reads.
 void verify_dsm_for_tile(const SemPlan& plan, const std::filesystem::path& plan_path,
                          const RasterSource& dsm, std::size_t k);
 

@@ -126,6 +126,12 @@ TEST(TilePlan, AChangedDsmIsRefused) {
             std::string::npos)
       << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "plan.tiles/tile_28.tif"));
+  // Tile 0 finished after the change and is kept by a rerun, but the mosaic checks the whole
+  // DSM: no mosaic joins tiles of two DSMs.
+  r = test::run_umbra("-q mosaic " + plan + " -o " + (dir / "m.vrt").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("the DSM's values in tile 35"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "m.vrt"));
   r = test::run_umbra("-q sem " + dsm.string() + kSettings + "--plan " + plan);
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("--tiles N or --tile-size"), std::string::npos) << r.err;
