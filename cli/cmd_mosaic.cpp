@@ -1,4 +1,6 @@
 // umbra mosaic PLAN -o CUBE.vrt|CUBE.tif: the tiles of a bulk SEM plan as one raster per product.
+#include <numeric>
+
 #include "cli/commands.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
@@ -30,7 +32,7 @@ void run_mosaic(const MosaicOptions& o) {
   // A complete tile is skipped by a rerun whatever the DSM now holds: the mosaic checks the
   // whole DSM against the plan once, so tiles of an old and a new DSM are never joined.
   std::vector<std::size_t> every(plan.tiles.size());
-  for (std::size_t k = 0; k < every.size(); ++k) every[k] = k;
+  std::iota(every.begin(), every.end(), std::size_t{0});
   raster::verify_dsm_tiles(plan, o.plan,
                            raster::RasterSource::open(plan.dsm, raster::GridCheck::metric_north_up),
                            every);

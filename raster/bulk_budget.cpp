@@ -81,17 +81,20 @@ kernels::SemSettings fit_sweep_to_budget(const Georef& g, kernels::SemSettings s
   if (settings.method != kernels::SemMethod::sweep) return settings;
   const double memory = budget_bytes(outputs);
   if (memory <= 0) return settings;  // unknown machine: the rows asked (0: the whole grid)
-  const std::int64_t most = settings.sweep_strip_rows > 0 ? settings.sweep_strip_rows : g.height;
+  // A plan's tile (a region) sweeps its own rows only.
+  const std::int64_t rows = outputs.region ? outputs.region->height : g.height;
+  const std::int64_t most =
+      settings.sweep_strip_rows > 0 ? std::min(settings.sweep_strip_rows, rows) : rows;
   settings.sweep_strip_rows = most;
   if (estimate_bulk_budget(g, settings, outputs, halo).working_bytes <= memory) return settings;
   settings.sweep_strip_rows = 1;
   const double fixed = estimate_bulk_budget(g, settings, outputs, halo).working_bytes;
   const double per_row = static_cast<double>(g.width) * settings.azimuth_count() * 4.0;
   const std::int64_t tile = std::max<std::int64_t>(1, outputs.tile_size);
-  const double rows = std::floor((memory - fixed) / per_row);
+  const double fit = std::floor((memory - fixed) / per_row);
   // Whole bulk tiles per strip, at least one: a tile's rows are swept together.
   settings.sweep_strip_rows =
-      std::min(most, std::max<std::int64_t>(tile, static_cast<std::int64_t>(rows) / tile * tile));
+      std::min(most, std::max<std::int64_t>(tile, static_cast<std::int64_t>(fit) / tile * tile));
   return settings;
 }
 

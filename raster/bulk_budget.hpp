@@ -20,7 +20,8 @@ struct BulkBudget {
 BulkBudget estimate_bulk_budget(const Georef& g, const kernels::SemSettings& settings,
                                 const BulkOutputs& outputs, std::int64_t halo_cells);
 
-// --method sweep: the rows asked (0: the whole grid) when their masks fit the budget, else the
+// --method sweep: the rows asked (0: the whole grid, or the region's rows for a plan's tile)
+// when their masks fit the budget, else the
 // most rows (whole bulk tiles, at least one) that do; other methods unchanged.
 kernels::SemSettings fit_sweep_to_budget(const Georef& g, kernels::SemSettings settings,
                                          const BulkOutputs& outputs, std::int64_t halo_cells);

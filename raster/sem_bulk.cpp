@@ -133,13 +133,8 @@ class BulkOutputConsumer final : public SemBatchConsumer {
 BulkSummary run_bulk_sem(const RasterSource& dsm, const TargetMask& targets,
                          const kernels::SemSettings& asked, const BulkOutputs& outputs,
                          kernels::Backend& backend) {
-  kernels::SemSettings capped = asked;
-  if (outputs.region && asked.method == kernels::SemMethod::sweep)  // a plan's tile: its rows
-    capped.sweep_strip_rows = asked.sweep_strip_rows > 0
-                                  ? std::min(asked.sweep_strip_rows, outputs.region->height)
-                                  : outputs.region->height;
   const kernels::SemSettings settings =
-      fit_sweep_to_budget(dsm.georef(), capped, outputs,
+      fit_sweep_to_budget(dsm.georef(), asked, outputs,
                           halo_cells(dsm.georef().transform, asked.max_distance_m,
                                      std::max(dsm.georef().width, dsm.georef().height)));
   const std::int64_t rows_needed = outputs.region ? outputs.region->height : dsm.georef().height;
