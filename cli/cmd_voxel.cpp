@@ -94,7 +94,7 @@ void choose_volume(const VoxelOptions& o, voxel::VoxelJob& job) {
   }
 }
 
-void run_voxel(const VoxelOptions& o, const GlobalOptions& global) {
+void run_voxel(const VoxelOptions& o, const GlobalOptions& global, voxel::RankGroup* group) {
   voxel::VoxelJob job;
   job.sensor = o.config.empty() ? voxel::SensorModel{} : voxel::read_sensor_model(o.config);
   if (o.print_config) {
@@ -167,7 +167,8 @@ void run_voxel(const VoxelOptions& o, const GlobalOptions& global) {
   job.footprint_heights = o.footprint_heights;
 
   auto backend = make_backend(global);
-  const voxel::VoxelSummary s = voxel::run_voxel_job(job, *backend);
+  const voxel::VoxelSummary s = voxel::run_voxel_job(job, *backend, group);
+  if (group != nullptr && group->rank() != 0) return;  // rank 0 wrote the outputs
   log::info(
       "voxel: {} rays ({} outside the box), {} voxel updates, {} voxels known, {} occupied, "
       "{:.2f} bytes per voxel, {:.1f} s",
@@ -247,7 +248,7 @@ void run_fit_sensor(const FitOptions& o) {
 
 }  // namespace
 
-void add_voxel_command(CLI::App& app, const GlobalOptions& global) {
+void add_voxel_command(CLI::App& app, const GlobalOptions& global, voxel::RankGroup* group) {
   auto o = std::make_shared<VoxelOptions>();
   CLI::App* cmd = app.add_subcommand(
       "voxel",
@@ -354,10 +355,11 @@ void add_voxel_command(CLI::App& app, const GlobalOptions& global) {
     apply_global_options(global);
     run_fit_sensor(*f);
   });
-  cmd->callback([o, &global, fit] {
+  cmd->callback([o, &global, fit, group] {
     if (fit->parsed()) return;  // the fit-sensor verb ran
     apply_global_options(global);
-    run_voxel(*o, global);
+    if (group != nullptr && group->rank() != 0) log::set_quiet(true);  // rank 0 speaks
+    run_voxel(*o, global, group);
   });
 }
 

@@ -7,6 +7,10 @@
 
 #include "kernels/backend.hpp"
 
+namespace umbra::voxel {
+class RankGroup;
+}
+
 namespace umbra::cli {
 
 struct GlobalOptions {
@@ -22,6 +26,8 @@ std::unique_ptr<kernels::Backend> make_backend(const GlobalOptions& global);
 // "512M", "2G", "1.5G", "4096" (MiB) -> bytes; throws umbra::Error naming the flag.
 std::uint64_t parse_memory_size(const std::string& text, const char* flag);
 
+// --threads, --backend, --device, --gpu-memory and --quiet (every program's).
+void add_global_options(CLI::App& app, GlobalOptions& global);
 // Applies the global flags; every subcommand calls it first (CLI11 runs subcommand callbacks
 // before the parent's).
 void apply_global_options(const GlobalOptions& global);
@@ -36,7 +42,9 @@ void add_visibility_command(CLI::App& app, const GlobalOptions& global);
 void add_skyplot_command(CLI::App& app, const GlobalOptions& global);
 void add_simulate_command(CLI::App& app, const GlobalOptions& global);
 void add_sampling_command(CLI::App& app, const GlobalOptions& global);
-void add_voxel_command(CLI::App& app, const GlobalOptions& global);
+// With `group` (umbra-mpi), the map is split over the group's ranks (voxel/ranks.hpp).
+void add_voxel_command(CLI::App& app, const GlobalOptions& global,
+                       voxel::RankGroup* group = nullptr);
 void add_heights_command(CLI::App& app, const GlobalOptions& global);
 void add_context_command(CLI::App& app, const GlobalOptions& global);
 void add_shadowmatch_command(CLI::App& app, const GlobalOptions& global);

@@ -18,21 +18,7 @@ int main(int argc, char** argv) {
   app.fallthrough();  // global flags may follow the subcommand
   app.set_version_flag("--version", "umbra 0.1.0");
   cli::GlobalOptions global;
-  app.add_option("--threads", global.threads, "Worker threads for the CPU backend (0: all cores)")
-      ->check(CLI::Range(0, 1024));
-  app.add_option("--backend", global.backend,
-                 "Compute backend: cpu (TBB), vulkan (GPU; fails if it cannot run), or auto "
-                 "(vulkan on a GPU when there is one, else cpu)")
-      ->check(CLI::IsMember({"cpu", "vulkan", "auto"}))
-      ->capture_default_str();
-  app.add_option("--device", global.device,
-                 "Vulkan device index from `umbra devices` (default: first discrete GPU, else "
-                 "integrated, else the CPU device)")
-      ->check(CLI::Range(0, 64));
-  app.add_option("--gpu-memory", global.gpu_memory,
-                 "Device memory budget of the Vulkan backend, e.g. 2G or 512M (default: 3/4 of "
-                 "the device's memory); larger work runs in batches");
-  app.add_flag("-q,--quiet", global.quiet, "No progress bar or informational messages");
+  cli::add_global_options(app, global);
   cli::add_sem_command(app, global);
   cli::add_convert_command(app, global);
   cli::add_info_command(app, global);

@@ -11,7 +11,9 @@
 // update of voxel k for a ray with likelihood ratio r = P(z | free) / P(z | blocked) is
 //   delta_k = log L_B - log(L_F F_-k + L_B (1 - F_-k)) = -log(1 + (r - 1) F_-k).
 // Deltas leave as fixed-point integers (kVoxelFixedOne per unit of log-odds), so that summing
-// them is exact and independent of order, thread count and backend.
+// them is exact and independent of order, thread count and backend. S is a fixed-point sum too
+// (kVoxelSumOne): the parts of one ray that several processes hold sum to the whole ray's S
+// exactly (voxel/ranks.hpp), whatever the order.
 
 #include "kernels/glsl_prelude.h"
 
@@ -35,6 +37,11 @@ inline float umbra_maxf(float a, float b) { return a < b ? b : a; }
 
 UMBRA_CONSTANT(float, kVoxelFixedOne, 65536.0f)  // fixed-point units per unit of log-odds
 UMBRA_CONSTANT(float, kVoxelMaxDelta, 16.0f)     // one ray moves a voxel by at most this
+// A ray's softplus sum S is fixed point too, at 2^24 units per unit of log-odds: one voxel adds
+// at most 2^28 (its log-odds clamped to at most 15) and the sum saturates at 2^31 (128
+// log-odds, where F_-k is 0 in float long before), so it never wraps in 32 bits.
+UMBRA_CONSTANT(float, kVoxelSumOne, 16777216.0f)
+UMBRA_CONSTANT(UMBRA_U32, kVoxelRaySumCap, 2147483648u)
 UMBRA_CONSTANT(float, kUmbraLn2, 0.693147180559945f)
 UMBRA_CONSTANT(float, kUmbraLog2e, 1.44269504088896f)
 
@@ -107,6 +114,31 @@ UMBRA_INLINE UMBRA_I32 umbra_noisy_or_delta(float others, float ratio_minus_one,
   UMBRA_PRECISE float d = -(umbra_log2(umbra_maxf(t, 1e-30f)) * kUmbraLn2) * weight;
   d = umbra_minf(umbra_maxf(d, -kVoxelMaxDelta), kVoxelMaxDelta);
   return UMBRA_I32(umbra_round_even(d * kVoxelFixedOne));
+}
+
+// s = softplus(l) of one voxel in fixed point.
+UMBRA_INLINE UMBRA_U32 umbra_softplus_fixed(float l) {
+  UMBRA_PRECISE float s = umbra_minf(umbra_softplus(l) * kVoxelSumOne, 268435456.0f);
+  return UMBRA_U32(umbra_round_even(s));
+}
+
+// sum + s, saturating at kVoxelRaySumCap (sum <= the cap and s <= 2^28: never wraps).
+UMBRA_INLINE UMBRA_U32 umbra_ray_sum_add(UMBRA_U32 sum, UMBRA_U32 s) {
+  UMBRA_U32 t = sum + s;
+  return t > kVoxelRaySumCap ? kVoxelRaySumCap : t;
+}
+
+// The noisy-OR delta of a voxel of fixed-point softplus `own` on a ray of fixed-point sum `sum`.
+// A saturated sum leaves others above 112 log-odds, where umbra_exp2 has long reached its
+// floor: the exact sum would give the same delta.
+UMBRA_INLINE UMBRA_I32 umbra_noisy_or_delta_fixed(UMBRA_U32 sum, UMBRA_U32 own,
+                                                  float ratio_minus_one, float weight) {
+  UMBRA_U32 others = sum - own;
+  // To float in one rounding: both 16-bit halves convert exactly, the scaling is exact.
+  UMBRA_PRECISE float high = float(others >> 16) * 65536.0f;
+  UMBRA_PRECISE float units = high + float(others & 65535u);
+  UMBRA_PRECISE float o = units * (1.0f / kVoxelSumOne);
+  return umbra_noisy_or_delta(o, ratio_minus_one, weight);
 }
 
 #endif  // UMBRA_KERNELS_VOXEL_COMMON_H

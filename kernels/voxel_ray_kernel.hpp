@@ -5,6 +5,7 @@
 // (slots); a ray lists its slots in the order it crosses them. The CPU implementation is the
 // reference; the Vulkan one gives the same bits (tests/test_voxel_parity.cpp).
 #include <cstdint>
+#include <functional>
 #include <span>
 
 #include "kernels/kernel_family.hpp"
@@ -22,6 +23,11 @@ struct NoisyOrRays {
   std::span<const float> weight;           // per ray: 1, or 1/P for P position samples
 };
 
+// Between the two halves of a noisy-OR batch: every ray's fixed-point softplus sum over the
+// voxels this process holds (umbra_ray_sum_add), to be replaced in place by the sum over the
+// whole ray, where other processes hold other parts of the map (voxel/ranks.hpp).
+using RaySumExchange = std::function<void(std::span<std::uint32_t> sums)>;
+
 class VoxelRayKernel {
  public:
   static constexpr KernelFamily kFamily = KernelFamily::voxel_rays;
@@ -30,8 +36,11 @@ class VoxelRayKernel {
   // Noisy-OR: every ray's delta of each of its voxels against the frozen log-odds `belief`
   // (per slot), in fixed point (kVoxelFixedOne per unit, kernels/voxel_common.h), added to
   // `delta` (per slot). Integer sums: the result does not depend on ray order or threads.
+  // `exchange`, when given, completes the rays' sums before any delta is computed (it is called
+  // once per call, even for a batch without rays).
   virtual void noisy_or(const VoxelRayBatch& batch, const NoisyOrRays& rays,
-                        std::span<const float> belief, std::span<std::int64_t> delta) = 0;
+                        std::span<const float> belief, std::span<std::int64_t> delta,
+                        const RaySumExchange* exchange) = 0;
 
   // True when octomap() may be handed the map's own slots and values (the whole map, no
   // numbering of the batch's voxels): a host implementation. A device one wants the batch's.

@@ -20,6 +20,7 @@ add_library(umbra_voxel
   entropy_raster.cpp
   footprint_heights.cpp
   sensor_fit.cpp
+  ranks.cpp
   voxel_job.cpp
   voxel_bench.cpp)
 target_link_libraries(umbra_voxel PUBLIC umbra_core umbra_kernels umbra_raster umbra_gnss

@@ -42,6 +42,8 @@ class BatchBuilder {
   void count_evidence(ColumnEvidence* evidence) { evidence_ = evidence; }
   // The batch's bricks are stamped with `batch` (least recently used tiles page out first).
   void stamp(std::uint32_t batch) { batch_ = batch; }
+  // Only the voxels of these tiles are kept (a rank's share of a map split over ranks).
+  void keep_only(const TileSharding* tiles) { tiles_ = tiles; }
 
   // `numbered`: also number the batch's distinct voxels (batch()); else only make them known
   // (map_batch() indexes the map's own slots).
@@ -63,6 +65,7 @@ class BatchBuilder {
                           const std::size_t last = std::min(rays.size(), (c + 1) * kTraversalChunk);
                           for (std::size_t r = c * kTraversalChunk; r < last; ++r) {
                             grid_.ray_keys(rays[r].origin, rays[r].end, keys);
+                            if (tiles_ != nullptr) drop_other_ranks(keys);
                             out.keys.insert(out.keys.end(), keys.begin(), keys.end());
                             out.lengths.push_back(static_cast<std::uint32_t>(keys.size()));
                             for (const VoxelKey& k : keys) {
@@ -137,6 +140,20 @@ class BatchBuilder {
     std::size_t misses = 0;
     std::vector<BrickMap::BrickKey> missing_bricks;  // in ray order, consecutive ones once
   };
+
+  void drop_other_ranks(std::vector<VoxelKey>& keys) const {
+    // Consecutive voxels mostly share a tile.
+    TileId last{~0u, ~0u};
+    bool owned = false;
+    std::erase_if(keys, [&](const VoxelKey& k) {
+      const TileId t = TileSharding::tile_of_key(k);
+      if (!(t == last)) {
+        last = t;
+        owned = tiles_->owns(t);
+      }
+      return !owned;
+    });
+  }
 
   // The partition owning a slot: runs of 64 bricks, so that partitions share no cache lines of
   // the per-brick and per-voxel arrays (but at the runs' ends).
@@ -262,6 +279,7 @@ class BatchBuilder {
   OctomapGrid grid_;
   float initial_;
   ColumnEvidence* evidence_ = nullptr;
+  const TileSharding* tiles_ = nullptr;
   std::vector<Chunk> chunks_;
   std::vector<std::size_t> chunk_first_;
   std::vector<std::uint32_t> ray_first_, global_slots_, local_slots_, globals_;
@@ -323,7 +341,7 @@ void UpdateStats::add(const UpdateStats& o) {
 
 UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
                             const UpdateSettings& settings, kernels::VoxelRayKernel& kernel,
-                            ColumnEvidence* evidence, Progress* progress) {
+                            ColumnEvidence* evidence, Progress* progress, const RankShare* share) {
   settings.validate();
   map.rule = settings.rule;
   if (settings.rule == UpdateRule::octomap) {
@@ -343,13 +361,42 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
   // Per batch.
   std::vector<float> belief, update, ratio_minus_one, weight;
   std::vector<std::int64_t> local_delta;
+  std::vector<std::uint64_t> batch_sums;
 
   BatchBuilder builder(map, settings.initial_log_odds());
+  if (share != nullptr) builder.keep_only(share->tiles);
+  // The run's batches (all ranks' rays), each this rank's rays [held_first, held_end) of it.
+  const std::uint64_t total = share != nullptr ? share->total_rays : rays.size();
   for (int pass = 0; pass < passes; ++pass) {
     builder.count_evidence(pass == 0 ? evidence : nullptr);
-    for (std::size_t first = 0; first < rays.size(); first += settings.batch_rays) {
-      const auto batch_rays =
-          rays.subspan(first, std::min(settings.batch_rays, rays.size() - first));
+    std::size_t held_end = 0;
+    for (std::uint64_t first = 0; first < total; first += settings.batch_rays) {
+      const std::uint64_t last = std::min<std::uint64_t>(total, first + settings.batch_rays);
+      const std::size_t held_first = held_end;
+      if (share == nullptr)
+        held_end = static_cast<std::size_t>(last);
+      else
+        while (held_end < rays.size() && share->index[held_end] < last) ++held_end;
+      const auto batch_rays = rays.subspan(held_first, held_end - held_first);
+      // Completes this rank's ray sums with the other ranks' parts of the same rays.
+      const kernels::RaySumExchange exchange = [&](std::span<std::uint32_t> sums) {
+        batch_sums.assign(static_cast<std::size_t>(last - first), 0);
+        for (std::size_t j = 0; j < sums.size(); ++j)
+          batch_sums[static_cast<std::size_t>(share->index[held_first + j] - first)] = sums[j];
+        share->group->sum(batch_sums);
+        for (std::size_t j = 0; j < sums.size(); ++j)
+          sums[j] = static_cast<std::uint32_t>(std::min<std::uint64_t>(
+              batch_sums[static_cast<std::size_t>(share->index[held_first + j] - first)],
+              kVoxelRaySumCap));
+      };
+      const auto advance = [&] {
+        if (progress != nullptr) progress->advance(last - first);
+      };
+      if (batch_rays.empty()) {
+        if (noisy && share != nullptr) exchange({});
+        advance();
+        continue;
+      }
       map.store->between_batches(map.bricks);
       builder.stamp(map.store->next_batch());
       auto t = Clock::now();
@@ -366,7 +413,7 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
         kernel.octomap(builder.map_batch(), update, map.clamp_min, map.clamp_max,
                        map.bricks.values());
         stats.kernel_seconds += seconds_since(t);
-        if (progress != nullptr) progress->advance(batch_rays.size());
+        advance();
         continue;
       }
       const auto globals = builder.globals();
@@ -387,7 +434,8 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
           weight[r] = batch_rays[r].weight * pass_weight;
         }
         local_delta.assign(globals.size(), 0);
-        kernel.noisy_or(batch, {ratio_minus_one, weight}, belief, local_delta);
+        kernel.noisy_or(batch, {ratio_minus_one, weight}, belief, local_delta,
+                        share != nullptr ? &exchange : nullptr);
         stats.kernel_seconds += seconds_since(t);
         t = Clock::now();
         // The batch's deltas, summed exactly, move the beliefs the next batch sees.
@@ -408,7 +456,7 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
                           [&](std::size_t u) { values[globals[u]] = belief[u]; });
       }
       stats.apply_seconds += seconds_since(t);
-      if (progress != nullptr) progress->advance(batch_rays.size());
+      advance();
     }
   }
   map.store->after_batches(map.bricks);

@@ -11,6 +11,7 @@
 
 #include "kernels/voxel_ray_kernel.hpp"
 #include "voxel/octomap_update.hpp"
+#include "voxel/ranks.hpp"
 #include "voxel/rays.hpp"
 #include "voxel/voxel_map.hpp"
 
@@ -53,10 +54,21 @@ struct UpdateStats {
   void add(const UpdateStats& other);
 };
 
+// A run split over ranks (voxel/ranks.hpp): the rays are those this rank holds, `index` their
+// places in the whole run's ray order (the batches are the run's: every rank walks all of
+// them), and the voxels of other ranks' tiles are dropped.
+struct RankShare {
+  const TileSharding* tiles = nullptr;
+  std::span<const std::uint64_t> index;
+  std::uint64_t total_rays = 0;
+  RankGroup* group = nullptr;
+};
+
 // Applies `rays` to `map` (its rule and clamping set from `settings`). `evidence`, when given,
-// is added to; `progress` advances by a ray per ray and pass.
+// is added to; `progress` advances by a ray per ray and pass (of the whole run's, with a share).
 UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
                             const UpdateSettings& settings, kernels::VoxelRayKernel& kernel,
-                            ColumnEvidence* evidence, Progress* progress);
+                            ColumnEvidence* evidence, Progress* progress,
+                            const RankShare* share = nullptr);
 
 }  // namespace umbra::voxel

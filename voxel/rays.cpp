@@ -41,15 +41,18 @@ bool add_clipped(RaySet& set, const MapVolume& volume, const Box3& local, std::a
 }  // namespace
 
 RaySet rays_from_observations(const gnss::MapObservations& obs, const MapVolume& volume,
-                              const SensorModel& model, const PositionSampling& sampling) {
+                              const SensorModel& model, const PositionSampling& sampling,
+                              std::size_t first_row, std::size_t last_row) {
+  last_row = std::min(last_row, obs.size());
+  first_row = std::min(first_row, last_row);
   RaySet set;
-  set.inputs = obs.size();
+  set.inputs = last_row - first_row;
   const Box3 local = volume.local_bounds();
   const CounterRng rng(sampling.seed);
   const float weight = 1.0f / static_cast<float>(sampling.samples);
-  set.rays.reserve(obs.size() * static_cast<std::size_t>(sampling.samples));
+  set.rays.reserve(set.inputs * static_cast<std::size_t>(sampling.samples));
   constexpr double kDeg = std::numbers::pi / 180.0;
-  for (std::size_t i = 0; i < obs.size(); ++i) {
+  for (std::size_t i = first_row; i < last_row; ++i) {
     const double az = obs.grid_az_deg[i] * kDeg, el = obs.el_deg[i] * kDeg;
     const std::array<double, 3> d{std::sin(az) * std::cos(el), std::cos(az) * std::cos(el),
                                   std::sin(el)};

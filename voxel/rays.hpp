@@ -3,6 +3,7 @@
 // satellite) or given directly (--rays RAYS.csv), each clipped to the map's box and carrying the
 // evidence of its signal as a log-likelihood ratio log P(z | free) - log P(z | blocked).
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <vector>
@@ -36,8 +37,11 @@ struct PositionSampling {
 // One ray per observation (P with position sampling), from the receiver along the grid
 // azimuth and elevation to where it leaves the box; an observation whose receiver lies outside
 // the box enters it where the ray does.
+// Only rows [first_row, last_row) when given (a rank's share; the position samples are the
+// same as those of a run over every row).
 RaySet rays_from_observations(const gnss::MapObservations& obs, const MapVolume& volume,
-                              const SensorModel& model, const PositionSampling& sampling);
+                              const SensorModel& model, const PositionSampling& sampling,
+                              std::size_t first_row = 0, std::size_t last_row = SIZE_MAX);
 
 // RAYS.csv: x0,y0,z0,x1,y1,z1 in the CRS (the map's, before --origin), optionally `state`
 // (los / blocked) or `p_los` in (0, 1); with neither every ray is free. Each segment is clipped

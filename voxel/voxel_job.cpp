@@ -2,8 +2,11 @@
 
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "core/error.hpp"
 #include "core/log.hpp"
@@ -32,18 +35,109 @@ std::uint64_t peak_rss_bytes() {
   return static_cast<std::uint64_t>(usage.ru_maxrss) * 1024;  // Linux: kilobytes
 }
 
-// One input's rays: a table of observations or a rays CSV.
-RaySet read_rays(const VoxelJob& job, const std::filesystem::path& path, bool observations) {
-  if (!observations) return read_ray_csv(path, job.volume, job.sensor.max_log_ratio);
+// One input's rays: a table of observations or a rays CSV; with `group`, this rank's share
+// (of the table's rows, or of a rays CSV's rays, whose counts then are rank 0's).
+RaySet read_rays(const VoxelJob& job, const std::filesystem::path& path, bool observations,
+                 const RankGroup* group) {
+  if (!observations) {
+    RaySet set = read_ray_csv(path, job.volume, job.sensor.max_log_ratio);
+    if (group != nullptr) {
+      const auto [first, last] = share_of(set.rays.size(), *group);
+      set.rays.erase(set.rays.begin() + static_cast<std::ptrdiff_t>(last), set.rays.end());
+      set.rays.erase(set.rays.begin(), set.rays.begin() + static_cast<std::ptrdiff_t>(first));
+      if (group->rank() != 0) set.inputs = set.outside = 0;
+    }
+    return set;
+  }
   const std::vector<gnss::Observation> obs = gnss::read_observations(path);
   const gnss::MapObservations placed =
       gnss::place_observations(obs, job.volume.crs_wkt, path.string(), job.convergence_deg);
-  return rays_from_observations(placed, job.volume, job.sensor, job.sampling);
+  const auto [first, last] = group != nullptr
+                                 ? share_of(placed.size(), *group)
+                                 : std::pair<std::size_t, std::size_t>{0, placed.size()};
+  return rays_from_observations(placed, job.volume, job.sensor, job.sampling, first, last);
+}
+
+std::vector<std::uint64_t> widened(const std::vector<std::uint32_t>& v) {
+  return {v.begin(), v.end()};
+}
+
+// Every rank's part of the map to rank 0, whose `map` becomes the whole map; the evidence and
+// the counts of `s` are summed over the ranks (on every rank).
+void merge_ranks(VoxelMap& map, ColumnEvidence* evidence, const TileSharding& tiles,
+                 RankGroup& group, VoxelSummary& s) {
+  std::string bytes;
+  map.store->for_each_tile(map.bricks, [&](TileId t, const BrickMap& b, const TileBricks& tb) {
+    if (!tiles.owns(t)) return;  // a tile of a continued map that another rank holds
+    const std::string tile = encode_tile(b, t, tb, /*with_touched=*/false);
+    const std::uint64_t n = tile.size();
+    bytes.append(reinterpret_cast<const char*>(&n), sizeof n);
+    bytes += tile;
+  });
+  std::vector<std::string> parts = group.gather(bytes);
+  bytes = {};
+  if (evidence != nullptr)
+    for (std::vector<std::uint32_t>* counts :
+         {&evidence->rays, &evidence->los, &evidence->blocked}) {
+      std::vector<std::uint64_t> wide = widened(*counts);
+      group.sum(wide);
+      std::copy(wide.begin(), wide.end(), counts->begin());
+    }
+  std::vector<std::uint64_t> counts{s.inputs,
+                                    s.rays,
+                                    s.rays_outside,
+                                    s.missing_signals,
+                                    s.update.voxel_updates,
+                                    s.update.voxels_touched,
+                                    s.ray_copies,
+                                    group.bytes_sent()};
+  std::vector<std::uint64_t> rss(static_cast<std::size_t>(group.size()), 0);
+  rss[static_cast<std::size_t>(group.rank())] = peak_rss_bytes();
+  counts.insert(counts.end(), rss.begin(), rss.end());
+  group.sum(counts);
+  s.inputs = counts[0];
+  s.rays = counts[1];
+  s.rays_outside = counts[2];
+  s.missing_signals = counts[3];
+  s.update.voxel_updates = counts[4];
+  s.update.voxels_touched = counts[5];
+  s.ray_copies = counts[6];
+  s.communication_bytes = counts[7];
+  s.peak_rss_bytes = *std::max_element(counts.begin() + 8, counts.end());
+  if (group.rank() != 0) return;
+  // This rank's part is in parts[0].
+  map.bricks = BrickMap{};
+  map.store = std::make_unique<TileStore>();
+  BrickMap whole;
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    const std::string& part = parts[k];
+    const std::string source = fmt::format("the tiles of rank {}", k);
+    for (std::size_t o = 0; o < part.size();) {
+      std::uint64_t n = 0;
+      if (part.size() - o < sizeof n) fail("voxel: {} end inside a tile's length", source);
+      std::memcpy(&n, part.data() + o, sizeof n);
+      o += sizeof n;
+      if (part.size() - o < n) fail("voxel: {} end inside a tile", source);
+      decode_tile(std::string_view(part).substr(o, n), source, whole);
+      o += n;
+    }
+    parts[k] = {};
+  }
+  map.bricks = std::move(whole);
+}
+
+std::string tile_names(const std::vector<TileId>& tiles) {
+  std::string names;
+  for (std::size_t i = 0; i < tiles.size(); ++i) {
+    if (i == 8) return names + fmt::format(" and {} more", tiles.size() - i);
+    names += fmt::format("{}{}_{}", i ? ", " : "", tiles[i].x, tiles[i].y);
+  }
+  return names;
 }
 
 }  // namespace
 
-VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend) {
+VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankGroup* group) {
   const auto start = Clock::now();
   job.volume.validate("voxel");
   job.update.validate();
@@ -95,32 +189,74 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend) {
   if (!job.entropy.empty()) check_entropy_raster(map, job.entropy);
 
   VoxelSummary s;
+  std::optional<TileSharding> tiles;
+  if (group != nullptr) {
+    tiles.emplace(map, group->size(), group->rank());
+    s.ranks = group->size();
+    if (group->rank() == 0)
+      for (int k = 0; k < group->size(); ++k)
+        log::info("voxel: rank {} of {} holds tiles {} (x_y, 256 x 256 voxels each)", k,
+                  group->size(), tile_names(tiles->tiles_of_rank(k)));
+  }
+  const bool root = group == nullptr || group->rank() == 0;
   // Inputs in the order given, each one update of the map the earlier ones left: adding a
   // table to a map equals building from both.
   std::vector<std::pair<std::filesystem::path, bool>> inputs;
   for (const auto& p : job.observations) inputs.emplace_back(p, true);
   for (const auto& p : job.ray_files) inputs.emplace_back(p, false);
-  for (const auto& [path, is_observations] : inputs) {
-    auto t = Clock::now();
-    const RaySet set = read_rays(job, path, is_observations);
-    s.read_seconds += seconds_since(t);
-    s.inputs += set.inputs;
-    s.rays += set.rays.size();
-    s.rays_outside += set.outside;
-    s.missing_signals += set.missing;
-    if (set.rays.empty()) {
-      log::warn("{}: none of its {} rays crosses the map's box", path.string(), set.inputs);
-      continue;
+  const auto accumulate_inputs = [&] {
+    for (const auto& [path, is_observations] : inputs) {
+      auto t = Clock::now();
+      RaySet set = read_rays(job, path, is_observations, group);
+      s.read_seconds += seconds_since(t);
+      s.inputs += set.inputs;
+      s.rays += set.rays.size();
+      s.rays_outside += set.outside;
+      s.missing_signals += set.missing;
+      std::span<const VoxelRay> rays = set.rays;
+      HeldRays held;
+      RankShare share;
+      if (group != nullptr) {
+        held = route_rays(set.rays, *tiles, *group);
+        set.rays = {};
+        share = {&*tiles, held.index, held.total, group};
+        rays = held.rays;
+        s.ray_copies += held.copies_sent;
+      }
+      const std::uint64_t total = group != nullptr ? held.total : rays.size();
+      if (total == 0) {
+        if (root) log::warn("{}: none of its rays crosses the map's box", path.string());
+        continue;
+      }
+      std::optional<Progress> progress;
+      if (root)
+        progress.emplace(fmt::format("voxel {}", path.filename().string()),
+                         total * static_cast<std::uint64_t>(job.update.rule == UpdateRule::noisy_or
+                                                                ? job.update.passes
+                                                                : 1));
+      s.update.add(
+          accumulate_rays(map, rays, job.update, kernel, wants_columns ? &evidence : nullptr,
+                          progress ? &*progress : nullptr, group != nullptr ? &share : nullptr));
+      if (progress) progress->finish();
     }
-    Progress progress(
-        fmt::format("voxel {}", path.filename().string()),
-        set.rays.size() * static_cast<std::uint64_t>(
-                              job.update.rule == UpdateRule::noisy_or ? job.update.passes : 1));
-    s.update.add(accumulate_rays(map, set.rays, job.update, kernel,
-                                 wants_columns ? &evidence : nullptr, &progress));
-    progress.finish();
+    if (group != nullptr) merge_ranks(map, wants_columns ? &evidence : nullptr, *tiles, *group, s);
+  };
+  if (group == nullptr) {
+    accumulate_inputs();
+  } else {
+    // An error names the rank and its tiles (mpirun names the rank of one that died).
+    try {
+      accumulate_inputs();
+    } catch (const Error& e) {
+      fail("rank {} of {} (tiles {}): {}", group->rank(), group->size(),
+           tile_names(tiles->tiles_of_rank(group->rank())), e.what());
+    }
   }
   if (s.rays == 0) fail("voxel: no ray crosses the map's box (check --bounds, --crs and --origin)");
+  if (!root) {
+    s.total_seconds = seconds_since(start);
+    return s;
+  }
 
   s.known_voxels = map.known_voxels();
   s.bricks = map.store->dense_bricks(map.bricks) + map.store->uniform_bricks(map.bricks);
@@ -172,7 +308,7 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend) {
     }
   }
   s.write_seconds = seconds_since(t);
-  s.peak_rss_bytes = peak_rss_bytes();
+  s.peak_rss_bytes = std::max(s.peak_rss_bytes, peak_rss_bytes());
   s.total_seconds = seconds_since(start);
   return s;
 }
@@ -205,6 +341,11 @@ std::string VoxelSummary::json(const VoxelJob& job) const {
   doc["map_bytes"] = map_bytes;
   doc["bytes_per_voxel"] = bytes_per_voxel;
   doc["peak_rss_bytes"] = peak_rss_bytes;
+  doc["ranks"] = ranks;
+  if (ranks > 1) {
+    doc["ray_copies"] = ray_copies;
+    doc["communication_bytes"] = communication_bytes;
+  }
   if (!job.footprint_heights.empty()) {
     doc["footprints"] = footprints;
     doc["footprints_with_height"] = footprints_with_height;

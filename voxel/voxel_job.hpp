@@ -8,6 +8,7 @@
 
 #include "kernels/backend.hpp"
 #include "voxel/accumulate.hpp"
+#include "voxel/ranks.hpp"
 #include "voxel/sensor_model.hpp"
 
 namespace umbra::voxel {
@@ -46,9 +47,17 @@ struct VoxelSummary {
   std::uint64_t peak_rss_bytes = 0;
   double read_seconds = 0, write_seconds = 0, total_seconds = 0;
   std::uint64_t footprints = 0, footprints_with_height = 0;
+  // Split over ranks (voxel/ranks.hpp): how many, the ray copies sent to them and the bytes
+  // the ranks sent each other (rays, ray sums, tiles, evidence).
+  int ranks = 1;
+  std::uint64_t ray_copies = 0, communication_bytes = 0;
   std::string json(const VoxelJob& job) const;  // the --json document
 };
 
-VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend);
+// With `group`, this process is one of the group's ranks (voxel/ranks.hpp): it reads its
+// share of every table, keeps the voxels of its tiles, and rank 0 gathers the map and writes
+// every output (the same bytes as one process); the other ranks write nothing.
+VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend,
+                           RankGroup* group = nullptr);
 
 }  // namespace umbra::voxel

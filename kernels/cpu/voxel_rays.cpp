@@ -16,7 +16,7 @@ namespace {
 class CpuVoxelRayKernel final : public VoxelRayKernel {
  public:
   void noisy_or(const VoxelRayBatch& batch, const NoisyOrRays& rays, std::span<const float> belief,
-                std::span<std::int64_t> delta) override {
+                std::span<std::int64_t> delta, const RaySumExchange* exchange) override {
     const std::size_t n = batch.slots.size();
     incidence_delta_.resize(n);
     // Each voxel's softplus once (a batch crosses most voxels several times).
@@ -24,14 +24,24 @@ class CpuVoxelRayKernel final : public VoxelRayKernel {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, belief.size(), 4096),
                       [&](const tbb::blocked_range<std::size_t>& range) {
                         for (std::size_t u = range.begin(); u != range.end(); ++u)
-                          softplus_[u] = umbra_softplus(belief[u]);
+                          softplus_[u] = umbra_softplus_fixed(belief[u]);
                       });
+    ray_sum_.resize(batch.rays());
+    const auto each_ray = [&](auto&& f) {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, batch.rays(), 256),
+                        [&](const tbb::blocked_range<std::size_t>& range) {
+                          for (std::size_t r = range.begin(); r != range.end(); ++r) f(r);
+                        });
+    };
+    each_ray([&](std::size_t r) {
+      std::uint32_t sum = 0;
+      for (std::uint32_t i = batch.ray_first[r]; i < batch.ray_first[r + 1]; ++i)
+        sum = umbra_ray_sum_add(sum, softplus_[batch.slots[i]]);
+      ray_sum_[r] = sum;
+    });
+    if (exchange != nullptr) (*exchange)(ray_sum_);
     // Rays in parallel, each voxel's delta into its own incidence: no write conflicts.
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, batch.rays(), 256),
-                      [&](const tbb::blocked_range<std::size_t>& range) {
-                        for (std::size_t r = range.begin(); r != range.end(); ++r)
-                          ray_deltas(batch, rays, r);
-                      });
+    each_ray([&](std::size_t r) { ray_deltas(batch, rays, r); });
     // The sum per voxel, in integers (any order gives the same), by ranges of voxels.
     for_each_voxel_range(delta.size(), [&](std::uint32_t lo, std::uint32_t hi) {
       for (std::size_t i = 0; i < n; ++i) {
@@ -78,18 +88,16 @@ class CpuVoxelRayKernel final : public VoxelRayKernel {
   }
 
   void ray_deltas(const VoxelRayBatch& batch, const NoisyOrRays& rays, std::size_t r) {
-    const std::uint32_t first = batch.ray_first[r], last = batch.ray_first[r + 1];
-    float sum = 0.0f;  // in crossing order, as the shader sums it
-    for (std::uint32_t i = first; i < last; ++i) sum += softplus_[batch.slots[i]];
+    const std::uint32_t sum = ray_sum_[r];
     const float ratio_minus_one = rays.ratio_minus_one[r], weight = rays.weight[r];
-    for (std::uint32_t i = first; i < last; ++i)
+    for (std::uint32_t i = batch.ray_first[r]; i < batch.ray_first[r + 1]; ++i)
       incidence_delta_[i] =
-          umbra_noisy_or_delta(sum - softplus_[batch.slots[i]], ratio_minus_one, weight);
+          umbra_noisy_or_delta_fixed(sum, softplus_[batch.slots[i]], ratio_minus_one, weight);
   }
 
-  // Reused across batches: per incidence, and per voxel.
+  // Reused across batches: per incidence, per voxel and per ray.
   std::vector<std::int32_t> incidence_delta_;
-  std::vector<float> softplus_;
+  std::vector<std::uint32_t> softplus_, ray_sum_;
 };
 
 }  // namespace

@@ -11,6 +11,11 @@ namespace {
 
 constexpr std::uint32_t kWorkgroup = 64;
 
+struct NoisyOrPush {
+  std::uint32_t rays;
+  std::uint32_t mode;  // 0: the whole batch; 1: up to the rays' sums; 2: from the sums on
+};
+
 struct OctomapPush {
   std::uint32_t slots;
   float clamp_min, clamp_max;
@@ -46,11 +51,21 @@ class VulkanVoxelRayKernel final : public VoxelRayKernel {
       : device_(std::move(device)), fallback_(fallback) {}
 
   void noisy_or(const VoxelRayBatch& batch, const NoisyOrRays& rays, std::span<const float> belief,
-                std::span<std::int64_t> delta) override {
-    if (batch.rays() == 0) return;
-    fallback_.run(
-        [&] { noisy_or_on_gpu(batch, rays, belief, delta); },
-        [&](Backend& cpu) { cpu.get<VoxelRayKernel>().noisy_or(batch, rays, belief, delta); });
+                std::span<std::int64_t> delta, const RaySumExchange* exchange) override {
+    if (batch.rays() == 0) {
+      if (exchange != nullptr) (*exchange)({});
+      return;
+    }
+    // A device lost after the exchange cannot hand the batch to the CPU (the other processes
+    // have moved on): with an exchange the GPU's failure is the run's.
+    if (exchange != nullptr) {
+      noisy_or_on_gpu(batch, rays, belief, delta, exchange);
+      return;
+    }
+    fallback_.run([&] { noisy_or_on_gpu(batch, rays, belief, delta, nullptr); },
+                  [&](Backend& cpu) {
+                    cpu.get<VoxelRayKernel>().noisy_or(batch, rays, belief, delta, nullptr);
+                  });
   }
 
   void octomap(const VoxelRayBatch& batch, std::span<const float> update, float clamp_min,
@@ -72,21 +87,24 @@ class VulkanVoxelRayKernel final : public VoxelRayKernel {
   }
 
   void noisy_or_on_gpu(const VoxelRayBatch& batch, const NoisyOrRays& rays,
-                       std::span<const float> belief, std::span<std::int64_t> delta) {
+                       std::span<const float> belief, std::span<std::int64_t> delta,
+                       const RaySumExchange* exchange) {
     const std::size_t n = batch.slots.size(), r = batch.rays();
     check_range(n, "ray-voxel incidences");
     if (noisy_pipeline_ == nullptr)
       noisy_pipeline_ = std::make_unique<gpu::Pipeline>(
-          device_->create_pipeline(gpu::voxel_noisy_or_spirv(), 6, 4, {}));
+          device_->create_pipeline(gpu::voxel_noisy_or_spirv(), 7, sizeof(NoisyOrPush), {}));
     bool rebind = ray_first_.ensure(*device_, (r + 1) * 4, "voxel ray offsets");
     rebind |= slots_.ensure(*device_, n * 4, "voxel ray slots");
     rebind |= belief_.ensure(*device_, belief.size() * 4, "voxel beliefs");
     rebind |= ratio_.ensure(*device_, r * 4, "voxel ray likelihood ratios");
     rebind |= weight_.ensure(*device_, r * 4, "voxel ray weights");
     rebind |= out_.ensure(*device_, n * 4, "voxel incidence deltas");
+    rebind |= ray_sum_.ensure(*device_, r * 4, "voxel ray sums");
     if (rebind || !noisy_bound_) {
       const gpu::Buffer* buffers[] = {&ray_first_.buffer, &slots_.buffer,  &belief_.buffer,
-                                      &ratio_.buffer,     &weight_.buffer, &out_.buffer};
+                                      &ratio_.buffer,     &weight_.buffer, &out_.buffer,
+                                      &ray_sum_.buffer};
       noisy_bindings_ = device_->create_bindings(*noisy_pipeline_, buffers);
       noisy_bound_ = true;
       octomap_bound_ = octomap_bound_ && !rebind;  // the buffers it shares may have moved
@@ -96,8 +114,20 @@ class VulkanVoxelRayKernel final : public VoxelRayKernel {
     upload(*device_, belief_, belief);
     upload(*device_, ratio_, rays.ratio_minus_one);
     upload(*device_, weight_, rays.weight);
-    const auto count = static_cast<std::uint32_t>(r);
-    device_->dispatch(*noisy_pipeline_, noisy_bindings_, &count, sizeof count, groups(r), 1);
+    NoisyOrPush push{static_cast<std::uint32_t>(r), exchange != nullptr ? 1u : 0u};
+    device_->dispatch(*noisy_pipeline_, noisy_bindings_, &push, sizeof push, groups(r), 1);
+    if (exchange != nullptr) {
+      sums_.resize(r);
+      device_->download(ray_sum_.buffer, 0, r * 4,
+                        [&](const std::byte* staging, std::uint64_t first, std::uint64_t bytes) {
+                          std::memcpy(reinterpret_cast<std::byte*>(sums_.data()) + first, staging,
+                                      bytes);
+                        });
+      (*exchange)(sums_);
+      upload(*device_, ray_sum_, std::span<const std::uint32_t>(sums_));
+      push.mode = 2;
+      device_->dispatch(*noisy_pipeline_, noisy_bindings_, &push, sizeof push, groups(r), 1);
+    }
     incidence_.resize(n);
     device_->download(out_.buffer, 0, n * 4,
                       [&](const std::byte* staging, std::uint64_t first, std::uint64_t bytes) {
@@ -152,7 +182,8 @@ class VulkanVoxelRayKernel final : public VoxelRayKernel {
   std::unique_ptr<gpu::Pipeline> noisy_pipeline_, octomap_pipeline_;
   gpu::Bindings noisy_bindings_, octomap_bindings_;
   bool noisy_bound_ = false, octomap_bound_ = false;
-  GrowingBuffer ray_first_, slots_, belief_, ratio_, weight_, out_;
+  GrowingBuffer ray_first_, slots_, belief_, ratio_, weight_, out_, ray_sum_;
+  std::vector<std::uint32_t> sums_;
   GrowingBuffer slot_first_buffer_, entry_ray_buffer_;
   std::vector<std::int32_t> incidence_;
   std::vector<std::uint32_t> slot_first_, entry_ray_, fill_;
