@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -68,8 +69,10 @@ void write_entropy_raster(const VoxelMap& map, const std::filesystem::path& path
   }
   writer.set_metadata("UMBRA_QUANTITY", "posterior entropy of P(occupied), bits");
   const auto row_values = static_cast<std::size_t>(width * layers);
-  for (std::int64_t r = 0; r < height; ++r)
-    writer.write_window(r, 0, width, 1, cube.data() + static_cast<std::size_t>(r) * row_values);
+  // Strips of whole 128-row blocks (a row at a time would encode each block 128 times).
+  for (std::int64_t r = 0; r < height; r += 128)
+    writer.write_window(r, 0, width, std::min<std::int64_t>(128, height - r),
+                        cube.data() + static_cast<std::size_t>(r) * row_values);
   writer.commit();
 }
 

@@ -113,12 +113,16 @@ void write_height_raster(const HeightRaster& h, const std::filesystem::path& pat
   static const char* const kNames[kBands] = {"height_m", "height_low_m", "height_high_m",
                                              "rays",     "los",          "blocked"};
   for (int b = 0; b < kBands; ++b) writer.set_band_description(b + 1, kNames[b]);
+  // Strips of whole blocks: the writer encodes what each call gave, so that a row at a time
+  // would compress every block again for each of its rows (128 times the work).
+  constexpr std::int64_t kStrip = 128;
   const std::int64_t w = h.georef.width;
-  std::vector<float> row(static_cast<std::size_t>(w) * kBands);
-  for (std::int64_t r = 0; r < h.georef.height; ++r) {
-    for (std::int64_t c = 0; c < w; ++c) {
-      const auto i = static_cast<std::size_t>(r * w + c);
-      float* px = &row[static_cast<std::size_t>(c) * kBands];
+  std::vector<float> strip(static_cast<std::size_t>(w * kStrip) * kBands);
+  for (std::int64_t first = 0; first < h.georef.height; first += kStrip) {
+    const std::int64_t rows = std::min(kStrip, h.georef.height - first);
+    for (std::int64_t k = 0; k < rows * w; ++k) {
+      const auto i = static_cast<std::size_t>(first * w + k);
+      float* px = &strip[static_cast<std::size_t>(k) * kBands];
       px[0] = h.height[i];
       px[1] = h.low[i];
       px[2] = h.high[i];
@@ -126,7 +130,7 @@ void write_height_raster(const HeightRaster& h, const std::filesystem::path& pat
       px[4] = static_cast<float>(h.los[i]);
       px[5] = static_cast<float>(h.blocked[i]);
     }
-    writer.write_window(r, 0, w, 1, row.data());
+    writer.write_window(first, 0, w, rows, strip.data());
   }
   writer.commit();
 }
