@@ -8,6 +8,7 @@ packages=(
   libvulkan-dev glslc mesa-vulkan-drivers
   libcli11-dev libfmt-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev
   parallel  # GNU parallel: the tile-plan test runs its tiles as 4 processes through it
+  openmpi-bin libopenmpi-dev  # umbra-mpi (voxel maps over MPI ranks) and its mpirun test
 )
 missing=()
 for p in "${packages[@]}"; do

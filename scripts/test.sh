@@ -17,13 +17,13 @@ cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DUMBRA_WERROR=ON -DUMBR
 cmake --build build -j 2
 ctest --test-dir build -j 2 --output-on-failure
 if [ "${UMBRA_SANITIZE:-0}" = 1 ]; then
-  # The sanitizer build is also the build without Vulkan (the Release one covers the Vulkan path),
-  # so that UMBRA_VULKAN=OFF keeps compiling without a third full build.
+  # The sanitizer build is also the build without Vulkan and MPI (the Release one covers the
+  # Vulkan path and umbra-mpi), so that both stay optional without a third full build.
   # -O1 -g1 (line tables, enough for ASan's stack traces): about a third less compile time
   # than RelWithDebInfo's -O2 -g on 2 cores.
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DUMBRA_WERROR=ON \
-    -DUMBRA_SANITIZE=ON -DUMBRA_BUILD_BENCH=OFF -DUMBRA_VULKAN=OFF >/dev/null
+    -DUMBRA_SANITIZE=ON -DUMBRA_BUILD_BENCH=OFF -DUMBRA_VULKAN=OFF -DUMBRA_MPI=OFF >/dev/null
   cmake --build build-asan -j 2
   # GDAL and TBB keep process-lifetime allocations; leaks are not what this run looks for.
   ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1 \

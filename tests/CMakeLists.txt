@@ -64,3 +64,12 @@ target_link_libraries(test_shadowmatch PRIVATE umbra_positioning)
 umbra_test(test_roadside cli)
 target_link_libraries(test_roadside PRIVATE umbra_mapping)
 umbra_test(test_scale cli)
+
+# Voxel maps over MPI: where umbra-mpi was built and mpirun runs (scripts/install_deps.sh installs
+# Open MPI).
+find_program(UMBRA_MPIRUN mpirun)
+if(TARGET umbra-mpi AND UMBRA_MPIRUN)
+  umbra_test(test_mpi_voxel cli)
+  target_compile_definitions(test_mpi_voxel PRIVATE UMBRA_MPI_BINARY="$<TARGET_FILE:umbra-mpi>")
+  add_dependencies(test_mpi_voxel umbra-mpi)
+endif()

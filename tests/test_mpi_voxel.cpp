@@ -1,0 +1,137 @@
+// Voxel maps over MPI ranks (umbra-mpi under mpirun): 2 and 4 ranks give the one-process map,
+// height raster and .uvx directory byte for byte under both update rules (rays crossing the
+// 256-voxel tiles in every direction), and so do 3 ranks on a simulated table read in shares
+// with position samples; a rank killed mid-run makes mpirun fail naming it, with no output.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
+#include <random>
+
+#include "test_support.hpp"
+
+namespace umbra {
+namespace {
+
+std::string bytes_of(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+// Every file under a .uvx directory, by relative path.
+std::map<std::string, std::string> tree_of(const std::filesystem::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    if (e.is_regular_file())
+      files[std::filesystem::relative(e.path(), dir).string()] = bytes_of(e.path());
+  return files;
+}
+
+int run(const std::string& command) {
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string mpirun(int ranks) {
+  return "mpirun --oversubscribe --allow-run-as-root -np " + std::to_string(ranks) + " " +
+         std::string(UMBRA_MPI_BINARY) + " -q --threads 1 ";
+}
+
+// Rays from street level over a 700 m box: 3 x 3 tiles of 256 voxels at 1 m.
+void write_rays(const std::filesystem::path& path, int count) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::ofstream out(path);
+  out << "x0,y0,z0,x1,y1,z1,state\n";
+  for (int i = 0; i < count; ++i) {
+    const double x = 700 * u(rng), y = 700 * u(rng), az = 2 * M_PI * u(rng);
+    const double el = (10 + 70 * u(rng)) * M_PI / 180, len = 30 + 270 * u(rng);
+    out << x << ',' << y << ",1.5," << x + len * std::sin(az) * std::cos(el) << ','
+        << y + len * std::cos(az) * std::cos(el) << ',' << 1.5 + len * std::sin(el) << ','
+        << (u(rng) < 0.7 ? "los" : "blocked") << '\n';
+  }
+}
+
+class MpiVoxel : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(MpiVoxel, TwoAndFourRanksGiveTheOneProcessMapByteForByte) {
+  test::TempDir dir;
+  write_rays(dir / "rays.csv", 6000);
+  const std::string common = "voxel --rays " + (dir / "rays.csv").string() +
+                             " --bounds 0,0,0,700,700,60 --resolution 1 --update " + GetParam();
+  const auto outputs = [&](const std::string& name) {
+    return " -o " + (dir / (name + ".ot")).string() + " --height-raster " +
+           (dir / (name + ".tif")).string();
+  };
+  auto r = test::run_umbra("-q " + common + outputs("one"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_EQ(test::run_umbra("-q " + common + " -o " + (dir / "one.uvx").string()).exit_code, 0);
+  const std::string one = bytes_of(dir / "one.ot");
+  ASSERT_GT(one.size(), 50000u);
+  for (const int ranks : {2, 4}) {
+    const std::string name = "ranks" + std::to_string(ranks);
+    ASSERT_EQ(run(mpirun(ranks) + common + outputs(name) + " --json > " +
+                  (dir / (name + ".json")).string()),
+              0)
+        << ranks;
+    EXPECT_TRUE(one == bytes_of(dir / (name + ".ot"))) << ranks << " ranks: the .ot differs";
+    EXPECT_TRUE(bytes_of(dir / "one.tif") == bytes_of(dir / (name + ".tif")))
+        << ranks << " ranks: the height raster differs";
+    const std::string json = bytes_of(dir / (name + ".json"));
+    EXPECT_NE(json.find("\"ranks\": " + std::to_string(ranks)), std::string::npos) << json;
+    // Rays crossing tile borders go to several ranks.
+    EXPECT_NE(json.find("\"ray_copies\""), std::string::npos) << json;
+  }
+  ASSERT_EQ(run(mpirun(4) + common + " -o " + (dir / "ranks4.uvx").string()), 0);
+  EXPECT_TRUE(tree_of(dir / "one.uvx") == tree_of(dir / "ranks4.uvx"));
+}
+
+INSTANTIATE_TEST_SUITE_P(Rules, MpiVoxel, ::testing::Values("noisy-or", "octomap"));
+
+TEST(MpiVoxelTable, ThreeRanksReadTheirSharesWithPositionSamples) {
+  test::TempDir dir;
+  const std::string dsm = (test::data_dir() / "gothenburg/DSM_KRbig.tif").string();
+  const std::string sim = (dir / "day.csv").string();
+  auto r = test::run_umbra(
+      "-q simulate " + dsm + " --nav " +
+      (test::data_dir() / "gnss/smartloc_berlin/BRDC00WRD_U_20161580000_01D_MN.rnx").string() +
+      " --random 250 --box 147720,6398557,147954,6398780 --street " +
+      (test::data_dir() / "gothenburg/DEM_KRbig.tif").string() +
+      " --time 2016-06-06T00:00:00 --until 2016-06-07T00:00:00 -o " + sim);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string common = "voxel " + sim + " --like " + dsm +
+                             " --origin auto --resolution 1 --position-samples 3 "
+                             "--position-sigma 2 --passes 2 -o ";
+  r = test::run_umbra("-q " + common + (dir / "one.ot").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_EQ(run(mpirun(3) + common + (dir / "three.ot").string()), 0);
+  const std::string one = bytes_of(dir / "one.ot");
+  ASSERT_GT(one.size(), 10000u);
+  EXPECT_TRUE(one == bytes_of(dir / "three.ot"));
+}
+
+TEST(MpiVoxelBadInput, AKilledRankFailsTheRunNamingItAndWritesNothing) {
+  test::TempDir dir;
+  write_rays(dir / "rays.csv", 60000);
+  const auto out = dir / "map.ot";
+  const std::string err = (dir / "err.txt").string();
+  // Rank 1 (found by Open MPI's rank variable in its environment) is killed a second in.
+  const std::string script =
+      mpirun(2) + "voxel --rays " + (dir / "rays.csv").string() +
+      " --bounds 0,0,0,700,700,60 --resolution 0.5 --passes 6 -o " + out.string() + " 2> " + err +
+      " & job=$!; sleep 1.5; for p in $(pgrep -f " + std::string(UMBRA_MPI_BINARY) +
+      "); do tr '\\0' '\\n' < /proc/$p/environ 2>/dev/null | grep -qx OMPI_COMM_WORLD_RANK=1 && "
+      "kill -9 $p; done; wait $job";
+  std::ofstream(dir / "kill.sh") << script << "\n";
+  EXPECT_NE(run("bash " + (dir / "kill.sh").string()), 0);
+  const std::string message = bytes_of(err);
+  EXPECT_NE(message.find("rank 1"), std::string::npos) << message;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  for (const auto& e : std::filesystem::directory_iterator(dir.path()))
+    EXPECT_EQ(e.path().filename().string().find("map.ot"), std::string::npos) << e.path();
+}
+
+}  // namespace
+}  // namespace umbra
