@@ -1,10 +1,12 @@
 // Voxel maps over MPI ranks (umbra-mpi under mpirun): 2 and 4 ranks give the one-process map,
 // height raster and .uvx directory byte for byte under both update rules (rays crossing the
 // 256-voxel tiles in every direction), and so do 3 ranks on a simulated table read in shares
-// with position samples; a rank killed mid-run makes mpirun fail naming it, with no output.
+// with position samples and 3 ranks continuing a map; a rank killed mid-run makes mpirun fail
+// naming it, with no output.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
@@ -110,6 +112,42 @@ TEST(MpiVoxelTable, ThreeRanksReadTheirSharesWithPositionSamples) {
   const std::string one = bytes_of(dir / "one.ot");
   ASSERT_GT(one.size(), 10000u);
   EXPECT_TRUE(one == bytes_of(dir / "three.ot"));
+}
+
+TEST(MpiVoxelUpdate, ContinuingAMapOverRanksEqualsContinuingItInOneProcess) {
+  test::TempDir dir;
+  write_rays(dir / "a.csv", 2000);
+  {
+    // The second table: the same generator's rays moved 100 m east.
+    std::ifstream in(dir / "a.csv");
+    std::ofstream out(dir / "b.csv");
+    std::string line;
+    std::getline(in, line);
+    out << line << '\n';
+    while (std::getline(in, line)) {
+      double x0, y0, z0, x1, y1, z1;
+      char state[16];
+      ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf,%15s", &x0, &y0, &z0, &x1, &y1,
+                            &z1, state),
+                7);
+      out << x0 + 100 << ',' << y0 << ',' << z0 << ',' << x1 + 100 << ',' << y1 << ',' << z1 << ','
+          << state << '\n';
+    }
+  }
+  const std::string box = " --bounds 0,0,0,700,700,60 --resolution 1 ";
+  const std::string a = (dir / "a.uvx").string();
+  ASSERT_EQ(
+      test::run_umbra("-q voxel --rays " + (dir / "a.csv").string() + box + "-o " + a).exit_code,
+      0);
+  const std::string more = "voxel --rays " + (dir / "b.csv").string() + box + "--update-map " + a;
+  ASSERT_EQ(test::run_umbra("-q " + more + " -o " + (dir / "one.uvx").string()).exit_code, 0);
+  // Rank 0 reads the map whole, the others lazily (under --memory): the same map.
+  ASSERT_EQ(
+      run(mpirun(3) + more + " --memory 16M -o " + (dir / "three.uvx").string() + " 2>/dev/null"),
+      0);
+  const auto one = tree_of(dir / "one.uvx");
+  ASSERT_GT(one.size(), 4u);
+  EXPECT_TRUE(one == tree_of(dir / "three.uvx"));
 }
 
 TEST(MpiVoxelBadInput, AKilledRankFailsTheRunNamingItAndWritesNothing) {

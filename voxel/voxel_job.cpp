@@ -62,18 +62,35 @@ std::vector<std::uint64_t> widened(const std::vector<std::uint32_t>& v) {
   return {v.begin(), v.end()};
 }
 
+// Forgets the bricks of the other ranks' tiles (of a continued map read whole).
+void drop_other_ranks_tiles(BrickMap& bricks, const TileSharding& tiles) {
+  std::vector<std::uint32_t> dense;
+  std::vector<BrickMap::BrickKey> uniform;
+  bricks.for_each_dense([&](BrickMap::BrickKey key, std::uint32_t brick) {
+    if (!tiles.owns(tile_of(key))) dense.push_back(brick);
+  });
+  bricks.for_each_uniform([&](BrickMap::BrickKey key, const BrickMap::Uniform&) {
+    if (!tiles.owns(tile_of(key))) uniform.push_back(key);
+  });
+  for (const std::uint32_t brick : dense) bricks.erase_brick(brick);
+  for (const BrickMap::BrickKey key : uniform) bricks.erase_uniform(key);
+}
+
 // Every rank's part of the map to rank 0, whose `map` becomes the whole map; the evidence and
 // the counts of `s` are summed over the ranks (on every rank).
 void merge_ranks(VoxelMap& map, ColumnEvidence* evidence, const TileSharding& tiles,
                  RankGroup& group, VoxelSummary& s) {
+  // The other ranks send their tiles (the encoding is canonical: a tile's file does not depend
+  // on the order its bricks were made in); rank 0 keeps its own bricks where they are.
   std::string bytes;
-  map.store->for_each_tile(map.bricks, [&](TileId t, const BrickMap& b, const TileBricks& tb) {
-    if (!tiles.owns(t)) return;  // a tile of a continued map that another rank holds
-    const std::string tile = encode_tile(b, t, tb, /*with_touched=*/false);
-    const std::uint64_t n = tile.size();
-    bytes.append(reinterpret_cast<const char*>(&n), sizeof n);
-    bytes += tile;
-  });
+  if (group.rank() != 0)
+    map.store->for_each_tile(map.bricks, [&](TileId t, const BrickMap& b, const TileBricks& tb) {
+      if (!tiles.owns(t)) return;  // a tile of a continued map that another rank holds
+      const std::string tile = encode_tile(b, t, tb, /*with_touched=*/false);
+      const std::uint64_t n = tile.size();
+      bytes.append(reinterpret_cast<const char*>(&n), sizeof n);
+      bytes += tile;
+    });
   std::vector<std::string> parts = group.gather(bytes);
   bytes = {};
   if (evidence != nullptr)
@@ -105,11 +122,7 @@ void merge_ranks(VoxelMap& map, ColumnEvidence* evidence, const TileSharding& ti
   s.communication_bytes = counts[7];
   s.peak_rss_bytes = *std::max_element(counts.begin() + 8, counts.end());
   if (group.rank() != 0) return;
-  // This rank's part is in parts[0].
-  map.bricks = BrickMap{};
-  map.store = std::make_unique<TileStore>();
-  BrickMap whole;
-  for (std::size_t k = 0; k < parts.size(); ++k) {
+  for (std::size_t k = 1; k < parts.size(); ++k) {
     const std::string& part = parts[k];
     const std::string source = fmt::format("the tiles of rank {}", k);
     for (std::size_t o = 0; o < part.size();) {
@@ -118,12 +131,11 @@ void merge_ranks(VoxelMap& map, ColumnEvidence* evidence, const TileSharding& ti
       std::memcpy(&n, part.data() + o, sizeof n);
       o += sizeof n;
       if (part.size() - o < n) fail("voxel: {} end inside a tile", source);
-      decode_tile(std::string_view(part).substr(o, n), source, whole);
+      decode_tile(std::string_view(part).substr(o, n), source, map.bricks);
       o += n;
     }
     parts[k] = {};
   }
-  map.bricks = std::move(whole);
 }
 
 std::string tile_names(const std::vector<TileId>& tiles) {
@@ -164,11 +176,18 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
   // (a batch may need more than the budget for a while).
   if (job.memory_budget > 0)
     map.bricks.reserve_capacity(2 * job.memory_budget / BrickMap::kDenseBrickBytes);
+  std::optional<TileSharding> tiles;
+  if (group != nullptr) tiles.emplace(map, group->size(), group->rank());
   if (!job.update_map.empty()) {
+    // A rank reads only its own tiles when they are read lazily (rays never reach the others),
+    // else it reads all and forgets the others'. Rank 0 reads all: the others' tiles reach it
+    // at the end, and its store must not hold old copies of them.
+    const bool lazy = job.memory_budget > 0 && (group == nullptr || group->rank() != 0);
     if (is_voxel_map_dir(job.update_map))
-      open_voxel_map_dir(job.update_map, map, /*lazy=*/job.memory_budget > 0);
+      open_voxel_map_dir(job.update_map, map, lazy);
     else
       read_octomap(job.update_map, map);
+    if (tiles) drop_other_ranks_tiles(map.bricks, *tiles);
     log::info("voxel: continuing {} ({} voxels)", job.update_map.string(), map.known_voxels());
   }
   // Rays per column are counted only for the outputs that use them.
@@ -189,9 +208,7 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
   if (!job.entropy.empty()) check_entropy_raster(map, job.entropy);
 
   VoxelSummary s;
-  std::optional<TileSharding> tiles;
   if (group != nullptr) {
-    tiles.emplace(map, group->size(), group->rank());
     s.ranks = group->size();
     if (group->rank() == 0)
       for (int k = 0; k < group->size(); ++k)
