@@ -155,11 +155,12 @@ TEST(MpiVoxelBadInput, AKilledRankFailsTheRunNamingItAndWritesNothing) {
   write_rays(dir / "rays.csv", 60000);
   const auto out = dir / "map.ot";
   const std::string err = (dir / "err.txt").string();
-  // Rank 1 (found by Open MPI's rank variable in its environment) is killed a second in.
+  // Rank 1 of this run (its command line names this test's folder; Open MPI's rank variable is
+  // in its environment) is killed 1.5 s in.
   const std::string script =
       mpirun(2) + "voxel --rays " + (dir / "rays.csv").string() +
       " --bounds 0,0,0,700,700,60 --resolution 0.5 --passes 6 -o " + out.string() + " 2> " + err +
-      " & job=$!; sleep 1.5; for p in $(pgrep -f " + std::string(UMBRA_MPI_BINARY) +
+      " & job=$!; sleep 1.5; for p in $(pgrep -f " + (dir / "rays.csv").string() +
       "); do tr '\\0' '\\n' < /proc/$p/environ 2>/dev/null | grep -qx OMPI_COMM_WORLD_RANK=1 && "
       "kill -9 $p; done; wait $job";
   std::ofstream(dir / "kill.sh") << script << "\n";

@@ -78,12 +78,13 @@ void drop_other_ranks_tiles(BrickMap& bricks, const TileSharding& tiles) {
 
 // Every rank's part of the map to rank 0, whose `map` becomes the whole map; the evidence and
 // the counts of `s` are summed over the ranks (on every rank).
+// Without `gather_tiles` (every rank writes its own tiles of a .uvx map) only the counts are.
 void merge_ranks(VoxelMap& map, ColumnEvidence* evidence, const TileSharding& tiles,
-                 RankGroup& group, VoxelSummary& s) {
+                 RankGroup& group, VoxelSummary& s, bool gather_tiles) {
   // The other ranks send their tiles (the encoding is canonical: a tile's file does not depend
   // on the order its bricks were made in); rank 0 keeps its own bricks where they are.
   std::string bytes;
-  if (group.rank() != 0)
+  if (gather_tiles && group.rank() != 0)
     map.store->for_each_tile(map.bricks, [&](TileId t, const BrickMap& b, const TileBricks& tb) {
       if (!tiles.owns(t)) return;  // a tile of a continued map that another rank holds
       const std::string tile = encode_tile(b, t, tb, /*with_touched=*/false);
@@ -91,7 +92,8 @@ void merge_ranks(VoxelMap& map, ColumnEvidence* evidence, const TileSharding& ti
       bytes.append(reinterpret_cast<const char*>(&n), sizeof n);
       bytes += tile;
     });
-  std::vector<std::string> parts = group.gather(bytes);
+  std::vector<std::string> parts;
+  if (gather_tiles) parts = group.gather(bytes);
   bytes = {};
   if (evidence != nullptr)
     for (std::vector<std::uint32_t>* counts :
@@ -107,7 +109,8 @@ void merge_ranks(VoxelMap& map, ColumnEvidence* evidence, const TileSharding& ti
                                     s.update.voxel_updates,
                                     s.update.voxels_touched,
                                     s.ray_copies,
-                                    group.bytes_sent()};
+                                    group.bytes_sent(),
+                                    map.bricks.memory_bytes()};
   std::vector<std::uint64_t> rss(static_cast<std::size_t>(group.size()), 0);
   rss[static_cast<std::size_t>(group.rank())] = peak_rss_bytes();
   counts.insert(counts.end(), rss.begin(), rss.end());
@@ -120,7 +123,8 @@ void merge_ranks(VoxelMap& map, ColumnEvidence* evidence, const TileSharding& ti
   s.update.voxels_touched = counts[5];
   s.ray_copies = counts[6];
   s.communication_bytes = counts[7];
-  s.peak_rss_bytes = *std::max_element(counts.begin() + 8, counts.end());
+  s.map_bytes = counts[8];
+  s.peak_rss_bytes = *std::max_element(counts.begin() + 9, counts.end());
   if (group.rank() != 0) return;
   for (std::size_t k = 1; k < parts.size(); ++k) {
     const std::string& part = parts[k];
@@ -216,6 +220,15 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
                   group->size(), tile_names(tiles->tiles_of_rank(k)));
   }
   const bool root = group == nullptr || group->rank() == 0;
+  // The outputs that read the whole map from memory (on rank 0 of a split run).
+  const bool whole_map = (!job.map_output.empty() && is_octomap_path(job.map_output)) ||
+                         !job.slice_png.empty() || !job.entropy.empty() || wants_columns;
+  // Split over ranks with only a .uvx to write, every rank writes its own tiles (no gather).
+  const bool ranks_write_tiles =
+      group != nullptr && !job.map_output.empty() && is_voxel_map_dir(job.map_output) && !whole_map;
+  if (!job.map_output.empty() && is_voxel_map_dir(job.map_output))
+    prepare_voxel_map_dir(job.map_output);  // before any rank writes a tile
+  MapDirSummary written;
   // Inputs in the order given, each one update of the map the earlier ones left: adding a
   // table to a map equals building from both.
   std::vector<std::pair<std::filesystem::path, bool>> inputs;
@@ -256,7 +269,26 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
                           progress ? &*progress : nullptr, group != nullptr ? &share : nullptr));
       if (progress) progress->finish();
     }
-    if (group != nullptr) merge_ranks(map, wants_columns ? &evidence : nullptr, *tiles, *group, s);
+    if (group == nullptr) return;
+    merge_ranks(map, wants_columns ? &evidence : nullptr, *tiles, *group, s, !ranks_write_tiles);
+    if (!ranks_write_tiles) return;
+    const auto t = Clock::now();
+    const std::vector<MapTileEntry> mine =
+        write_voxel_map_tiles(map, job.map_output, [&](TileId id) { return tiles->owns(id); });
+    static_assert(std::is_trivially_copyable_v<MapTileEntry>);
+    const std::vector<std::string> parts = group->gather(std::string(
+        reinterpret_cast<const char*>(mine.data()), mine.size() * sizeof(MapTileEntry)));
+    if (root) {
+      std::vector<MapTileEntry> all;
+      for (const std::string& part : parts) {
+        const std::size_t first = all.size();
+        all.resize(first + part.size() / sizeof(MapTileEntry));
+        std::memcpy(all.data() + first, part.data(),
+                    part.size() / sizeof(MapTileEntry) * sizeof(MapTileEntry));
+      }
+      written = write_voxel_map_manifest(map, job.map_output, std::move(all));
+    }
+    s.write_seconds = seconds_since(t);
   };
   if (group == nullptr) {
     accumulate_inputs();
@@ -275,6 +307,16 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
     return s;
   }
 
+  if (ranks_write_tiles) {
+    s.known_voxels = written.known_voxels;
+    s.occupied_voxels = written.occupied_voxels;
+    s.bricks = written.dense + written.uniform;
+    s.uniform_bricks = written.uniform;
+    s.bytes_per_voxel = s.known_voxels ? static_cast<double>(s.map_bytes) / s.known_voxels : 0.0;
+    s.tiles = map.store->stats();
+    s.total_seconds = seconds_since(start);
+    return s;
+  }
   s.known_voxels = map.known_voxels();
   s.bricks = map.store->dense_bricks(map.bricks) + map.store->uniform_bricks(map.bricks);
   s.uniform_bricks = map.store->uniform_bricks(map.bricks);
@@ -287,9 +329,6 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
     s.occupied_voxels = write_voxel_map_dir(map, job.map_output).occupied_voxels;
     counted = true;
   }
-  // The other outputs read the whole map from memory.
-  const bool whole_map = (!job.map_output.empty() && is_octomap_path(job.map_output)) ||
-                         !job.slice_png.empty() || !job.entropy.empty() || wants_columns;
   if (whole_map && map.store->has_tiles_on_disk()) {
     log::info("voxel: reading the map's tiles back for the OctoMap, raster and slice outputs");
     map.store->load_all(map.bricks);

@@ -49,22 +49,27 @@ bool is_voxel_map_dir(const std::filesystem::path& path) {
   return s.size() > 4 && s.compare(s.size() - 4, 4, ".uvx") == 0;
 }
 
-MapDirSummary write_voxel_map_dir(const VoxelMap& map, const std::filesystem::path& dir) {
+void prepare_voxel_map_dir(const std::filesystem::path& dir) {
   namespace fs = std::filesystem;
-  const fs::path manifest_path = dir / "manifest.json", tiles_dir = dir / "tiles";
   std::error_code ec;
   if (fs::exists(dir) && !fs::is_directory(dir))
     fail("{}: exists and is not a directory (a .uvx map is a directory)", dir.string());
-  if (fs::is_directory(dir) && !fs::exists(manifest_path) && !fs::is_empty(dir))
+  if (fs::is_directory(dir) && !fs::exists(dir / "manifest.json") && !fs::is_empty(dir))
     fail("{}: is a directory with files but no manifest.json: not overwriting it", dir.string());
+}
+
+std::vector<MapTileEntry> write_voxel_map_tiles(const VoxelMap& map,
+                                                const std::filesystem::path& dir,
+                                                const std::function<bool(TileId)>& keep) {
+  namespace fs = std::filesystem;
+  const fs::path tiles_dir = dir / "tiles";
+  std::error_code ec;
   fs::create_directories(tiles_dir, ec);
   if (ec) fail("{}: cannot create the map directory: {}", dir.string(), ec.message());
-
-  MapDirSummary s;
-  nlohmann::ordered_json tiles = nlohmann::ordered_json::array();
-  std::set<std::string> written;
+  std::vector<MapTileEntry> entries;
   map.store->for_each_tile(
       map.bricks, [&](TileId id, const BrickMap& bricks, const TileBricks& members) {
+        if (keep && !keep(id)) return;
         TileSummary t;
         const std::string bytes = encode_tile(bricks, id, members, /*with_touched=*/false, &t);
         const std::string name = fmt::format("{}_{}_{:08x}.uvt", id.x, id.y, t.crc32);
@@ -74,22 +79,40 @@ MapDirSummary write_voxel_map_dir(const VoxelMap& map, const std::filesystem::pa
         bool present = fs::exists(file) && fs::file_size(file) == bytes.size();
         if (present) present = crc32_of(read_whole_file(file)) == t.crc32;
         if (!present) write_bytes(file, bytes);
-        written.insert(name);
-        s.occupied_voxels += occupied_voxels(bricks, members);
-        tiles.push_back({{"x", id.x},
-                         {"y", id.y},
-                         {"file", "tiles/" + name},
-                         {"bytes", bytes.size()},
-                         {"crc32", fmt::format("{:08x}", t.crc32)},
-                         {"known_voxels", t.known_voxels},
-                         {"dense_bricks", t.dense},
-                         {"uniform_bricks", t.uniform}});
-        ++s.tiles;
-        s.known_voxels += t.known_voxels;
-        s.dense += t.dense;
-        s.uniform += t.uniform;
-        s.bytes += bytes.size();
+        entries.push_back({id.x, id.y, t.crc32, bytes.size(), t.known_voxels, t.dense, t.uniform,
+                           occupied_voxels(bricks, members)});
       });
+  return entries;
+}
+
+MapDirSummary write_voxel_map_manifest(const VoxelMap& map, const std::filesystem::path& dir,
+                                       std::vector<MapTileEntry> entries) {
+  namespace fs = std::filesystem;
+  // The tiles in (y, x) order, as one process writes them.
+  std::sort(entries.begin(), entries.end(), [](const MapTileEntry& a, const MapTileEntry& b) {
+    return a.y != b.y ? a.y < b.y : a.x < b.x;
+  });
+  MapDirSummary s;
+  nlohmann::ordered_json tiles = nlohmann::ordered_json::array();
+  std::set<std::string> written;
+  for (const MapTileEntry& t : entries) {
+    const std::string name = fmt::format("{}_{}_{:08x}.uvt", t.x, t.y, t.crc32);
+    written.insert(name);
+    tiles.push_back({{"x", t.x},
+                     {"y", t.y},
+                     {"file", "tiles/" + name},
+                     {"bytes", t.bytes},
+                     {"crc32", fmt::format("{:08x}", t.crc32)},
+                     {"known_voxels", t.known_voxels},
+                     {"dense_bricks", t.dense},
+                     {"uniform_bricks", t.uniform}});
+    ++s.tiles;
+    s.known_voxels += t.known_voxels;
+    s.occupied_voxels += t.occupied_voxels;
+    s.dense += t.dense;
+    s.uniform += t.uniform;
+    s.bytes += t.bytes;
+  }
 
   const MapVolume& v = map.volume;
   nlohmann::ordered_json doc;
@@ -110,7 +133,10 @@ MapDirSummary write_voxel_map_dir(const VoxelMap& map, const std::filesystem::pa
   doc["known_voxels"] = s.known_voxels;
   doc["occupied_voxels"] = s.occupied_voxels;
   doc["tiles"] = std::move(tiles);
-  write_bytes(manifest_path, doc.dump(1) + "\n");
+  const fs::path tiles_dir = dir / "tiles";
+  std::error_code ec;
+  fs::create_directories(tiles_dir, ec);  // a map without tiles
+  write_bytes(dir / "manifest.json", doc.dump(1) + "\n");
 
   // Tiles the new manifest does not name (an earlier map's) go only now.
   for (const auto& entry : fs::directory_iterator(tiles_dir, ec)) {
@@ -119,6 +145,11 @@ MapDirSummary write_voxel_map_dir(const VoxelMap& map, const std::filesystem::pa
       fs::remove(entry.path(), ec);
   }
   return s;
+}
+
+MapDirSummary write_voxel_map_dir(const VoxelMap& map, const std::filesystem::path& dir) {
+  prepare_voxel_map_dir(dir);
+  return write_voxel_map_manifest(map, dir, write_voxel_map_tiles(map, dir, {}));
 }
 
 void open_voxel_map_dir(const std::filesystem::path& dir, VoxelMap& map, bool lazy) {

@@ -6,6 +6,8 @@
 // damages the map already there: tile files are new names (their CRC is in the name), the
 // manifest is replaced by a rename, and only then are tiles no manifest names removed.
 #include <filesystem>
+#include <functional>
+#include <vector>
 
 #include "voxel/voxel_map.hpp"
 
@@ -23,6 +25,21 @@ struct MapDirSummary {
 
 // Writes every tile of `map` (in memory or on disk) and the manifest.
 MapDirSummary write_voxel_map_dir(const VoxelMap& map, const std::filesystem::path& dir);
+
+// The same in steps, for ranks writing their own tiles of one map (voxel/ranks.hpp): the
+// checks on `dir` (before anything is written), the tiles `keep` accepts (all when empty), then,
+// once every tile is written, the manifest naming all of them and the removal of the tiles of
+// an earlier map that it does not name.
+struct MapTileEntry {
+  std::uint32_t x = 0, y = 0, crc32 = 0;
+  std::uint64_t bytes = 0, known_voxels = 0, dense = 0, uniform = 0, occupied_voxels = 0;
+};
+void prepare_voxel_map_dir(const std::filesystem::path& dir);
+std::vector<MapTileEntry> write_voxel_map_tiles(const VoxelMap& map,
+                                                const std::filesystem::path& dir,
+                                                const std::function<bool(TileId)>& keep);
+MapDirSummary write_voxel_map_manifest(const VoxelMap& map, const std::filesystem::path& dir,
+                                       std::vector<MapTileEntry> entries);
 
 // Opens the map at `dir` into `map`, whose volume gives the resolution and origin the map must
 // have: `lazy`, its tiles are read when a ray first reaches them; else all at once.
