@@ -6,6 +6,7 @@
 # Appends rows to bench/results/mpi_voxel.md: wall time (reading, routing, accumulation, the
 # gather of the tiles on rank 0 and its writing of the map), speed-up over 1 rank, ray copies
 # sent, bytes the ranks sent each other, the largest rank's peak RSS.
+# ONE_PROCESS=0 skips the one-process runs (the maps are then compared with the 1-rank map).
 #   bash bench/mpi_voxel.sh [RAYS] [SIDE] [RES] [RULE] [build]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -29,8 +30,14 @@ run() {  # label launcher...
   /usr/bin/time -f "%e" -o "$work/$label.time" "$@" "${flags[@]}" -o "$work/$label.uvx" \
     >"$work/$label.json"
 }
-run one1 "$build/umbra" -q --threads 1
-run one2 "$build/umbra" -q --threads 2
+labels="ranks1 ranks2 ranks4"
+reference=ranks1
+if [ "${ONE_PROCESS:-1}" != 0 ]; then
+  run one1 "$build/umbra" -q --threads 1
+  run one2 "$build/umbra" -q --threads 2
+  labels="one1 one2 $labels"
+  reference=one1
+fi
 for n in 1 2 4; do
   run "ranks$n" mpirun --oversubscribe --allow-run-as-root -np "$n" "$build/umbra-mpi" -q --threads 1
 done
@@ -42,18 +49,19 @@ field() { python3 -c "import json; print(json.load(open('$1')).get('$2', 0))"; }
   echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 } >"$out"
 base=$(cat "$work/ranks1.time")
-for label in one1 one2 ranks1 ranks2 ranks4; do
+for label in $labels; do
   case $label in
     one1) what="umbra, 1 thread" ;;
     one2) what="umbra, 2 threads" ;;
     ranks*) what="umbra-mpi, ${label#ranks} ranks x 1 thread" ;;
   esac
   wall=$(cat "$work/$label.time")
-  if diff -r "$work/one1.uvx" "$work/$label.uvx" >/dev/null; then same=identical; else same=DIFFERENT; fi
+  if diff -r "$work/$reference.uvx" "$work/$label.uvx" >/dev/null; then same=identical; else same=DIFFERENT; fi
   echo "| $(date -u +%Y-%m-%d) | $(nproc) | $rays | ${side} m x ${side} m | $res m | $rule | $what |" \
     "$wall | $(python3 -c "print(f'{$base / $wall:.2f}x')") | $(field "$work/$label.json" ray_copies) |" \
     "$(python3 -c "print(f'{$(field "$work/$label.json" communication_bytes) / 1e6:.1f}')") |" \
     "$(($(field "$work/$label.json" peak_rss_bytes) / 1048576)) | $same |" >>"$out"
 done
-tail -n 5 "$out"
-! grep -q DIFFERENT <(tail -n 5 "$out")
+rows=$(echo $labels | wc -w)
+tail -n "$rows" "$out"
+! grep -q DIFFERENT <(tail -n "$rows" "$out")
