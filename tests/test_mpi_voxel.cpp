@@ -1,8 +1,8 @@
 // Voxel maps over MPI ranks (umbra-mpi under mpirun): 2 and 4 ranks give the one-process map,
 // height raster and .uvx directory byte for byte under both update rules (rays crossing the
 // 256-voxel tiles in every direction), and so do 3 ranks on a simulated table read in shares
-// with position samples and 3 ranks continuing a map; a rank killed mid-run makes mpirun fail
-// naming it, with no output.
+// with position samples and 3 ranks continuing a map; an unreadable table is one line from rank
+// 0; a rank killed mid-run makes mpirun fail naming it, with no output.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -148,6 +148,24 @@ TEST(MpiVoxelUpdate, ContinuingAMapOverRanksEqualsContinuingItInOneProcess) {
   const auto one = tree_of(dir / "one.uvx");
   ASSERT_GT(one.size(), 4u);
   EXPECT_TRUE(one == tree_of(dir / "three.uvx"));
+}
+
+TEST(MpiVoxelBadInput, AnUnreadableTableIsOneLineFromRankZero) {
+  test::TempDir dir;
+  const auto out = dir / "map.ot";
+  const std::string err = (dir / "err.txt").string();
+  EXPECT_NE(run(mpirun(3) + "voxel --rays " + (dir / "missing.csv").string() +
+                " --bounds 0,0,0,100,100,50 -o " + out.string() + " 2> " + err),
+            0);
+  const std::string message = bytes_of(err);
+  std::size_t lines = 0;
+  for (std::size_t at = message.find("umbra-mpi: error:"); at != std::string::npos;
+       at = message.find("umbra-mpi: error:", at + 1))
+    ++lines;
+  EXPECT_EQ(lines, 1u) << message;
+  EXPECT_NE(message.find("missing.csv: cannot open"), std::string::npos) << message;
+  EXPECT_EQ(message.find("MPI_ABORT"), std::string::npos) << message;  // every rank left normally
+  EXPECT_FALSE(std::filesystem::exists(out));
 }
 
 TEST(MpiVoxelBadInput, AKilledRankFailsTheRunNamingItAndWritesNothing) {

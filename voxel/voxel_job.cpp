@@ -58,6 +58,37 @@ RaySet read_rays(const VoxelJob& job, const std::filesystem::path& path, bool ob
   return rays_from_observations(placed, job.volume, job.sensor, job.sampling, first, last);
 }
 
+// An input every rank failed to read, or that some rank did: said once by rank 0, and every
+// rank leaves normally (no rank waits in a collective for it).
+struct InputErrorOnEveryRank : Error {
+  using Error::Error;
+};
+
+// This rank's share of an input, or, where any rank could not read it, that error on every
+// rank (each reads every table, so a bad table fails them all the same way; a file some node
+// cannot read fails only there, and must not leave the others waiting).
+RaySet read_rays_agreed(const VoxelJob& job, const std::filesystem::path& path, bool observations,
+                        RankGroup* group) {
+  if (group == nullptr) return read_rays(job, path, observations, nullptr);
+  RaySet set;
+  std::string error;
+  try {
+    set = read_rays(job, path, observations, group);
+  } catch (const Error& e) {
+    error = e.what();
+  }
+  std::vector<std::uint64_t> failed{error.empty() ? 0u : 1u};
+  group->sum(failed);
+  if (failed[0] == 0) return set;
+  // Rank 0 says the first failed rank's error (naming that rank when it is not itself).
+  const std::vector<std::string> errors = group->gather(error);
+  for (std::size_t k = 0; k < errors.size(); ++k)
+    if (!errors[k].empty())
+      throw InputErrorOnEveryRank(
+          k == 0 ? errors[k] : fmt::format("{} (on rank {} of {})", errors[k], k, group->size()));
+  throw InputErrorOnEveryRank(error);  // not rank 0: it says it
+}
+
 std::vector<std::uint64_t> widened(const std::vector<std::uint32_t>& v) {
   return {v.begin(), v.end()};
 }
@@ -143,6 +174,7 @@ void merge_ranks(VoxelMap& map, ColumnEvidence* evidence, const TileSharding& ti
 }
 
 std::string tile_names(const std::vector<TileId>& tiles) {
+  if (tiles.empty()) return "none (more ranks than the box has tiles)";
   std::string names;
   for (std::size_t i = 0; i < tiles.size(); ++i) {
     if (i == 8) return names + fmt::format(" and {} more", tiles.size() - i);
@@ -237,7 +269,7 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
   const auto accumulate_inputs = [&] {
     for (const auto& [path, is_observations] : inputs) {
       auto t = Clock::now();
-      RaySet set = read_rays(job, path, is_observations, group);
+      RaySet set = read_rays_agreed(job, path, is_observations, group);
       s.read_seconds += seconds_since(t);
       s.inputs += set.inputs;
       s.rays += set.rays.size();
@@ -296,6 +328,8 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
     // An error names the rank and its tiles (mpirun names the rank of one that died).
     try {
       accumulate_inputs();
+    } catch (const InputErrorOnEveryRank&) {
+      throw;
     } catch (const Error& e) {
       fail("rank {} of {} (tiles {}): {}", group->rank(), group->size(),
            tile_names(tiles->tiles_of_rank(group->rank())), e.what());
