@@ -174,13 +174,15 @@ TEST(MpiVoxelBadInput, AKilledRankFailsTheRunNamingItAndWritesNothing) {
   const auto out = dir / "map.ot";
   const std::string err = (dir / "err.txt").string();
   // Rank 1 of this run (its command line names this test's folder; Open MPI's rank variable is
-  // in its environment) is killed 1.5 s in.
+  // in its environment) is killed a second after it has started.
   const std::string script =
       mpirun(2) + "voxel --rays " + (dir / "rays.csv").string() +
       " --bounds 0,0,0,700,700,60 --resolution 0.5 --passes 6 -o " + out.string() + " 2> " + err +
-      " & job=$!; sleep 1.5; for p in $(pgrep -f " + (dir / "rays.csv").string() +
-      "); do tr '\\0' '\\n' < /proc/$p/environ 2>/dev/null | grep -qx OMPI_COMM_WORLD_RANK=1 && "
-      "kill -9 $p; done; wait $job";
+      " & job=$!\nvictim=\nfor i in $(seq 300); do\n  for p in $(pgrep -f " +
+      (dir / "rays.csv").string() +
+      "); do\n    tr '\\0' '\\n' < /proc/$p/environ 2>/dev/null | grep -qx OMPI_COMM_WORLD_RANK=1 "
+      "&& victim=$p\n  done\n  [ -n \"$victim\" ] && break\n  sleep 0.1\ndone\nsleep 1\n"
+      "kill -9 $victim\nwait $job";
   std::ofstream(dir / "kill.sh") << script << "\n";
   EXPECT_NE(run("bash " + (dir / "kill.sh").string()), 0);
   const std::string message = bytes_of(err);
