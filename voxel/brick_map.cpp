@@ -6,10 +6,30 @@
 
 #include "core/error.hpp"
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 namespace umbra::voxel {
 namespace {
 constexpr std::int64_t kAxisBias = std::int64_t{1} << 23;  // voxel keys -2^23 .. 2^23 - 1
 constexpr std::uint64_t kAllVoxels = ~std::uint64_t{0};
+
+// Asks for transparent huge pages on a vector's whole buffer: a city map's values are gigabytes
+// filled front to back, and at 4 KiB a page the first touches cost a third of a run in the
+// kernel's fault handler (measured on the city set). A hint: a no-op where THP is off.
+template <class T>
+void advise_huge_pages(const std::vector<T>& v) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  const auto begin = reinterpret_cast<std::uintptr_t>(v.data());
+  const std::uintptr_t end = begin + v.capacity() * sizeof(T);
+  const std::uintptr_t first = (begin + kHuge - 1) & ~(kHuge - 1), last = end & ~(kHuge - 1);
+  if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+#else
+  (void)v;
+#endif
+}
 }  // namespace
 
 BrickMap::BrickKey BrickMap::brick_key(const VoxelKey& key) {
@@ -70,9 +90,11 @@ std::uint32_t BrickMap::new_brick(BrickKey key) {
     b = static_cast<std::uint32_t>(brick_keys_.size());
     brick_keys_.push_back(key);
     used_.push_back(0);
+    const std::size_t capacity = values_.capacity();
     values_.resize(values_.size() + kBrickVoxels);
     known_.resize(known_.size() + kMaskWords, 0);
     touched_.resize(touched_.size() + kMaskWords, 0);
+    if (values_.capacity() != capacity) advise_arrays();
   }
   brick_index_.insert(key, b);
   return b;
@@ -108,6 +130,13 @@ void BrickMap::reserve_capacity(std::size_t bricks) {
   touched_.reserve(bricks * kMaskWords);
   brick_keys_.reserve(bricks);
   used_.reserve(bricks);
+  advise_arrays();
+}
+
+void BrickMap::advise_arrays() const {
+  advise_huge_pages(values_);
+  advise_huge_pages(known_);
+  advise_huge_pages(touched_);
 }
 
 void BrickMap::clear_touched() {

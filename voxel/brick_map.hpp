@@ -189,6 +189,7 @@ class BrickMap {
     return m;
   }
   std::uint32_t new_brick(BrickKey key);  // a slot range for `key`, masks cleared
+  void advise_arrays() const;             // huge pages for the per-slot arrays
   void forget_cache() { last_key_ = kFreeBrick; }
 
   BrickIndex brick_index_;

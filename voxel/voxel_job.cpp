@@ -1,6 +1,7 @@
 #include "voxel/voxel_job.hpp"
 
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -33,6 +34,19 @@ std::uint64_t peak_rss_bytes() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
   return static_cast<std::uint64_t>(usage.ru_maxrss) * 1024;  // Linux: kilobytes
+}
+
+// Without a budget: address space for every brick of the box, up to half the machine's memory
+// (pages become memory only as bricks fill them), so that a growing map is not copied each
+// time its arrays double (a seventh of a city run's first pass was that copying).
+std::size_t unbudgeted_brick_reserve(const VoxelMap& map) {
+  const VoxelKey lo = map.min_key(), hi = map.max_key();
+  const double bricks = (double(hi.x) - lo.x + 8) * (double(hi.y) - lo.y + 8) *
+                        (double(hi.z) - lo.z + 8) / BrickMap::kBrickVoxels;
+  const double memory =
+      static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGE_SIZE));
+  const double cap = 0.5 * memory / BrickMap::kDenseBrickBytes;
+  return static_cast<std::size_t>(std::max(0.0, std::min(bricks, cap)));
 }
 
 // One input's rays: a table of observations or a rays CSV; with `group`, this rank's share
@@ -212,6 +226,8 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
   // (a batch may need more than the budget for a while).
   if (job.memory_budget > 0)
     map.bricks.reserve_capacity(2 * job.memory_budget / BrickMap::kDenseBrickBytes);
+  else
+    map.bricks.reserve_capacity(unbudgeted_brick_reserve(map));
   std::optional<TileSharding> tiles;
   if (group != nullptr) tiles.emplace(map, group->size(), group->rank());
   if (!job.update_map.empty()) {
