@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <new>
 #include <nlohmann/json.hpp>
 #include <optional>
 
@@ -227,7 +228,11 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
   if (job.memory_budget > 0)
     map.bricks.reserve_capacity(2 * job.memory_budget / BrickMap::kDenseBrickBytes);
   else
-    map.bricks.reserve_capacity(unbudgeted_brick_reserve(map));
+    try {
+      map.bricks.reserve_capacity(unbudgeted_brick_reserve(map));
+    } catch (const std::bad_alloc&) {
+      // A system that will not promise the address space (strict overcommit): grow as needed.
+    }
   std::optional<TileSharding> tiles;
   if (group != nullptr) tiles.emplace(map, group->size(), group->rank());
   if (!job.update_map.empty()) {
