@@ -12,7 +12,6 @@
 
 namespace umbra::voxel {
 namespace {
-constexpr std::int64_t kAxisBias = std::int64_t{1} << 23;  // voxel keys -2^23 .. 2^23 - 1
 constexpr std::uint64_t kAllVoxels = ~std::uint64_t{0};
 
 // Asks for transparent huge pages on a vector's whole buffer: a city map's values are gigabytes

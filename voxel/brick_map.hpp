@@ -26,6 +26,8 @@ class BrickMap {
   static constexpr int kBrickVoxels = kBrickSide * kBrickSide * kBrickSide;
   static constexpr int kMaskWords = kBrickVoxels / 64;
   static constexpr std::uint32_t kNoSlot = ~std::uint32_t{0};
+  // Voxel keys -2^23 .. 2^23 - 1 per axis are biased by this to index bricks.
+  static constexpr std::int64_t kAxisBias = std::int64_t{1} << 23;
   using BrickKey = std::uint64_t;  // 21 bits of brick index per axis: x | y << 21 | z << 42
   using Mask = std::array<std::uint64_t, kMaskWords>;
   struct Uniform {

@@ -10,7 +10,7 @@
 namespace umbra::voxel {
 namespace {
 
-constexpr double kTileVoxels = 256.0;  // kTileBricks * BrickMap::kBrickSide
+constexpr double kTileVoxels = TileSharding::kTileVoxels;
 
 std::int64_t floor_to_int(double v) { return static_cast<std::int64_t>(std::floor(v)); }
 
@@ -36,7 +36,8 @@ void TileSharding::ranks_of(const VoxelRay& ray, std::vector<int>& out) const {
   out.clear();
   // Tile coordinates (a tile is one unit) of the path's ends; the margin of one voxel covers
   // OctoMap's float keys at the tiles' edges.
-  const double offset = static_cast<double>(kOctomapKeyOffset) + static_cast<double>(kBias);
+  const double offset =
+      static_cast<double>(kOctomapKeyOffset) + static_cast<double>(BrickMap::kAxisBias);
   const auto u = [&](float x) {
     return (static_cast<double>(x) / resolution_ + offset) / kTileVoxels;
   };

@@ -7,16 +7,25 @@
 // each ray's fixed-point softplus sum over the ranks once per batch (an integer sum, so the same
 // bits as one process). RankGroup is the few collective operations this needs; the Open MPI
 // one is in mpi/, nothing here depends on MPI.
+#include <bit>
 #include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "core/error.hpp"
 #include "voxel/octomap_ray.hpp"
 #include "voxel/rays.hpp"
 #include "voxel/tile_file.hpp"
 
 namespace umbra::voxel {
+
+// An error of one rank inside a split run (the others may be waiting for it in a collective:
+// the job must be aborted). Errors every rank agrees on are plain umbra::Error.
+class RankFailure : public Error {
+ public:
+  using Error::Error;
+};
 
 class RankGroup {
  public:
@@ -38,14 +47,19 @@ struct VoxelMap;
 
 class TileSharding {
  public:
+  static constexpr std::uint32_t kTileVoxels = kTileBricks * BrickMap::kBrickSide;  // per side
+
   // The tiles of `map`'s box over `ranks` ranks, seen from rank `rank`.
   TileSharding(const VoxelMap& map, int ranks, int rank);
 
   int ranks() const { return ranks_; }
   int rank() const { return rank_; }
   static TileId tile_of_key(const VoxelKey& k) {
-    return {static_cast<std::uint32_t>((std::int64_t{k.x} + kBias) >> 8),
-            static_cast<std::uint32_t>((std::int64_t{k.y} + kBias) >> 8)};
+    // tile_of(BrickMap::brick_key(k)) without its range check (it runs per voxel).
+    constexpr std::int64_t kBias = BrickMap::kAxisBias;
+    constexpr int kShift = std::countr_zero(kTileVoxels);
+    return {static_cast<std::uint32_t>((std::int64_t{k.x} + kBias) >> kShift),
+            static_cast<std::uint32_t>((std::int64_t{k.y} + kBias) >> kShift)};
   }
   int owner(TileId t) const;
   bool owns(TileId t) const { return owner(t) == rank_; }
@@ -59,7 +73,6 @@ class TileSharding {
   std::vector<TileId> tiles_of_rank(int rank) const;
 
  private:
-  static constexpr std::int64_t kBias = std::int64_t{1} << 23;  // brick_map.cpp's key bias
   double resolution_;
   std::int64_t first_x_ = 0, first_y_ = 0;  // the box's first tile
   std::int64_t tiles_x_ = 1, tiles_y_ = 1;
