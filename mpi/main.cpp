@@ -5,7 +5,6 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
-#include <string_view>
 
 #include "cli/commands.hpp"
 #include "core/allocator_tuning.hpp"
@@ -15,21 +14,19 @@
 
 namespace {
 
-// An error of one rank inside the split run ("rank K of N (tiles ...): ...") leaves the
-// others waiting in a collective: abort them all (mpirun then exits non-zero). Any other error
-// comes before the split (the same on every rank) or from rank 0's writing after it: rank 0
-// says it once and every rank leaves normally.
-int fail_rank(int rank, std::string_view kind, const char* what) {
-  const std::string message = umbra::printable(what);
-  if (message.rfind("rank ", 0) == 0) {
-    std::fprintf(stderr, "umbra-mpi: %.*s: %s\n", static_cast<int>(kind.size()), kind.data(),
-                 message.c_str());
-    std::fflush(stderr);
-    MPI_Abort(MPI_COMM_WORLD, 1);
-  }
-  if (rank == 0)
-    std::fprintf(stderr, "umbra-mpi: %.*s: %s\n", static_cast<int>(kind.size()), kind.data(),
-                 message.c_str());
+// A RankFailure (one rank's error inside the split run) leaves the others waiting in a
+// collective: it aborts them all (mpirun then exits non-zero). Any other error comes before the
+// split (the same on every rank), is agreed on by all ranks, or comes from rank 0's writing
+// after it: rank 0 says it once and every rank leaves normally.
+int abort_job(const char* what) {
+  std::fprintf(stderr, "umbra-mpi: error: %s\n", umbra::printable(what).c_str());
+  std::fflush(stderr);
+  MPI_Abort(MPI_COMM_WORLD, 1);
+  return 1;
+}
+
+int leave(int rank, const char* kind, const char* what) {
+  if (rank == 0) std::fprintf(stderr, "umbra-mpi: %s: %s\n", kind, umbra::printable(what).c_str());
   MPI_Finalize();
   return 1;
 }
@@ -71,10 +68,12 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "umbra-mpi: error: %s (see --help)\n", printable(e.what()).c_str());
     MPI_Finalize();
     return e.get_exit_code();
+  } catch (const voxel::RankFailure& e) {
+    return abort_job(e.what());
   } catch (const Error& e) {
-    return fail_rank(group.rank(), "error", e.what());
+    return leave(group.rank(), "error", e.what());
   } catch (const std::exception& e) {
-    return fail_rank(group.rank(), "unexpected error", e.what());
+    return abort_job(e.what());  // unexpected: it may be one rank's alone
   }
   MPI_Finalize();
   return 0;

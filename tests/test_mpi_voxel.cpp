@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
+#include <nlohmann/json.hpp>
 #include <random>
 
 #include "test_support.hpp"
@@ -81,10 +82,15 @@ TEST_P(MpiVoxel, TwoAndFourRanksGiveTheOneProcessMapByteForByte) {
     EXPECT_TRUE(one == bytes_of(dir / (name + ".ot"))) << ranks << " ranks: the .ot differs";
     EXPECT_TRUE(bytes_of(dir / "one.tif") == bytes_of(dir / (name + ".tif")))
         << ranks << " ranks: the height raster differs";
-    const std::string json = bytes_of(dir / (name + ".json"));
-    EXPECT_NE(json.find("\"ranks\": " + std::to_string(ranks)), std::string::npos) << json;
-    // Rays crossing tile borders go to several ranks.
-    EXPECT_NE(json.find("\"ray_copies\""), std::string::npos) << json;
+    const auto json = nlohmann::json::parse(bytes_of(dir / (name + ".json")));
+    EXPECT_EQ(json.at("ranks").get<int>(), ranks);
+    EXPECT_EQ(json.at("rays").get<std::uint64_t>(), 6000u);
+    // Every ray reaches at least one rank; those crossing tile borders (30..300 m rays over
+    // 256 m tiles: many) reach several, none more than all of them.
+    const auto copies = json.at("ray_copies").get<std::uint64_t>();
+    EXPECT_GT(copies, 6000u + 600u) << ranks;
+    EXPECT_LE(copies, 6000u * static_cast<std::uint64_t>(ranks));
+    EXPECT_GT(json.at("communication_bytes").get<std::uint64_t>(), copies * 40 / ranks);
   }
   ASSERT_EQ(run(mpirun(4) + common + " -o " + (dir / "ranks4.uvx").string()), 0);
   EXPECT_TRUE(tree_of(dir / "one.uvx") == tree_of(dir / "ranks4.uvx"));
@@ -186,7 +192,9 @@ TEST(MpiVoxelBadInput, AKilledRankFailsTheRunNamingItAndWritesNothing) {
   std::ofstream(dir / "kill.sh") << script << "\n";
   EXPECT_NE(run("bash " + (dir / "kill.sh").string()), 0);
   const std::string message = bytes_of(err);
-  EXPECT_NE(message.find("rank 1"), std::string::npos) << message;
+  // mpirun: "... process rank 1 with PID ... exited on signal 9 (Killed)".
+  EXPECT_NE(message.find("process rank 1"), std::string::npos) << message;
+  EXPECT_NE(message.find("signal 9"), std::string::npos) << message;
   EXPECT_FALSE(std::filesystem::exists(out));
   for (const auto& e : std::filesystem::directory_iterator(dir.path()))
     EXPECT_EQ(e.path().filename().string().find("map.ot"), std::string::npos) << e.path();

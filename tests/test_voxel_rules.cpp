@@ -67,6 +67,52 @@ TEST(VoxelMaths, NoisyOrDeltaIsTheExactMarginal) {
                 0.5f * (umbra_noisy_or_delta(0.3f, -0.9f, 1.0f) / 65536.0f) * 65536.0f)));
 }
 
+// The fixed-point ray sum: any split of a ray into parts (the voxels each MPI rank holds) sums
+// to the whole ray's S bit for bit, saturation included, and the delta from fixed-point sums is
+// the exact marginal of the double formula.
+TEST(VoxelMaths, FixedPointRaySumsSplitExactlyAndGiveTheMarginal) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> l(-6.9f, 6.9f);
+  for (int trial = 0; trial < 200; ++trial) {
+    // Long rays saturate (2^31 units is 128 log-odds: ~40 voxels near +6.9, ~150 at random).
+    const std::size_t n = 1 + static_cast<std::size_t>(trial) * 3;
+    std::vector<std::uint32_t> s(n);
+    std::uint32_t whole = 0;
+    double exact = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const float li = l(rng);
+      s[i] = umbra_softplus_fixed(li);
+      whole = umbra_ray_sum_add(whole, s[i]);
+      exact += std::log1p(std::exp(static_cast<double>(li)));
+    }
+    // Three parts, interleaved as tiles along a ray are, summed as the ranks' sums are.
+    std::uint64_t parts[3] = {0, 0, 0};
+    std::uint32_t part_sum[3] = {0, 0, 0};
+    for (std::size_t i = 0; i < n; ++i)
+      part_sum[(i / 7) % 3] = umbra_ray_sum_add(part_sum[(i / 7) % 3], s[i]);
+    for (int k = 0; k < 3; ++k) parts[k] = part_sum[k];
+    const std::uint64_t combined =
+        std::min<std::uint64_t>(parts[0] + parts[1] + parts[2], kVoxelRaySumCap);
+    ASSERT_EQ(combined, whole) << n;
+    if (whole < kVoxelRaySumCap) {
+      EXPECT_NEAR(whole / 16777216.0, exact, 1e-5 + 1e-7 * static_cast<double>(n)) << n;
+      const double r = 0.2;
+      const double others = exact - s[0] / 16777216.0;
+      const double expected = -std::log(1.0 + (r - 1.0) * std::exp(-others));
+      EXPECT_NEAR(
+          umbra_noisy_or_delta_fixed(whole, s[0], static_cast<float>(r - 1.0), 1.0f) / 65536.0,
+          expected, 3e-5)
+          << n;
+    } else {
+      // Saturated only past 128 log-odds, and then the delta is that of "every other voxel
+      // certainly occupied".
+      EXPECT_GT(exact, 127.99) << n;
+      EXPECT_EQ(umbra_noisy_or_delta_fixed(whole, s[0], -0.8f, 1.0f),
+                umbra_noisy_or_delta(200.0f, -0.8f, 1.0f));
+    }
+  }
+}
+
 std::vector<VoxelRay> street_rays(int count, std::uint32_t seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);

@@ -73,7 +73,7 @@ RaySet read_rays(const VoxelJob& job, const std::filesystem::path& path, bool ob
   return rays_from_observations(placed, job.volume, job.sensor, job.sampling, first, last);
 }
 
-// An input every rank failed to read, or that some rank did: said once by rank 0, and every
+// An input some rank could not read, agreed on by every rank: said once by rank 0, and every
 // rank leaves normally (no rank waits in a collective for it).
 struct InputErrorOnEveryRank : Error {
   using Error::Error;
@@ -349,11 +349,11 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
     // An error names the rank and its tiles (mpirun names the rank of one that died).
     try {
       accumulate_inputs();
-    } catch (const InputErrorOnEveryRank&) {
-      throw;
+    } catch (const InputErrorOnEveryRank& e) {
+      throw Error(e.what());
     } catch (const Error& e) {
-      fail("rank {} of {} (tiles {}): {}", group->rank(), group->size(),
-           tile_names(tiles->tiles_of_rank(group->rank())), e.what());
+      throw RankFailure(fmt::format("rank {} of {} (tiles {}): {}", group->rank(), group->size(),
+                                    tile_names(tiles->tiles_of_rank(group->rank())), e.what()));
     }
   }
   if (s.rays == 0) fail("voxel: no ray crosses the map's box (check --bounds, --crs and --origin)");
