@@ -90,12 +90,8 @@ octomap::OcTree oracle(const std::vector<CsvRay>& rays) {
   return tree;
 }
 
-std::string file_bytes(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::file_bytes;
+using test::files_under;
 
 TEST(CliVoxel, OctomapModeOtIsLiboctomapsMapBitForBit) {
   test::TempDir dir;
@@ -193,14 +189,6 @@ TEST(CliVoxel, UpdatingAMapEqualsBuildingFromBothInputs) {
     EXPECT_GT(ab.size(), 1000u);
     EXPECT_TRUE(ab == both) << rule;
   }
-}
-
-std::map<std::string, std::string> files_under(const std::filesystem::path& dir) {
-  std::map<std::string, std::string> out;
-  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
-    if (e.is_regular_file())
-      out[std::filesystem::relative(e.path(), dir).string()] = file_bytes(e.path());
-  return out;
 }
 
 // umbra's own .uvx map: under --memory 16M (tiles paged to disk and back) the same files as in

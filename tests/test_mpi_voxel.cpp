@@ -18,19 +18,8 @@
 namespace umbra {
 namespace {
 
-std::string bytes_of(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
-
-// Every file under a .uvx directory, by relative path.
-std::map<std::string, std::string> tree_of(const std::filesystem::path& dir) {
-  std::map<std::string, std::string> files;
-  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
-    if (e.is_regular_file())
-      files[std::filesystem::relative(e.path(), dir).string()] = bytes_of(e.path());
-  return files;
-}
+using test::file_bytes;
+using test::files_under;
 
 int run(const std::string& command) {
   const int status = std::system(command.c_str());
@@ -71,7 +60,7 @@ TEST_P(MpiVoxel, TwoAndFourRanksGiveTheOneProcessMapByteForByte) {
   auto r = test::run_umbra("-q " + common + outputs("one"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   ASSERT_EQ(test::run_umbra("-q " + common + " -o " + (dir / "one.uvx").string()).exit_code, 0);
-  const std::string one = bytes_of(dir / "one.ot");
+  const std::string one = file_bytes(dir / "one.ot");
   ASSERT_GT(one.size(), 50000u);
   for (const int ranks : {2, 4}) {
     const std::string name = "ranks" + std::to_string(ranks);
@@ -79,10 +68,10 @@ TEST_P(MpiVoxel, TwoAndFourRanksGiveTheOneProcessMapByteForByte) {
                   (dir / (name + ".json")).string()),
               0)
         << ranks;
-    EXPECT_TRUE(one == bytes_of(dir / (name + ".ot"))) << ranks << " ranks: the .ot differs";
-    EXPECT_TRUE(bytes_of(dir / "one.tif") == bytes_of(dir / (name + ".tif")))
+    EXPECT_TRUE(one == file_bytes(dir / (name + ".ot"))) << ranks << " ranks: the .ot differs";
+    EXPECT_TRUE(file_bytes(dir / "one.tif") == file_bytes(dir / (name + ".tif")))
         << ranks << " ranks: the height raster differs";
-    const auto json = nlohmann::json::parse(bytes_of(dir / (name + ".json")));
+    const auto json = nlohmann::json::parse(file_bytes(dir / (name + ".json")));
     EXPECT_EQ(json.at("ranks").get<int>(), ranks);
     EXPECT_EQ(json.at("rays").get<std::uint64_t>(), 6000u);
     // Every ray reaches at least one rank; those crossing tile borders (30..300 m rays over
@@ -93,7 +82,7 @@ TEST_P(MpiVoxel, TwoAndFourRanksGiveTheOneProcessMapByteForByte) {
     EXPECT_GT(json.at("communication_bytes").get<std::uint64_t>(), copies * 40 / ranks);
   }
   ASSERT_EQ(run(mpirun(4) + common + " -o " + (dir / "ranks4.uvx").string()), 0);
-  EXPECT_TRUE(tree_of(dir / "one.uvx") == tree_of(dir / "ranks4.uvx"));
+  EXPECT_TRUE(files_under(dir / "one.uvx") == files_under(dir / "ranks4.uvx"));
 }
 
 INSTANTIATE_TEST_SUITE_P(Rules, MpiVoxel, ::testing::Values("noisy-or", "octomap"));
@@ -115,9 +104,9 @@ TEST(MpiVoxelTable, ThreeRanksReadTheirSharesWithPositionSamples) {
   r = test::run_umbra("-q " + common + (dir / "one.ot").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   ASSERT_EQ(run(mpirun(3) + common + (dir / "three.ot").string()), 0);
-  const std::string one = bytes_of(dir / "one.ot");
+  const std::string one = file_bytes(dir / "one.ot");
   ASSERT_GT(one.size(), 10000u);
-  EXPECT_TRUE(one == bytes_of(dir / "three.ot"));
+  EXPECT_TRUE(one == file_bytes(dir / "three.ot"));
 }
 
 TEST(MpiVoxelUpdate, ContinuingAMapOverRanksEqualsContinuingItInOneProcess) {
@@ -151,9 +140,9 @@ TEST(MpiVoxelUpdate, ContinuingAMapOverRanksEqualsContinuingItInOneProcess) {
   ASSERT_EQ(
       run(mpirun(3) + more + " --memory 16M -o " + (dir / "three.uvx").string() + " 2>/dev/null"),
       0);
-  const auto one = tree_of(dir / "one.uvx");
+  const auto one = files_under(dir / "one.uvx");
   ASSERT_GT(one.size(), 4u);
-  EXPECT_TRUE(one == tree_of(dir / "three.uvx"));
+  EXPECT_TRUE(one == files_under(dir / "three.uvx"));
 }
 
 TEST(MpiVoxelBadInput, AnUnreadableTableIsOneLineFromRankZero) {
@@ -163,7 +152,7 @@ TEST(MpiVoxelBadInput, AnUnreadableTableIsOneLineFromRankZero) {
   EXPECT_NE(run(mpirun(3) + "voxel --rays " + (dir / "missing.csv").string() +
                 " --bounds 0,0,0,100,100,50 -o " + out.string() + " 2> " + err),
             0);
-  const std::string message = bytes_of(err);
+  const std::string message = file_bytes(err);
   std::size_t lines = 0;
   for (std::size_t at = message.find("umbra-mpi: error:"); at != std::string::npos;
        at = message.find("umbra-mpi: error:", at + 1))
@@ -191,7 +180,7 @@ TEST(MpiVoxelBadInput, AKilledRankFailsTheRunNamingItAndWritesNothing) {
       "kill -9 $victim\nwait $job";
   std::ofstream(dir / "kill.sh") << script << "\n";
   EXPECT_NE(run("bash " + (dir / "kill.sh").string()), 0);
-  const std::string message = bytes_of(err);
+  const std::string message = file_bytes(err);
   // mpirun: "... process rank 1 with PID ... exited on signal 9 (Killed)".
   EXPECT_NE(message.find("process rank 1"), std::string::npos) << message;
   EXPECT_NE(message.find("signal 9"), std::string::npos) << message;

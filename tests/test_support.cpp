@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 namespace umbra::test {
@@ -77,6 +78,19 @@ void write_test_geotiff(const std::filesystem::path& path, const raster::Raster<
   double gt[6];
   r.georef.transform.to_gdal(gt);
   write_test_geotiff(path, r, gt, r.georef.crs_wkt, r.nodata);
+}
+
+std::string file_bytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+std::map<std::string, std::string> files_under(const std::filesystem::path& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    if (e.is_regular_file())
+      out[std::filesystem::relative(e.path(), dir).string()] = file_bytes(e.path());
+  return out;
 }
 
 RunResult run_umbra(const std::string& arguments) {

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -50,5 +51,9 @@ struct RunResult {
   std::string err;
 };
 RunResult run_umbra(const std::string& arguments);
+
+// A file's bytes (empty when it cannot be read), and every file under a folder by relative path.
+std::string file_bytes(const std::filesystem::path& path);
+std::map<std::string, std::string> files_under(const std::filesystem::path& dir);
 
 }  // namespace umbra::test
