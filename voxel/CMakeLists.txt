@@ -21,6 +21,7 @@ add_library(umbra_voxel
   footprint_heights.cpp
   sensor_fit.cpp
   ranks.cpp
+  rank_job.cpp
   voxel_job.cpp
   voxel_bench.cpp)
 target_link_libraries(umbra_voxel PUBLIC umbra_core umbra_kernels umbra_raster umbra_gnss

@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstring>
 #include <new>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -21,6 +20,7 @@
 #include "voxel/footprint_heights.hpp"
 #include "voxel/height_raster.hpp"
 #include "voxel/octomap_io.hpp"
+#include "voxel/rank_job.hpp"
 #include "voxel/voxel_map_dir.hpp"
 
 namespace umbra::voxel {
@@ -73,12 +73,6 @@ RaySet read_rays(const VoxelJob& job, const std::filesystem::path& path, bool ob
   return rays_from_observations(placed, job.volume, job.sensor, job.sampling, first, last);
 }
 
-// An input some rank could not read, agreed on by every rank: said once by rank 0, and every
-// rank leaves normally (no rank waits in a collective for it).
-struct InputErrorOnEveryRank : Error {
-  using Error::Error;
-};
-
 // This rank's share of an input, or, where any rank could not read it, that error on every
 // rank (each reads every table, so a bad table fails them all the same way; a file some node
 // cannot read fails only there, and must not leave the others waiting).
@@ -92,110 +86,8 @@ RaySet read_rays_agreed(const VoxelJob& job, const std::filesystem::path& path, 
   } catch (const Error& e) {
     error = e.what();
   }
-  std::vector<std::uint64_t> failed{error.empty() ? 0u : 1u};
-  group->sum(failed);
-  if (failed[0] == 0) return set;
-  // Rank 0 says the first failed rank's error (naming that rank when it is not itself).
-  const std::vector<std::string> errors = group->gather(error);
-  for (std::size_t k = 0; k < errors.size(); ++k)
-    if (!errors[k].empty())
-      throw InputErrorOnEveryRank(
-          k == 0 ? errors[k] : fmt::format("{} (on rank {} of {})", errors[k], k, group->size()));
-  throw InputErrorOnEveryRank(error);  // not rank 0: it says it
-}
-
-std::vector<std::uint64_t> widened(const std::vector<std::uint32_t>& v) {
-  return {v.begin(), v.end()};
-}
-
-// Forgets the bricks of the other ranks' tiles (of a continued map read whole).
-void drop_other_ranks_tiles(BrickMap& bricks, const TileSharding& tiles) {
-  std::vector<std::uint32_t> dense;
-  std::vector<BrickMap::BrickKey> uniform;
-  bricks.for_each_dense([&](BrickMap::BrickKey key, std::uint32_t brick) {
-    if (!tiles.owns(tile_of(key))) dense.push_back(brick);
-  });
-  bricks.for_each_uniform([&](BrickMap::BrickKey key, const BrickMap::Uniform&) {
-    if (!tiles.owns(tile_of(key))) uniform.push_back(key);
-  });
-  for (const std::uint32_t brick : dense) bricks.erase_brick(brick);
-  for (const BrickMap::BrickKey key : uniform) bricks.erase_uniform(key);
-}
-
-// Every rank's part of the map to rank 0, whose `map` becomes the whole map; the evidence and
-// the counts of `s` are summed over the ranks (on every rank).
-// Without `gather_tiles` (every rank writes its own tiles of a .uvx map) only the counts are.
-void merge_ranks(VoxelMap& map, ColumnEvidence* evidence, const TileSharding& tiles,
-                 RankGroup& group, VoxelSummary& s, bool gather_tiles) {
-  // The other ranks send their tiles (the encoding is canonical: a tile's file does not depend
-  // on the order its bricks were made in); rank 0 keeps its own bricks where they are.
-  std::string bytes;
-  if (gather_tiles && group.rank() != 0)
-    map.store->for_each_tile(map.bricks, [&](TileId t, const BrickMap& b, const TileBricks& tb) {
-      if (!tiles.owns(t)) return;  // a tile of a continued map that another rank holds
-      const std::string tile = encode_tile(b, t, tb, /*with_touched=*/false);
-      const std::uint64_t n = tile.size();
-      bytes.append(reinterpret_cast<const char*>(&n), sizeof n);
-      bytes += tile;
-    });
-  std::vector<std::string> parts;
-  if (gather_tiles) parts = group.gather(bytes);
-  bytes = {};
-  if (evidence != nullptr)
-    for (std::vector<std::uint32_t>* counts :
-         {&evidence->rays, &evidence->los, &evidence->blocked}) {
-      std::vector<std::uint64_t> wide = widened(*counts);
-      group.sum(wide);
-      std::copy(wide.begin(), wide.end(), counts->begin());
-    }
-  std::vector<std::uint64_t> counts{s.inputs,
-                                    s.rays,
-                                    s.rays_outside,
-                                    s.missing_signals,
-                                    s.update.voxel_updates,
-                                    s.update.voxels_touched,
-                                    s.ray_copies,
-                                    group.bytes_sent(),
-                                    map.bricks.memory_bytes()};
-  std::vector<std::uint64_t> rss(static_cast<std::size_t>(group.size()), 0);
-  rss[static_cast<std::size_t>(group.rank())] = peak_rss_bytes();
-  counts.insert(counts.end(), rss.begin(), rss.end());
-  group.sum(counts);
-  s.inputs = counts[0];
-  s.rays = counts[1];
-  s.rays_outside = counts[2];
-  s.missing_signals = counts[3];
-  s.update.voxel_updates = counts[4];
-  s.update.voxels_touched = counts[5];
-  s.ray_copies = counts[6];
-  s.communication_bytes = counts[7];
-  s.map_bytes = counts[8];
-  s.peak_rss_bytes = *std::max_element(counts.begin() + 9, counts.end());
-  if (group.rank() != 0) return;
-  for (std::size_t k = 1; k < parts.size(); ++k) {
-    const std::string& part = parts[k];
-    const std::string source = fmt::format("the tiles of rank {}", k);
-    for (std::size_t o = 0; o < part.size();) {
-      std::uint64_t n = 0;
-      if (part.size() - o < sizeof n) fail("voxel: {} end inside a tile's length", source);
-      std::memcpy(&n, part.data() + o, sizeof n);
-      o += sizeof n;
-      if (part.size() - o < n) fail("voxel: {} end inside a tile", source);
-      decode_tile(std::string_view(part).substr(o, n), source, map.bricks);
-      o += n;
-    }
-    parts[k] = {};
-  }
-}
-
-std::string tile_names(const std::vector<TileId>& tiles) {
-  if (tiles.empty()) return "none (more ranks than the box has tiles)";
-  std::string names;
-  for (std::size_t i = 0; i < tiles.size(); ++i) {
-    if (i == 8) return names + fmt::format(" and {} more", tiles.size() - i);
-    names += fmt::format("{}{}_{}", i ? ", " : "", tiles[i].x, tiles[i].y);
-  }
-  return names;
+  agree_on_error(*group, error);
+  return set;
 }
 
 }  // namespace
@@ -323,24 +215,11 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
       if (progress) progress->finish();
     }
     if (group == nullptr) return;
-    merge_ranks(map, wants_columns ? &evidence : nullptr, *tiles, *group, s, !ranks_write_tiles);
+    merge_ranks(map, wants_columns ? &evidence : nullptr, *tiles, *group, s, !ranks_write_tiles,
+                peak_rss_bytes());
     if (!ranks_write_tiles) return;
     const auto t = Clock::now();
-    const std::vector<MapTileEntry> mine =
-        write_voxel_map_tiles(map, job.map_output, [&](TileId id) { return tiles->owns(id); });
-    static_assert(std::is_trivially_copyable_v<MapTileEntry>);
-    const std::vector<std::string> parts = group->gather(std::string(
-        reinterpret_cast<const char*>(mine.data()), mine.size() * sizeof(MapTileEntry)));
-    if (root) {
-      std::vector<MapTileEntry> all;
-      for (const std::string& part : parts) {
-        const std::size_t first = all.size();
-        all.resize(first + part.size() / sizeof(MapTileEntry));
-        std::memcpy(all.data() + first, part.data(),
-                    part.size() / sizeof(MapTileEntry) * sizeof(MapTileEntry));
-      }
-      written = write_voxel_map_manifest(map, job.map_output, std::move(all));
-    }
+    written = write_rank_tiles(map, job.map_output, *tiles, *group);
     s.write_seconds = seconds_since(t);
   };
   if (group == nullptr) {
@@ -349,7 +228,7 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
     // An error names the rank and its tiles (mpirun names the rank of one that died).
     try {
       accumulate_inputs();
-    } catch (const InputErrorOnEveryRank& e) {
+    } catch (const AgreedInputError& e) {
       throw Error(e.what());
     } catch (const Error& e) {
       throw RankFailure(fmt::format("rank {} of {} (tiles {}): {}", group->rank(), group->size(),
