@@ -12,9 +12,37 @@
 
 namespace umbra::kernels {
 
+// When W host workers share a batch, the worker that owns a slot: runs of 2^15 slots (64 bricks
+// of the voxel map) dealt round robin, so that each worker's voxels lie in whole cache lines and
+// pages, and a batch whose voxels crowd one part of the slots still spreads over the workers.
+class VoxelSlotOwner {
+ public:
+  explicit VoxelSlotOwner(std::size_t workers)
+      : workers_(workers), mask_((workers & (workers - 1)) == 0 ? workers - 1 : 0) {}
+  std::size_t operator()(std::uint32_t slot) const {
+    const std::size_t run = slot >> 15;
+    return mask_ != 0 || workers_ == 1 ? run & mask_ : run % workers_;  // no division for 2^k
+  }
+  std::size_t workers() const { return workers_; }
+
+ private:
+  std::size_t workers_, mask_;
+};
+
+// A batch's incidences grouped by the worker owning their slot (VoxelSlotOwner), each group in
+// batch order (rays in order, a ray's voxels in crossing order): what a worker applies, without
+// scanning the others' incidences.
+struct VoxelIncidenceBins {
+  std::span<const std::uint32_t> first;  // workers + 1 offsets into `slots` and `rays`
+  std::span<const std::uint32_t> slots;  // each incidence's slot
+  std::span<const std::uint32_t> rays;   // each incidence's ray
+  std::size_t workers() const { return first.empty() ? 0 : first.size() - 1; }
+};
+
 struct VoxelRayBatch {
   std::span<const std::uint32_t> ray_first;  // rays + 1 offsets into `slots`
   std::span<const std::uint32_t> slots;      // the voxels each ray crosses, in crossing order
+  VoxelIncidenceBins bins{};                 // optional: the same incidences by owning worker
   std::size_t rays() const { return ray_first.empty() ? 0 : ray_first.size() - 1; }
 };
 

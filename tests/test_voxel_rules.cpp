@@ -9,7 +9,9 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <random>
+#include <tuple>
 
 #include "core/error.hpp"
 #include "kernels/backend.hpp"
@@ -176,6 +178,42 @@ TEST(VoxelNoisyOr, SameMapAtAnyThreadCountAndRayOrderInsideABatch) {
   const auto da = dump(a), db = dump(b);
   ASSERT_GT(da.size(), 1000u);
   EXPECT_EQ(da, db);
+}
+
+// The octomap rule against a serial loop over rays and their voxels (OctoMap's updateNode order),
+// with 1, 2 and 3 workers: each worker applies the incidences of its own voxels, binned.
+TEST(VoxelOctomapRule, AnyWorkerCountGivesTheSerialLoopsValues) {
+  const auto cpu = kernels::make_cpu_backend();
+  auto& kernel = cpu->get<kernels::VoxelRayKernel>();
+  const std::vector<VoxelRay> rays = street_rays(3000, 9);
+  voxel::UpdateSettings s;
+  s.rule = voxel::UpdateRule::octomap;
+  s.batch_rays = 700;
+  const voxel::OctomapGrid grid(1.0);
+  std::map<std::tuple<voxel::AxisKey, voxel::AxisKey, voxel::AxisKey>, float> serial;
+  std::vector<voxel::VoxelKey> keys;
+  for (const VoxelRay& r : rays) {
+    grid.ray_keys(r.origin, r.end, keys);
+    const float u = r.log_ratio >= 0.0f ? s.octomap.miss : s.octomap.hit;
+    for (const voxel::VoxelKey& k : keys) {
+      float& v = serial[{k.x, k.y, k.z}];
+      v = std::clamp(v + u, s.octomap.clamp_min, s.octomap.clamp_max);
+    }
+  }
+  ASSERT_GT(serial.size(), 20000u);
+  for (const int workers : {1, 2, 3}) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                              static_cast<std::size_t>(workers));
+    voxel::VoxelMap map = empty_map();
+    voxel::accumulate_rays(map, rays, s, kernel, nullptr, nullptr);
+    EXPECT_EQ(map.bricks.known_voxels(), serial.size()) << workers << " workers";
+    std::size_t differing = 0;
+    for (const auto& [k, v] : serial) {
+      const float* got = map.bricks.find({std::get<0>(k), std::get<1>(k), std::get<2>(k)});
+      if (got == nullptr || std::memcmp(got, &v, sizeof v) != 0) ++differing;
+    }
+    EXPECT_EQ(differing, 0u) << workers << " workers";
+  }
 }
 
 TEST(VoxelNoisyOr, ABlockedRayIsExplainedByTheVoxelsFreeRaysLeftUncleared) {

@@ -32,9 +32,10 @@ std::size_t worker_count() {
 
 // A batch of rays traversed and numbered, in parallel: each ray's voxels (OctoMap's DDA), their
 // map slots (bricks created in ray order, so the map's layout does not depend on threads), and
-// the batch's own numbering of its distinct voxels. The numbering is built by partitions of
-// bricks (a brick's voxels, bits and words belong to one partition), each scanning the
-// incidences in order: the result is the same at any thread count.
+// the batch's own numbering of its distinct voxels. The incidences are binned by the partition
+// of bricks owning their voxel (kernels::VoxelSlotOwner: a brick's voxels, bits and words
+// belong to one partition), in batch order; each partition claims and numbers its own: the
+// result is the same at any thread count.
 class BatchBuilder {
  public:
   BatchBuilder(VoxelMap& map, float initial) : map_(map), grid_(map.grid()), initial_(initial) {}
@@ -50,36 +51,45 @@ class BatchBuilder {
   void build(std::span<const VoxelRay> rays, bool numbered = true) {
     const std::size_t chunks = (rays.size() + kTraversalChunk - 1) / kTraversalChunk;
     if (chunks_.size() < chunks) chunks_.resize(chunks);
-    // Traversal and lookup of existing bricks.
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
-                      [&](const tbb::blocked_range<std::size_t>& range) {
-                        std::vector<VoxelKey> keys;
-                        BrickMap::LookupCache cache;
-                        for (std::size_t c = range.begin(); c != range.end(); ++c) {
-                          Chunk& out = chunks_[c];
-                          out.keys.clear();
-                          out.lengths.clear();
-                          out.slots.clear();
-                          out.misses = 0;
-                          out.missing_bricks.clear();
-                          const std::size_t last = std::min(rays.size(), (c + 1) * kTraversalChunk);
-                          for (std::size_t r = c * kTraversalChunk; r < last; ++r) {
-                            grid_.ray_keys(rays[r].origin, rays[r].end, keys);
-                            if (tiles_ != nullptr) drop_other_ranks(keys);
-                            out.keys.insert(out.keys.end(), keys.begin(), keys.end());
-                            out.lengths.push_back(static_cast<std::uint32_t>(keys.size()));
-                            for (const VoxelKey& k : keys) {
-                              const std::uint32_t slot = map_.bricks.lookup(k, cache);
-                              out.slots.push_back(slot);
-                              if (slot != BrickMap::kNoSlot) continue;
-                              ++out.misses;
-                              const BrickMap::BrickKey b = BrickMap::brick_key(k);
-                              if (out.missing_bricks.empty() || out.missing_bricks.back() != b)
-                                out.missing_bricks.push_back(b);
-                            }
-                          }
-                        }
-                      });
+    // One worker takes the incidences in batch order; several take theirs from bins.
+    parts_ = worker_count();
+    const kernels::VoxelSlotOwner part_of(parts_);
+    const bool keep_keys = evidence_ != nullptr;
+    // Traversal and lookup of existing bricks; the found slots counted per partition.
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, chunks, 1),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+          std::vector<VoxelKey> keys;
+          BrickMap::LookupCache cache;
+          for (std::size_t c = range.begin(); c != range.end(); ++c) {
+            Chunk& out = chunks_[c];
+            out.keys.clear();
+            out.lengths.clear();
+            out.slots.clear();
+            out.missed.clear();
+            out.missing_bricks.clear();
+            out.part_counts.assign(parts_, 0);
+            const std::size_t last = std::min(rays.size(), (c + 1) * kTraversalChunk);
+            for (std::size_t r = c * kTraversalChunk; r < last; ++r) {
+              grid_.ray_keys(rays[r].origin, rays[r].end, keys);
+              if (tiles_ != nullptr) drop_other_ranks(keys);
+              if (keep_keys) out.keys.insert(out.keys.end(), keys.begin(), keys.end());
+              out.lengths.push_back(static_cast<std::uint32_t>(keys.size()));
+              for (const VoxelKey& k : keys) {
+                const std::uint32_t slot = map_.bricks.lookup(k, cache);
+                if (slot != BrickMap::kNoSlot) {
+                  ++out.part_counts[part_of(slot)];
+                } else {
+                  out.missed.push_back({static_cast<std::uint32_t>(out.slots.size()), k});
+                  const BrickMap::BrickKey b = BrickMap::brick_key(k);
+                  if (out.missing_bricks.empty() || out.missing_bricks.back() != b)
+                    out.missing_bricks.push_back(b);
+                }
+                out.slots.push_back(slot);
+              }
+            }
+          }
+        });
     // Tiles on disk that the batch reaches are read before any brick is made there.
     if (map_.store->has_tiles_on_disk())
       for (std::size_t c = 0; c < chunks; ++c)
@@ -90,17 +100,18 @@ class BatchBuilder {
     bool any_miss = false;
     for (std::size_t c = 0; c < chunks; ++c) {
       for (const BrickMap::BrickKey b : chunks_[c].missing_bricks) map_.bricks.reserve_brick(b);
-      any_miss |= chunks_[c].misses > 0;
+      any_miss |= !chunks_[c].missed.empty();
       chunk_first_[c + 1] = chunk_first_[c] + chunks_[c].slots.size();
     }
     if (any_miss)
       tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
         Chunk& chunk = chunks_[c];
-        if (chunk.misses == 0) return;
         BrickMap::LookupCache cache;
-        for (std::size_t i = 0; i < chunk.slots.size(); ++i)
-          if (chunk.slots[i] == BrickMap::kNoSlot)
-            chunk.slots[i] = map_.bricks.lookup(chunk.keys[i], cache);
+        for (const auto& [i, key] : chunk.missed) {
+          const std::uint32_t slot = map_.bricks.lookup(key, cache);
+          chunk.slots[i] = slot;
+          ++chunk.part_counts[part_of(slot)];
+        }
       });
     const std::size_t slots = map_.bricks.slots();
     if (numbered && local_of_.size() < slots) {
@@ -109,24 +120,36 @@ class BatchBuilder {
     }
     ray_first_.resize(rays.size() + 1);
     ray_first_[0] = 0;
-    global_slots_.resize(chunk_first_[chunks]);
     std::size_t r = 0;
     for (std::size_t c = 0; c < chunks; ++c)
       for (const std::uint32_t length : chunks_[c].lengths) {
         ray_first_[r + 1] = ray_first_[r] + length;
         ++r;
       }
-    tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
-      std::copy(chunks_[c].slots.begin(), chunks_[c].slots.end(),
-                global_slots_.begin() + static_cast<std::ptrdiff_t>(chunk_first_[c]));
-    });
+    if (parts_ == 1) {
+      global_slots_.resize(chunk_first_[chunks]);
+      for (std::size_t c = 0; c < chunks; ++c)
+        std::copy(chunks_[c].slots.begin(), chunks_[c].slots.end(),
+                  global_slots_.begin() + static_cast<std::ptrdiff_t>(chunk_first_[c]));
+      bin_first_.clear();
+    } else {
+      global_slots_.clear();
+      bin_incidences(chunks, /*with_index=*/numbered, /*with_rays=*/!numbered);
+    }
     if (evidence_ != nullptr) count_columns(rays);
     if (numbered)
       number_distinct();
     else
       claim_new();
   }
-  kernels::VoxelRayBatch map_batch() const { return {ray_first_, global_slots_}; }
+  // The batch on the map's own slots: with one worker its incidences in batch order, with several
+  // the same incidences binned by worker (the per-ray list is then left empty).
+  kernels::VoxelRayBatch map_batch() const {
+    if (parts_ == 1) return {ray_first_, global_slots_};
+    return {ray_first_, {}, {bin_first_, bin_slots_, bin_rays_}};
+  }
+  // Ray-voxel incidences in the batch.
+  std::size_t incidences() const { return ray_first_.empty() ? 0 : ray_first_.back(); }
 
   kernels::VoxelRayBatch batch() const { return {ray_first_, local_slots_}; }
   // The map slot of each batch slot.
@@ -135,10 +158,11 @@ class BatchBuilder {
 
  private:
   struct Chunk {
-    std::vector<VoxelKey> keys;
+    std::vector<VoxelKey> keys;  // only when counting evidence
     std::vector<std::uint32_t> lengths, slots;
-    std::size_t misses = 0;
-    std::vector<BrickMap::BrickKey> missing_bricks;  // in ray order, consecutive ones once
+    std::vector<std::pair<std::uint32_t, VoxelKey>> missed;  // incidences of bricks not yet made
+    std::vector<BrickMap::BrickKey> missing_bricks;          // in ray order, consecutive ones once
+    std::vector<std::uint32_t> part_counts;                  // incidences per partition
   };
 
   void drop_other_ranks(std::vector<VoxelKey>& keys) const {
@@ -156,9 +180,64 @@ class BatchBuilder {
   }
 
   // The partition owning a slot: runs of 64 bricks, so that partitions share no cache lines of
-  // the per-brick and per-voxel arrays (but at the runs' ends).
-  static std::size_t part_of(std::uint32_t slot, std::size_t parts) {
-    return static_cast<std::size_t>(slot / (BrickMap::kBrickVoxels * 64)) % parts;
+  // the per-brick and per-voxel arrays.
+  static_assert(BrickMap::kBrickVoxels * 64 == 1 << 15, "kernels::VoxelSlotOwner's runs");
+
+  // The incidences grouped by partition (bin_first_), in batch order within each: their slots,
+  // and their position in the batch (`with_index`) or their ray (`with_rays`). From the chunks'
+  // counts per partition, scattered by chunks in parallel.
+  void bin_incidences(std::size_t chunks, bool with_index, bool with_rays) {
+    const std::size_t parts = parts_;
+    const kernels::VoxelSlotOwner part_of(parts);
+    bin_offset_.assign(chunks * parts, 0);
+    bin_first_.assign(parts + 1, 0);
+    std::uint32_t running = 0;
+    for (std::size_t t = 0; t < parts; ++t) {
+      bin_first_[t] = running;
+      for (std::size_t c = 0; c < chunks; ++c) {
+        bin_offset_[c * parts + t] = running;
+        running += chunks_[c].part_counts[t];
+      }
+    }
+    bin_first_[parts] = running;
+    bin_slots_.resize(running);
+    bin_index_.resize(with_index ? running : 0);
+    bin_rays_.resize(with_rays ? running : 0);
+    tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
+      // A copy of the chunk's cursors: neighbouring chunks' cursors share cache lines.
+      const auto mine = bin_offset_.begin() + static_cast<std::ptrdiff_t>(c * parts);
+      std::vector<std::uint32_t> next(mine, mine + static_cast<std::ptrdiff_t>(parts));
+      const Chunk& chunk = chunks_[c];
+      auto incidence = static_cast<std::uint32_t>(chunk_first_[c]);
+      auto ray = static_cast<std::uint32_t>(c * kTraversalChunk);
+      std::size_t k = 0;
+      for (const std::uint32_t length : chunk.lengths) {
+        for (std::uint32_t i = 0; i < length; ++i, ++k, ++incidence) {
+          const std::uint32_t slot = chunk.slots[k];
+          const std::uint32_t at = next[part_of(slot)]++;
+          bin_slots_[at] = slot;
+          if (with_index) bin_index_[at] = incidence;
+          if (with_rays) bin_rays_[at] = ray;
+        }
+        ++ray;
+      }
+    });
+  }
+
+  // f(partition, slots of its incidences, their positions in the batch (null: the k-th is the
+  // batch's k-th)), for every partition in parallel.
+  template <class F>
+  void each_partition(F&& f) {
+    if (parts_ == 1) {
+      f(std::size_t{0}, std::span<const std::uint32_t>(global_slots_),
+        static_cast<const std::uint32_t*>(nullptr));
+      return;
+    }
+    tbb::parallel_for(std::size_t{0}, parts_, [&](std::size_t t) {
+      const std::uint32_t first = bin_first_[t], count = bin_first_[t + 1] - first;
+      f(t, std::span<const std::uint32_t>(bin_slots_).subspan(first, count),
+        bin_index_.empty() ? nullptr : bin_index_.data() + first);
+    });
   }
 
   // Makes the incidence's voxel known (true when it was not) and marks it touched, and its
@@ -175,15 +254,12 @@ class BatchBuilder {
 
   // The incidences' voxels made known, by partitions of bricks (no numbering).
   void claim_new() {
-    const std::size_t parts = worker_count();
+    const std::size_t parts = parts_;
     std::vector<std::size_t> claimed(parts, 0), touched(parts, 0);
-    tbb::parallel_for(std::size_t{0}, parts, [&](std::size_t t) {
+    each_partition([&](std::size_t t, std::span<const std::uint32_t> slots, const std::uint32_t*) {
       std::uint32_t last_brick = BrickMap::kNoSlot;
       std::size_t made_known = 0, made_touched = 0;
-      for (const std::uint32_t s : global_slots_) {
-        if (part_of(s, parts) != t) continue;
-        made_known += claim(s, made_touched, last_brick);
-      }
+      for (const std::uint32_t s : slots) made_known += claim(s, made_touched, last_brick);
       claimed[t] = made_known;
       touched[t] = made_touched;
     });
@@ -195,7 +271,7 @@ class BatchBuilder {
   }
 
   void number_distinct() {
-    const std::size_t parts = worker_count();
+    const std::size_t parts = parts_;
     if (part_lists_.size() < parts) part_lists_.resize(parts);
     std::vector<std::size_t> claimed(parts, 0), touched(parts, 0);
     // Each partition numbers its voxels in the order the incidences meet them, writing each
@@ -203,26 +279,26 @@ class BatchBuilder {
     int shift = 0;
     while ((std::size_t{1} << shift) < parts) ++shift;
     const int index_bits = 32 - shift;
-    local_slots_.resize(global_slots_.size());
-    tbb::parallel_for(std::size_t{0}, parts, [&](std::size_t t) {
-      std::vector<std::uint32_t>& list = part_lists_[t];
-      std::uint32_t last_brick = BrickMap::kNoSlot;
-      std::size_t made_known = 0, made_touched = 0;
-      list.clear();
-      const std::uint32_t tag = shift ? static_cast<std::uint32_t>(t) << index_bits : 0;
-      for (std::size_t i = 0; i < global_slots_.size(); ++i) {
-        const std::uint32_t s = global_slots_[i];
-        if (part_of(s, parts) != t) continue;
-        if (!BrickMap::test_and_set(seen_, s)) {
-          made_known += claim(s, made_touched, last_brick);
-          local_of_[s] = static_cast<std::uint32_t>(list.size());
-          list.push_back(s);
-        }
-        local_slots_[i] = tag | local_of_[s];
-      }
-      claimed[t] = made_known;
-      touched[t] = made_touched;
-    });
+    local_slots_.resize(incidences());
+    each_partition(
+        [&](std::size_t t, std::span<const std::uint32_t> slots, const std::uint32_t* position) {
+          std::vector<std::uint32_t>& list = part_lists_[t];
+          std::uint32_t last_brick = BrickMap::kNoSlot;
+          std::size_t made_known = 0, made_touched = 0;
+          list.clear();
+          const std::uint32_t tag = shift ? static_cast<std::uint32_t>(t) << index_bits : 0;
+          for (std::size_t k = 0; k < slots.size(); ++k) {
+            const std::uint32_t s = slots[k];
+            if (!BrickMap::test_and_set(seen_, s)) {
+              made_known += claim(s, made_touched, last_brick);
+              local_of_[s] = static_cast<std::uint32_t>(list.size());
+              list.push_back(s);
+            }
+            local_slots_[position != nullptr ? position[k] : k] = tag | local_of_[s];
+          }
+          claimed[t] = made_known;
+          touched[t] = made_touched;
+        });
     std::vector<std::uint32_t> base(parts + 1, 0);
     for (std::size_t t = 0; t < parts; ++t) {
       if ((part_lists_[t].size() >> index_bits) != 0)
@@ -284,6 +360,9 @@ class BatchBuilder {
   std::vector<std::size_t> chunk_first_;
   std::vector<std::uint32_t> ray_first_, global_slots_, local_slots_, globals_;
   std::vector<std::vector<std::uint32_t>> part_lists_;
+  // The incidences binned by partition (bin_incidences); bin_offset_ per chunk and partition.
+  std::vector<std::uint32_t> bin_first_, bin_offset_, bin_slots_, bin_index_, bin_rays_;
+  std::size_t parts_ = 1;                // workers sharing this batch
   std::vector<std::uint32_t> local_of_;  // per map slot: its index in its partition's list
   std::vector<std::uint64_t> seen_;      // per map slot: in this batch
   std::vector<VoxelKey> missed_;         // voxels of bricks not in memory
@@ -405,7 +484,7 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
       builder.build(batch_rays, !on_map);
       stats.traverse_seconds += seconds_since(t);
       if (on_map) {
-        stats.voxel_updates += builder.map_batch().slots.size();
+        stats.voxel_updates += builder.incidences();
         update.resize(batch_rays.size());
         for (std::size_t r = 0; r < batch_rays.size(); ++r)
           update[r] = octomap_update(batch_rays[r], settings);

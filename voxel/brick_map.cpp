@@ -17,8 +17,8 @@ constexpr std::uint64_t kAllVoxels = ~std::uint64_t{0};
 // Asks for transparent huge pages on a vector's whole buffer: a city map's values are gigabytes
 // filled front to back, and at 4 KiB a page the first touches cost a third of a run in the
 // kernel's fault handler (measured on the city set). A hint: a no-op where THP is off.
-template <class T>
-void advise_huge_pages(const std::vector<T>& v) {
+template <class T, class A>
+void advise_huge_pages(const std::vector<T, A>& v) {
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
   constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
   const auto begin = reinterpret_cast<std::uintptr_t>(v.data());

@@ -15,6 +15,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "core/default_init_allocator.hpp"
 #include "voxel/brick_index.hpp"
 #include "voxel/octomap_ray.hpp"
 
@@ -198,7 +199,9 @@ class BrickMap {
   std::unordered_map<BrickKey, Uniform> uniform_;
   std::vector<BrickKey> brick_keys_;  // kFreeBrick for a free slot range
   std::vector<std::uint32_t> free_;   // free bricks, reused last freed first
-  std::vector<float> values_;
+  // Written before read: a voxel's value only once its known bit is set (claim_touched), so new
+  // bricks' values are left unwritten and their pages are first touched by the parallel claims.
+  std::vector<float, DefaultInitAllocator<float>> values_;
   std::vector<std::uint64_t> known_, touched_;  // one bit per slot
   std::vector<std::uint32_t> used_;             // per brick
   std::size_t known_count_ = 0;

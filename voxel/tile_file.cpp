@@ -141,7 +141,7 @@ std::string encode_tile(const BrickMap& map, TileId tile, const TileBricks& bric
   std::string payload;
   payload.reserve(uniform.size() * kUniformRecord +
                   dense.size() * (8 + (with_touched ? 2 : 1) * sizeof(BrickMap::Mask)) +
-                  map.known_voxels() * sizeof(float));
+                  dense.size() * BrickMap::kBrickVoxels * sizeof(float));
   for (const BrickMap::BrickKey key : uniform) {
     if (!(tile_of(key) == tile)) fail("brick {:#x} is not in tile {},{}", key, tile.x, tile.y);
     const BrickMap::Uniform& u = *map.find_uniform(key);

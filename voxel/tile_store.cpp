@@ -1,5 +1,6 @@
 #include "voxel/tile_store.hpp"
 
+#include <tbb/parallel_for.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -182,23 +183,40 @@ std::uint64_t TileStore::uniform_bricks(const BrickMap& bricks) const {
 void TileStore::for_each_tile(
     const BrickMap& bricks,
     const std::function<void(TileId, const BrickMap&, const TileBricks&)>& f) const {
+  visit_tiles(bricks, /*concurrently=*/false, f);
+}
+
+void TileStore::for_each_tile_concurrently(
+    const BrickMap& bricks,
+    const std::function<void(TileId, const BrickMap&, const TileBricks&)>& f) const {
+  visit_tiles(bricks, /*concurrently=*/true, f);
+}
+
+void TileStore::visit_tiles(
+    const BrickMap& bricks, bool concurrently,
+    const std::function<void(TileId, const BrickMap&, const TileBricks&)>& f) const {
   const auto resident = group_by_tile(bricks);
   std::vector<std::uint64_t> tiles;
   tiles.reserve(resident.size() + on_disk_.size());
   for (const auto& [tile, members] : resident) tiles.push_back(tile);
   for (const auto& [tile, entry] : on_disk_) tiles.push_back(tile);
   std::sort(tiles.begin(), tiles.end());  // packed is y << 32 | x: (y, x) order
-  for (const std::uint64_t tile : tiles) {
+  const auto visit = [&](std::uint64_t tile) {
     const TileId id = TileId::unpack(tile);
     if (const auto it = resident.find(tile); it != resident.end()) {
       f(id, bricks, it->second);
-      continue;
+      return;
     }
     BrickMap scratch;
     read_tile(on_disk_.at(tile), id, scratch);
     const auto members = group_by_tile(scratch);
     f(id, scratch, members.at(tile));
+  };
+  if (!concurrently) {
+    for (const std::uint64_t tile : tiles) visit(tile);
+    return;
   }
+  tbb::parallel_for(std::size_t{0}, tiles.size(), [&](std::size_t i) { visit(tiles[i]); });
 }
 
 }  // namespace umbra::voxel

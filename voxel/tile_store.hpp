@@ -54,6 +54,11 @@ class TileStore {
   void for_each_tile(
       const BrickMap& bricks,
       const std::function<void(TileId, const BrickMap&, const TileBricks&)>& f) const;
+  // The same calls, tiles in parallel (f is called concurrently for different tiles, in no
+  // particular order): for encoding and writing tiles, which are independent.
+  void for_each_tile_concurrently(
+      const BrickMap& bricks,
+      const std::function<void(TileId, const BrickMap&, const TileBricks&)>& f) const;
 
   struct Stats {
     std::uint64_t tiles_paged_out = 0, tiles_read = 0, bytes_written = 0, bytes_read = 0;
@@ -71,6 +76,8 @@ class TileStore {
   };
   // Decodes the tile file into `into`, its CRC checked against the one recorded; its bytes.
   static std::size_t read_tile(const OnDisk& entry, TileId id, BrickMap& into);
+  void visit_tiles(const BrickMap& bricks, bool concurrently,
+                   const std::function<void(TileId, const BrickMap&, const TileBricks&)>& f) const;
   void load(std::uint64_t tile, BrickMap& bricks);
   void page_out(BrickMap& bricks);
   const std::filesystem::path& swap_dir();

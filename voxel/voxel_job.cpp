@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <new>
 #include <nlohmann/json.hpp>
@@ -267,10 +268,14 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
     log::info("voxel: reading the map's tiles back for the OctoMap, raster and slice outputs");
     map.store->load_all(map.bricks);
   }
-  if (!counted)
-    map.store->for_each_tile(map.bricks, [&](TileId, const BrickMap& b, const TileBricks& m) {
-      s.occupied_voxels += occupied_voxels(b, m);
-    });
+  if (!counted) {
+    std::atomic<std::uint64_t> occupied{0};
+    map.store->for_each_tile_concurrently(
+        map.bricks, [&](TileId, const BrickMap& b, const TileBricks& m) {
+          occupied.fetch_add(occupied_voxels(b, m), std::memory_order_relaxed);
+        });
+    s.occupied_voxels = occupied.load();
+  }
   s.tiles = map.store->stats();
   if (!job.map_output.empty() && is_octomap_path(job.map_output))
     write_octomap(map, job.map_output);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -67,21 +68,25 @@ std::vector<MapTileEntry> write_voxel_map_tiles(const VoxelMap& map,
   fs::create_directories(tiles_dir, ec);
   if (ec) fail("{}: cannot create the map directory: {}", dir.string(), ec.message());
   std::vector<MapTileEntry> entries;
-  map.store->for_each_tile(
-      map.bricks, [&](TileId id, const BrickMap& bricks, const TileBricks& members) {
-        if (keep && !keep(id)) return;
-        TileSummary t;
-        const std::string bytes = encode_tile(bricks, id, members, /*with_touched=*/false, &t);
-        const std::string name = fmt::format("{}_{}_{:08x}.uvt", id.x, id.y, t.crc32);
-        const fs::path file = tiles_dir / name;
-        // The CRC is in the name: a file of that name and size already holds these bytes, unless it
-        // was damaged, which reading it back would say.
-        bool present = fs::exists(file) && fs::file_size(file) == bytes.size();
-        if (present) present = crc32_of(read_whole_file(file)) == t.crc32;
-        if (!present) write_bytes(file, bytes);
-        entries.push_back({id.x, id.y, t.crc32, bytes.size(), t.known_voxels, t.dense, t.uniform,
-                           occupied_voxels(bricks, members)});
-      });
+  std::mutex entries_lock;
+  // Tiles are encoded and written in parallel; the manifest lists them in (y, x) order.
+  map.store->for_each_tile_concurrently(map.bricks, [&](TileId id, const BrickMap& bricks,
+                                                        const TileBricks& members) {
+    if (keep && !keep(id)) return;
+    TileSummary t;
+    const std::string bytes = encode_tile(bricks, id, members, /*with_touched=*/false, &t);
+    const std::string name = fmt::format("{}_{}_{:08x}.uvt", id.x, id.y, t.crc32);
+    const fs::path file = tiles_dir / name;
+    // The CRC is in the name: a file of that name and size already holds these bytes, unless it
+    // was damaged, which reading it back would say.
+    bool present = fs::exists(file) && fs::file_size(file) == bytes.size();
+    if (present) present = crc32_of(read_whole_file(file)) == t.crc32;
+    if (!present) write_bytes(file, bytes);
+    const MapTileEntry entry{id.x,           id.y,    t.crc32,   bytes.size(),
+                             t.known_voxels, t.dense, t.uniform, occupied_voxels(bricks, members)};
+    const std::lock_guard<std::mutex> hold(entries_lock);
+    entries.push_back(entry);
+  });
   return entries;
 }
 

@@ -55,32 +55,49 @@ class CpuVoxelRayKernel final : public VoxelRayKernel {
 
   void octomap(const VoxelRayBatch& batch, std::span<const float> update, float clamp_min,
                float clamp_max, std::span<float> belief) override {
-    // Each range of voxels applies its rays' updates in ray order: a serial loop's values.
-    for_each_voxel_range(belief.size(), [&](std::uint32_t lo, std::uint32_t hi) {
-      for (std::size_t r = 0; r < batch.rays(); ++r) {
-        const float u = update[r];
-        for (std::uint32_t i = batch.ray_first[r]; i < batch.ray_first[r + 1]; ++i) {
-          const std::uint32_t s = batch.slots[i];
-          if (s < lo || s >= hi) continue;
-          float& v = belief[s];
-          v += u;
-          if (v < clamp_min)
-            v = clamp_min;
-          else if (v > clamp_max)
-            v = clamp_max;
-        }
-      }
+    // Each worker applies the updates of its own voxels in ray order: a serial loop's values.
+    const auto apply = [&](std::uint32_t s, std::size_t r) {
+      float& v = belief[s];
+      v += update[r];
+      if (v < clamp_min)
+        v = clamp_min;
+      else if (v > clamp_max)
+        v = clamp_max;
+    };
+    const VoxelIncidenceBins& bins = batch.bins;
+    if (bins.workers() > 0) {
+      tbb::parallel_for(std::size_t{0}, bins.workers(), [&](std::size_t t) {
+        for (std::uint32_t k = bins.first[t]; k < bins.first[t + 1]; ++k)
+          apply(bins.slots[k], bins.rays[k]);
+      });
+      return;
+    }
+    if (worker_count() == 1) {
+      for (std::size_t r = 0; r < batch.rays(); ++r)
+        for (std::uint32_t i = batch.ray_first[r]; i < batch.ray_first[r + 1]; ++i)
+          apply(batch.slots[i], r);
+      return;
+    }
+    const VoxelSlotOwner owner(worker_count());
+    tbb::parallel_for(std::size_t{0}, owner.workers(), [&](std::size_t t) {
+      for (std::size_t r = 0; r < batch.rays(); ++r)
+        for (std::uint32_t i = batch.ray_first[r]; i < batch.ray_first[r + 1]; ++i)
+          if (owner(batch.slots[i]) == t) apply(batch.slots[i], r);
     });
   }
 
  private:
-  // f(lo, hi) for as many disjoint ranges of voxel slots as there are workers, in parallel.
-  template <class F>
-  static void for_each_voxel_range(std::size_t voxels, F&& f) {
-    const std::size_t parts = std::max<std::size_t>(
+  static std::size_t worker_count() {
+    return std::max<std::size_t>(
         1, std::min<std::size_t>(
                tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism),
                static_cast<std::size_t>(tbb::this_task_arena::max_concurrency())));
+  }
+
+  // f(lo, hi) for as many disjoint ranges of voxel slots as there are workers, in parallel.
+  template <class F>
+  static void for_each_voxel_range(std::size_t voxels, F&& f) {
+    const std::size_t parts = worker_count();
     tbb::parallel_for(std::size_t{0}, parts, [&](std::size_t t) {
       f(static_cast<std::uint32_t>(voxels * t / parts),
         static_cast<std::uint32_t>(voxels * (t + 1) / parts));
