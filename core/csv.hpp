@@ -10,6 +10,18 @@
 namespace umbra::csv {
 
 std::vector<std::string> split_line(std::string_view line);
+
+// split_line for readers of many rows: the same fields, as views into the line (or, for a line
+// with quotes or an interior carriage return, into the splitter's own copy), valid until the
+// next split; no allocation per field once the splitter has seen a row.
+class FieldSplitter {
+ public:
+  const std::vector<std::string_view>& split(std::string_view line);
+
+ private:
+  std::vector<std::string_view> views_;
+  std::vector<std::string> owned_;
+};
 std::string trim(std::string_view text);
 // The whole field as a finite number; nullopt otherwise (empty, trailing text, inf, nan).
 std::optional<double> to_number(std::string_view text);

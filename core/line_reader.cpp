@@ -7,23 +7,33 @@ namespace umbra {
 bool getline_capped(std::istream& in, std::string& line, const std::string& path,
                     std::int64_t next_line) {
   line.clear();
-  std::streambuf* buffer = in.rdbuf();
-  if (buffer == nullptr || !in.good()) return false;
+  if (!in.good()) return false;
+  // By chunks through istream::getline, which scans the stream's buffer for the newline at once
+  // (a character at a time through the streambuf took most of a large table's read).
+  char chunk[4096];
   bool any = false;
   for (;;) {
-    const int c = buffer->sbumpc();
-    if (c == std::char_traits<char>::eof()) {
-      in.setstate(std::ios::eofbit);
+    in.getline(chunk, sizeof chunk);
+    const auto got = static_cast<std::size_t>(in.gcount());
+    any = any || got > 0;
+    if (in.eof()) {  // the last line, without a newline (or nothing)
+      line.append(chunk, got);
+      if (any) in.clear(in.rdstate() & ~std::ios::failbit);
       break;
     }
-    any = true;
-    if (c == '\n') break;
-    line.push_back(static_cast<char>(c));
+    if (!in.fail()) {  // the newline was read: it counts in `got`, not in `chunk`
+      line.append(chunk, got - 1);
+      break;
+    }
+    line.append(chunk, got);  // a full chunk: the line goes on
+    in.clear(in.rdstate() & ~std::ios::failbit);
     if (line.size() > LineReader::kMaxLineBytes)
       fail("{}:{}: a line longer than {} bytes: not a text table or log", path, next_line,
            LineReader::kMaxLineBytes);
   }
-  if (!any) in.setstate(std::ios::failbit);
+  if (line.size() > LineReader::kMaxLineBytes)
+    fail("{}:{}: a line longer than {} bytes: not a text table or log", path, next_line,
+         LineReader::kMaxLineBytes);
   return any;
 }
 

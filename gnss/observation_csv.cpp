@@ -46,7 +46,7 @@ std::vector<Observation> read_observation_csv(const std::filesystem::path& path,
            path.string(), header_line, name);
   const bool has_received = column.count("received") > 0;
   const bool has_receiver = receivers && column.count("receiver") > 0;
-  std::map<std::string, std::uint32_t> receiver_index;
+  std::map<std::string, std::uint32_t, std::less<>> receiver_index;
   if (receivers) *receivers = {};
   std::vector<std::pair<TextColumn*, std::size_t>> wanted;  // column, its field index
   if (text_columns)
@@ -55,40 +55,52 @@ std::vector<Observation> read_observation_csv(const std::filesystem::path& path,
       c.found = column.count(c.name) > 0;
       if (c.found) wanted.emplace_back(&c, column.at(c.name));
     }
+  // Each column's field index, looked up once.
+  struct Field {
+    const char* name;
+    std::size_t index;
+  };
+  const auto field = [&](const char* name) { return Field{name, column.at(name)}; };
+  const Field week_field = field("gps_week"), tow_field = field("tow_s"), sat_field = field("sat"),
+              az_field = field("az_deg"), el_field = field("el_deg"), cn0_field = field("cn0_dbhz"),
+              rx_field[3] = {field(rx[0]), field(rx[1]), field(rx[2])};
+  const std::size_t received_field = has_received ? column.at("received") : 0;
+  const std::size_t receiver_field = has_receiver ? column.at("receiver") : 0;
   std::vector<Observation> rows;
   std::vector<std::int64_t> row_lines;
+  csv::FieldSplitter splitter;
   while (lines.next(line)) {
     const std::int64_t n = lines.line_number();
     if (line.empty()) continue;
-    const std::vector<std::string> f = csv::split_line(line);
+    const std::vector<std::string_view>& f = splitter.split(line);
     if (f.size() < header.size())
       fail("{}:{}: {} fields, the header has {}", path.string(), n, f.size(), header.size());
-    const auto number = [&](const char* name, bool optional = false) -> double {
-      const std::string& text = f[column.at(name)];
+    const auto number = [&](const Field& c, bool optional = false) -> double {
+      const std::string_view text = f[c.index];
       if (text.empty()) {
         if (optional) return NAN;
-        fail("{}:{}: {} is empty", path.string(), n, name);
+        fail("{}:{}: {} is empty", path.string(), n, c.name);
       }
       const auto v = csv::to_number(text);
-      if (!v) fail("{}:{}: {} '{}' is not a number", path.string(), n, name, text);
+      if (!v) fail("{}:{}: {} '{}' is not a number", path.string(), n, c.name, text);
       return *v;
     };
     Observation o;
-    const double week = number("gps_week"), tow = number("tow_s");
+    const double week = number(week_field), tow = number(tow_field);
     if (week < 0 || week > 1e5 || week != std::floor(week) || tow < 0 || tow >= kSecondsPerWeek)
       fail("{}:{}: gps_week {} / tow_s {} is not a GPS time", path.string(), n, week, tow);
     o.time = gps_from_week_tow(static_cast<int>(week), tow);
-    const auto sat = parse_sat_id(f[column.at("sat")]);
+    const auto sat = parse_sat_id(f[sat_field.index]);
     if (!sat)
-      fail("{}:{}: '{}' is not a satellite (like G05)", path.string(), n, f[column.at("sat")]);
+      fail("{}:{}: '{}' is not a satellite (like G05)", path.string(), n, f[sat_field.index]);
     o.sat = *sat;
-    o.az_deg = number("az_deg");
-    o.el_deg = number("el_deg");
+    o.az_deg = number(az_field);
+    o.el_deg = number(el_field);
     if (o.az_deg < 0 || o.az_deg >= 360 || o.el_deg < -90 || o.el_deg > 90)
       fail("{}:{}: azimuth {} / elevation {} out of range", path.string(), n, o.az_deg, o.el_deg);
-    o.cn0_dbhz = number("cn0_dbhz", true);
+    o.cn0_dbhz = number(cn0_field, true);
     if (has_received) {
-      const std::string& r = f[column.at("received")];
+      const std::string_view r = f[received_field];
       if (r != "0" && r != "1") fail("{}:{}: received '{}' is not 0 or 1", path.string(), n, r);
       o.received = r == "1";
       if (!o.received && !std::isnan(o.cn0_dbhz))
@@ -96,7 +108,7 @@ std::vector<Observation> read_observation_csv(const std::filesystem::path& path,
     } else {
       o.received = !std::isnan(o.cn0_dbhz);  // tables before the received column
     }
-    o.receiver = Vec3(number(rx[0]), number(rx[1]), number(rx[2]));
+    o.receiver = Vec3(number(rx_field[0]), number(rx_field[1]), number(rx_field[2]));
     if (!map_frame && (o.receiver.norm() < 6.0e6 || o.receiver.norm() > 6.5e6))
       fail(
           "{}:{}: rx_x,rx_y,rx_z ({:.0f}, {:.0f}, {:.0f}) are not ECEF metres (a table in a map "
@@ -104,13 +116,17 @@ std::vector<Observation> read_observation_csv(const std::filesystem::path& path,
           "--crs` writes it)",
           path.string(), n, o.receiver.x(), o.receiver.y(), o.receiver.z());
     if (has_receiver) {
-      const std::string& id = f[column.at("receiver")];
-      const auto [it, added] =
-          receiver_index.emplace(id, static_cast<std::uint32_t>(receivers->names.size()));
-      if (added) receivers->names.push_back(id);
+      const std::string_view id = f[receiver_field];
+      auto it = receiver_index.find(id);
+      if (it == receiver_index.end()) {
+        it = receiver_index
+                 .emplace(std::string(id), static_cast<std::uint32_t>(receivers->names.size()))
+                 .first;
+        receivers->names.emplace_back(id);
+      }
       receivers->index.push_back(it->second);
     }
-    for (auto& [c, field] : wanted) c->values.push_back(f[field]);
+    for (auto& [c, index] : wanted) c->values.emplace_back(f[index]);
     rows.push_back(o);
     row_lines.push_back(n);
   }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/default_init_allocator.hpp"
 #include "core/error.hpp"
 #include "kernels/footprint_ray_kernel.hpp"
 #include "raster/footprint_geometry.hpp"
@@ -58,6 +59,9 @@ FootprintSignals cross_footprints(const gnss::MapObservations& obs,
   std::vector<float> paths;
   std::vector<std::uint32_t> rows;
   std::vector<float> cn0;
+  paths.reserve(obs.size() * kFootprintPathFloats);
+  rows.reserve(obs.size());
+  cn0.reserve(obs.size());
   for (std::size_t i = 0; i < obs.size(); ++i) {
     float c;
     if (!obs.received[i]) {
@@ -88,8 +92,11 @@ FootprintSignals cross_footprints(const gnss::MapObservations& obs,
   }
   const std::size_t n = rows.size();
   constexpr std::size_t K = kFootprintRayCapacity;
-  std::vector<std::uint32_t> count(n), footprint(n * K);
-  std::vector<float> distance(n * K), perimeter(n * K);
+  // The kernel writes a path's first min(count, K) entries and nothing reads the others: the
+  // arrays are left unwritten (their pages first touched by the kernel's threads).
+  std::vector<std::uint32_t> count(n);
+  std::vector<std::uint32_t, DefaultInitAllocator<std::uint32_t>> footprint(n * K);
+  std::vector<float, DefaultInitAllocator<float>> distance(n * K), perimeter(n * K);
   const kernels::FootprintEdges fe{boxes, edge_first, edges};
   backend.get<kernels::FootprintRayKernel>().cross(fe, paths,
                                                    {count, footprint, distance, perimeter});

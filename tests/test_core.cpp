@@ -1,10 +1,12 @@
-// core/: the voxel view, the capped line reader, printable messages, safe file names.
+// core/: the voxel view, the capped line reader, the CSV field splitter, printable messages, safe
+// file names.
 #include <gtest/gtest.h>
 
 #include <numeric>
 #include <sstream>
 #include <vector>
 
+#include "core/csv.hpp"
 #include "core/error.hpp"
 #include "core/line_reader.hpp"
 #include "core/output_file.hpp"
@@ -43,6 +45,35 @@ TEST(LineReader, DropsTheBomAndCarriageReturnsAndCapsLines) {
   std::istringstream endless(std::string(LineReader::kMaxLineBytes + 10, 'a'));
   LineReader capped(endless, "zero");
   EXPECT_THROW(capped.next(line), Error);
+}
+
+// Lines longer than the reader's 4 KiB chunks, a last line without a newline, and lines of
+// exactly one chunk, against std::getline.
+TEST(LineReader, LongLinesAcrossChunksEqualStdGetline) {
+  std::string text;
+  for (const std::size_t n : {0, 1, 4094, 4095, 4096, 4097, 9000, 3})
+    text += std::string(n, static_cast<char>('a' + n % 26)) + "\n";
+  text += "tail";
+  for (const std::string& t : {text, text + "\n", std::string(8190, 'z')}) {
+    std::istringstream a(t), b(t);
+    std::string line, expected;
+    std::vector<std::string> got, want;
+    while (getline_capped(a, line, "t", 1)) got.push_back(line);
+    while (std::getline(b, expected)) want.push_back(expected);
+    EXPECT_EQ(got, want);
+  }
+}
+
+TEST(CsvFieldSplitter, GivesSplitLinesFields) {
+  csv::FieldSplitter splitter;
+  for (const std::string line :
+       {"a,b,c", " a , b ,c ", "", ",", "a,,b,", "x\r", "\"q,1\",2", "a\rb,c", "  ", "1.5,\"\""}) {
+    const std::vector<std::string> want = csv::split_line(line);
+    const std::vector<std::string_view>& got = splitter.split(line);
+    ASSERT_EQ(got.size(), want.size()) << line;
+    for (std::size_t i = 0; i < want.size(); ++i)
+      EXPECT_EQ(got[i], want[i]) << line << " field " << i;
+  }
 }
 
 TEST(Printable, EscapesC0C1AndDelButKeepsUtf8) {
