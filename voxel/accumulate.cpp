@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "core/default_init_allocator.hpp"
 #include "core/error.hpp"
 #include "core/progress.hpp"
 #include "kernels/voxel_common.h"
@@ -115,6 +116,10 @@ class BatchBuilder {
       });
     const std::size_t slots = map_.bricks.slots();
     if (numbered && local_of_.size() < slots) {
+      // Room for as many slots as the map has (its arrays reserve the box's bricks up front),
+      // so that this per-slot array neither moves nor is zero-filled as the map grows.
+      if (local_of_.capacity() < slots)
+        local_of_.reserve(std::max(slots, map_.bricks.slot_capacity()));
       local_of_.resize(slots);
       seen_.resize(slots / 64, 0);
     }
@@ -362,10 +367,11 @@ class BatchBuilder {
   std::vector<std::vector<std::uint32_t>> part_lists_;
   // The incidences binned by partition (bin_incidences); bin_offset_ per chunk and partition.
   std::vector<std::uint32_t> bin_first_, bin_offset_, bin_slots_, bin_index_, bin_rays_;
-  std::size_t parts_ = 1;                // workers sharing this batch
-  std::vector<std::uint32_t> local_of_;  // per map slot: its index in its partition's list
-  std::vector<std::uint64_t> seen_;      // per map slot: in this batch
-  std::vector<VoxelKey> missed_;         // voxels of bricks not in memory
+  std::size_t parts_ = 1;  // workers sharing this batch
+  // Per map slot: its index in its partition's list (written when the slot is first seen).
+  std::vector<std::uint32_t, DefaultInitAllocator<std::uint32_t>> local_of_;
+  std::vector<std::uint64_t> seen_;  // per map slot: in this batch
+  std::vector<VoxelKey> missed_;     // voxels of bricks not in memory
   std::uint32_t batch_ = 0;
   std::uint64_t newly_touched_ = 0;
 };
@@ -512,18 +518,25 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
               static_cast<float>(std::exp(static_cast<double>(batch_rays[r].log_ratio)) - 1.0);
           weight[r] = batch_rays[r].weight * pass_weight;
         }
-        local_delta.assign(globals.size(), 0);
+        local_delta.resize(globals.size());
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, globals.size(), 1 << 16),
+                          [&](const tbb::blocked_range<std::size_t>& range) {
+                            std::fill(
+                                local_delta.begin() + static_cast<std::ptrdiff_t>(range.begin()),
+                                local_delta.begin() + static_cast<std::ptrdiff_t>(range.end()),
+                                std::int64_t{0});
+                          });
         kernel.noisy_or(batch, {ratio_minus_one, weight}, belief, local_delta,
                         share != nullptr ? &exchange : nullptr);
         stats.kernel_seconds += seconds_since(t);
         t = Clock::now();
         // The batch's deltas, summed exactly, move the beliefs the next batch sees.
         const double lo = map.clamp_min, hi = map.clamp_max;
-        for (std::size_t u = 0; u < globals.size(); ++u) {
+        tbb::parallel_for(std::size_t{0}, globals.size(), [&](std::size_t u) {
           const double v = static_cast<double>(belief[u]) + static_cast<double>(local_delta[u]) /
                                                                 static_cast<double>(kVoxelFixedOne);
           values[globals[u]] = static_cast<float>(std::clamp(v, lo, hi));
-        }
+        });
       } else {
         update.resize(batch_rays.size());
         for (std::size_t r = 0; r < batch_rays.size(); ++r)

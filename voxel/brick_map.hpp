@@ -116,6 +116,8 @@ class BrickMap {
   std::size_t dense_bricks() const { return brick_index_.size(); }
   std::size_t uniform_bricks() const { return uniform_.size(); }
   std::size_t slots() const { return values_.size(); }
+  // Slots the arrays hold room for before they must move (reserve_capacity).
+  std::size_t slot_capacity() const { return values_.capacity(); }
   // Bytes held: values, masks, brick keys, free list and both hashes (nodes and buckets).
   std::size_t memory_bytes() const;
   // Bytes a dense brick costs (values, masks, key, hash node and bucket).
