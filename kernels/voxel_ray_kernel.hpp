@@ -29,13 +29,16 @@ class VoxelSlotOwner {
   std::size_t workers_, mask_;
 };
 
-// A batch's incidences grouped by the worker owning their slot (VoxelSlotOwner), each group in
-// batch order (rays in order, a ray's voxels in crossing order): what a worker applies, without
-// scanning the others' incidences.
+// A batch's incidences grouped by the worker owning their voxel (VoxelSlotOwner on the map's
+// slots), each group in batch order (rays in order, a ray's voxels in crossing order): what a
+// worker applies, without scanning the others' incidences. A batch on the map's own slots gives
+// each incidence's slot and ray; a numbered batch (whose numbering gives each worker's voxels a
+// range of their own) gives each incidence's position in the batch's `slots`.
 struct VoxelIncidenceBins {
-  std::span<const std::uint32_t> first;  // workers + 1 offsets into `slots` and `rays`
-  std::span<const std::uint32_t> slots;  // each incidence's slot
-  std::span<const std::uint32_t> rays;   // each incidence's ray
+  std::span<const std::uint32_t> first;      // workers + 1 offsets into the arrays below
+  std::span<const std::uint32_t> slots;      // each incidence's slot (map's own slots)
+  std::span<const std::uint32_t> rays;       // each incidence's ray (map's own slots)
+  std::span<const std::uint32_t> positions;  // each incidence's index in `slots` (numbered)
   std::size_t workers() const { return first.empty() ? 0 : first.size() - 1; }
 };
 

@@ -151,12 +151,17 @@ class BatchBuilder {
   // the same incidences binned by worker (the per-ray list is then left empty).
   kernels::VoxelRayBatch map_batch() const {
     if (parts_ == 1) return {ray_first_, global_slots_};
-    return {ray_first_, {}, {bin_first_, bin_slots_, bin_rays_}};
+    return {ray_first_, {}, {bin_first_, bin_slots_, bin_rays_, {}}};
   }
   // Ray-voxel incidences in the batch.
   std::size_t incidences() const { return ray_first_.empty() ? 0 : ray_first_.back(); }
 
-  kernels::VoxelRayBatch batch() const { return {ray_first_, local_slots_}; }
+  // The batch in its own numbering (with several workers, each one's voxels numbered in a range
+  // of their own, and the incidences binned by worker).
+  kernels::VoxelRayBatch batch() const {
+    if (parts_ == 1) return {ray_first_, local_slots_};
+    return {ray_first_, local_slots_, {bin_first_, {}, {}, bin_index_}};
+  }
   // The map slot of each batch slot.
   std::span<const std::uint32_t> globals() const { return globals_; }
   std::uint64_t newly_touched() const { return newly_touched_; }

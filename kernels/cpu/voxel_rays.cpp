@@ -42,7 +42,18 @@ class CpuVoxelRayKernel final : public VoxelRayKernel {
     if (exchange != nullptr) (*exchange)(ray_sum_);
     // Rays in parallel, each voxel's delta into its own incidence: no write conflicts.
     each_ray([&](std::size_t r) { ray_deltas(batch, rays, r); });
-    // The sum per voxel, in integers (any order gives the same), by ranges of voxels.
+    // The sum per voxel, in integers (any order gives the same): each worker its own voxels' bin,
+    // or, without bins, by ranges of voxels.
+    const VoxelIncidenceBins& bins = batch.bins;
+    if (bins.workers() > 0 && !bins.positions.empty()) {
+      tbb::parallel_for(std::size_t{0}, bins.workers(), [&](std::size_t t) {
+        for (std::uint32_t k = bins.first[t]; k < bins.first[t + 1]; ++k) {
+          const std::uint32_t i = bins.positions[k];
+          delta[batch.slots[i]] += incidence_delta_[i];
+        }
+      });
+      return;
+    }
     for_each_voxel_range(delta.size(), [&](std::uint32_t lo, std::uint32_t hi) {
       for (std::size_t i = 0; i < n; ++i) {
         const std::uint32_t s = batch.slots[i];
@@ -65,7 +76,7 @@ class CpuVoxelRayKernel final : public VoxelRayKernel {
         v = clamp_max;
     };
     const VoxelIncidenceBins& bins = batch.bins;
-    if (bins.workers() > 0) {
+    if (bins.workers() > 0 && !bins.rays.empty()) {
       tbb::parallel_for(std::size_t{0}, bins.workers(), [&](std::size_t t) {
         for (std::uint32_t k = bins.first[t]; k < bins.first[t + 1]; ++k)
           apply(bins.slots[k], bins.rays[k]);
