@@ -42,6 +42,8 @@ struct VoxelIncidenceBins {
   std::size_t workers() const { return first.empty() ? 0 : first.size() - 1; }
 };
 
+// `slots` may be left empty for a host kernel when `bins` carries every incidence's slot and ray
+// (a batch on the map's own slots, split over workers); `ray_first` is always complete.
 struct VoxelRayBatch {
   std::span<const std::uint32_t> ray_first;  // rays + 1 offsets into `slots`
   std::span<const std::uint32_t> slots;      // the voxels each ray crosses, in crossing order
