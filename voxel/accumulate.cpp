@@ -1,9 +1,7 @@
 #include "voxel/accumulate.hpp"
 
 #include <tbb/blocked_range.h>
-#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <chrono>
@@ -12,6 +10,7 @@
 #include "core/default_init_allocator.hpp"
 #include "core/error.hpp"
 #include "core/progress.hpp"
+#include "kernels/host_workers.hpp"
 #include "kernels/voxel_common.h"
 
 namespace umbra::voxel {
@@ -23,13 +22,6 @@ double seconds_since(Clock::time_point t) {
 }
 
 constexpr std::size_t kTraversalChunk = 256;  // rays per parallel traversal task
-
-std::size_t worker_count() {
-  return std::max<std::size_t>(
-      1, std::min<std::size_t>(
-             tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism),
-             static_cast<std::size_t>(tbb::this_task_arena::max_concurrency())));
-}
 
 // A batch of rays traversed and numbered, in parallel: each ray's voxels (OctoMap's DDA), their
 // map slots (bricks created in ray order, so the map's layout does not depend on threads), and
@@ -53,7 +45,7 @@ class BatchBuilder {
     const std::size_t chunks = (rays.size() + kTraversalChunk - 1) / kTraversalChunk;
     if (chunks_.size() < chunks) chunks_.resize(chunks);
     // One worker takes the incidences in batch order; several take theirs from bins.
-    parts_ = worker_count();
+    parts_ = kernels::host_worker_count();
     const kernels::VoxelSlotOwner part_of(parts_);
     const bool keep_keys = evidence_ != nullptr;
     // Traversal and lookup of existing bricks; the found slots counted per partition.
@@ -376,7 +368,6 @@ class BatchBuilder {
   // Per map slot: its index in its partition's list (written when the slot is first seen).
   std::vector<std::uint32_t, DefaultInitAllocator<std::uint32_t>> local_of_;
   std::vector<std::uint64_t> seen_;  // per map slot: in this batch
-  std::vector<VoxelKey> missed_;     // voxels of bricks not in memory
   std::uint32_t batch_ = 0;
   std::uint64_t newly_touched_ = 0;
 };

@@ -95,26 +95,31 @@ RaySet read_ray_csv(const std::filesystem::path& path, const MapVolume& volume,
   const bool has_state = column.count("state") > 0, has_p = column.count("p_los") > 0;
   if (has_state && has_p)
     fail("{}:1: give either a state or a p_los column, not both", path.string());
+  std::array<std::size_t, 6> coordinate_field{};
+  for (std::size_t k = 0; k < 6; ++k) coordinate_field[k] = column.at(kCoordinates[k]);
+  const std::size_t state_field = has_state ? column.at("state") : 0;
+  const std::size_t p_field = has_p ? column.at("p_los") : 0;
   RaySet set;
   const Box3 local = volume.local_bounds();
   const auto cap = static_cast<float>(max_log_ratio);
+  csv::FieldSplitter splitter;
   while (lines.next(line)) {
     if (line.empty()) continue;
     const std::int64_t n = lines.line_number();
-    const std::vector<std::string> f = csv::split_line(line);
+    const std::vector<std::string_view>& f = splitter.split(line);
     if (f.size() < header.size())
       fail("{}:{}: {} fields, the header has {}", path.string(), n, f.size(), header.size());
     std::array<double, 6> c{};
-    for (int k = 0; k < 6; ++k) {
-      const std::string& text = f[column.at(kCoordinates[k])];
+    for (std::size_t k = 0; k < 6; ++k) {
+      const std::string_view text = f[coordinate_field[k]];
       const std::optional<double> v = csv::to_number(text);
       if (!v)
         fail("{}:{}: {} '{}' is not a finite number", path.string(), n, kCoordinates[k], text);
-      c[static_cast<std::size_t>(k)] = *v;
+      c[k] = *v;
     }
     float log_ratio = cap;  // free
     if (has_state) {
-      const std::string& s = f[column.at("state")];
+      const std::string_view s = f[state_field];
       if (s == "los")
         log_ratio = cap;
       else if (s == "blocked")
@@ -122,7 +127,7 @@ RaySet read_ray_csv(const std::filesystem::path& path, const MapVolume& volume,
       else
         fail("{}:{}: state '{}' is neither los nor blocked", path.string(), n, s);
     } else if (has_p) {
-      const std::string& text = f[column.at("p_los")];
+      const std::string_view text = f[p_field];
       const std::optional<double> p = csv::to_number(text);
       if (!p || !(*p >= 0.0 && *p <= 1.0))
         fail("{}:{}: p_los '{}' is not a probability in [0, 1]", path.string(), n, text);

@@ -1,9 +1,7 @@
 // The CPU (TBB) backend: the reference implementation of every kernel.
 #include <tbb/blocked_range.h>
-#include <tbb/global_control.h>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
@@ -19,6 +17,7 @@
 #include "kernels/cpu/sem_march.hpp"
 #include "kernels/cpu/sem_sweep.hpp"
 #include "kernels/cpu/voxel_rays.hpp"
+#include "kernels/host_workers.hpp"
 #include "kernels/sem_common.h"
 #include "kernels/sem_elevation.hpp"
 #include "kernels/sem_request.hpp"
@@ -193,11 +192,7 @@ class CpuBackend final : public Backend {
  public:
   std::string name() const override { return "cpu"; }
   std::string device_name() const override {
-    // The arena's concurrency ignores --threads (a tbb::global_control): report the smaller.
-    const auto limit =
-        tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism);
-    const auto threads = std::min<std::size_t>(
-        limit, static_cast<std::size_t>(tbb::this_task_arena::max_concurrency()));
+    const std::size_t threads = host_worker_count();
     return fmt::format("CPU, {} thread{} (TBB)", threads, threads == 1 ? "" : "s");
   }
 

@@ -1,13 +1,12 @@
 #include "kernels/cpu/voxel_rays.hpp"
 
 #include <tbb/blocked_range.h>
-#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <vector>
 
+#include "kernels/host_workers.hpp"
 #include "kernels/voxel_common.h"
 
 namespace umbra::kernels {
@@ -83,13 +82,13 @@ class CpuVoxelRayKernel final : public VoxelRayKernel {
       });
       return;
     }
-    if (worker_count() == 1) {
+    if (host_worker_count() == 1) {
       for (std::size_t r = 0; r < batch.rays(); ++r)
         for (std::uint32_t i = batch.ray_first[r]; i < batch.ray_first[r + 1]; ++i)
           apply(batch.slots[i], r);
       return;
     }
-    const VoxelSlotOwner owner(worker_count());
+    const VoxelSlotOwner owner(host_worker_count());
     tbb::parallel_for(std::size_t{0}, owner.workers(), [&](std::size_t t) {
       for (std::size_t r = 0; r < batch.rays(); ++r)
         for (std::uint32_t i = batch.ray_first[r]; i < batch.ray_first[r + 1]; ++i)
@@ -98,17 +97,10 @@ class CpuVoxelRayKernel final : public VoxelRayKernel {
   }
 
  private:
-  static std::size_t worker_count() {
-    return std::max<std::size_t>(
-        1, std::min<std::size_t>(
-               tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism),
-               static_cast<std::size_t>(tbb::this_task_arena::max_concurrency())));
-  }
-
   // f(lo, hi) for as many disjoint ranges of voxel slots as there are workers, in parallel.
   template <class F>
   static void for_each_voxel_range(std::size_t voxels, F&& f) {
-    const std::size_t parts = worker_count();
+    const std::size_t parts = host_worker_count();
     tbb::parallel_for(std::size_t{0}, parts, [&](std::size_t t) {
       f(static_cast<std::uint32_t>(voxels * t / parts),
         static_cast<std::uint32_t>(voxels * (t + 1) / parts));
