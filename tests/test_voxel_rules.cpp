@@ -4,6 +4,7 @@
 // column estimator, ray clipping and the sensor models.
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
@@ -15,6 +16,7 @@
 
 #include "core/error.hpp"
 #include "kernels/backend.hpp"
+#include "kernels/host_workers.hpp"
 #include "kernels/voxel_common.h"
 #include "tests/test_support.hpp"
 #include "voxel/accumulate.hpp"
@@ -202,10 +204,16 @@ TEST(VoxelOctomapRule, AnyWorkerCountGivesTheSerialLoopsValues) {
   }
   ASSERT_GT(serial.size(), 20000u);
   for (const int workers : {1, 2, 3}) {
+    // An arena of that many threads (3 on a 2-core machine too: not a power of two, so the
+    // owner's modulo path), under a limit of as many.
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                               static_cast<std::size_t>(workers));
+    tbb::task_arena arena(workers);
     voxel::VoxelMap map = empty_map();
-    voxel::accumulate_rays(map, rays, s, kernel, nullptr, nullptr);
+    arena.execute([&] {
+      ASSERT_EQ(kernels::host_worker_count(), static_cast<std::size_t>(workers));
+      voxel::accumulate_rays(map, rays, s, kernel, nullptr, nullptr);
+    });
     EXPECT_EQ(map.bricks.known_voxels(), serial.size()) << workers << " workers";
     std::size_t differing = 0;
     for (const auto& [k, v] : serial) {
