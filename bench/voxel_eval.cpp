@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -35,7 +36,7 @@ int main(int argc, char** argv) {
   CLI::App app("voxel_eval");
   std::string heights_path, dsm_path, dtm_path, footprints_path;
   double min_height = 2.5;
-  std::string row_label;
+  std::string row_label, per_footprint_path;
   app.add_option("--heights", heights_path)->required();
   app.add_option("--dsm", dsm_path)->required();
   app.add_option("--dtm", dtm_path)->required();
@@ -45,6 +46,9 @@ int main(int argc, char** argv) {
   app.add_option("--markdown-row", row_label,
                  "Print one Markdown table row (label, median and p90 abs error, precision, "
                  "recall) instead of JSON");
+  app.add_option("--per-footprint", per_footprint_path,
+                 "Also write one CSV row per scored footprint (index, roof, ground, estimate, "
+                 "error, columns with evidence, rays)");
   CLI11_PARSE(app, argc, argv);
   try {
     const auto hs = raster::RasterSource::open(heights_path, raster::GridCheck::any);
@@ -61,9 +65,16 @@ int main(int argc, char** argv) {
     // columns inside it that some ray crossed.
     std::vector<double> errors, abs_errors;
     std::size_t scored = 0, without_evidence = 0, low = 0;
+    std::ofstream per_footprint;
+    if (!per_footprint_path.empty()) {
+      per_footprint.open(per_footprint_path);
+      per_footprint << "footprint,roof_m,ground_m,estimate_m,error_m,columns,rays\n";
+    }
+    std::size_t index = 0;
     for (const raster::Footprint& f : fp.footprints) {
+      const std::size_t this_index = index++;
       const raster::PlanPolygon poly = raster::make_plan_polygon(f.rings);
-      std::vector<double> roof, ground, est;
+      std::vector<double> roof, ground, est, est_rays;
       // The height raster's columns inside it that some ray crossed.
       const auto crossed_columns = [&](const raster::Raster<float>& r, std::vector<double>& out,
                                        const raster::Raster<float>& mask) {
@@ -81,6 +92,7 @@ int main(int argc, char** argv) {
       roof = raster::cells_inside(dsm, poly);
       ground = raster::cells_inside(dtm, poly);
       crossed_columns(height, est, rays);
+      crossed_columns(rays, est_rays, rays);
       if (roof.empty()) continue;
       const double roof_m = percentile(roof, 90), ground_m = percentile(ground, 10);
       if (roof_m - ground_m < min_height) {
@@ -95,6 +107,12 @@ int main(int argc, char** argv) {
       errors.push_back(e);
       abs_errors.push_back(std::fabs(e));
       ++scored;
+      if (per_footprint.is_open()) {
+        double ray_sum = 0;
+        for (const double r : est_rays) ray_sum += r;
+        per_footprint << fmt::format("{},{:.2f},{:.2f},{:.2f},{:.2f},{},{:.0f}\n", this_index,
+                                     roof_m, ground_m, percentile(est, 50), e, est.size(), ray_sum);
+      }
     }
     // Columns: LOD1 solid from the terrain up to the estimate against the DSM's.
     double both = 0, predicted = 0, truth = 0;
