@@ -29,6 +29,21 @@ constexpr std::size_t kTraversalChunk = 256;  // rays per parallel traversal tas
 // of bricks owning their voxel (kernels::VoxelSlotOwner: a brick's voxels, bits and words
 // belong to one partition), in batch order; each partition claims and numbers its own: the
 // result is the same at any thread count.
+// At most the incidences of rays [first, last): the DDA crosses at most a ray's Manhattan length
+// in voxels plus one voxel per axis.
+std::size_t incidence_bound(std::span<const VoxelRay> rays, std::size_t first, std::size_t last,
+                            double resolution) {
+  double bound = 0;
+  for (std::size_t r = first; r < last; ++r) {
+    const VoxelRay& ray = rays[r];
+    bound += (std::fabs(ray.end[0] - ray.origin[0]) + std::fabs(ray.end[1] - ray.origin[1]) +
+              std::fabs(ray.end[2] - ray.origin[2])) /
+                 resolution +
+             3;
+  }
+  return static_cast<std::size_t>(bound) + 1;
+}
+
 class BatchBuilder {
  public:
   BatchBuilder(VoxelMap& map, float initial) : map_(map), grid_(map.grid()), initial_(initial) {}
@@ -63,6 +78,13 @@ class BatchBuilder {
             out.missing_bricks.clear();
             out.part_counts.assign(parts_, 0);
             const std::size_t last = std::min(rays.size(), (c + 1) * kTraversalChunk);
+            // Room for the chunk's incidences up front: grown by doubling, these vectors map
+            // and unmap memory, which serialises the threads on the process's address space
+            // (the 2-thread traversal of the 10^5-ray box set took a fifth longer).
+            const std::size_t bound =
+                incidence_bound(rays, c * kTraversalChunk, last, grid_.resolution());
+            out.slots.reserve(bound);
+            if (keep_keys) out.keys.reserve(bound);
             for (std::size_t r = c * kTraversalChunk; r < last; ++r) {
               grid_.ray_keys(rays[r].origin, rays[r].end, keys);
               if (tiles_ != nullptr) drop_other_ranks(keys);
