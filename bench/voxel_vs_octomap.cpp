@@ -9,13 +9,16 @@
 //   voxel_vs_octomap [--rays N]... [--repeat R] (default 100000 1000000, 3)
 #include <octomap/OcTree.h>
 #include <sys/resource.h>
+#include <tbb/blocked_range.h>
 #include <tbb/global_control.h>
+#include <tbb/parallel_reduce.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <map>
 #include <numbers>
 #include <string>
@@ -148,6 +151,30 @@ double umbra_run(const std::vector<voxel::VoxelRay>& rays, voxel::UpdateRule rul
   return sec;
 }
 
+// The machine's own limit for two threads: the DDA alone over the rays in parallel, each thread
+// counting into its own total (no shared writes, little memory traffic). Two vCPUs of a VM are
+// not two free cores: on this one two independent processes ran at 1.73-1.99x one.
+double parallel_dda_run(const std::vector<voxel::VoxelRay>& rays, int threads) {
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                            static_cast<std::size_t>(threads));
+  const voxel::OctomapGrid grid(1.0);
+  const auto t = Clock::now();
+  const std::size_t total = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, rays.size(), 256), std::size_t{0},
+      [&](const tbb::blocked_range<std::size_t>& range, std::size_t sum) {
+        std::vector<voxel::VoxelKey> keys;
+        for (std::size_t r = range.begin(); r != range.end(); ++r) {
+          grid.ray_keys(rays[r].origin, rays[r].end, keys);
+          for (const voxel::VoxelKey& k : keys) sum += static_cast<std::size_t>(k.z & 1);
+        }
+        return sum;
+      },
+      std::plus<>());
+  const double sec = seconds_since(t);
+  if (total == 0) std::fprintf(stderr, "no voxels\n");
+  return sec;
+}
+
 void dda(const std::vector<voxel::VoxelRay>& rays) {
   octomap::OcTree tree(1.0);
   octomap::KeyRay keys;
@@ -194,7 +221,7 @@ int main(int argc, char** argv) {
       "| set | rays | OctoMap updateNode | umbra | ratio | check |\n|---|---|---|---|---|---|\n");
   for (const std::size_t n : sizes) {
     const auto rays = make_rays(n, 0.3);
-    Timing om, ins, u_om1, u_om2, u_no1, u_no2;
+    Timing om, ins, u_om1, u_om2, u_no1, u_no2, dda1, dda2;
     for (int rep = 0; rep < repeats; ++rep) {
       om.seconds.push_back(octomap_update_run(rays, om.updates, om.bytes_per_voxel, nullptr));
       ins.seconds.push_back(octomap_insert_ray_run(rays));
@@ -206,6 +233,8 @@ int main(int argc, char** argv) {
                                         u_no1.bytes_per_voxel, nullptr));
       u_no2.seconds.push_back(umbra_run(rays, voxel::UpdateRule::noisy_or, 2, *cpu, u_no2.updates,
                                         u_no2.bytes_per_voxel, nullptr));
+      dda1.seconds.push_back(parallel_dda_run(rays, 1));
+      dda2.seconds.push_back(parallel_dda_run(rays, 2));
     }
     Dump a, b;
     std::uint64_t x;
@@ -233,6 +262,12 @@ int main(int argc, char** argv) {
     std::printf(
         "| umbra 2 threads / 1 thread | %zu | - | octomap %.2fx, noisy-or %.2fx | - | - |\n", n,
         u_om1.median() / u_om2.median(), u_no1.median() / u_no2.median());
+    const double ceiling = dda1.median() / dda2.median();
+    std::printf(
+        "| this machine's 2-thread ceiling (DDA alone, nothing shared) | %zu | - | %.2fx; umbra "
+        "reaches %.0f %% of it (octomap), %.0f %% (noisy-or) | - | - |\n",
+        n, ceiling, 100 * u_om1.median() / u_om2.median() / ceiling,
+        100 * u_no1.median() / u_no2.median() / ceiling);
     dda(rays);
   }
   std::printf("\npeak RSS of the whole run: %.0f MiB\n", peak_rss() / 1048576.0);

@@ -382,10 +382,15 @@ class BatchBuilder {
   const TileSharding* tiles_ = nullptr;
   std::vector<Chunk> chunks_;
   std::vector<std::size_t> chunk_first_;
-  std::vector<std::uint32_t> ray_first_, global_slots_, local_slots_, globals_;
+  // Per incidence, each element written once per batch by the parallel steps: grown unwritten
+  // (DefaultInitAllocator), so that their pages are first touched there, not zeroed serially.
+  using IncidenceArray = std::vector<std::uint32_t, DefaultInitAllocator<std::uint32_t>>;
+  std::vector<std::uint32_t> ray_first_, globals_;
+  IncidenceArray global_slots_, local_slots_;
   std::vector<std::vector<std::uint32_t>> part_lists_;
   // The incidences binned by partition (bin_incidences); bin_offset_ per chunk and partition.
-  std::vector<std::uint32_t> bin_first_, bin_offset_, bin_slots_, bin_index_, bin_rays_;
+  std::vector<std::uint32_t> bin_first_, bin_offset_;
+  IncidenceArray bin_slots_, bin_index_, bin_rays_;
   std::size_t parts_ = 1;  // workers sharing this batch
   // Per map slot: its index in its partition's list (written when the slot is first seen).
   std::vector<std::uint32_t, DefaultInitAllocator<std::uint32_t>> local_of_;
