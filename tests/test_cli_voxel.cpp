@@ -177,9 +177,11 @@ TEST(CliVoxel, UpdatingAMapEqualsBuildingFromBothInputs) {
                   .exit_code,
               0);
     const auto inc =
-        test::run_umbra("voxel --rays " + (dir / "b.csv").string() + common + " --update-map " +
+        test::run_umbra("-q voxel --rays " + (dir / "b.csv").string() + common + " --update-map " +
                         (dir / "a.ot").string() + " -o " + (dir / "ab.ot").string());
     ASSERT_EQ(inc.exit_code, 0) << inc.err;
+    // liboctomap's own reading chatter ("Reading octree type OcTree", "Done") stays out of -q.
+    EXPECT_EQ(inc.err, "");
     ASSERT_EQ(
         test::run_umbra("voxel --rays " + (dir / "a.csv").string() + " " +
                         (dir / "b.csv").string() + common + " -o " + (dir / "both.ot").string())
@@ -188,6 +190,19 @@ TEST(CliVoxel, UpdatingAMapEqualsBuildingFromBothInputs) {
     const std::string ab = file_bytes(dir / "ab.ot"), both = file_bytes(dir / "both.ot");
     EXPECT_GT(ab.size(), 1000u);
     EXPECT_TRUE(ab == both) << rule;
+  }
+  // A map cut short in its header or in its tree (which liboctomap alone reads as a smaller
+  // tree): one error line naming it, no output.
+  const std::string whole = file_bytes(dir / "a.ot");
+  for (const std::size_t keep : {std::size_t{40}, whole.size() / 2}) {
+    std::ofstream(dir / "cut.ot", std::ios::binary) << whole.substr(0, keep);
+    const auto cut = test::run_umbra("voxel --rays " + (dir / "b.csv").string() +
+                                     " --bounds 0,0,0,200,200,100 --update-map " +
+                                     (dir / "cut.ot").string() + " -o " + (dir / "c.ot").string());
+    EXPECT_NE(cut.exit_code, 0) << keep;
+    EXPECT_NE(cut.err.find("cut.ot"), std::string::npos) << cut.err;
+    EXPECT_EQ(std::count(cut.err.begin(), cut.err.end(), '\n'), 1) << cut.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "c.ot"));
   }
 }
 

@@ -2,10 +2,14 @@
 
 #include <octomap/AbstractOcTree.h>
 #include <octomap/OcTree.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
+#include <iostream>
 #include <memory>
+#include <sstream>
 
 #include "core/error.hpp"
 #include "core/output_file.hpp"
@@ -18,6 +22,65 @@ double probability(float log_odds) {
 }
 
 std::string extension(const std::filesystem::path& path) { return path.extension().string(); }
+
+// Debian's liboctomap is built with its debug output, which it writes to stderr (std::cerr and
+// fprintf) while reading ("Reading octree type OcTree", "Done (N nodes)", and its reasons for
+// refusing a file): kept out of umbra's own messages, its error added to umbra's when the read
+// fails. Only around a read, which runs before any other thread writes.
+class StderrCapture {
+ public:
+  StderrCapture() : file_(std::tmpfile()) {
+    if (file_ == nullptr) return;
+    std::fflush(stderr);
+    saved_fd_ = ::dup(2);
+    ::dup2(::fileno(file_), 2);
+    saved_buf_ = std::cerr.rdbuf(text_.rdbuf());
+  }
+  ~StderrCapture() {
+    restore();
+    if (file_ != nullptr) std::fclose(file_);
+  }
+  StderrCapture(const StderrCapture&) = delete;
+  StderrCapture& operator=(const StderrCapture&) = delete;
+
+  // ": liboctomap says ..." (its last error line, else its last line), or nothing.
+  std::string said() {
+    restore();
+    std::string all = text_.str();
+    if (file_ != nullptr) {
+      std::rewind(file_);
+      char buffer[4096];
+      std::size_t n;
+      while ((n = std::fread(buffer, 1, sizeof buffer, file_)) > 0) all.append(buffer, n);
+    }
+    std::string last, last_error;
+    std::istringstream lines(all);
+    for (std::string line; std::getline(lines, line);) {
+      while (!line.empty() && (line.back() == ' ' || line.back() == '\r')) line.pop_back();
+      if (line.empty()) continue;
+      last = line;
+      if (line.find("rror") != std::string::npos) last_error = line;
+    }
+    const std::string& pick = last_error.empty() ? last : last_error;
+    return pick.empty() ? std::string() : ": liboctomap says \"" + pick + "\"";
+  }
+
+ private:
+  void restore() {
+    if (saved_fd_ < 0) return;
+    std::cerr.flush();
+    std::fflush(stderr);
+    ::dup2(saved_fd_, 2);
+    ::close(saved_fd_);
+    saved_fd_ = -1;
+    std::cerr.rdbuf(saved_buf_);
+  }
+
+  std::FILE* file_;
+  int saved_fd_ = -1;
+  std::ostringstream text_;
+  std::streambuf* saved_buf_ = nullptr;
+};
 
 }  // namespace
 
@@ -60,13 +123,20 @@ void read_octomap(const std::filesystem::path& path, VoxelMap& map) {
     tree = std::make_unique<octomap::OcTree>(map.volume.resolution);
     std::ifstream in(path, std::ios::binary);
     if (!in) fail("{}: cannot open", path.string());
+    StderrCapture library;
     if (!tree->readBinary(in))
-      fail("{}: not an OctoMap binary tree (.bt) liboctomap reads", path.string());
+      fail("{}: not an OctoMap binary tree (.bt) liboctomap reads{}", path.string(),
+           library.said());
+    // liboctomap stops quietly at the end of a file cut short, with the tree read so far.
+    if (in.fail()) fail("{}: the OctoMap file ends inside its tree (truncated?)", path.string());
   } else {
     std::ifstream in(path, std::ios::binary);
     if (!in) fail("{}: cannot open", path.string());
+    StderrCapture library;
     std::unique_ptr<octomap::AbstractOcTree> any(octomap::AbstractOcTree::read(in));
-    if (!any) fail("{}: not an OctoMap tree (.ot) liboctomap reads", path.string());
+    if (!any)
+      fail("{}: not an OctoMap tree (.ot) liboctomap reads{}", path.string(), library.said());
+    if (in.fail()) fail("{}: the OctoMap file ends inside its tree (truncated?)", path.string());
     auto* occupancy = dynamic_cast<octomap::OcTree*>(any.get());
     if (occupancy == nullptr)
       fail("{}: holds an OctoMap {}, not an OcTree", path.string(), any->getTreeType());
