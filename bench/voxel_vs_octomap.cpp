@@ -25,6 +25,7 @@
 #include <tuple>
 #include <vector>
 
+#include "core/allocator_tuning.hpp"
 #include "core/counter_rng.hpp"
 #include "kernels/backend.hpp"
 #include "voxel/accumulate.hpp"
@@ -212,6 +213,7 @@ int main(int argc, char** argv) {
     if (std::string(argv[i]) == "--repeat") repeats = std::max(1, std::stoi(argv[i + 1]));
   }
   if (sizes.empty()) sizes = {100000, 1000000};
+  tune_allocator_for_tiles();  // the allocator settings of the umbra process
   const auto cpu = kernels::make_cpu_backend();
   std::printf(
       "Box 200 x 200 x 100 m at 1 m, receivers 1.5 m above ground, elevations 10..90 deg, 30 %% "

@@ -78,13 +78,14 @@ class BatchBuilder {
             out.missing_bricks.clear();
             out.part_counts.assign(parts_, 0);
             const std::size_t last = std::min(rays.size(), (c + 1) * kTraversalChunk);
-            // Room for the chunk's incidences up front: grown by doubling, these vectors map
-            // and unmap memory, which serialises the threads on the process's address space
-            // (the 2-thread traversal of the 10^5-ray box set took a fifth longer).
+            // Room for the chunk's incidences up front: grown by doubling, these vectors are
+            // copied at each step and fault in fresh pages (mapped and unmapped afresh under
+            // glibc's default mmap threshold), in every thread at once.
             const std::size_t bound =
                 incidence_bound(rays, c * kTraversalChunk, last, grid_.resolution());
             out.slots.reserve(bound);
             if (keep_keys) out.keys.reserve(bound);
+            out.lengths.reserve(last - c * kTraversalChunk);
             for (std::size_t r = c * kTraversalChunk; r < last; ++r) {
               grid_.ray_keys(rays[r].origin, rays[r].end, keys);
               if (tiles_ != nullptr) drop_other_ranks(keys);
@@ -95,6 +96,9 @@ class BatchBuilder {
                 if (slot != BrickMap::kNoSlot) {
                   ++out.part_counts[part_of(slot)];
                 } else {
+                  // A chunk in new ground misses most of its incidences: room for the rest.
+                  if (out.missed.empty())
+                    out.missed.reserve(std::max(bound, out.slots.size()) - out.slots.size() + 1);
                   out.missed.push_back({static_cast<std::uint32_t>(out.slots.size()), k});
                   const BrickMap::BrickKey b = BrickMap::brick_key(k);
                   if (out.missing_bricks.empty() || out.missing_bricks.back() != b)
