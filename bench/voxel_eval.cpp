@@ -74,25 +74,33 @@ int main(int argc, char** argv) {
     for (const raster::Footprint& f : fp.footprints) {
       const std::size_t this_index = index++;
       const raster::PlanPolygon poly = raster::make_plan_polygon(f.rings);
-      std::vector<double> roof, ground, est, est_rays;
-      // The height raster's columns inside it that some ray crossed.
-      const auto crossed_columns = [&](const raster::Raster<float>& r, std::vector<double>& out,
-                                       const raster::Raster<float>& mask) {
-        const raster::GeoTransform& t = r.georef.transform;
-        for (std::int64_t row = 0; row < r.height(); ++row)
-          for (std::int64_t col = 0; col < r.width(); ++col) {
-            const double x = t.col_centre_x(col), y = t.row_centre_y(row);
-            if (x < poly.xmin || x > poly.xmax || y < poly.ymin || y > poly.ymax) continue;
-            if (!raster::contains(poly, x, y)) continue;
-            const float v = r.data[static_cast<std::size_t>(row * r.width() + col)];
-            if (!(mask.data[static_cast<std::size_t>(row * r.width() + col)] > 0)) continue;
-            if (std::isfinite(v)) out.push_back(v);
+      std::vector<double> roof, ground, est;
+      double est_rays = 0;
+      // The height raster's columns inside it that some ray crossed, and the rays through them,
+      // over the polygon's box of columns only.
+      {
+        const raster::GeoTransform& t = height.georef.transform;
+        const auto clamp_col = [&](double x) {
+          return std::clamp<std::int64_t>(
+              static_cast<std::int64_t>(std::floor((x - t.origin_x) / t.cell_width_m)), 0,
+              height.width() - 1);
+        };
+        const auto clamp_row = [&](double y) {
+          return std::clamp<std::int64_t>(
+              static_cast<std::int64_t>(std::floor((t.origin_y - y) / t.cell_height_m)), 0,
+              height.height() - 1);
+        };
+        for (std::int64_t row = clamp_row(poly.ymax); row <= clamp_row(poly.ymin); ++row)
+          for (std::int64_t col = clamp_col(poly.xmin); col <= clamp_col(poly.xmax); ++col) {
+            if (!raster::contains(poly, t.col_centre_x(col), t.row_centre_y(row))) continue;
+            const auto i = static_cast<std::size_t>(row * height.width() + col);
+            if (!(rays.data[i] > 0) || !std::isfinite(height.data[i])) continue;
+            est.push_back(height.data[i]);
+            est_rays += rays.data[i];
           }
-      };
+      }
       roof = raster::cells_inside(dsm, poly);
       ground = raster::cells_inside(dtm, poly);
-      crossed_columns(height, est, rays);
-      crossed_columns(rays, est_rays, rays);
       if (roof.empty()) continue;
       const double roof_m = percentile(roof, 90), ground_m = percentile(ground, 10);
       if (roof_m - ground_m < min_height) {
@@ -108,10 +116,9 @@ int main(int argc, char** argv) {
       abs_errors.push_back(std::fabs(e));
       ++scored;
       if (per_footprint.is_open()) {
-        double ray_sum = 0;
-        for (const double r : est_rays) ray_sum += r;
         per_footprint << fmt::format("{},{:.2f},{:.2f},{:.2f},{:.2f},{},{:.0f}\n", this_index,
-                                     roof_m, ground_m, percentile(est, 50), e, est.size(), ray_sum);
+                                     roof_m, ground_m, percentile(est, 50), e, est.size(),
+                                     est_rays);
       }
     }
     // Columns: LOD1 solid from the terrain up to the estimate against the DSM's.
