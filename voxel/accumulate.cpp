@@ -23,12 +23,6 @@ double seconds_since(Clock::time_point t) {
 
 constexpr std::size_t kTraversalChunk = 256;  // rays per parallel traversal task
 
-// A batch of rays traversed and numbered, in parallel: each ray's voxels (OctoMap's DDA), their
-// map slots (bricks created in ray order, so the map's layout does not depend on threads), and
-// the batch's own numbering of its distinct voxels. The incidences are binned by the partition
-// of bricks owning their voxel (kernels::VoxelSlotOwner: a brick's voxels, bits and words
-// belong to one partition), in batch order; each partition claims and numbers its own: the
-// result is the same at any thread count.
 // At most the incidences of rays [first, last): the DDA crosses at most a ray's Manhattan length
 // in voxels plus one voxel per axis.
 std::size_t incidence_bound(std::span<const VoxelRay> rays, std::size_t first, std::size_t last,
@@ -44,6 +38,12 @@ std::size_t incidence_bound(std::span<const VoxelRay> rays, std::size_t first, s
   return static_cast<std::size_t>(bound) + 1;
 }
 
+// A batch of rays traversed and numbered, in parallel: each ray's voxels (OctoMap's DDA), their
+// map slots (bricks created in ray order, so the map's layout does not depend on threads), and
+// the batch's own numbering of its distinct voxels. The incidences are binned by the partition
+// of bricks owning their voxel (kernels::VoxelSlotOwner: a brick's voxels, bits and words
+// belong to one partition), in batch order; each partition claims and numbers its own: the
+// result is the same at any thread count.
 class BatchBuilder {
  public:
   BatchBuilder(VoxelMap& map, float initial) : map_(map), grid_(map.grid()), initial_(initial) {}
@@ -98,7 +98,7 @@ class BatchBuilder {
                 } else {
                   // A chunk in new ground misses most of its incidences: room for the rest.
                   if (out.missed.empty())
-                    out.missed.reserve(std::max(bound, out.slots.size()) - out.slots.size() + 1);
+                    out.missed.reserve(bound > out.slots.size() ? bound - out.slots.size() : 1);
                   out.missed.push_back({static_cast<std::uint32_t>(out.slots.size()), k});
                   const BrickMap::BrickKey b = BrickMap::brick_key(k);
                   if (out.missing_bricks.empty() || out.missing_bricks.back() != b)

@@ -33,7 +33,12 @@ class StderrCapture {
     if (file_ == nullptr) return;
     std::fflush(stderr);
     saved_fd_ = ::dup(2);
-    ::dup2(::fileno(file_), 2);
+    if (saved_fd_ < 0) return;  // without a copy of stderr, leave it alone
+    if (::dup2(::fileno(file_), 2) < 0) {
+      ::close(saved_fd_);
+      saved_fd_ = -1;
+      return;
+    }
     saved_buf_ = std::cerr.rdbuf(text_.rdbuf());
   }
   ~StderrCapture() {
@@ -59,7 +64,8 @@ class StderrCapture {
       while (!line.empty() && (line.back() == ' ' || line.back() == '\r')) line.pop_back();
       if (line.empty()) continue;
       last = line;
-      if (line.find("rror") != std::string::npos) last_error = line;
+      if (line.find("ERROR") != std::string::npos || line.find("Error") != std::string::npos)
+        last_error = line;
     }
     const std::string& pick = last_error.empty() ? last : last_error;
     return pick.empty() ? std::string() : ": liboctomap says \"" + pick + "\"";
