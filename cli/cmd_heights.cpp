@@ -3,6 +3,7 @@
 // baseline, with bootstrap ranges; CSV, GeoJSON, LOD1 CityJSON and the paper's figures.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -20,10 +21,12 @@
 #include "mapping/building_heights.hpp"
 #include "mapping/height_outputs.hpp"
 #include "mapping/height_plots.hpp"
+#include "mapping/voxel_baseline.hpp"
 #include "raster/building_footprints.hpp"
 #include "raster/footprint_cells.hpp"
 #include "raster/footprint_geometry.hpp"
 #include "raster/gdal_io.hpp"
+#include "voxel/footprint_roofs.hpp"
 
 namespace umbra::cli {
 namespace {
@@ -34,12 +37,16 @@ struct HeightsOptions {
   raster::BuildingOptions buildings;
   mapping::SignalSettings signals;
   mapping::HeightSettings heights;
+  voxel::FootprintRoofSettings voxel;
+  std::string voxel_config;
   int max_plots = 50;
 };
 
 void run_heights(HeightsOptions o, const GlobalOptions& global) {
-  const NamedPath inputs[] = {
-      {"OBSERVATIONS", o.observations}, {"FOOTPRINTS", o.footprints}, {"--dtm", o.dtm}};
+  const NamedPath inputs[] = {{"OBSERVATIONS", o.observations},
+                              {"FOOTPRINTS", o.footprints},
+                              {"--dtm", o.dtm},
+                              {"--voxel-config", o.voxel_config}};
   const NamedPath outputs[] = {
       {"-o", o.output}, {"--geojson", o.geojson}, {"--cityjson", o.cityjson}, {"--peaks", o.peaks}};
   check_outputs_distinct(inputs, outputs);
@@ -61,6 +68,11 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
   }
   o.signals.validate();
   o.heights.validate();
+  const bool voxel_baseline = std::find(o.heights.methods.begin(), o.heights.methods.end(),
+                                        mapping::HeightMethod::voxel) != o.heights.methods.end();
+  if (!o.voxel_config.empty()) o.voxel.sensor = voxel::read_sensor_model(o.voxel_config);
+  o.voxel.rise_m = o.signals.max_rise_m;
+  if (voxel_baseline) o.voxel.validate();
 
   const auto start = std::chrono::steady_clock::now();
   const raster::BuildingSet buildings = raster::read_buildings(o.footprints, o.buildings);
@@ -88,8 +100,17 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
   if (signals.paths_beyond_capacity > 0)
     log::warn("heights: {} paths enter more than {} footprints; the nearest {} are used",
               signals.paths_beyond_capacity, kFootprintRayCapacity, kFootprintRayCapacity);
-  const std::vector<mapping::FootprintEstimate> estimates =
+  std::vector<mapping::FootprintEstimate> estimates =
       mapping::estimate_heights(signals, o.heights, !o.plots.empty());
+  if (voxel_baseline) {
+    std::vector<raster::PlanPolygon> polygons;
+    for (const raster::Building& b : buildings.buildings)
+      polygons.push_back(raster::make_plan_polygon(b.rings));
+    const voxel::FootprintRoofs roofs = voxel::footprint_roofs(obs, polygons, o.voxel, *backend);
+    mapping::set_voxel_readings(estimates, roofs.roofs, o.signals.height_offset_m, signals);
+    log::info("heights: voxel baseline: {} rays, {} voxels at {:g} m, {:.1f} s", roofs.rays,
+              roofs.voxels, o.voxel.resolution_m, roofs.seconds);
+  }
 
   mapping::HeightReport report{buildings, estimates, {}};
   report.ground_m.assign(buildings.buildings.size(), NAN);
@@ -168,9 +189,11 @@ void add_heights_command(CLI::App& app, const GlobalOptions& global) {
       "Savitzky-Golay or Gaussian vertical derivative), 4pl (least squares; height c - 1.5/b, and\n"
       "4pl_inflection = c), lowess (span 0.7, tricube, robustness iterations), spline (cubic,\n"
       "knots every max(5 m, 10 % of the data)), 4plb (Lines & Basiri's classification baseline,\n"
-      "fitted per footprint). Heights are above --dtm (or a 3D source's ground), else roof\n"
-      "elevations in the receivers' height frame.\n"
+      "fitted per footprint), voxel (the Bayes-rule voxel baseline: a noisy-or map of all the\n"
+      "observations, read per footprint as umbra voxel does). Heights are above --dtm (or a 3D\n"
+      "source's ground), else roof elevations in the receivers' height frame.\n"
       "  umbra heights sim.csv buildings.geojson --method all --dtm dtm.tif -o heights.csv\n"
+      "  umbra heights sim.csv buildings.geojson --method spline,voxel --dtm dtm.tif\n"
       "  umbra heights walk.csv city.json --method lowess --cityjson lod1.city.json --plots figs");
   cmd->add_option("observations", o->observations,
                   "Observation table (umbra obs / simulate, .csv or .bin)")
@@ -181,9 +204,20 @@ void add_heights_command(CLI::App& app, const GlobalOptions& global) {
          "or CityJSON 1.0/1.1/2.0")
       ->required();
   cmd->add_option("--method", o->method,
-                  "edge|4pl|lowess|spline|4plb|all, or a comma list (the first one fills "
-                  "--geojson and --cityjson)")
+                  "edge|4pl|lowess|spline|4plb|voxel|all, or a comma list (the first one fills "
+                  "--geojson and --cityjson; all is the five signal-strength methods, add voxel "
+                  "as all,voxel)")
       ->capture_default_str();
+  cmd->add_option("--voxel-resolution", o->voxel.resolution_m,
+                  "voxel: voxel size of the baseline's noisy-or map, m")
+      ->check(finite_in(0.05, 20, "m"))
+      ->capture_default_str();
+  cmd->add_option("--voxel-margin", o->voxel.margin_m,
+                  "voxel: the map's box is the footprints' extent widened by this, m")
+      ->check(finite_in(0, 10000, "m"))
+      ->capture_default_str();
+  cmd->add_option("--voxel-config", o->voxel_config,
+                  "voxel: sensor-model JSON (umbra voxel --print-config; default: its defaults)");
   cmd->add_option("-o,--output", o->output,
                   "Per-footprint CSV: id,method,height_m,low_m,high_m,signals,i8,iinf,roof_m,"
                   "ground_m,reference_m (default: stdout)");

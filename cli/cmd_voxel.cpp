@@ -78,16 +78,7 @@ void choose_volume(const VoxelOptions& o, voxel::VoxelJob& job) {
     fail("voxel: give the map's box with --bounds XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX or --like DSM.tif");
   if (!o.crs.empty()) v.crs_wkt = o.crs;
   if (o.origin == "auto") {
-    // The box's centre, rounded to 256 voxels so that voxel columns line up with the grid.
-    const double step = 256.0 * v.resolution;
-    for (int i = 0; i < 2; ++i)
-      v.origin[static_cast<std::size_t>(i)] =
-          std::round(0.5 *
-                     (v.bounds.min[static_cast<std::size_t>(i)] +
-                      v.bounds.max[static_cast<std::size_t>(i)]) /
-                     step) *
-          step;
-    v.origin[2] = 0.0;
+    v.centre_origin();
   } else {
     const std::vector<double> p = numbers(o.origin, 3, "--origin");
     v.origin = {p[0], p[1], p[2]};

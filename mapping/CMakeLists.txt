@@ -1,7 +1,7 @@
 # The mapping module: building heights from the signals that cross footprints (seed 000):
 # footprints from OGR and CityJSON, the footprint crossing kernel's signals, composite images
 # and edges (OpenCV), the univariate estimators (Eigen), the 4PL-B baseline, and their outputs;
-# and the road-side cuboid model from classified signals (seed 002).
+# the voxel baseline read from a voxel map (voxel/); and the road-side cuboid model from classified signals (seed 002).
 add_library(umbra_mapping
 
 
@@ -14,6 +14,7 @@ add_library(umbra_mapping
   savitzky_golay.cpp
   composite_image.cpp
   building_heights.cpp
+  voxel_baseline.cpp
   crossing_bench.cpp
   height_outputs.cpp
   height_plots.cpp
@@ -23,7 +24,7 @@ add_library(umbra_mapping
   roadside_solver.cpp
   roadside_outputs.cpp)
 target_link_libraries(umbra_mapping
-  PUBLIC umbra_core umbra_kernels umbra_raster umbra_gnss
+  PUBLIC umbra_core umbra_kernels umbra_raster umbra_gnss umbra_voxel
   PRIVATE umbra_options umbra_sampling TBB::tbb Eigen3::Eigen opencv_core opencv_imgproc
           nlohmann_json::nlohmann_json)
 target_include_directories(umbra_mapping PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -106,6 +106,8 @@ std::string method_name(HeightMethod m) {
       return "spline";
     case HeightMethod::logistic_b:
       return "4plb";
+    case HeightMethod::voxel:
+      return "voxel";
   }
   return "?";
 }
@@ -133,9 +135,13 @@ std::vector<HeightMethod> parse_methods(const std::string& text) {
       add(HeightMethod::spline);
     } else if (name == "4plb") {
       add(HeightMethod::logistic_b);
+    } else if (name == "voxel") {
+      add(HeightMethod::voxel);
     } else {
-      fail("--method '{}' is unknown (edge, 4pl, lowess, spline, 4plb, all, or a comma list)",
-           name);
+      fail(
+          "--method '{}' is unknown (edge, 4pl, lowess, spline, 4plb, voxel, all, or a comma "
+          "list)",
+          name);
     }
     start = end + 1;
   }
@@ -147,7 +153,6 @@ std::vector<std::string> reading_names(HeightMethod m) {
   return {method_name(m)};
 }
 
-// The heights of reading_names(m) in a curve.
 // The heights of reading_names(m) in a curve; one outside the heights the signals cover (the
 // curve's grid) is no reading: the 4PL's c - 1.5 / b of a shallow fit lands tens of metres
 // below the ground.
@@ -205,6 +210,8 @@ HeightCurve estimate_curve(HeightMethod method, const HeightSamples& s, const He
     }
     case HeightMethod::logistic_b:
       return logistic_b(s, st);
+    case HeightMethod::voxel:
+      return {};  // not a curve of one footprint's signals: set_voxel_readings
   }
   return {};
 }
@@ -264,7 +271,9 @@ std::vector<FootprintEstimate> estimate_heights(const FootprintSignals& sig,
       me.method = st.methods[m];
       me.signals = s.size();
       for (const std::string& name : reading_names(me.method)) me.readings.push_back({name});
-      if (s.size() >= st.min_signals) {
+      if (me.method == HeightMethod::voxel) {
+        me.signals = 0;
+      } else if (s.size() >= st.min_signals) {
         me.curve = estimate_curve(me.method, s, st);
         const std::vector<double> roofs = readings_of(me.method, me.curve);
         std::vector<double> lo(roofs.size(), INFINITY), hi(roofs.size(), -INFINITY);

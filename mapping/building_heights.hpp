@@ -24,15 +24,19 @@
 
 namespace umbra::mapping {
 
-enum class HeightMethod { edge, logistic, lowess, spline, logistic_b };
+// `voxel`: the Bayes-rule voxel baseline (voxel/footprint_roofs.hpp), estimated from a 3D map of
+// all the observations, not from one footprint's signals: estimate_heights leaves its readings
+// empty and set_voxel_readings (mapping/voxel_baseline.hpp) fills them.
+enum class HeightMethod { edge, logistic, lowess, spline, logistic_b, voxel };
 
-// "edge", "4pl", "lowess", "spline", "4plb".
+// "edge", "4pl", "lowess", "spline", "4plb", "voxel".
 std::string method_name(HeightMethod m);
 // The heights a method reads off one fit, named as the CSV's method column: the 4PL gives two
 // ("4pl", the paper's c - 1.5/b, and "4pl_inflection", c), every other method one (its name).
 std::vector<std::string> reading_names(HeightMethod m);
-// "edge|4pl|lowess|spline|4plb|all", or a comma-separated list of them ("4pl_inflection" is
-// read as 4pl). Throws naming the unknown one.
+// "edge|4pl|lowess|spline|4plb|voxel|all", or a comma-separated list of them ("4pl_inflection"
+// is read as 4pl; "all" is the five signal-strength methods, without voxel). Throws naming the
+// unknown one.
 std::vector<HeightMethod> parse_methods(const std::string& text);
 
 enum class Occluders { estimated, first, ignore };

@@ -138,6 +138,40 @@ TEST_F(CliHeights, TheSameSeedGivesTheSameRangesAtAnyThreadCount) {
   EXPECT_NE(slurp(d / "t1.csv").find(",spline,"), std::string::npos);
 }
 
+// The voxel baseline is umbra voxel's per-footprint reading of a noisy-or map over the
+// footprints' box: the box widened by --voxel-margin, from 5 m below the receivers (1.5 m) to
+// --max-rise (100 m) above them. From six street points the map cannot see the roof's middle
+// (no ray from them passes low over it), so, as seed 000's Table 1 finds for its Bayes-rule
+// baseline, the roof comes out above the truth (the voxel map's hull), never below it.
+TEST_F(CliHeights, TheVoxelBaselineIsUmbraVoxelsReadingOfTheFootprint) {
+  const test::TempDir& d = *dir_;
+  auto r =
+      test::run_umbra("-q heights " + (d / "sim.csv").string() + " " + (d / "b.geojson").string() +
+                      " --method voxel,spline --voxel-margin 10 --id-field name -o " +
+                      (d / "v.csv").string() + " --geojson " + (d / "v.geojson").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::string header;
+  const auto by_method = rows(d / "v.csv", header);
+  ASSERT_EQ(by_method.size(), 2u);
+  const auto& v = by_method.at("voxel");
+  r = test::run_umbra("-q voxel " + (d / "sim.csv").string() +
+                      " --bounds 149980,6399975,-3.5,150020,6400025,101.5 --crs EPSG:3007 "
+                      "--origin auto --footprints " +
+                      (d / "b.geojson").string() + " --footprint-heights " +
+                      (d / "fh.geojson").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto fh = nlohmann::json::parse(slurp(d / "fh.geojson"))["features"][0]["properties"];
+  EXPECT_NEAR(std::stod(v[2]), fh["height_m"].get<double>(), 0.006);
+  EXPECT_NEAR(std::stod(v[3]), fh["height_low_m"].get<double>(), 0.006);
+  EXPECT_NEAR(std::stod(v[4]), fh["height_high_m"].get<double>(), 0.006);
+  EXPECT_GE(std::stod(v[2]), 18.0);
+  EXPECT_EQ(v[5], v[7]);                       // signals: every path that enters the footprint
+  EXPECT_EQ(v[7], by_method.at("spline")[7]);  // the same crossings as the other methods
+  // The first method fills --geojson.
+  const auto g = nlohmann::json::parse(slurp(d / "v.geojson"));
+  EXPECT_NEAR(g["features"][0]["properties"]["height_m"].get<double>(), std::stod(v[2]), 0.006);
+}
+
 TEST_F(CliHeights, BadInputIsOneLineAndLeavesNoOutput) {
   const test::TempDir& d = *dir_;
   const auto out = d / "bad.csv";
@@ -160,6 +194,12 @@ TEST_F(CliHeights, BadInputIsOneLineAndLeavesNoOutput) {
   EXPECT_NE(r.err.find("the DTM is in EPSG:28992, the footprints are placed in EPSG:3007"),
             std::string::npos)
       << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  r = test::run_umbra("-q heights " + (d / "sim.csv").string() + " " + (d / "b.geojson").string() +
+                      " --method voxel --voxel-resolution 0 -o " + out.string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--voxel-resolution"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 

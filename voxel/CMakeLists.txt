@@ -19,6 +19,7 @@ add_library(umbra_voxel
   height_raster.cpp
   entropy_raster.cpp
   footprint_heights.cpp
+  footprint_roofs.cpp
   sensor_fit.cpp
   ranks.cpp
   rank_job.cpp

@@ -22,10 +22,18 @@ double median(std::vector<float>& v) {
 
 std::vector<FootprintHeight> footprint_heights(const HeightRaster& h,
                                                const raster::FootprintSet& footprints) {
+  std::vector<raster::PlanPolygon> polygons;
+  polygons.reserve(footprints.footprints.size());
+  for (const raster::Footprint& f : footprints.footprints)
+    polygons.push_back(raster::make_plan_polygon(f.rings));
+  return footprint_heights(h, polygons);
+}
+
+std::vector<FootprintHeight> footprint_heights(const HeightRaster& h,
+                                               std::span<const raster::PlanPolygon> polygons) {
   std::vector<FootprintHeight> out;
   const raster::GeoTransform& t = h.georef.transform;
-  for (const raster::Footprint& f : footprints.footprints) {
-    const raster::PlanPolygon polygon = raster::make_plan_polygon(f.rings);
+  for (const raster::PlanPolygon& polygon : polygons) {
     FootprintHeight fh;
     std::vector<float> height, low, high;
     const auto col0 = std::max<std::int64_t>(

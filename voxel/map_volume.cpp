@@ -72,4 +72,11 @@ std::optional<std::array<double, 2>> clip_ray(const std::array<double, 3>& p,
   return std::array<double, 2>{enter, exit};
 }
 
+void MapVolume::centre_origin() {
+  const double step = 256.0 * resolution;
+  for (std::size_t i = 0; i < 2; ++i)
+    origin[i] = std::round(0.5 * (bounds.min[i] + bounds.max[i]) / step) * step;
+  origin[2] = 0.0;
+}
+
 }  // namespace umbra::voxel

@@ -30,6 +30,9 @@ struct MapVolume {
   void validate(const std::string& source) const;
   // True when every voxel of the box has an OctoMap key (0..65535 per axis): .bt/.ot outputs.
   bool fits_octomap() const;
+  // `--origin auto`: x and y at the box's centre rounded to 256 voxels (so that voxel columns
+  // line up with a grid of that step), z at 0.
+  void centre_origin();
 };
 
 // The segment of the ray p + t d (t >= 0) inside `box`: [t_enter, t_exit], or none.
