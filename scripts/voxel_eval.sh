@@ -90,7 +90,7 @@ done
   echo "| epochs | observations | median abs error m | p90 abs error m | median error m | voxel precision | voxel recall | seconds |"
   echo "|---|---|---|---|---|---|---|---|"
 } >>"$out"
-for epochs in 50 500 5000 50000; do
+for epochs in 50 500 5000 50000 500000; do
   simulate delft "$epochs" 2 "$work/obs.csv"
   n=$(($(wc -l <"$work/obs.csv") - 1))
   read -r med p90 bias prec rec count secs <<<"$(score delft "$work/obs.csv" noisy-or)"
