@@ -170,6 +170,13 @@ TEST_F(CliHeights, TheVoxelBaselineIsUmbraVoxelsReadingOfTheFootprint) {
   // The first method fills --geojson.
   const auto g = nlohmann::json::parse(slurp(d / "v.geojson"));
   EXPECT_NEAR(g["features"][0]["properties"]["height_m"].get<double>(), std::stod(v[2]), 0.006);
+  // The map built on a Vulkan device gives the same CSV, byte for byte.
+  if (test::run_umbra("devices --json").exit_code != 0) return;  // no Vulkan here
+  r = test::run_umbra(
+      "-q --backend vulkan heights " + (d / "sim.csv").string() + " " + (d / "b.geojson").string() +
+      " --method voxel,spline --voxel-margin 10 --id-field name -o " + (d / "vk.csv").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(slurp(d / "vk.csv"), slurp(d / "v.csv"));
 }
 
 TEST_F(CliHeights, BadInputIsOneLineAndLeavesNoOutput) {
