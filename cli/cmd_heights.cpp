@@ -71,7 +71,7 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
   const bool voxel_baseline = std::find(o.heights.methods.begin(), o.heights.methods.end(),
                                         mapping::HeightMethod::voxel) != o.heights.methods.end();
   if (!o.voxel_config.empty()) o.voxel.sensor = voxel::read_sensor_model(o.voxel_config);
-  o.voxel.rise_m = o.signals.max_rise_m;
+  if (!(o.voxel.rise_m > 0)) o.voxel.rise_m = o.signals.max_rise_m;
   if (voxel_baseline) o.voxel.validate();
 
   const auto start = std::chrono::steady_clock::now();
@@ -216,6 +216,12 @@ void add_heights_command(CLI::App& app, const GlobalOptions& global) {
                   "voxel: the map's box is the footprints' extent widened by this, m")
       ->check(finite_in(0, 10000, "m"))
       ->capture_default_str();
+  o->voxel.rise_m = 0;  // not given: --max-rise
+  cmd->add_option("--voxel-top", o->voxel.rise_m,
+                  "voxel: the map's box reaches this far above the highest receiver, m (default: "
+                  "--max-rise; a city's tallest roof plus a few metres gives the same roofs "
+                  "sooner)")
+      ->check(finite_in(1, 2000, "m"));
   cmd->add_option("--voxel-config", o->voxel_config,
                   "voxel: sensor-model JSON (umbra voxel --print-config; default: its defaults)");
   cmd->add_option("-o,--output", o->output,

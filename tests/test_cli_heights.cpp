@@ -165,6 +165,23 @@ TEST_F(CliHeights, TheVoxelBaselineIsUmbraVoxelsReadingOfTheFootprint) {
   EXPECT_NEAR(std::stod(v[3]), fh["height_low_m"].get<double>(), 0.006);
   EXPECT_NEAR(std::stod(v[4]), fh["height_high_m"].get<double>(), 0.006);
   EXPECT_GE(std::stod(v[2]), 18.0);
+  // --voxel-top lowers the box's top (here to 40 m above the receivers): umbra voxel's reading of
+  // that box.
+  r = test::run_umbra("-q heights " + (d / "sim.csv").string() + " " + (d / "b.geojson").string() +
+                      " --method voxel --voxel-margin 10 --voxel-top 40 -o " +
+                      (d / "top.csv").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = test::run_umbra("-q voxel " + (d / "sim.csv").string() +
+                      " --bounds 149980,6399975,-3.5,150020,6400025,41.5 --crs EPSG:3007 "
+                      "--origin auto --footprints " +
+                      (d / "b.geojson").string() + " --footprint-heights " +
+                      (d / "fh40.geojson").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NEAR(
+      std::stod(rows(d / "top.csv", header).at("voxel")[2]),
+      nlohmann::json::parse(slurp(d / "fh40.geojson"))["features"][0]["properties"]["height_m"]
+          .get<double>(),
+      0.006);
   EXPECT_EQ(v[5], v[7]);                       // signals: every path that enters the footprint
   EXPECT_EQ(v[7], by_method.at("spline")[7]);  // the same crossings as the other methods
   // The first method fills --geojson.

@@ -16,8 +16,7 @@ void FootprintRoofSettings::validate() const {
     fail("--voxel-resolution {:g} m must be 0.05 .. 20 m", resolution_m);
   if (!(margin_m >= 0 && margin_m <= 10000))
     fail("--voxel-margin {:g} m must be 0 .. 10000 m", margin_m);
-  if (!(rise_m > 0 && rise_m <= 2000))
-    fail("the voxel box's rise {:g} m must be 0 .. 2000 m", rise_m);
+  if (!(rise_m > 0 && rise_m <= 2000)) fail("--voxel-top {:g} m must be 0 .. 2000 m", rise_m);
   if (update.rule != UpdateRule::noisy_or) fail("the voxel baseline uses the noisy-or rule");
   update.validate();
 }

@@ -19,7 +19,8 @@ namespace umbra::voxel {
 struct FootprintRoofSettings {
   double resolution_m = 1.0;
   double margin_m = 20.0;  // the box: the footprints' extent widened by this on every side
-  // and from 5 m below the lowest receiver to this far above the highest.
+  // and from 5 m below the lowest receiver to this far above the highest (`--voxel-top`,
+  // else `--max-rise`).
   double rise_m = 100.0;
   SensorModel sensor;
   UpdateSettings update;  // noisy-or, its defaults
