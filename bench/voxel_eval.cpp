@@ -76,29 +76,12 @@ int main(int argc, char** argv) {
       const raster::PlanPolygon poly = raster::make_plan_polygon(f.rings);
       std::vector<double> roof, ground, est;
       double est_rays = 0;
-      // The height raster's columns inside it that some ray crossed, and the rays through them,
-      // over the polygon's box of columns only.
-      {
-        const raster::GeoTransform& t = height.georef.transform;
-        const auto clamp_col = [&](double x) {
-          return std::clamp<std::int64_t>(
-              static_cast<std::int64_t>(std::floor((x - t.origin_x) / t.cell_width_m)), 0,
-              height.width() - 1);
-        };
-        const auto clamp_row = [&](double y) {
-          return std::clamp<std::int64_t>(
-              static_cast<std::int64_t>(std::floor((t.origin_y - y) / t.cell_height_m)), 0,
-              height.height() - 1);
-        };
-        for (std::int64_t row = clamp_row(poly.ymax); row <= clamp_row(poly.ymin); ++row)
-          for (std::int64_t col = clamp_col(poly.xmin); col <= clamp_col(poly.xmax); ++col) {
-            if (!raster::contains(poly, t.col_centre_x(col), t.row_centre_y(row))) continue;
-            const auto i = static_cast<std::size_t>(row * height.width() + col);
-            if (!(rays.data[i] > 0) || !std::isfinite(height.data[i])) continue;
-            est.push_back(height.data[i]);
-            est_rays += rays.data[i];
-          }
-      }
+      // The height raster's columns inside it that some ray crossed, and the rays through them.
+      raster::for_each_cell_inside(height.georef, poly, [&](std::size_t i) {
+        if (!(rays.data[i] > 0) || !std::isfinite(height.data[i])) return;
+        est.push_back(height.data[i]);
+        est_rays += rays.data[i];
+      });
       roof = raster::cells_inside(dsm, poly);
       ground = raster::cells_inside(dtm, poly);
       if (roof.empty()) continue;

@@ -7,33 +7,18 @@ namespace umbra::raster {
 
 std::vector<double> cells_inside(const Raster<float>& r, const PlanPolygon& poly) {
   std::vector<double> out;
-  const GeoTransform& t = r.georef.transform;
-  const CellIndex a = t.cell_at(poly.xmin, poly.ymax), b = t.cell_at(poly.xmax, poly.ymin);
-  for (std::int64_t row = std::max<std::int64_t>(0, a.row);
-       row <= std::min<std::int64_t>(r.height() - 1, b.row); ++row)
-    for (std::int64_t col = std::max<std::int64_t>(0, a.col);
-         col <= std::min<std::int64_t>(r.width() - 1, b.col); ++col) {
-      const double x = t.col_centre_x(col), y = t.row_centre_y(row);
-      if (!contains(poly, x, y)) continue;
-      const float v = r.at(row, col);
-      if (std::isfinite(v) && !(r.nodata && v == *r.nodata)) out.push_back(v);
-    }
+  for_each_cell_inside(r.georef, poly, [&](std::size_t i) {
+    const float v = r.data[i];
+    if (std::isfinite(v) && !(r.nodata && v == *r.nodata)) out.push_back(v);
+  });
   return out;
 }
 
 std::vector<std::uint8_t> inside_mask(const Georef& grid,
                                       const std::vector<PlanPolygon>& polygons) {
   std::vector<std::uint8_t> mask(static_cast<std::size_t>(grid.width * grid.height), 0);
-  const GeoTransform& t = grid.transform;
-  for (const PlanPolygon& poly : polygons) {
-    const CellIndex a = t.cell_at(poly.xmin, poly.ymax), b = t.cell_at(poly.xmax, poly.ymin);
-    for (std::int64_t row = std::max<std::int64_t>(0, a.row);
-         row <= std::min<std::int64_t>(grid.height - 1, b.row); ++row)
-      for (std::int64_t col = std::max<std::int64_t>(0, a.col);
-           col <= std::min<std::int64_t>(grid.width - 1, b.col); ++col)
-        if (contains(poly, t.col_centre_x(col), t.row_centre_y(row)))
-          mask[static_cast<std::size_t>(row * grid.width + col)] = 1;
-  }
+  for (const PlanPolygon& poly : polygons)
+    for_each_cell_inside(grid, poly, [&](std::size_t i) { mask[i] = 1; });
   return mask;
 }
 

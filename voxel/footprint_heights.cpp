@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "raster/footprint_cells.hpp"
 #include "raster/footprint_geometry.hpp"
 
 namespace umbra::voxel {
@@ -32,31 +33,17 @@ std::vector<FootprintHeight> footprint_heights(const HeightRaster& h,
 std::vector<FootprintHeight> footprint_heights(const HeightRaster& h,
                                                std::span<const raster::PlanPolygon> polygons) {
   std::vector<FootprintHeight> out;
-  const raster::GeoTransform& t = h.georef.transform;
   for (const raster::PlanPolygon& polygon : polygons) {
     FootprintHeight fh;
     std::vector<float> height, low, high;
-    const auto col0 = std::max<std::int64_t>(
-        0, static_cast<std::int64_t>(std::floor((polygon.xmin - t.origin_x) / t.cell_width_m)));
-    const auto col1 = std::min<std::int64_t>(
-        h.georef.width - 1,
-        static_cast<std::int64_t>(std::floor((polygon.xmax - t.origin_x) / t.cell_width_m)));
-    const auto row0 = std::max<std::int64_t>(
-        0, static_cast<std::int64_t>(std::floor((t.origin_y - polygon.ymax) / t.cell_height_m)));
-    const auto row1 = std::min<std::int64_t>(
-        h.georef.height - 1,
-        static_cast<std::int64_t>(std::floor((t.origin_y - polygon.ymin) / t.cell_height_m)));
-    for (std::int64_t row = row0; row <= row1; ++row)
-      for (std::int64_t col = col0; col <= col1; ++col) {
-        if (!raster::contains(polygon, t.col_centre_x(col), t.row_centre_y(row))) continue;
-        const auto i = static_cast<std::size_t>(row * h.georef.width + col);
-        if (h.rays[i] == 0) continue;
-        fh.rays += h.rays[i];
-        ++fh.columns;
-        height.push_back(h.height[i]);
-        low.push_back(h.low[i]);
-        high.push_back(h.high[i]);
-      }
+    raster::for_each_cell_inside(h.georef, polygon, [&](std::size_t i) {
+      if (h.rays[i] == 0) return;
+      fh.rays += h.rays[i];
+      ++fh.columns;
+      height.push_back(h.height[i]);
+      low.push_back(h.low[i]);
+      high.push_back(h.high[i]);
+    });
     fh.height_m = median(height);
     fh.height_low_m = median(low);
     fh.height_high_m = median(high);
