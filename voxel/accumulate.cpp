@@ -433,6 +433,12 @@ float UpdateSettings::initial_log_odds() const {
 void ColumnEvidence::reset(const VoxelMap& map) {
   first = map.min_key();
   const VoxelKey last = map.max_key();
+  const double columns = (double(last.x) - first.x + 1) * (double(last.y) - first.y + 1);
+  if (columns > 4e8)
+    fail(
+        "voxel: the height raster would have {:.3g} columns ({} x {} voxels of {:g} m); use "
+        "coarser voxels or a smaller box",
+        columns, last.x - first.x + 1, last.y - first.y + 1, map.volume.resolution);
   width = last.x - first.x + 1;
   height = last.y - first.y + 1;
   const auto n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);

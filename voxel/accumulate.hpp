@@ -42,6 +42,7 @@ struct ColumnEvidence {
   VoxelKey first;             // key of column (0, 0): the box's lower corner
   int width = 0, height = 0;  // columns along x and y
   std::vector<std::uint32_t> rays, los, blocked;
+  // Sized to the map's box; refuses a box of more than 4·10^8 columns.
   void reset(const VoxelMap& map);
 };
 

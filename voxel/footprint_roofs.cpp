@@ -53,6 +53,10 @@ FootprintRoofs footprint_roofs(const gnss::MapObservations& obs,
   out.volume.crs_wkt = obs.crs_wkt;
   out.volume.centre_origin();
   out.volume.validate("--method voxel");
+  VoxelMap map;
+  map.volume = out.volume;
+  ColumnEvidence evidence;
+  evidence.reset(map);  // refuses a box of too many columns before any work
   const RaySet set = rays_from_observations(obs, out.volume, settings.sensor, PositionSampling{});
   if (set.rays.empty())
     fail(
@@ -60,16 +64,6 @@ FootprintRoofs footprint_roofs(const gnss::MapObservations& obs,
         "{:.1f}, {:.1f})",
         box.min[0], box.min[1], box.max[0], box.max[1]);
 
-  VoxelMap map;
-  map.volume = out.volume;
-  ColumnEvidence evidence;
-  evidence.reset(map);
-  const VoxelKey lo = map.min_key(), hi = map.max_key();
-  if ((double(hi.x) - lo.x + 1) * (double(hi.y) - lo.y + 1) > 4e8)
-    fail(
-        "--method voxel: the footprints' box has too many voxel columns at {:g} m; give a "
-        "coarser --voxel-resolution",
-        settings.resolution_m);
   {
     Progress progress("voxel baseline",
                       set.rays.size() * static_cast<std::uint64_t>(settings.update.passes));

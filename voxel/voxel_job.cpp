@@ -144,16 +144,7 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
   const bool wants_columns =
       !job.height_raster.empty() || !job.height_png.empty() || !job.footprint_heights.empty();
   ColumnEvidence evidence;
-  if (wants_columns) {
-    const VoxelKey lo = map.min_key(), hi = map.max_key();
-    const double columns = (double(hi.x) - lo.x + 1) * (double(hi.y) - lo.y + 1);
-    if (columns > 4e8)
-      fail(
-          "voxel: the height raster would have {:.3g} columns ({} x {} voxels of {:g} m); "
-          "use a coarser --resolution or a smaller box",
-          columns, hi.x - lo.x + 1, hi.y - lo.y + 1, job.volume.resolution);
-    evidence.reset(map);
-  }
+  if (wants_columns) evidence.reset(map);
 
   if (!job.entropy.empty()) check_entropy_raster(map, job.entropy);
 
