@@ -39,6 +39,7 @@ struct HeightsOptions {
   mapping::HeightSettings heights;
   voxel::FootprintRoofSettings voxel;
   std::string voxel_config;
+  std::optional<double> voxel_top;  // default: --max-rise
   int max_plots = 50;
 };
 
@@ -71,7 +72,7 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
   const bool voxel_baseline = std::find(o.heights.methods.begin(), o.heights.methods.end(),
                                         mapping::HeightMethod::voxel) != o.heights.methods.end();
   if (!o.voxel_config.empty()) o.voxel.sensor = voxel::read_sensor_model(o.voxel_config);
-  if (!(o.voxel.rise_m > 0)) o.voxel.rise_m = o.signals.max_rise_m;
+  o.voxel.rise_m = o.voxel_top.value_or(o.signals.max_rise_m);
   if (voxel_baseline) o.voxel.validate();
 
   const auto start = std::chrono::steady_clock::now();
@@ -108,8 +109,12 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
       polygons.push_back(raster::make_plan_polygon(b.rings));
     const voxel::FootprintRoofs roofs = voxel::footprint_roofs(obs, polygons, o.voxel, *backend);
     mapping::set_voxel_readings(estimates, roofs.roofs, o.signals.height_offset_m, signals);
-    log::info("heights: voxel baseline: {} rays, {} voxels at {:g} m, {:.1f} s", roofs.rays,
-              roofs.voxels, o.voxel.resolution_m, roofs.seconds);
+    const voxel::Box3& box = roofs.volume.bounds;
+    log::info(
+        "heights: voxel baseline: {} rays, {} voxels at {:g} m in {:.1f},{:.1f},{:.1f} .. "
+        "{:.1f},{:.1f},{:.1f}, {:.1f} s",
+        roofs.rays, roofs.voxels, o.voxel.resolution_m, box.min[0], box.min[1], box.min[2],
+        box.max[0], box.max[1], box.max[2], roofs.seconds);
   }
 
   mapping::HeightReport report{buildings, estimates, {}};
@@ -216,8 +221,7 @@ void add_heights_command(CLI::App& app, const GlobalOptions& global) {
                   "voxel: the map's box is the footprints' extent widened by this, m")
       ->check(finite_in(0, 10000, "m"))
       ->capture_default_str();
-  o->voxel.rise_m = 0;  // not given: --max-rise
-  cmd->add_option("--voxel-top", o->voxel.rise_m,
+  cmd->add_option("--voxel-top", o->voxel_top,
                   "voxel: the map's box reaches this far above the highest receiver, m (default: "
                   "--max-rise; a city's tallest roof plus a few metres gives the same roofs "
                   "sooner)")

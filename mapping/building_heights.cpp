@@ -235,8 +235,9 @@ std::vector<FootprintEstimate> estimate_heights(const FootprintSignals& sig,
           samples_of(sig, pass, f, [&](std::uint32_t c) { return order[c] == 0; });
       if (s.size() < st.min_signals) return;
       for (std::size_t m = 0; m < methods; ++m)
-        first_roof[f * methods + m] =
-            readings_of(st.methods[m], estimate_curve(st.methods[m], s, st))[0];
+        if (st.methods[m] != HeightMethod::voxel)
+          first_roof[f * methods + m] =
+              readings_of(st.methods[m], estimate_curve(st.methods[m], s, st))[0];
     });
   }
   std::vector<FootprintEstimate> out(footprints);
@@ -264,16 +265,19 @@ std::vector<FootprintEstimate> estimate_heights(const FootprintSignals& sig,
     };
     HeightSamples shared, own;
     if (st.occluders != Occluders::estimated) shared = samples_of(sig, pass, f, keep_for(0));
+    bool kept = false;
     for (std::size_t m = 0; m < methods; ++m) {
-      if (st.occluders == Occluders::estimated) own = samples_of(sig, pass, f, keep_for(m));
-      const HeightSamples& s = st.occluders == Occluders::estimated ? own : shared;
       MethodEstimate me;
       me.method = st.methods[m];
-      me.signals = s.size();
       for (const std::string& name : reading_names(me.method)) me.readings.push_back({name});
-      if (me.method == HeightMethod::voxel) {
-        me.signals = 0;
-      } else if (s.size() >= st.min_signals) {
+      if (me.method == HeightMethod::voxel) {  // its readings come from set_voxel_readings
+        e.methods.push_back(std::move(me));
+        continue;
+      }
+      if (st.occluders == Occluders::estimated) own = samples_of(sig, pass, f, keep_for(m));
+      const HeightSamples& s = st.occluders == Occluders::estimated ? own : shared;
+      me.signals = s.size();
+      if (s.size() >= st.min_signals) {
         me.curve = estimate_curve(me.method, s, st);
         const std::vector<double> roofs = readings_of(me.method, me.curve);
         std::vector<double> lo(roofs.size(), INFINITY), hi(roofs.size(), -INFINITY);
@@ -295,7 +299,10 @@ std::vector<FootprintEstimate> estimate_heights(const FootprintSignals& sig,
         }
       }
       e.methods.push_back(std::move(me));
-      if (keep_samples && m == 0) e.samples = s;
+      if (keep_samples && !kept) {  // the first method that reads signals
+        e.samples = s;
+        kept = true;
+      }
     }
   });
   return out;

@@ -74,7 +74,7 @@ struct MethodEstimate {
 struct FootprintEstimate {
   std::uint64_t iinf = 0;  // every kept path that enters the footprint
   std::vector<MethodEstimate> methods;
-  HeightSamples samples;  // the first method's signals (for plots), when asked to keep them
+  HeightSamples samples;  // the first signal-strength method's signals (for plots), if asked
 };
 
 std::vector<FootprintEstimate> estimate_heights(const FootprintSignals& signals,

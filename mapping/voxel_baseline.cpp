@@ -12,16 +12,14 @@ void set_voxel_readings(std::vector<FootprintEstimate>& estimates,
   if (roofs.size() != estimates.size())
     fail("the voxel baseline read {} footprints, the estimates have {}", roofs.size(),
          estimates.size());
-  std::vector<std::uint64_t> crossings(estimates.size(), 0), near(estimates.size(), 0);
-  for (const Crossing& c : signals.crossings) {
-    const double roof = roofs[c.footprint].height_m - height_offset_m;
-    ++crossings[c.footprint];
-    near[c.footprint] += std::abs(c.height_m - roof) <= 8.0;
-  }
+  std::vector<std::uint64_t> near(estimates.size(), 0);
+  for (const Crossing& c : signals.crossings)
+    near[c.footprint] +=
+        std::abs(c.height_m - (roofs[c.footprint].height_m - height_offset_m)) <= 8.0;
   for (std::size_t f = 0; f < estimates.size(); ++f)
     for (MethodEstimate& m : estimates[f].methods) {
       if (m.method != HeightMethod::voxel) continue;
-      m.signals = crossings[f];
+      m.signals = estimates[f].iinf;
       HeightReading& r = m.readings.at(0);
       if (!std::isfinite(roofs[f].height_m)) continue;
       r.roof_m = roofs[f].height_m - height_offset_m;

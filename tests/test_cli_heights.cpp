@@ -145,43 +145,39 @@ TEST_F(CliHeights, TheSameSeedGivesTheSameRangesAtAnyThreadCount) {
 // baseline, the roof comes out above the truth (the voxel map's hull), never below it.
 TEST_F(CliHeights, TheVoxelBaselineIsUmbraVoxelsReadingOfTheFootprint) {
   const test::TempDir& d = *dir_;
-  auto r =
-      test::run_umbra("-q heights " + (d / "sim.csv").string() + " " + (d / "b.geojson").string() +
-                      " --method voxel,spline --voxel-margin 10 --id-field name -o " +
-                      (d / "v.csv").string() + " --geojson " + (d / "v.geojson").string());
+  // umbra voxel's footprint reading (height_m, low, high) of the box up to `top`.
+  const auto umbra_voxel_reading = [&](const std::string& top) {
+    const auto out = d / ("fh" + top + ".geojson");
+    const auto run = test::run_umbra(
+        "-q voxel " + (d / "sim.csv").string() + " --bounds 149980,6399975,-3.5,150020,6400025," +
+        top + " --crs EPSG:3007 --origin auto --footprints " + (d / "b.geojson").string() +
+        " --footprint-heights " + out.string());
+    EXPECT_EQ(run.exit_code, 0) << run.err;
+    const auto p = nlohmann::json::parse(slurp(out))["features"][0]["properties"];
+    return std::vector<double>{p["height_m"].get<double>(), p["height_low_m"].get<double>(),
+                               p["height_high_m"].get<double>()};
+  };
+  auto r = test::run_umbra(
+      "-q heights " + (d / "sim.csv").string() + " " + (d / "b.geojson").string() +
+      " --method voxel,spline --voxel-margin 10 --id-field name -o " + (d / "v.csv").string() +
+      " --geojson " + (d / "v.geojson").string() + " --plots " + (d / "vplots").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  // With the voxel baseline first, the figures still show the footprint's signals.
+  EXPECT_TRUE(std::filesystem::is_regular_file(d / "vplots" / "B1_composite.png"));
   std::string header;
   const auto by_method = rows(d / "v.csv", header);
   ASSERT_EQ(by_method.size(), 2u);
   const auto& v = by_method.at("voxel");
-  r = test::run_umbra("-q voxel " + (d / "sim.csv").string() +
-                      " --bounds 149980,6399975,-3.5,150020,6400025,101.5 --crs EPSG:3007 "
-                      "--origin auto --footprints " +
-                      (d / "b.geojson").string() + " --footprint-heights " +
-                      (d / "fh.geojson").string());
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto fh = nlohmann::json::parse(slurp(d / "fh.geojson"))["features"][0]["properties"];
-  EXPECT_NEAR(std::stod(v[2]), fh["height_m"].get<double>(), 0.006);
-  EXPECT_NEAR(std::stod(v[3]), fh["height_low_m"].get<double>(), 0.006);
-  EXPECT_NEAR(std::stod(v[4]), fh["height_high_m"].get<double>(), 0.006);
+  const std::vector<double> full = umbra_voxel_reading("101.5");
+  for (std::size_t k = 0; k < 3; ++k) EXPECT_NEAR(std::stod(v[2 + k]), full[k], 0.006) << k;
   EXPECT_GE(std::stod(v[2]), 18.0);
-  // --voxel-top lowers the box's top (here to 40 m above the receivers): umbra voxel's reading of
-  // that box.
+  // --voxel-top lowers the box's top (here to 40 m above the receivers).
   r = test::run_umbra("-q heights " + (d / "sim.csv").string() + " " + (d / "b.geojson").string() +
                       " --method voxel --voxel-margin 10 --voxel-top 40 -o " +
                       (d / "top.csv").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  r = test::run_umbra("-q voxel " + (d / "sim.csv").string() +
-                      " --bounds 149980,6399975,-3.5,150020,6400025,41.5 --crs EPSG:3007 "
-                      "--origin auto --footprints " +
-                      (d / "b.geojson").string() + " --footprint-heights " +
-                      (d / "fh40.geojson").string());
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NEAR(
-      std::stod(rows(d / "top.csv", header).at("voxel")[2]),
-      nlohmann::json::parse(slurp(d / "fh40.geojson"))["features"][0]["properties"]["height_m"]
-          .get<double>(),
-      0.006);
+  EXPECT_NEAR(std::stod(rows(d / "top.csv", header).at("voxel")[2]), umbra_voxel_reading("41.5")[0],
+              0.006);
   EXPECT_EQ(v[5], v[7]);                       // signals: every path that enters the footprint
   EXPECT_EQ(v[7], by_method.at("spline")[7]);  // the same crossings as the other methods
   // The first method fills --geojson.
