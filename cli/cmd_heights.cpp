@@ -2,6 +2,7 @@
 // (seed 000, Sections 2-3): composite-image edges, 4PL, LOWESS, regression spline and the 4PL-B
 // baseline, with bootstrap ranges; CSV, GeoJSON, LOD1 CityJSON and the paper's figures.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <chrono>
@@ -21,6 +22,7 @@
 #include "mapping/building_heights.hpp"
 #include "mapping/height_outputs.hpp"
 #include "mapping/height_plots.hpp"
+#include "mapping/joint_roofs.hpp"
 #include "mapping/voxel_baseline.hpp"
 #include "raster/building_footprints.hpp"
 #include "raster/footprint_cells.hpp"
@@ -38,7 +40,8 @@ struct HeightsOptions {
   mapping::SignalSettings signals;
   mapping::HeightSettings heights;
   voxel::FootprintRoofSettings voxel;
-  std::string voxel_config;
+  mapping::JointSettings joint;
+  std::string sensor_config;
   std::optional<double> voxel_top;  // default: --max-rise
   int max_plots = 50;
 };
@@ -47,7 +50,7 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
   const NamedPath inputs[] = {{"OBSERVATIONS", o.observations},
                               {"FOOTPRINTS", o.footprints},
                               {"--dtm", o.dtm},
-                              {"--voxel-config", o.voxel_config}};
+                              {"--sensor-config", o.sensor_config}};
   const NamedPath outputs[] = {
       {"-o", o.output}, {"--geojson", o.geojson}, {"--cityjson", o.cityjson}, {"--peaks", o.peaks}};
   check_outputs_distinct(inputs, outputs);
@@ -69,11 +72,19 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
   }
   o.signals.validate();
   o.heights.validate();
-  const bool voxel_baseline = std::find(o.heights.methods.begin(), o.heights.methods.end(),
-                                        mapping::HeightMethod::voxel) != o.heights.methods.end();
-  if (!o.voxel_config.empty()) o.voxel.sensor = voxel::read_sensor_model(o.voxel_config);
+  const auto asked = [&](mapping::HeightMethod m) {
+    return std::find(o.heights.methods.begin(), o.heights.methods.end(), m) !=
+           o.heights.methods.end();
+  };
+  const bool voxel_baseline = asked(mapping::HeightMethod::voxel);
+  const bool joint = asked(mapping::HeightMethod::joint);
+  if (!o.sensor_config.empty())
+    o.voxel.sensor = o.joint.sensor = voxel::read_sensor_model(o.sensor_config);
   o.voxel.rise_m = o.voxel_top.value_or(o.signals.max_rise_m);
   if (voxel_baseline) o.voxel.validate();
+  o.joint.step_m = o.heights.step_m;
+  o.joint.seed = o.heights.seed;
+  if (joint) o.joint.validate();
 
   const auto start = std::chrono::steady_clock::now();
   const raster::BuildingSet buildings = raster::read_buildings(o.footprints, o.buildings);
@@ -115,6 +126,21 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
         "{:.1f},{:.1f},{:.1f}, {:.1f} s",
         roofs.rays, roofs.voxels, o.voxel.resolution_m, box.min[0], box.min[1], box.min[2],
         box.max[0], box.max[1], box.max[2], roofs.seconds);
+  }
+  if (joint) {
+    const auto joint_start = std::chrono::steady_clock::now();
+    const mapping::JointFit fit =
+        mapping::fit_joint_roofs(obs, buildings, o.signals, o.joint, *backend);
+    mapping::set_external_readings(estimates, mapping::HeightMethod::joint, fit.roofs, signals,
+                                   o.heights.min_signals);
+    log::info(
+        "heights: joint: {} epochs, {} candidate positions each ({} inside a footprint, {} epochs "
+        "with all inside), {} sweeps, {:.1f} s; share blocked by no footprint per 5 degrees of "
+        "elevation: {:.2f}",
+        fit.epochs, o.joint.position_sigma_m > 0 ? o.joint.position_samples : 1,
+        fit.positions_inside, fit.epochs_inside, fit.sweeps,
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - joint_start).count(),
+        fmt::join(fit.clutter, " "));
   }
 
   mapping::HeightReport report{buildings, estimates, {}};
@@ -226,8 +252,24 @@ void add_heights_command(CLI::App& app, const GlobalOptions& global) {
                   "--max-rise; a city's tallest roof plus a few metres gives the same roofs "
                   "sooner)")
       ->check(finite_in(1, 2000, "m"));
-  cmd->add_option("--voxel-config", o->voxel_config,
-                  "voxel: sensor-model JSON (umbra voxel --print-config; default: its defaults)");
+  cmd->add_option("--sensor-config,--voxel-config", o->sensor_config,
+                  "voxel, joint: sensor-model JSON (umbra voxel --print-config; default: its "
+                  "defaults)");
+  cmd->add_option("--position-sigma", o->joint.position_sigma_m,
+                  "joint: the receivers' position error, sigma per horizontal axis, m (0: the "
+                  "reported positions are taken as true)")
+      ->check(finite_in(0, 100, "m"))
+      ->capture_default_str();
+  cmd->add_option("--roof-depths", o->joint.roof_depths_m,
+                  "joint: the roof models tried per footprint, ascending: a path of elevation el "
+                  "entering at z is blocked iff z < top - depth tan(el) (0: a flat roof; a "
+                  "pitched roof's ridge some metres in from the wall), m")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option("--position-samples", o->joint.position_samples,
+                  "joint: candidate true positions per epoch when --position-sigma > 0")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
   cmd->add_option("-o,--output", o->output,
                   "Per-footprint CSV: id,method,height_m,low_m,high_m,signals,i8,iinf,roof_m,"
                   "ground_m,reference_m (default: stdout)");

@@ -108,8 +108,14 @@ std::string method_name(HeightMethod m) {
       return "4plb";
     case HeightMethod::voxel:
       return "voxel";
+    case HeightMethod::joint:
+      return "joint";
   }
   return "?";
+}
+
+bool reads_footprint_signals(HeightMethod m) {
+  return m != HeightMethod::voxel && m != HeightMethod::joint;
 }
 
 std::vector<HeightMethod> parse_methods(const std::string& text) {
@@ -137,10 +143,12 @@ std::vector<HeightMethod> parse_methods(const std::string& text) {
       add(HeightMethod::logistic_b);
     } else if (name == "voxel") {
       add(HeightMethod::voxel);
+    } else if (name == "joint") {
+      add(HeightMethod::joint);
     } else {
       fail(
-          "--method '{}' is unknown (edge, 4pl, lowess, spline, 4plb, voxel, all, or a comma "
-          "list)",
+          "--method '{}' is unknown (edge, 4pl, lowess, spline, 4plb, voxel, joint, all, or a "
+          "comma list)",
           name);
     }
     start = end + 1;
@@ -211,9 +219,32 @@ HeightCurve estimate_curve(HeightMethod method, const HeightSamples& s, const He
     case HeightMethod::logistic_b:
       return logistic_b(s, st);
     case HeightMethod::voxel:
-      return {};  // not a curve of one footprint's signals: set_voxel_readings
+    case HeightMethod::joint:
+      return {};  // not a curve of one footprint's signals: set_external_readings
   }
   return {};
+}
+
+void set_external_readings(std::vector<FootprintEstimate>& estimates, HeightMethod method,
+                           std::span<const RoofReading> roofs, const FootprintSignals& signals,
+                           std::size_t min_signals) {
+  if (roofs.size() != estimates.size())
+    fail("the {} method read {} footprints, the estimates have {}", method_name(method),
+         roofs.size(), estimates.size());
+  std::vector<std::uint64_t> near(estimates.size(), 0);
+  for (const Crossing& c : signals.crossings)
+    near[c.footprint] += std::abs(c.height_m - roofs[c.footprint].roof_m) <= 8.0;
+  for (std::size_t f = 0; f < estimates.size(); ++f)
+    for (MethodEstimate& m : estimates[f].methods) {
+      if (m.method != method) continue;
+      m.signals = estimates[f].iinf;
+      HeightReading& r = m.readings.at(0);
+      if (!std::isfinite(roofs[f].roof_m) || m.signals < min_signals) continue;
+      r.roof_m = roofs[f].roof_m;
+      r.low_m = roofs[f].low_m;
+      r.high_m = roofs[f].high_m;
+      r.i8 = near[f];
+    }
 }
 
 std::vector<FootprintEstimate> estimate_heights(const FootprintSignals& sig,
@@ -235,7 +266,7 @@ std::vector<FootprintEstimate> estimate_heights(const FootprintSignals& sig,
           samples_of(sig, pass, f, [&](std::uint32_t c) { return order[c] == 0; });
       if (s.size() < st.min_signals) return;
       for (std::size_t m = 0; m < methods; ++m)
-        if (st.methods[m] != HeightMethod::voxel)
+        if (reads_footprint_signals(st.methods[m]))
           first_roof[f * methods + m] =
               readings_of(st.methods[m], estimate_curve(st.methods[m], s, st))[0];
     });
@@ -270,7 +301,7 @@ std::vector<FootprintEstimate> estimate_heights(const FootprintSignals& sig,
       MethodEstimate me;
       me.method = st.methods[m];
       for (const std::string& name : reading_names(me.method)) me.readings.push_back({name});
-      if (me.method == HeightMethod::voxel) {  // its readings come from set_voxel_readings
+      if (!reads_footprint_signals(me.method)) {  // set_external_readings
         e.methods.push_back(std::move(me));
         continue;
       }

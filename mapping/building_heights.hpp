@@ -11,7 +11,9 @@
 // it enters before (more signals, but a wrong first-pass roof lets clutter back in: on the Delft
 // simulation it doubled the median error, docs/heights.md); `ignore` keeps every crossing (the
 // paper's protocol).
+#include <cmath>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -24,19 +26,23 @@
 
 namespace umbra::mapping {
 
-// `voxel`: the Bayes-rule voxel baseline (voxel/footprint_roofs.hpp), estimated from a 3D map of
-// all the observations, not from one footprint's signals: estimate_heights leaves its readings
-// empty and set_voxel_readings (mapping/voxel_baseline.hpp) fills them.
-enum class HeightMethod { edge, logistic, lowess, spline, logistic_b, voxel };
+// `voxel` (the Bayes-rule voxel baseline, voxel/footprint_roofs.hpp) and `joint` (every
+// footprint's prism fitted to all the signals at once, mapping/joint_roofs.hpp) are estimated
+// from all the observations, not from one footprint's signals: estimate_heights leaves their
+// readings empty and set_external_readings fills them.
+enum class HeightMethod { edge, logistic, lowess, spline, logistic_b, voxel, joint };
 
-// "edge", "4pl", "lowess", "spline", "4plb", "voxel".
+// False for voxel and joint.
+bool reads_footprint_signals(HeightMethod m);
+
+// "edge", "4pl", "lowess", "spline", "4plb", "voxel", "joint".
 std::string method_name(HeightMethod m);
 // The heights a method reads off one fit, named as the CSV's method column: the 4PL gives two
 // ("4pl", the paper's c - 1.5/b, and "4pl_inflection", c), every other method one (its name).
 std::vector<std::string> reading_names(HeightMethod m);
-// "edge|4pl|lowess|spline|4plb|voxel|all", or a comma-separated list of them ("4pl_inflection"
-// is read as 4pl; "all" is the five signal-strength methods, without voxel). Throws naming the
-// unknown one.
+// "edge|4pl|lowess|spline|4plb|voxel|joint|all", or a comma-separated list of them
+// ("4pl_inflection" is read as 4pl; "all" is the five signal-strength methods, without voxel and
+// joint). Throws naming the unknown one.
 std::vector<HeightMethod> parse_methods(const std::string& text);
 
 enum class Occluders { estimated, first, ignore };
@@ -76,6 +82,18 @@ struct FootprintEstimate {
   std::vector<MethodEstimate> methods;
   HeightSamples samples;  // the first signal-strength method's signals (for plots), if asked
 };
+
+// A roof found from all the observations, in the footprints' height frame (NaN: none).
+struct RoofReading {
+  double roof_m = NAN, low_m = NAN, high_m = NAN;
+};
+
+// The readings of `method` from `roofs` (one per footprint): `signals` = iinf, every path that
+// enters the footprint, and i8 those within 8 m of the roof; fewer than `min_signals` paths: no
+// height.
+void set_external_readings(std::vector<FootprintEstimate>& estimates, HeightMethod method,
+                           std::span<const RoofReading> roofs, const FootprintSignals& signals,
+                           std::size_t min_signals);
 
 std::vector<FootprintEstimate> estimate_heights(const FootprintSignals& signals,
                                                 const HeightSettings& settings,

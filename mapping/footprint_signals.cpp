@@ -106,12 +106,13 @@ FootprintSignals cross_footprints(const gnss::MapObservations& obs,
     if (count[r] > K) ++out.paths_beyond_capacity;
     bool inside = false;
     for (std::uint32_t k = 0; k < kept; ++k) inside = inside || perimeter[r * K + k] < 0;
+    const std::size_t i = rows[r];
     if (inside) {
       ++out.paths_inside;
+      out.inside_rows.push_back(static_cast<std::uint32_t>(i));
       continue;
     }
     if (kept == 0) continue;
-    const std::size_t i = rows[r];
     const double z = obs.receiver_z(i) - settings.height_offset_m;
     for (std::uint32_t k = 0; k < kept; ++k)
       out.crossings.push_back({footprint[r * K + k],
@@ -119,6 +120,7 @@ FootprintSignals cross_footprints(const gnss::MapObservations& obs,
                                perimeter[r * K + k]});
     out.first.push_back(static_cast<std::uint32_t>(out.crossings.size()));
     out.cn0_dbhz.push_back(cn0[r]);
+    out.observation.push_back(static_cast<std::uint32_t>(i));
   }
   return out;
 }

@@ -31,10 +31,12 @@ struct FootprintSignals {
   // Per kept path (observations with a usable signal and a receiver outside every footprint):
   // its C/N0 and its crossings, nearest first.
   std::vector<float> cn0_dbhz;
-  std::vector<std::uint32_t> first;  // paths + 1 offsets into `crossings`
+  std::vector<std::uint32_t> observation;  // its row in the observation table
+  std::vector<std::uint32_t> first;        // paths + 1 offsets into `crossings`
   std::vector<Crossing> crossings;
   std::vector<double> perimeter_length_m;   // per footprint
   std::uint64_t paths_inside = 0;           // dropped: receiver inside a footprint
+  std::vector<std::uint32_t> inside_rows;   // their rows in the observation table
   std::uint64_t paths_beyond_capacity = 0;  // entering more footprints than the kernel keeps
   std::uint64_t missing_imputed = 0, unusable = 0;
   std::size_t paths() const { return cn0_dbhz.size(); }
