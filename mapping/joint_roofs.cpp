@@ -20,12 +20,11 @@ void JointSettings::validate() const {
     fail("--position-sigma {} must be in [0, 100] m", position_sigma_m);
   if (position_samples < 1 || position_samples > 256)
     fail("--position-samples {} must be in 1..256", position_samples);
-  if (!(step_m >= 0.01 && step_m <= 5))
-    fail("joint: the roof step {} must be in [0.01, 5] m", step_m);
+  if (!(step_m >= 0.01 && step_m <= 5)) fail("--step {} must be in [0.01, 5] m", step_m);
   if (max_sweeps < 1) fail("joint: at least one sweep");
   if (roof_depths_m.empty() || !std::is_sorted(roof_depths_m.begin(), roof_depths_m.end()) ||
       !(roof_depths_m.front() >= 0 && roof_depths_m.back() <= 50))
-    fail("joint: the roof depths must ascend within [0, 50] m");
+    fail("--roof-depths must ascend within [0, 50] m");
   sensor.validate("the sensor model");
 }
 
@@ -413,15 +412,20 @@ class JointProblem {
       std::sort(s.events.begin(), s.events.end(),
                 [](const Event& a, const Event& b) { return a.bin < b.bin; });
       s.w = s.weight;
-      double previous = start;
+      double previous = start, scale = 0;  // log-likelihood = scale + log(sum of w)
       double* row = steps.data() + d * (g.size + 1);
       for (std::size_t i = 0; i < s.events.size();) {
         const std::size_t bin = s.events[i].bin;
         for (; i < s.events.size() && s.events[i].bin == bin; ++i)
           s.w[s.events[i].candidate] *= s.events[i].exp_ratio;
-        const double now = std::log(std::accumulate(s.w.begin(), s.w.end(), 0.0));
+        const double sum = std::accumulate(s.w.begin(), s.w.end(), 0.0);
+        const double now = scale + std::log(sum);
         row[bin] += now - previous;
         previous = now;
+        if (sum < 1e-100 || sum > 1e100) {  // an epoch of many signals: keep w representable
+          for (double& v : s.w) v /= sum;
+          scale += std::log(sum);
+        }
       }
     }
   }

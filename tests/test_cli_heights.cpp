@@ -192,6 +192,38 @@ TEST_F(CliHeights, TheVoxelBaselineIsUmbraVoxelsReadingOfTheFootprint) {
   EXPECT_EQ(slurp(d / "vk.csv"), slurp(d / "v.csv"));
 }
 
+TEST_F(CliHeights, TheJointFitFindsTheBlockAndVulkanGivesTheSameBytes) {
+  const test::TempDir& d = *dir_;
+  const std::string args =
+      "heights " + (d / "sim.csv").string() + " " + (d / "b.geojson").string() +
+      " --method joint,spline --id-field name --geojson " + (d / "j.geojson").string() + " -o ";
+  auto r = test::run_umbra("-q " + args + (d / "j.csv").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::string header;
+  const auto by_method = rows(d / "j.csv", header);
+  ASSERT_EQ(by_method.size(), 2u);
+  const auto& j = by_method.at("joint");
+  // The wall of the simulator's DSM stands half a cell inside the footprint (see above).
+  const double h = std::stod(j[2]), lo = std::stod(j[3]), hi = std::stod(j[4]);
+  EXPECT_NEAR(h, 17.5, 0.5);
+  EXPECT_LE(lo, h);
+  EXPECT_GE(hi, h);
+  EXPECT_LT(hi - lo, 1.0);  // exact signals: a narrow likelihood interval
+  EXPECT_EQ(j[5], j[7]);    // signals: every path that enters the footprint
+  EXPECT_EQ(j[7], by_method.at("spline")[7]);
+  const auto g = nlohmann::json::parse(slurp(d / "j.geojson"));
+  EXPECT_NEAR(g["features"][0]["properties"]["height_m"].get<double>(), h, 0.006);
+  // With a position sigma every epoch is a mixture of candidate positions; the block is still
+  // found.
+  r = test::run_umbra("-q " + args + (d / "js.csv").string() + " --position-sigma 1");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NEAR(std::stod(rows(d / "js.csv", header).at("joint")[2]), 17.5, 1.0);
+  if (test::run_umbra("devices --json").exit_code != 0) return;  // no Vulkan here
+  r = test::run_umbra("-q --backend vulkan " + args + (d / "jk.csv").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(slurp(d / "jk.csv"), slurp(d / "j.csv"));
+}
+
 TEST_F(CliHeights, BadInputIsOneLineAndLeavesNoOutput) {
   const test::TempDir& d = *dir_;
   const auto out = d / "bad.csv";
@@ -219,6 +251,12 @@ TEST_F(CliHeights, BadInputIsOneLineAndLeavesNoOutput) {
                       " --method voxel --voxel-resolution 0 -o " + out.string());
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("--voxel-resolution"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  r = test::run_umbra("-q heights " + (d / "sim.csv").string() + " " + (d / "b.geojson").string() +
+                      " --method joint --roof-depths 4,2 -o " + out.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--roof-depths must ascend"), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_FALSE(std::filesystem::exists(out));
 }

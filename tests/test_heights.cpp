@@ -215,12 +215,16 @@ TEST(HeightJob, BootstrapRangesAreTheSameAtAnyThreadCountAndBracketTheEstimate) 
   EXPECT_LE(inflection.low_m, inflection.roof_m + 1.0);
   EXPECT_GE(inflection.high_m, inflection.roof_m - 1.0);
   EXPECT_THROW(parse_methods("edge,sobel"), Error);
-  // "all" is the five signal-strength methods; the voxel baseline is asked for by name.
+  // "all" is the five signal-strength methods; the voxel baseline and the joint fit are asked
+  // for by name.
   EXPECT_EQ(parse_methods("all").size(), 5u);
-  const std::vector<HeightMethod> with_voxel = parse_methods("voxel,all");
-  ASSERT_EQ(with_voxel.size(), 6u);
+  const std::vector<HeightMethod> with_voxel = parse_methods("voxel,all,joint");
+  ASSERT_EQ(with_voxel.size(), 7u);
   EXPECT_EQ(with_voxel.front(), HeightMethod::voxel);
+  EXPECT_EQ(with_voxel.back(), HeightMethod::joint);
   EXPECT_EQ(method_name(HeightMethod::voxel), "voxel");
+  EXPECT_EQ(method_name(HeightMethod::joint), "joint");
+  EXPECT_FALSE(reads_footprint_signals(HeightMethod::joint));
 }
 
 TEST(BuildingFootprints, CityJsonGroundSurfacesBecomeOneOutlinePerBuilding) {

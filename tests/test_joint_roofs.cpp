@@ -1,0 +1,195 @@
+// The joint roof fit (mapping/joint_roofs): on signals computed from exact prisms, every roof is
+// found, a roof behind a taller one included, and each is a maximum of the likelihood evaluated
+// here by brute force; candidate positions inside a footprint weigh nothing; the fit is the same
+// at any thread count.
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "core/error.hpp"
+#include "kernels/backend.hpp"
+#include "mapping/joint_roofs.hpp"
+
+namespace umbra::mapping {
+namespace {
+
+struct Box {
+  double x0, y0, x1, y1, roof;
+};
+
+// Two blocks side by side on flat ground: A (20 m) and, 10 m east of it, B (12 m).
+const std::vector<Box> kBoxes = {{0, 0, 20, 30, 20.0}, {30, 0, 45, 30, 12.0}};
+
+raster::BuildingSet buildings() {
+  raster::BuildingSet set;
+  set.crs_wkt = "EPSG:3857";
+  for (std::size_t i = 0; i < kBoxes.size(); ++i) {
+    const Box& b = kBoxes[i];
+    raster::Building building;
+    building.id.push_back(static_cast<char>('A' + i));
+    building.rings = {{{b.x0, b.y0}, {b.x1, b.y0}, {b.x1, b.y1}, {b.x0, b.y1}, {b.x0, b.y0}}};
+    set.buildings.push_back(building);
+  }
+  return set;
+}
+
+// Where a horizontal path from (x, y) along (dx, dy) enters the box (slab method); NaN: never.
+double entry_distance(const Box& b, double x, double y, double dx, double dy) {
+  double t0 = 0, t1 = INFINITY;
+  for (const auto& [p, d, lo, hi] :
+       {std::tuple{x, dx, b.x0, b.x1}, std::tuple{y, dy, b.y0, b.y1}}) {
+    if (std::abs(d) < 1e-12) {
+      if (p < lo || p > hi) return NAN;
+      continue;
+    }
+    double a = (lo - p) / d, c = (hi - p) / d;
+    if (a > c) std::swap(a, c);
+    t0 = std::max(t0, a), t1 = std::min(t1, c);
+  }
+  return t0 <= t1 ? t0 : NAN;
+}
+
+const voxel::SensorModel kSensor;
+
+// One epoch per receiver; satellites every 3 degrees of azimuth and 2 of elevation. A signal
+// blocked by the boxes (its path enters one below its roof) is received 15 dB below the LOS
+// curve, a free one on it.
+gnss::MapObservations observations(const std::vector<std::array<double, 2>>& receivers) {
+  gnss::MapObservations obs;
+  obs.crs_wkt = "EPSG:3857";
+  for (std::size_t r = 0; r < receivers.size(); ++r) {
+    obs.x.push_back(receivers[r][0]);
+    obs.y.push_back(receivers[r][1]);
+    obs.z.push_back(0.0);
+    obs.convergence_deg.push_back(0.0);
+    for (int az = 0; az < 360; az += 3)
+      for (int el = 3; el < 88; el += 2) {
+        const double a = az * std::numbers::pi / 180, t = std::tan(el * std::numbers::pi / 180);
+        bool blocked = false;
+        for (const Box& b : kBoxes) {
+          const double d =
+              entry_distance(b, receivers[r][0], receivers[r][1], std::sin(a), std::cos(a));
+          blocked = blocked || (std::isfinite(d) && d * t < b.roof);
+        }
+        obs.receiver.push_back(static_cast<std::uint32_t>(r));
+        obs.grid_az_deg.push_back(az);
+        obs.el_deg.push_back(el);
+        obs.tan_el.push_back(t);
+        obs.cn0_dbhz.push_back(kSensor.los_cn0_dbhz(el) - (blocked ? 15.0 : 0.0));
+        obs.received.push_back(1);
+        obs.time.push_back(static_cast<double>(r));
+      }
+  }
+  return obs;
+}
+
+const std::vector<std::array<double, 2>> kReceivers = {{-10, 15}, {10, -10}, {10, 40}, {25, 15},
+                                                       {55, 15},  {37, -10}, {37, 40}};
+
+// The model's log-likelihood of a set of flat roofs, up to a constant, computed directly: every
+// signal whose path enters a box below its roof counts log P(z | blocked) - log P(z | free).
+double log_likelihood(const gnss::MapObservations& obs, const std::vector<double>& roofs) {
+  double sum = 0;
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    const double a = obs.grid_az_deg[i] * std::numbers::pi / 180;
+    bool blocked = false;
+    for (std::size_t b = 0; b < kBoxes.size(); ++b) {
+      const double d =
+          entry_distance(kBoxes[b], obs.receiver_x(i), obs.receiver_y(i), std::sin(a), std::cos(a));
+      blocked = blocked || (std::isfinite(d) && d * obs.tan_el[i] < roofs[b]);
+    }
+    if (blocked) sum -= kSensor.log_ratio(obs.cn0_dbhz[i], obs.el_deg[i]);
+  }
+  return sum;
+}
+
+TEST(JointRoofs, FindsEveryRoofAndEachIsAMaximumOfTheLikelihood) {
+  const gnss::MapObservations obs = observations(kReceivers);
+  const auto backend = kernels::make_cpu_backend();
+  JointSettings st;
+  const JointFit fit = fit_joint_roofs(obs, buildings(), SignalSettings{}, st, *backend);
+  ASSERT_EQ(fit.roofs.size(), 2u);
+  EXPECT_EQ(fit.epochs, kReceivers.size());
+  EXPECT_EQ(fit.epochs_inside, 0u);
+  std::vector<double> roofs;
+  for (std::size_t b = 0; b < kBoxes.size(); ++b) {
+    EXPECT_NEAR(fit.roofs[b].roof_m, kBoxes[b].roof, 0.5) << b;
+    EXPECT_LE(fit.roofs[b].low_m, fit.roofs[b].roof_m);
+    EXPECT_GE(fit.roofs[b].high_m, fit.roofs[b].roof_m);
+    EXPECT_EQ(fit.depth_m[b], 0.0) << b;  // flat roofs: the prism explains them best
+    roofs.push_back(fit.roofs[b].roof_m);
+  }
+  // Every signal is explained by the boxes: nothing is left to clutter.
+  for (const double eps : fit.clutter) EXPECT_EQ(eps, 0.0);
+  const double best = log_likelihood(obs, roofs);
+  for (std::size_t b = 0; b < kBoxes.size(); ++b)
+    for (const double move : {-3.0, -1.0, -0.5, -0.25, 0.25, 0.5, 1.0, 3.0}) {
+      std::vector<double> other = roofs;
+      other[b] += move;
+      EXPECT_LE(log_likelihood(obs, other), best + 1e-6) << b << " " << move;
+    }
+}
+
+TEST(JointRoofs, ARoofSeenOnlyOverATallerOneIsFound) {
+  // B is seen only from the west, over A: every path to it enters A first, so the `first`
+  // occluder rule gives it no signal; the joint fit reads it from the paths that clear A.
+  const gnss::MapObservations obs = observations({{-10, 15}, {-25, 15}, {-40, 15}, {10, -10}});
+  const auto backend = kernels::make_cpu_backend();
+  const JointFit fit = fit_joint_roofs(obs, buildings(), SignalSettings{}, {}, *backend);
+  EXPECT_NEAR(fit.roofs[0].roof_m, 20.0, 0.5);
+  EXPECT_NEAR(fit.roofs[1].roof_m, 12.0, 1.0);
+}
+
+TEST(JointRoofs, CandidatePositionsInsideAFootprintWeighNothing) {
+  std::vector<std::array<double, 2>> receivers = kReceivers;
+  receivers.push_back({3, 15});  // reported inside A, 3 m from its wall
+  const gnss::MapObservations obs = observations(receivers);
+  const auto backend = kernels::make_cpu_backend();
+  JointSettings st;
+  JointFit fit = fit_joint_roofs(obs, buildings(), SignalSettings{}, st, *backend);
+  EXPECT_EQ(fit.epochs_inside, 1u);  // the reported position only: that epoch is not used
+  st.position_sigma_m = 3;
+  fit = fit_joint_roofs(obs, buildings(), SignalSettings{}, st, *backend);
+  EXPECT_EQ(fit.epochs_inside, 0u);  // some of its candidates stand outside A
+  EXPECT_GT(fit.positions_inside, 0u);
+  EXPECT_LT(fit.positions_inside, static_cast<std::uint64_t>(st.position_samples) * 2);
+  // No candidate is the exact position (the nearest ring is 0.25 sigma out), and an epoch of
+  // thousands of signals picks one candidate: the roofs move by up to a couple of metres.
+  for (std::size_t b = 0; b < kBoxes.size(); ++b)
+    EXPECT_NEAR(fit.roofs[b].roof_m, kBoxes[b].roof, 2.5) << b;
+}
+
+TEST(JointRoofs, TheSameAtAnyThreadCount) {
+  const gnss::MapObservations obs = observations(kReceivers);
+  const auto backend = kernels::make_cpu_backend();
+  JointSettings st;
+  st.position_sigma_m = 2;
+  st.position_samples = 8;
+  const JointFit many = fit_joint_roofs(obs, buildings(), SignalSettings{}, st, *backend);
+  JointFit one;
+  {
+    tbb::global_control single(tbb::global_control::max_allowed_parallelism, 1);
+    one = fit_joint_roofs(obs, buildings(), SignalSettings{}, st, *backend);
+  }
+  for (std::size_t b = 0; b < kBoxes.size(); ++b) {
+    EXPECT_EQ(many.roofs[b].roof_m, one.roofs[b].roof_m);
+    EXPECT_EQ(many.roofs[b].low_m, one.roofs[b].low_m);
+    EXPECT_EQ(many.roofs[b].high_m, one.roofs[b].high_m);
+  }
+}
+
+TEST(JointRoofs, AbsurdSettingsAreRefused) {
+  const auto backend = kernels::make_cpu_backend();
+  const gnss::MapObservations obs = observations({{-10, 15}});
+  JointSettings st;
+  st.position_samples = 0;
+  EXPECT_THROW(fit_joint_roofs(obs, buildings(), {}, st, *backend), umbra::Error);
+  st = {};
+  st.roof_depths_m = {3, 1};
+  EXPECT_THROW(fit_joint_roofs(obs, buildings(), {}, st, *backend), umbra::Error);
+}
+
+}  // namespace
+}  // namespace umbra::mapping
