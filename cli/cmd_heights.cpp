@@ -135,12 +135,12 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
                                    o.heights.min_signals);
     log::info(
         "heights: joint: {} epochs, {} candidate positions each ({} inside a footprint, {} epochs "
-        "with all inside), {} sweeps, {:.1f} s; share blocked by no footprint per 5 degrees of "
-        "elevation: {:.2f}",
+        "with all inside), {} sweeps; {} cells, {} sweeps; {:.1f} s (stages: {:.1f} s); share "
+        "blocked by no footprint per 5 degrees of elevation: {:.2f}",
         fit.epochs, o.joint.position_sigma_m > 0 ? o.joint.position_samples : 1,
-        fit.positions_inside, fit.epochs_inside, fit.sweeps,
+        fit.positions_inside, fit.epochs_inside, fit.sweeps, fit.cells, fit.cell_sweeps,
         std::chrono::duration<double>(std::chrono::steady_clock::now() - joint_start).count(),
-        fmt::join(fit.clutter, " "));
+        fmt::join(fit.seconds, " "), fmt::join(fit.clutter, " "));
   }
 
   mapping::HeightReport report{buildings, estimates, {}};
@@ -265,6 +265,20 @@ void add_heights_command(CLI::App& app, const GlobalOptions& global) {
                   "entering at z is blocked iff z < top - depth tan(el) (0: a flat roof; a "
                   "pitched roof's ridge some metres in from the wall), m")
       ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option("--joint-cell", o->joint.cell_m,
+                  "joint: then cut every footprint into cells of this size, each with its own "
+                  "roof near its footprint's, and read the footprint's height as "
+                  "--roof-percentile of its cells' (0: one roof per footprint), m")
+      ->check(finite_in(0, 50, "m"))
+      ->capture_default_str();
+  cmd->add_option("--cell-prior", o->joint.cell_prior_m,
+                  "joint: scale of the Laplace prior that ties a cell's roof to its footprint's, m")
+      ->check(finite_in(0.01, 100, "m"))
+      ->capture_default_str();
+  cmd->add_option("--roof-percentile", o->joint.roof_percentile,
+                  "joint with cells: the footprint's height is this percentile of its cells' roofs")
+      ->check(finite_in(0, 100))
       ->capture_default_str();
   cmd->add_option("--position-samples", o->joint.position_samples,
                   "joint: candidate true positions per epoch when --position-sigma > 0")

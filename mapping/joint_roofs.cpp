@@ -5,6 +5,7 @@
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
+#include <chrono>
 #include <limits>
 #include <numbers>
 #include <numeric>
@@ -12,6 +13,8 @@
 #include "core/counter_rng.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "raster/footprint_cells.hpp"
+#include "raster/footprint_geometry.hpp"
 
 namespace umbra::mapping {
 
@@ -40,8 +43,10 @@ struct Evidence {
   std::vector<std::uint16_t> candidate;       // per path
   std::vector<float> blocked_log_ratio;       // per path: log P(z | blocked) - log P(z | free)
   std::vector<float> tan_el;                  // per path
+  std::vector<double> x, y;                   // per path: the candidate position
+  std::vector<float> dir_x, dir_y, z0;        // per path: its direction, and height at the start
   std::vector<std::uint32_t> crossing_first;  // paths + 1 offsets into the crossings
-  std::vector<std::uint32_t> footprint;       // per crossing
+  std::vector<std::uint32_t> footprint;       // per crossing: the footprint, or cell, entered
   std::vector<float> height_m;                // per crossing: where the path enters it
   std::vector<std::uint8_t> inside;           // per (epoch, candidate): weight 0
   std::vector<double> clutter;                // per elevation band: blocked by no footprint
@@ -142,6 +147,7 @@ Evidence gather_evidence(const gnss::MapObservations& obs, const raster::Buildin
   const CounterRng rng(st.seed);
   const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
   ev.inside.assign(ev.epochs * P, 0);
+  std::vector<double> candidate_x(ev.epochs * P), candidate_y(ev.epochs * P);
   struct Row {
     std::uint32_t epoch, candidate, path;
   };
@@ -153,8 +159,8 @@ Evidence gather_evidence(const gnss::MapObservations& obs, const raster::Buildin
     for (std::size_t e = 0; e < ev.epochs; ++e) {
       const double turn = 2.0 * std::numbers::pi * rng.uniform(41, e);
       const double angle = turn + golden * static_cast<double>(c);
-      moved.x[e] = obs.x[receiver_of_epoch[e]] + radius * std::sin(angle);
-      moved.y[e] = obs.y[receiver_of_epoch[e]] + radius * std::cos(angle);
+      moved.x[e] = candidate_x[e * P + c] = obs.x[receiver_of_epoch[e]] + radius * std::sin(angle);
+      moved.y[e] = candidate_y[e * P + c] = obs.y[receiver_of_epoch[e]] + radius * std::cos(angle);
     }
     passes.push_back(cross_footprints(moved, buildings, crossing, backend));
     const FootprintSignals& sig = passes.back();
@@ -192,6 +198,12 @@ Evidence gather_evidence(const gnss::MapObservations& obs, const raster::Buildin
     const double r_free = std::exp(log_ratio[i]);
     ev.candidate.push_back(static_cast<std::uint16_t>(r.candidate));
     ev.tan_el.push_back(static_cast<float>(obs.tan_el[i]));
+    const double az = obs.grid_az_deg[i] * std::numbers::pi / 180.0;
+    ev.x.push_back(candidate_x[r.epoch * P + r.candidate]);
+    ev.y.push_back(candidate_y[r.epoch * P + r.candidate]);
+    ev.dir_x.push_back(static_cast<float>(std::sin(az)));
+    ev.dir_y.push_back(static_cast<float>(std::cos(az)));
+    ev.z0.push_back(static_cast<float>(obs.receiver_z(i) - signals.height_offset_m));
     ev.blocked_log_ratio.push_back(static_cast<float>(-std::log((1.0 - eps) * r_free + eps)));
     for (std::uint32_t k = sig.first[r.path]; k < sig.first[r.path + 1]; ++k) {
       ev.footprint.push_back(sig.crossings[k].footprint);
@@ -200,6 +212,96 @@ Evidence gather_evidence(const gnss::MapObservations& obs, const raster::Buildin
     ev.crossing_first.push_back(static_cast<std::uint32_t>(ev.footprint.size()));
   }
   return ev;
+}
+
+// Every footprint cut into cells of `cell` metres (the cells of a grid over the footprints' box
+// whose centres are inside it; a footprint with none is one cell of its own), and the evidence
+// read per cell: a path that enters a footprint enters each of its cells that it crosses from
+// there on, at the height where it crosses into that cell.
+struct Cells {
+  std::vector<std::uint32_t> footprint;  // per cell
+  Evidence evidence;
+};
+
+Cells split_into_cells(const Evidence& ev, const std::vector<raster::PlanPolygon>& polygons,
+                       double cell) {
+  double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
+  for (const raster::PlanPolygon& p : polygons) {
+    x0 = std::min(x0, p.xmin), y0 = std::min(y0, p.ymin);
+    x1 = std::max(x1, p.xmax), y1 = std::max(y1, p.ymax);
+  }
+  raster::Georef grid;
+  grid.transform = {x0, cell, y1, cell};
+  grid.width = static_cast<std::int64_t>(std::ceil((x1 - x0) / cell)) + 1;
+  grid.height = static_cast<std::int64_t>(std::ceil((y1 - y0) / cell)) + 1;
+  if (static_cast<double>(grid.width) * static_cast<double>(grid.height) > 4e8)
+    fail("joint: {} m cells over the footprints' {:.0f} x {:.0f} m box are too many", cell, x1 - x0,
+         y1 - y0);
+  std::vector<std::int32_t> unit_of(static_cast<std::size_t>(grid.width * grid.height), -1);
+  Cells out;
+  std::vector<std::int32_t> whole(polygons.size(), -1);
+  for (std::size_t f = 0; f < polygons.size(); ++f) {
+    std::size_t count = 0;
+    raster::for_each_cell_inside(grid, polygons[f], [&](std::size_t index) {
+      if (unit_of[index] >= 0) return;
+      unit_of[index] = static_cast<std::int32_t>(out.footprint.size());
+      out.footprint.push_back(static_cast<std::uint32_t>(f));
+      ++count;
+    });
+    if (count == 0) {
+      whole[f] = static_cast<std::int32_t>(out.footprint.size());
+      out.footprint.push_back(static_cast<std::uint32_t>(f));
+    }
+  }
+  Evidence& e = out.evidence;
+  e = ev;
+  e.crossing_first.assign(1, 0);
+  e.footprint.clear();
+  e.height_m.clear();
+  const auto push = [&](std::uint32_t unit, double z) {
+    e.footprint.push_back(unit);
+    e.height_m.push_back(static_cast<float>(z));
+  };
+  for (std::size_t p = 0; p + 1 < ev.crossing_first.size(); ++p) {
+    const double dx = ev.dir_x[p], dy = ev.dir_y[p], t_el = ev.tan_el[p], z0 = ev.z0[p];
+    for (std::uint32_t k = ev.crossing_first[p]; k < ev.crossing_first[p + 1]; ++k) {
+      const std::uint32_t f = ev.footprint[k];
+      if (whole[f] >= 0) {
+        push(static_cast<std::uint32_t>(whole[f]), ev.height_m[k]);
+        continue;
+      }
+      const raster::PlanPolygon& poly = polygons[f];
+      // From the entry to where the path leaves the footprint's box.
+      double t = (ev.height_m[k] - z0) / t_el, t_out = INFINITY;
+      if (std::abs(dx) > 1e-12)
+        t_out = std::min(t_out, ((dx > 0 ? poly.xmax : poly.xmin) - ev.x[p]) / dx);
+      if (std::abs(dy) > 1e-12)
+        t_out = std::min(t_out, ((dy > 0 ? poly.ymax : poly.ymin) - ev.y[p]) / dy);
+      const double px = ev.x[p] + (t + 1e-6) * dx, py = ev.y[p] + (t + 1e-6) * dy;
+      auto col = static_cast<std::int64_t>(std::floor((px - x0) / cell));
+      auto row = static_cast<std::int64_t>(std::floor((y1 - py) / cell));
+      const double step_x = std::abs(dx) > 1e-12 ? cell / std::abs(dx) : INFINITY;
+      const double step_y = std::abs(dy) > 1e-12 ? cell / std::abs(dy) : INFINITY;
+      double next_x = std::abs(dx) > 1e-12
+                          ? (x0 + static_cast<double>(col + (dx > 0)) * cell - ev.x[p]) / dx
+                          : INFINITY;
+      double next_y = std::abs(dy) > 1e-12
+                          ? (y1 - static_cast<double>(row + (dy < 0)) * cell - ev.y[p]) / dy
+                          : INFINITY;
+      while (t <= t_out && col >= 0 && row >= 0 && col < grid.width && row < grid.height) {
+        const std::int32_t u = unit_of[static_cast<std::size_t>(row * grid.width + col)];
+        if (u >= 0 && out.footprint[static_cast<std::size_t>(u)] == f)
+          push(static_cast<std::uint32_t>(u), z0 + t * t_el);
+        if (next_x < next_y) {
+          t = next_x, next_x += step_x, col += dx > 0 ? 1 : -1;
+        } else {
+          t = next_y, next_y += step_y, row += dy > 0 ? -1 : 1;
+        }
+      }
+    }
+    e.crossing_first.push_back(static_cast<std::uint32_t>(e.footprint.size()));
+  }
+  return out;
 }
 
 // One footprint's roof grid: candidate roof k is low + k step; a path entering at z is blocked
@@ -225,6 +327,7 @@ struct Prism {
 struct RoofChoice {
   Prism roof;  // as the model uses it (no path: never blocks)
   double log_likelihood = -INFINITY;
+  double flat_top = NAN;  // the best top at depth 0 (NaN: no depth 0 tried)
   RoofReading reading;
 };
 
@@ -285,7 +388,11 @@ class JointProblem {
           hi[f] = std::max<double>(hi[f], z + depths_.back() * std::min(1.0f, tan_el_[p]));
         }
       }
+    units_of_epoch_.resize(ev.epochs);
     for (std::size_t f = 0; f < footprints; ++f) {
+      for (const std::uint32_t first : groups_[f])
+        units_of_epoch_[path_epoch_[entries_[f][first].path]].push_back(
+            static_cast<std::uint32_t>(f));
       groups_[f].push_back(static_cast<std::uint32_t>(entries_[f].size()));
       if (entries_[f].empty()) continue;
       RoofGrid& g = grids_[f];
@@ -302,8 +409,10 @@ class JointProblem {
   std::size_t footprints() const { return grids_.size(); }
   bool seen(std::size_t f) const { return grids_[f].size > 0; }
 
-  // The best roof of footprint f, the others held (first: in the first sweep's state).
-  RoofChoice best_roof(std::size_t f, bool first) const {
+  // The best roof of footprint f, the others held (first: in the first sweep's state), with a
+  // Laplace prior of `prior_scale` metres around `prior_centre` when that is finite.
+  RoofChoice best_roof(std::size_t f, bool first, double prior_centre = NAN,
+                       double prior_scale = 1) const {
     const RoofGrid& g = grids_[f];
     if (g.size == 0) return {};
     const std::size_t D = depths_.size(), row = g.size + 1;
@@ -322,19 +431,26 @@ class JointProblem {
           return x;
         });
     RoofChoice best;
+    double flat_top = NAN;
     std::vector<double> ll(g.size);
     for (std::size_t d = 0; d < D; ++d) {
       double sum = 0;
       for (std::size_t k = 0; k < g.size; ++k) ll[k] = sum += steps[d * row + k];
+      if (std::isfinite(prior_centre))
+        for (std::size_t k = 0; k < g.size; ++k)
+          ll[k] -= std::abs(g.roof(static_cast<double>(k)) - prior_centre) / prior_scale;
       RoofChoice c = choose_roof(g, ll.data(), depths_[d]);
+      if (depths_[d] == 0) flat_top = c.roof.top;
       if (c.log_likelihood > best.log_likelihood + 1e-9) best = c;  // the shallowest of equals
     }
+    best.flat_top = flat_top;
     return best;
   }
 
   // Every roof at once (after the first sweep): the blocker counts and sums from scratch.
   void set_all(const std::vector<Prism>& roofs) {
     roofs_ = roofs;
+    stale_.assign(footprints(), 1);
     blockers_.assign(path_epoch_.size(), 0);
     for (std::size_t f = 0; f < footprints(); ++f)
       for (const Entry& x : entries_[f])
@@ -344,12 +460,14 @@ class JointProblem {
       if (blockers_[p] > 0) blocked_sum_[path_epoch_[p] * P_ + candidate_[p]] += log_ratio_[p];
   }
 
-  // One roof moved: its paths' blocker counts and their epochs' sums follow.
+  // One roof moved: its paths' blocker counts and their epochs' sums follow, and every other
+  // roof those epochs see must be looked at again (f's own profile does not depend on f).
   void set(std::size_t f, const Prism& roof) {
     for (const Entry& x : entries_[f]) {
       const int was = roofs_[f].blocks(x.z, tan_el_[x.path]),
                 is = roof.blocks(x.z, tan_el_[x.path]);
       if (was == is) continue;
+      for (const std::uint32_t u : units_of_epoch_[path_epoch_[x.path]]) stale_[u] = 1;
       const bool before = blockers_[x.path] > 0;
       blockers_[x.path] = static_cast<std::uint8_t>(blockers_[x.path] + is - was);
       if (before != (blockers_[x.path] > 0))
@@ -357,8 +475,12 @@ class JointProblem {
             before ? -log_ratio_[x.path] : log_ratio_[x.path];
     }
     roofs_[f] = roof;
+    stale_[f] = 0;
   }
   const Prism& roof(std::size_t f) const { return roofs_[f]; }
+  // Whether anything f's profile reads has changed since f was last set or found unmoved.
+  bool stale(std::size_t f) const { return stale_[f] != 0; }
+  void fresh(std::size_t f) { stale_[f] = 0; }
 
  private:
   struct Entry {  // a path entering the footprint
@@ -400,7 +522,8 @@ class JointProblem {
     const double reference = *std::max_element(s.weight.begin(), s.weight.end());
     if (!std::isfinite(reference)) return;  // every candidate inside a footprint
     for (double& v : s.weight) v = std::exp(v - reference);
-    const double start = std::log(std::accumulate(s.weight.begin(), s.weight.end(), 0.0));
+    const double start_sum = std::accumulate(s.weight.begin(), s.weight.end(), 0.0);
+    const double start = std::log(start_sum);
     const RoofGrid& g = grids_[f];
     for (std::size_t d = 0; d < depths_.size(); ++d) {
       s.events.clear();
@@ -412,19 +535,30 @@ class JointProblem {
       std::sort(s.events.begin(), s.events.end(),
                 [](const Event& a, const Event& b) { return a.bin < b.bin; });
       s.w = s.weight;
-      double previous = start, scale = 0;  // log-likelihood = scale + log(sum of w)
+      double previous = start, scale = 0;  // log-likelihood = scale + log(sum)
+      double sum = start_sum;
       double* row = steps.data() + d * (g.size + 1);
       for (std::size_t i = 0; i < s.events.size();) {
         const std::size_t bin = s.events[i].bin;
-        for (; i < s.events.size() && s.events[i].bin == bin; ++i)
-          s.w[s.events[i].candidate] *= s.events[i].exp_ratio;
-        const double sum = std::accumulate(s.w.begin(), s.w.end(), 0.0);
+        bool exact = false;
+        for (; i < s.events.size() && s.events[i].bin == bin; ++i) {
+          double& w = s.w[s.events[i].candidate];
+          const double before = w;
+          w *= s.events[i].exp_ratio;
+          // Updated in place unless a dominant term shrinks (then the difference would cancel).
+          if (before > 0.5 * sum)
+            exact = true;
+          else
+            sum += w - before;
+        }
+        if (exact) sum = std::accumulate(s.w.begin(), s.w.end(), 0.0);
         const double now = scale + std::log(sum);
         row[bin] += now - previous;
         previous = now;
         if (sum < 1e-100 || sum > 1e100) {  // an epoch of many signals: keep w representable
           for (double& v : s.w) v /= sum;
           scale += std::log(sum);
+          sum = 1;
         }
       }
     }
@@ -443,9 +577,36 @@ class JointProblem {
       groups_;  // per footprint: its epochs' first entries + end
   std::vector<RoofGrid> grids_;
   std::vector<Prism> roofs_;
+  std::vector<std::vector<std::uint32_t>> units_of_epoch_;
+  std::vector<std::uint8_t> stale_;     // per footprint
   std::vector<std::uint8_t> blockers_;  // per path
   std::vector<double> blocked_sum_;     // per (epoch, candidate)
 };
+
+// Gauss-Seidel sweeps over the units in order, from the problem's state, until none moves.
+int sweep(JointProblem& problem, std::vector<RoofChoice>& choice, int max_sweeps,
+          const std::vector<double>& prior_centre, double prior_scale) {
+  int sweeps = 0;
+  std::size_t moved = 1;
+  while (moved > 0 && sweeps < max_sweeps) {
+    moved = 0;
+    for (std::size_t u = 0; u < problem.footprints(); ++u) {
+      if (!problem.seen(u) || !problem.stale(u)) continue;
+      RoofChoice c =
+          problem.best_roof(u, false, prior_centre.empty() ? NAN : prior_centre[u], prior_scale);
+      if (!(c.roof == problem.roof(u))) {
+        ++moved;
+        problem.set(u, c.roof);
+      } else {
+        problem.fresh(u);
+      }
+      choice[u] = std::move(c);
+    }
+    ++sweeps;
+  }
+  if (moved > 0) log::warn("heights: joint: roofs still moving after {} sweeps", sweeps);
+  return sweeps;
+}
 
 }  // namespace
 
@@ -454,8 +615,16 @@ JointFit fit_joint_roofs(const gnss::MapObservations& obs, const raster::Buildin
                          kernels::Backend& backend) {
   st.validate();
   const std::size_t F = buildings.buildings.size();
+  auto clock = std::chrono::steady_clock::now();
+  const auto lap = [&] {
+    const auto now = std::chrono::steady_clock::now();
+    const double s = std::chrono::duration<double>(now - clock).count();
+    clock = now;
+    return s;
+  };
   const Evidence ev = gather_evidence(obs, buildings, signals, st, backend);
   JointFit fit;
+  fit.seconds.push_back(lap());
   fit.epochs = ev.epochs;
   const auto P = static_cast<std::size_t>(ev.candidates);
   for (std::size_t e = 0; e < ev.epochs; ++e) {
@@ -465,34 +634,58 @@ JointFit fit_joint_roofs(const gnss::MapObservations& obs, const raster::Buildin
     fit.epochs_inside += in == P;
   }
   fit.clutter = ev.clutter;
-  JointProblem problem(ev, F, st);
   std::vector<RoofChoice> choice(F);
-  // First sweep: every roof from the first-footprint state, all at once.
-  tbb::parallel_for(std::size_t{0}, F,
-                    [&](std::size_t f) { choice[f] = problem.best_roof(f, true); });
-  std::vector<Prism> roofs(F);
-  for (std::size_t f = 0; f < F; ++f) roofs[f] = choice[f].roof;
-  problem.set_all(roofs);
-  fit.sweeps = 1;
-  std::size_t moved = 1;
-  while (moved > 0 && fit.sweeps < st.max_sweeps) {
-    moved = 0;
-    for (std::size_t f = 0; f < F; ++f) {
-      if (!problem.seen(f)) continue;
-      RoofChoice c = problem.best_roof(f, false);
-      if (!(c.roof == problem.roof(f))) {
-        ++moved;
-        problem.set(f, c.roof);
-      }
-      choice[f] = std::move(c);
-    }
-    ++fit.sweeps;
+  {
+    JointProblem problem(ev, F, st);
+    // First sweep: every roof from the first-footprint state, all at once.
+    tbb::parallel_for(std::size_t{0}, F,
+                      [&](std::size_t f) { choice[f] = problem.best_roof(f, true); });
+    std::vector<Prism> roofs(F);
+    for (std::size_t f = 0; f < F; ++f) roofs[f] = choice[f].roof;
+    problem.set_all(roofs);
+    fit.sweeps = 1 + sweep(problem, choice, st.max_sweeps - 1, {}, 1);
   }
-  if (moved > 0) log::warn("heights: joint: roofs still moving after {} sweeps", fit.sweeps);
   for (const RoofChoice& c : choice) {
     fit.roofs.push_back(c.reading);
     fit.depth_m.push_back(c.roof.depth);
   }
+  fit.seconds.push_back(lap());
+  if (!(st.cell_m > 0)) return fit;
+  // Cells: each starts at its footprint's flat roof, which is also its prior's centre.
+  std::vector<raster::PlanPolygon> polygons;
+  for (const raster::Building& b : buildings.buildings)
+    polygons.push_back(raster::make_plan_polygon(b.rings));
+  const Cells cells = split_into_cells(ev, polygons, st.cell_m);
+  fit.seconds.push_back(lap());
+  const std::size_t U = cells.footprint.size();
+  JointSettings flat = st;
+  flat.roof_depths_m = {0};
+  JointProblem problem(cells.evidence, U, flat);
+  std::vector<double> centre(U);
+  std::vector<Prism> start(U);
+  for (std::size_t u = 0; u < U; ++u) {
+    const RoofChoice& c = choice[cells.footprint[u]];
+    centre[u] = std::isfinite(c.flat_top) ? c.flat_top : NAN;
+    start[u] = {std::isfinite(c.flat_top) ? c.flat_top : c.roof.top, 0};
+  }
+  problem.set_all(start);
+  std::vector<RoofChoice> cell_choice(U);
+  for (std::size_t u = 0; u < U; ++u) cell_choice[u].roof = start[u];
+  fit.cell_sweeps = sweep(problem, cell_choice, st.max_sweeps, centre, st.cell_prior_m);
+  std::vector<std::vector<double>> tops(F);
+  for (std::size_t u = 0; u < U; ++u) {
+    const double top = problem.roof(u).top;
+    if (std::isfinite(top)) tops[cells.footprint[u]].push_back(top);
+  }
+  fit.cells = U;
+  for (std::size_t f = 0; f < F; ++f) {
+    RoofReading& r = fit.roofs[f];
+    if (!std::isfinite(r.roof_m) || tops[f].empty()) continue;
+    r.roof_m = raster::percentile(tops[f], st.roof_percentile);
+    r.low_m = std::min(r.low_m, r.roof_m);
+    r.high_m = std::max(r.high_m, r.roof_m);
+  }
+  fit.seconds.push_back(lap());
   return fit;
 }
 

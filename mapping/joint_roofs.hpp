@@ -45,6 +45,13 @@ struct JointSettings {
   // stops low paths that enter above the eaves, not steep ones). Ascending.
   std::vector<double> roof_depths_m{0, 1, 2, 3, 4, 5, 6};
   int max_sweeps = 20;
+  // Cells (0: none): after the footprints' roofs, every footprint is cut into cells of this
+  // size, each with its own flat roof, fitted the same way with a Laplace prior of
+  // `cell_prior_m` around its footprint's flat roof; the footprint's height is the
+  // `roof_percentile` of its cells' roofs (the 90th: a DSM-style LOD1 roof).
+  double cell_m = 3;
+  double cell_prior_m = 1.0;
+  double roof_percentile = 90;
   std::uint64_t seed = 1;  // the per-epoch turn of the candidate pattern
   voxel::SensorModel sensor;
   void validate() const;
@@ -60,6 +67,11 @@ struct JointFit {
   std::vector<double> depth_m;  // per footprint: the depth of its best roof
   std::size_t epochs = 0;
   int sweeps = 0;
+  std::size_t cells = 0;  // with cells: how many, and their sweeps
+  int cell_sweeps = 0;
+  // Wall time of the stages: the crossings of every candidate path, the footprints' roofs, and
+  // with cells the cells' crossings and roofs.
+  std::vector<double> seconds;
   std::uint64_t positions_inside = 0;  // candidate positions inside a footprint (weight 0)
   std::uint64_t epochs_inside = 0;     // epochs with every candidate inside: not used
   // The share of signals blocked by something that is not a footprint, per 5 degrees of
