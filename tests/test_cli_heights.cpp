@@ -203,21 +203,26 @@ TEST_F(CliHeights, TheJointFitFindsTheBlockAndVulkanGivesTheSameBytes) {
   const auto by_method = rows(d / "j.csv", header);
   ASSERT_EQ(by_method.size(), 2u);
   const auto& j = by_method.at("joint");
-  // The wall of the simulator's DSM stands half a cell inside the footprint (see above).
+  // The 90th percentile of the roofs of the block's 3 m cells.
   const double h = std::stod(j[2]), lo = std::stod(j[3]), hi = std::stod(j[4]);
-  EXPECT_NEAR(h, 17.5, 0.5);
+  EXPECT_NEAR(h, 18.0, 0.5);
   EXPECT_LE(lo, h);
   EXPECT_GE(hi, h);
-  EXPECT_LT(hi - lo, 1.0);  // exact signals: a narrow likelihood interval
+  EXPECT_LT(hi - lo, 1.5);  // exact signals: a narrow likelihood interval
   EXPECT_EQ(j[5], j[7]);    // signals: every path that enters the footprint
   EXPECT_EQ(j[7], by_method.at("spline")[7]);
   const auto g = nlohmann::json::parse(slurp(d / "j.geojson"));
   EXPECT_NEAR(g["features"][0]["properties"]["height_m"].get<double>(), h, 0.006);
+  // One flat roof for the footprint: where paths start to clear the DSM's wall, which stands
+  // half a cell inside the footprint (see above).
+  r = test::run_umbra("-q " + args + (d / "jp.csv").string() + " --joint-cell 0");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NEAR(std::stod(rows(d / "jp.csv", header).at("joint")[2]), 17.5, 0.5);
   // With a position sigma every epoch is a mixture of candidate positions; the block is still
   // found.
   r = test::run_umbra("-q " + args + (d / "js.csv").string() + " --position-sigma 1");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NEAR(std::stod(rows(d / "js.csv", header).at("joint")[2]), 17.5, 1.0);
+  EXPECT_NEAR(std::stod(rows(d / "js.csv", header).at("joint")[2]), 18.0, 1.0);
   if (test::run_umbra("devices --json").exit_code != 0) return;  // no Vulkan here
   r = test::run_umbra("-q --backend vulkan " + args + (d / "jk.csv").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;

@@ -56,7 +56,8 @@ const voxel::SensorModel kSensor;
 // One epoch per receiver; satellites every 3 degrees of azimuth and 2 of elevation. A signal
 // blocked by the boxes (its path enters one below its roof) is received 15 dB below the LOS
 // curve, a free one on it.
-gnss::MapObservations observations(const std::vector<std::array<double, 2>>& receivers) {
+gnss::MapObservations observations(const std::vector<std::array<double, 2>>& receivers,
+                                   const std::vector<Box>& boxes = kBoxes) {
   gnss::MapObservations obs;
   obs.crs_wkt = "EPSG:3857";
   for (std::size_t r = 0; r < receivers.size(); ++r) {
@@ -68,7 +69,7 @@ gnss::MapObservations observations(const std::vector<std::array<double, 2>>& rec
       for (int el = 3; el < 88; el += 2) {
         const double a = az * std::numbers::pi / 180, t = std::tan(el * std::numbers::pi / 180);
         bool blocked = false;
-        for (const Box& b : kBoxes) {
+        for (const Box& b : boxes) {
           const double d =
               entry_distance(b, receivers[r][0], receivers[r][1], std::sin(a), std::cos(a));
           blocked = blocked || (std::isfinite(d) && d * t < b.roof);
@@ -109,6 +110,7 @@ TEST(JointRoofs, FindsEveryRoofAndEachIsAMaximumOfTheLikelihood) {
   const gnss::MapObservations obs = observations(kReceivers);
   const auto backend = kernels::make_cpu_backend();
   JointSettings st;
+  st.cell_m = 0;  // one flat roof per footprint: the likelihood below is of those
   const JointFit fit = fit_joint_roofs(obs, buildings(), SignalSettings{}, st, *backend);
   ASSERT_EQ(fit.roofs.size(), 2u);
   EXPECT_EQ(fit.epochs, kReceivers.size());
@@ -140,6 +142,26 @@ TEST(JointRoofs, ARoofSeenOnlyOverATallerOneIsFound) {
   const JointFit fit = fit_joint_roofs(obs, buildings(), SignalSettings{}, {}, *backend);
   EXPECT_NEAR(fit.roofs[0].roof_m, 20.0, 0.5);
   EXPECT_NEAR(fit.roofs[1].roof_m, 12.0, 1.0);
+}
+
+TEST(JointRoofs, CellsGiveTheNinetiethPercentileOfARoofOfTwoHeights) {
+  // Footprint A's north half is 20 m tall, its south half 10 m; B as before.
+  const std::vector<Box> boxes = {
+      {0, 15, 20, 30, 20.0}, {0, 0, 20, 15, 10.0}, {30, 0, 45, 30, 12.0}};
+  const gnss::MapObservations obs = observations(
+      {{-10, 8}, {-10, 22}, {10, -10}, {10, 40}, {25, 8}, {25, 22}, {55, 15}, {37, -10}}, boxes);
+  const auto backend = kernels::make_cpu_backend();
+  JointSettings st;
+  st.cell_m = 3;
+  const JointFit cells = fit_joint_roofs(obs, buildings(), SignalSettings{}, st, *backend);
+  EXPECT_GT(cells.cells, 60u);  // 7 x 10 cells in A, 5 x 10 in B
+  st.cell_m = 0;
+  const JointFit prism = fit_joint_roofs(obs, buildings(), SignalSettings{}, st, *backend);
+  // The cells' 90th percentile is the tall half's roof; one flat roof lies between the two.
+  EXPECT_NEAR(cells.roofs[0].roof_m, 20.0, 1.0);
+  EXPECT_LT(prism.roofs[0].roof_m, 19.0);
+  EXPECT_GT(prism.roofs[0].roof_m, 10.0);
+  EXPECT_NEAR(cells.roofs[1].roof_m, 12.0, 1.0);
 }
 
 TEST(JointRoofs, CandidatePositionsInsideAFootprintWeighNothing) {
