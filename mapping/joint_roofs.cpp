@@ -223,8 +223,7 @@ struct Cells {
   Evidence evidence;
 };
 
-Cells split_into_cells(const Evidence& ev, const std::vector<raster::PlanPolygon>& polygons,
-                       double cell) {
+Cells split_into_cells(Evidence ev, const std::vector<raster::PlanPolygon>& polygons, double cell) {
   double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
   for (const raster::PlanPolygon& p : polygons) {
     x0 = std::min(x0, p.xmin), y0 = std::min(y0, p.ymin);
@@ -254,16 +253,22 @@ Cells split_into_cells(const Evidence& ev, const std::vector<raster::PlanPolygon
     }
   }
   Evidence& e = out.evidence;
-  e = ev;
+  // The paths as they are; the crossings anew.
+  e.epochs = ev.epochs;
+  e.candidates = ev.candidates;
+  e.epoch_first = std::move(ev.epoch_first);
+  e.candidate = std::move(ev.candidate);
+  e.blocked_log_ratio = std::move(ev.blocked_log_ratio);
+  e.tan_el = std::move(ev.tan_el);
+  e.inside = std::move(ev.inside);
+  e.clutter = std::move(ev.clutter);
   e.crossing_first.assign(1, 0);
-  e.footprint.clear();
-  e.height_m.clear();
   const auto push = [&](std::uint32_t unit, double z) {
     e.footprint.push_back(unit);
     e.height_m.push_back(static_cast<float>(z));
   };
   for (std::size_t p = 0; p + 1 < ev.crossing_first.size(); ++p) {
-    const double dx = ev.dir_x[p], dy = ev.dir_y[p], t_el = ev.tan_el[p], z0 = ev.z0[p];
+    const double dx = ev.dir_x[p], dy = ev.dir_y[p], t_el = e.tan_el[p], z0 = ev.z0[p];
     for (std::uint32_t k = ev.crossing_first[p]; k < ev.crossing_first[p + 1]; ++k) {
       const std::uint32_t f = ev.footprint[k];
       if (whole[f] >= 0) {
@@ -381,9 +386,9 @@ class JointProblem {
         for (std::uint32_t k = ev.crossing_first[p]; k < ev.crossing_first[p + 1]; ++k) {
           const std::uint32_t f = ev.footprint[k];
           const float z = ev.height_m[k];
-          if (entries_[f].empty() || path_epoch_[entries_[f].back().path] != e)
+          if (entries_[f].empty() || path_epoch_[entries_[f].back().path()] != e)
             groups_[f].push_back(static_cast<std::uint32_t>(entries_[f].size()));
-          entries_[f].push_back({p, z, k > ev.crossing_first[p]});
+          entries_[f].push_back({p | (k > ev.crossing_first[p] ? 0x80000000u : 0u), z});
           lo[f] = std::min<double>(lo[f], z);
           hi[f] = std::max<double>(hi[f], z + depths_.back() * std::min(1.0f, tan_el_[p]));
         }
@@ -391,7 +396,7 @@ class JointProblem {
     units_of_epoch_.resize(ev.epochs);
     for (std::size_t f = 0; f < footprints; ++f) {
       for (const std::uint32_t first : groups_[f])
-        units_of_epoch_[path_epoch_[entries_[f][first].path]].push_back(
+        units_of_epoch_[path_epoch_[entries_[f][first].path()]].push_back(
             static_cast<std::uint32_t>(f));
       groups_[f].push_back(static_cast<std::uint32_t>(entries_[f].size()));
       if (entries_[f].empty()) continue;
@@ -454,7 +459,7 @@ class JointProblem {
     blockers_.assign(path_epoch_.size(), 0);
     for (std::size_t f = 0; f < footprints(); ++f)
       for (const Entry& x : entries_[f])
-        blockers_[x.path] += roofs_[f].blocks(x.z, tan_el_[x.path]);
+        blockers_[x.path()] += roofs_[f].blocks(x.z, tan_el_[x.path()]);
     std::fill(blocked_sum_.begin(), blocked_sum_.end(), 0.0);
     for (std::size_t p = 0; p < path_epoch_.size(); ++p)
       if (blockers_[p] > 0) blocked_sum_[path_epoch_[p] * P_ + candidate_[p]] += log_ratio_[p];
@@ -464,15 +469,15 @@ class JointProblem {
   // roof those epochs see must be looked at again (f's own profile does not depend on f).
   void set(std::size_t f, const Prism& roof) {
     for (const Entry& x : entries_[f]) {
-      const int was = roofs_[f].blocks(x.z, tan_el_[x.path]),
-                is = roof.blocks(x.z, tan_el_[x.path]);
+      const int was = roofs_[f].blocks(x.z, tan_el_[x.path()]),
+                is = roof.blocks(x.z, tan_el_[x.path()]);
       if (was == is) continue;
-      for (const std::uint32_t u : units_of_epoch_[path_epoch_[x.path]]) stale_[u] = 1;
-      const bool before = blockers_[x.path] > 0;
-      blockers_[x.path] = static_cast<std::uint8_t>(blockers_[x.path] + is - was);
-      if (before != (blockers_[x.path] > 0))
-        blocked_sum_[path_epoch_[x.path] * P_ + candidate_[x.path]] +=
-            before ? -log_ratio_[x.path] : log_ratio_[x.path];
+      for (const std::uint32_t u : units_of_epoch_[path_epoch_[x.path()]]) stale_[u] = 1;
+      const bool before = blockers_[x.path()] > 0;
+      blockers_[x.path()] = static_cast<std::uint8_t>(blockers_[x.path()] + is - was);
+      if (before != (blockers_[x.path()] > 0))
+        blocked_sum_[path_epoch_[x.path()] * P_ + candidate_[x.path()]] +=
+            before ? -log_ratio_[x.path()] : log_ratio_[x.path()];
     }
     roofs_[f] = roof;
     stale_[f] = 0;
@@ -483,10 +488,11 @@ class JointProblem {
   void fresh(std::size_t f) { stale_[f] = 0; }
 
  private:
-  struct Entry {  // a path entering the footprint
-    std::uint32_t path;
+  struct Entry {           // a path entering the footprint, at height z
+    std::uint32_t tagged;  // the path; the top bit: it enters another footprint first
     float z;
-    bool after_another;  // the path enters another footprint first
+    std::uint32_t path() const { return tagged & 0x7FFFFFFFu; }
+    bool after_another() const { return (tagged >> 31) != 0; }
   };
   struct Event {
     std::size_t bin;
@@ -503,19 +509,20 @@ class JointProblem {
   // `steps` as its increments. Entries [from, to) of f are the epoch's.
   void add_epoch(std::size_t f, std::uint32_t from, std::uint32_t to, bool first,
                  std::vector<double>& steps, Scratch& s) const {
-    const std::uint32_t e = path_epoch_[entries_[f][from].path];
+    const std::uint32_t e = path_epoch_[entries_[f][from].path()];
     s.weight.assign(P_, 0.0);
     for (std::size_t c = 0; c < P_; ++c)
       s.weight[c] = inside_[e * P_ + c] ? -INFINITY : blocked_sum_[e * P_ + c];
     s.free.clear();
     for (std::uint32_t j = from; j < to; ++j) {
       const Entry& x = entries_[f][j];
-      const std::uint32_t c = candidate_[x.path];
-      const bool blocked = first || blockers_[x.path] > 0;
+      const std::uint32_t c = candidate_[x.path()];
+      const bool blocked = first || blockers_[x.path()] > 0;
       const bool by_others =
-          first ? x.after_another
-                : blockers_[x.path] - static_cast<int>(roofs_[f].blocks(x.z, tan_el_[x.path])) > 0;
-      if (blocked && !by_others) s.weight[c] -= log_ratio_[x.path];
+          first ? x.after_another()
+                : blockers_[x.path()] - static_cast<int>(roofs_[f].blocks(x.z, tan_el_[x.path()])) >
+                      0;
+      if (blocked && !by_others) s.weight[c] -= log_ratio_[x.path()];
       if (!by_others) s.free.push_back(j);
     }
     if (s.free.empty()) return;
@@ -529,8 +536,8 @@ class JointProblem {
       s.events.clear();
       for (const std::uint32_t j : s.free) {
         const Entry& x = entries_[f][j];
-        s.events.push_back(
-            {g.bin(x.z + depths_[d] * tan_el_[x.path]), candidate_[x.path], exp_ratio_[x.path]});
+        s.events.push_back({g.bin(x.z + depths_[d] * tan_el_[x.path()]), candidate_[x.path()],
+                            exp_ratio_[x.path()]});
       }
       std::sort(s.events.begin(), s.events.end(),
                 [](const Event& a, const Event& b) { return a.bin < b.bin; });
@@ -622,7 +629,7 @@ JointFit fit_joint_roofs(const gnss::MapObservations& obs, const raster::Buildin
     clock = now;
     return s;
   };
-  const Evidence ev = gather_evidence(obs, buildings, signals, st, backend);
+  Evidence ev = gather_evidence(obs, buildings, signals, st, backend);
   JointFit fit;
   fit.seconds.push_back(lap());
   fit.epochs = ev.epochs;
@@ -655,12 +662,15 @@ JointFit fit_joint_roofs(const gnss::MapObservations& obs, const raster::Buildin
   std::vector<raster::PlanPolygon> polygons;
   for (const raster::Building& b : buildings.buildings)
     polygons.push_back(raster::make_plan_polygon(b.rings));
-  const Cells cells = split_into_cells(ev, polygons, st.cell_m);
+  Cells cells = split_into_cells(std::move(ev), polygons, st.cell_m);
   fit.seconds.push_back(lap());
   const std::size_t U = cells.footprint.size();
   JointSettings flat = st;
   flat.roof_depths_m = {0};
   JointProblem problem(cells.evidence, U, flat);
+  // The problem holds the crossings as its own entries.
+  std::vector<std::uint32_t>().swap(cells.evidence.footprint);
+  std::vector<float>().swap(cells.evidence.height_m);
   std::vector<double> centre(U);
   std::vector<Prism> start(U);
   for (std::size_t u = 0; u < U; ++u) {
