@@ -1,6 +1,7 @@
 // umbra heights OBS FOOTPRINTS: building heights from the signals that cross each footprint
 // (seed 000, Sections 2-3): composite-image edges, 4PL, LOWESS, regression spline and the 4PL-B
-// baseline, with bootstrap ranges; CSV, GeoJSON, LOD1 CityJSON and the paper's figures.
+// baseline, with bootstrap ranges; the voxel baseline and the joint likelihood fit of every
+// roof; CSV, GeoJSON, LOD1 CityJSON and the paper's figures.
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
@@ -221,10 +222,13 @@ void add_heights_command(CLI::App& app, const GlobalOptions& global) {
       "4pl_inflection = c), lowess (span 0.7, tricube, robustness iterations), spline (cubic,\n"
       "knots every max(5 m, 10 % of the data)), 4plb (Lines & Basiri's classification baseline,\n"
       "fitted per footprint), voxel (the Bayes-rule voxel baseline: a noisy-or map of all the\n"
-      "observations, read per footprint as umbra voxel does). Heights are above --dtm (or a 3D\n"
+      "observations, read per footprint as umbra voxel does), joint (every footprint's roof, then\n"
+      "its cells', fitted together to all the signals by maximum likelihood, each epoch a mixture\n"
+      "over candidate true positions within --position-sigma). Heights are above --dtm (or a 3D\n"
       "source's ground), else roof elevations in the receivers' height frame.\n"
       "  umbra heights sim.csv buildings.geojson --method all --dtm dtm.tif -o heights.csv\n"
       "  umbra heights sim.csv buildings.geojson --method spline,voxel --dtm dtm.tif\n"
+      "  umbra heights walk.csv buildings.gpkg --method joint --position-sigma 2 --dtm dtm.tif\n"
       "  umbra heights walk.csv city.json --method lowess --cityjson lod1.city.json --plots figs");
   cmd->add_option("observations", o->observations,
                   "Observation table (umbra obs / simulate, .csv or .bin)")
@@ -235,9 +239,9 @@ void add_heights_command(CLI::App& app, const GlobalOptions& global) {
          "or CityJSON 1.0/1.1/2.0")
       ->required();
   cmd->add_option("--method", o->method,
-                  "edge|4pl|lowess|spline|4plb|voxel|all, or a comma list (the first one fills "
-                  "--geojson and --cityjson; all is the five signal-strength methods, add voxel "
-                  "as all,voxel)")
+                  "edge|4pl|lowess|spline|4plb|voxel|joint|all, or a comma list (the first one "
+                  "fills --geojson and --cityjson; all is the five signal-strength methods, add "
+                  "the others as all,voxel,joint)")
       ->capture_default_str();
   cmd->add_option("--voxel-resolution", o->voxel.resolution_m,
                   "voxel: voxel size of the baseline's noisy-or map, m")

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The building-height evaluation of docs/heights.md: observations simulated with `umbra simulate`
 # over the bundled Delft DSM (random street receivers over a day; 0 / 2 / 5 m reported-position
-# error), heights of the 160 BGT footprints by every method (`umbra heights --method all,voxel`:
-# the five signal-strength methods and the voxel baseline), scored by bench/heights_eval against
+# error), heights of the 160 BGT footprints by every method (`umbra heights --method
+# all,voxel,joint`: the five signal-strength methods, the voxel baseline and the joint fit, told
+# the simulation's position sigma), scored by bench/heights_eval against
 # the DSM (truth: 90th percentile of the DSM inside each footprint minus the DTM's median
 # there). Writes bench/results/heights_eval.md.
 #   bash scripts/heights_eval.sh [build] [epochs]
@@ -30,7 +31,8 @@ for sigma in 0 2 5; do
     --street "$dtm" --time 2016-06-06T00:00:00 --until 2016-06-07T00:00:00 \
     --config "$work/sigma.json" --seed 11 -o "$work/obs.csv"
   start=$(date +%s.%N)
-  "$umbra" -q heights "$work/obs.csv" "$fp" --method all,voxel --dtm "$dtm" --bootstrap 0 -o "$work/h.csv"
+  "$umbra" -q heights "$work/obs.csv" "$fp" --method all,voxel,joint --position-sigma "$sigma" \
+    --dtm "$dtm" --bootstrap 0 -o "$work/h.csv"
   end=$(date +%s.%N)
   echo "sigma $sigma: $(($(wc -l <"$work/obs.csv") - 1)) observations, heights in $(python3 -c "print('%.1f' % ($end - $start))") s" >&2
   "$build/bench/heights_eval" --label "$sigma m" --heights "$work/h.csv" --footprints "$fp" --dsm "$dsm" --dtm "$dtm" >>"$out"
@@ -63,8 +65,8 @@ for city in delft gothenburg; do
         --config "$work/sigma.json" --seed "$seed" -o "$work/walk$seed.csv"
     done
     { head -1 "$work/walk1.csv"; for seed in 1 2 3; do tail -n +2 "$work/walk$seed.csv"; done; } >"$work/walks.csv"
-    "$umbra" -q heights "$work/walks.csv" "${wfp[$city]}" --method all,voxel --dtm "${wdtm[$city]}" \
-      --bootstrap 0 -o "$work/h.csv" 2>/dev/null
+    "$umbra" -q heights "$work/walks.csv" "${wfp[$city]}" --method all,voxel,joint \
+      --position-sigma "$sigma" --dtm "${wdtm[$city]}" --bootstrap 0 -o "$work/h.csv" 2>/dev/null
     "$build/bench/heights_eval" --label "$city walks, $sigma m" --heights "$work/h.csv" \
       --footprints "${wfp[$city]}" --dsm "${wdsm[$city]}" --dtm "${wdtm[$city]}" >>"$out"
     if [ "$city" = delft ] && [ "$sigma" = 2 ]; then cp "$work/h.csv" "$work/h_delft_2.csv"; fi
