@@ -33,7 +33,8 @@ void JointSettings::validate() const {
 
 namespace {
 
-constexpr double kInterval = 1.92;  // half the chi-squared(1) 95 % quantile
+constexpr double kInterval = 1.92;      // half the chi-squared(1) 95 % quantile
+constexpr double kCellHeadroom = 20.0;  // m above a footprint's roof: its cells stop there
 
 // Every candidate path of every epoch, grouped by epoch (then candidate), with its crossings.
 struct Evidence {
@@ -223,7 +224,8 @@ struct Cells {
   Evidence evidence;
 };
 
-Cells split_into_cells(Evidence ev, const std::vector<raster::PlanPolygon>& polygons, double cell) {
+Cells split_into_cells(Evidence ev, const std::vector<raster::PlanPolygon>& polygons,
+                       const std::vector<double>& ceiling, double cell) {
   double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
   for (const raster::PlanPolygon& p : polygons) {
     x0 = std::min(x0, p.xmin), y0 = std::min(y0, p.ymin);
@@ -293,6 +295,7 @@ Cells split_into_cells(Evidence ev, const std::vector<raster::PlanPolygon>& poly
       double next_y = std::abs(dy) > 1e-12
                           ? (y1 - static_cast<double>(row + (dy < 0)) * cell - ev.y[p]) / dy
                           : INFINITY;
+      t_out = std::min(t_out, (ceiling[f] - z0) / t_el);  // beyond: too high for its cells
       while (t <= t_out && col >= 0 && row >= 0 && col < grid.width && row < grid.height) {
         const std::int32_t u = unit_of[static_cast<std::size_t>(row * grid.width + col)];
         if (u >= 0 && out.footprint[static_cast<std::size_t>(u)] == f)
@@ -662,7 +665,16 @@ JointFit fit_joint_roofs(const gnss::MapObservations& obs, const raster::Buildin
   std::vector<raster::PlanPolygon> polygons;
   for (const raster::Building& b : buildings.buildings)
     polygons.push_back(raster::make_plan_polygon(b.rings));
-  Cells cells = split_into_cells(std::move(ev), polygons, st.cell_m);
+  // A path is followed through a footprint's cells until it is kCellHeadroom above the
+  // footprint's roof: a cell roof that high would take far more evidence than its prior allows
+  // (on large blocks the cells of every path otherwise run to gigabytes).
+  std::vector<double> ceiling(F, INFINITY);
+  for (std::size_t f = 0; f < F; ++f) {
+    const double top = std::max(std::isfinite(choice[f].flat_top) ? choice[f].flat_top : -INFINITY,
+                                choice[f].roof.top);
+    if (std::isfinite(top)) ceiling[f] = top + kCellHeadroom;
+  }
+  Cells cells = split_into_cells(std::move(ev), polygons, ceiling, st.cell_m);
   fit.seconds.push_back(lap());
   const std::size_t U = cells.footprint.size();
   JointSettings flat = st;
