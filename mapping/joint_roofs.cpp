@@ -10,9 +10,9 @@
 #include <numbers>
 #include <numeric>
 
-#include "core/counter_rng.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "mapping/joint_evidence.hpp"
 #include "raster/footprint_cells.hpp"
 #include "raster/footprint_geometry.hpp"
 
@@ -35,282 +35,6 @@ namespace {
 
 constexpr double kInterval = 1.92;      // half the chi-squared(1) 95 % quantile
 constexpr double kCellHeadroom = 20.0;  // m above a footprint's roof: its cells stop there
-
-// Every candidate path of every epoch, grouped by epoch (then candidate), with its crossings.
-struct Evidence {
-  std::size_t epochs = 0;
-  int candidates = 1;
-  std::vector<std::uint32_t> epoch_first;     // epochs + 1 offsets into the paths
-  std::vector<std::uint16_t> candidate;       // per path
-  std::vector<float> blocked_log_ratio;       // per path: log P(z | blocked) - log P(z | free)
-  std::vector<float> tan_el;                  // per path
-  std::vector<double> x, y;                   // per path: the candidate position
-  std::vector<float> dir_x, dir_y, z0;        // per path: its direction, and height at the start
-  std::vector<std::uint32_t> crossing_first;  // paths + 1 offsets into the crossings
-  std::vector<std::uint32_t> footprint;       // per crossing: the footprint, or cell, entered
-  std::vector<float> height_m;                // per crossing: where the path enters it
-  std::vector<std::uint8_t> inside;           // per (epoch, candidate): weight 0
-  std::vector<double> clutter;                // per elevation band: blocked by no footprint
-};
-
-// Epoch of each observation: its (time, receiver) pair, numbered in first-seen order.
-std::vector<std::uint32_t> number_epochs(const gnss::MapObservations& obs, std::size_t& epochs,
-                                         std::vector<std::uint32_t>& receiver_of_epoch) {
-  std::vector<std::uint32_t> order(obs.size());
-  std::iota(order.begin(), order.end(), 0u);
-  std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-    if (obs.time[a] != obs.time[b]) return obs.time[a] < obs.time[b];
-    return obs.receiver[a] < obs.receiver[b];
-  });
-  std::vector<std::uint32_t> epoch(obs.size());
-  epochs = 0;
-  for (std::size_t k = 0; k < order.size(); ++k) {
-    const std::uint32_t i = order[k], prev = k ? order[k - 1] : 0;
-    if (k == 0 || obs.time[i] != obs.time[prev] || obs.receiver[i] != obs.receiver[prev]) {
-      ++epochs;
-      receiver_of_epoch.push_back(obs.receiver[i]);
-    }
-    epoch[i] = static_cast<std::uint32_t>(epochs - 1);
-  }
-  return epoch;
-}
-
-// The share of signals blocked by something that is not a footprint (trees, buildings beyond
-// the footprints' extent, the difference between a roof and its model), from the signals whose
-// path enters no footprint from any candidate position: the weight eps that maximises
-// sum log((1 - eps) r + eps) over their likelihood ratios r = P(z | free) / P(z | blocked), per
-// band of kClutterBand degrees of elevation (a band with fewer than kClutterMinimum signals
-// takes the share over all of them). Classes by the rise of the path where it leaves the
-// footprints' extent, with or without the elevation, scored worse on the Delft simulation.
-constexpr double kClutterBand = 5.0;
-constexpr std::size_t kClutterBands = 18;
-constexpr std::size_t kClutterMinimum = 100;
-
-std::size_t clutter_band(double el_deg) {
-  return std::min(kClutterBands - 1,
-                  static_cast<std::size_t>(std::max(0.0, el_deg) / kClutterBand));
-}
-
-double clutter_share(const std::vector<double>& ratios) {
-  const auto slope = [&](double eps) {
-    double d = 0;
-    for (const double r : ratios) d += (1.0 - r) / ((1.0 - eps) * r + eps);
-    return d;
-  };
-  if (ratios.empty() || slope(0.0) <= 0) return 0.0;
-  double lo = 0.0, hi = 0.99;
-  if (slope(hi) >= 0) return hi;
-  for (int it = 0; it < 50; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    (slope(mid) > 0 ? lo : hi) = mid;
-  }
-  return 0.5 * (lo + hi);
-}
-
-std::vector<double> clutter_by_elevation(const gnss::MapObservations& obs,
-                                         const std::vector<std::uint8_t>& enters,
-                                         const std::vector<double>& log_ratio,
-                                         const SignalSettings& signals) {
-  std::vector<std::vector<double>> ratios(kClutterBands);
-  std::vector<double> all;
-  for (std::size_t i = 0; i < obs.size(); ++i) {
-    if (enters[i] || !std::isfinite(log_ratio[i]) || !(obs.el_deg[i] > signals.min_elevation_deg))
-      continue;
-    ratios[clutter_band(obs.el_deg[i])].push_back(std::exp(log_ratio[i]));
-    all.push_back(std::exp(log_ratio[i]));
-  }
-  const double pooled = clutter_share(all);
-  std::vector<double> out(kClutterBands, pooled);
-  for (std::size_t b = 0; b < kClutterBands; ++b)
-    if (ratios[b].size() >= kClutterMinimum) out[b] = clutter_share(ratios[b]);
-  return out;
-}
-
-Evidence gather_evidence(const gnss::MapObservations& obs, const raster::BuildingSet& buildings,
-                         const SignalSettings& signals, const JointSettings& st,
-                         kernels::Backend& backend) {
-  Evidence ev;
-  std::vector<std::uint32_t> receiver_of_epoch;
-  const std::vector<std::uint32_t> epoch = number_epochs(obs, ev.epochs, receiver_of_epoch);
-  ev.candidates = st.position_sigma_m > 0 ? st.position_samples : 1;
-  const auto P = static_cast<std::size_t>(ev.candidates);
-  // The table with one receiver position per epoch, moved to each candidate in turn.
-  gnss::MapObservations moved = obs;
-  moved.receiver = epoch;
-  moved.x.resize(ev.epochs), moved.y.resize(ev.epochs), moved.z.resize(ev.epochs);
-  moved.convergence_deg.resize(ev.epochs);
-  for (std::size_t e = 0; e < ev.epochs; ++e) {
-    moved.z[e] = obs.z[receiver_of_epoch[e]];
-    moved.convergence_deg[e] = obs.convergence_deg[receiver_of_epoch[e]];
-  }
-  SignalSettings crossing = signals;
-  if (std::isnan(crossing.impute_dbhz)) crossing.impute_dbhz = 10;  // kept; the value is unused
-  const CounterRng rng(st.seed);
-  const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
-  ev.inside.assign(ev.epochs * P, 0);
-  std::vector<double> candidate_x(ev.epochs * P), candidate_y(ev.epochs * P);
-  struct Row {
-    std::uint32_t epoch, candidate, path;
-  };
-  std::vector<Row> rows;
-  std::vector<FootprintSignals> passes;
-  for (std::size_t c = 0; c < P; ++c) {
-    const double u = (static_cast<double>(c) + 0.5) / static_cast<double>(P);
-    const double radius = P == 1 ? 0.0 : st.position_sigma_m * std::sqrt(-2.0 * std::log1p(-u));
-    for (std::size_t e = 0; e < ev.epochs; ++e) {
-      const double turn = 2.0 * std::numbers::pi * rng.uniform(41, e);
-      const double angle = turn + golden * static_cast<double>(c);
-      moved.x[e] = candidate_x[e * P + c] = obs.x[receiver_of_epoch[e]] + radius * std::sin(angle);
-      moved.y[e] = candidate_y[e * P + c] = obs.y[receiver_of_epoch[e]] + radius * std::cos(angle);
-    }
-    passes.push_back(cross_footprints(moved, buildings, crossing, backend));
-    const FootprintSignals& sig = passes.back();
-    for (const std::uint32_t i : sig.inside_rows) ev.inside[epoch[i] * P + c] = 1;
-    for (std::size_t p = 0; p < sig.paths(); ++p)
-      rows.push_back({epoch[sig.observation[p]], static_cast<std::uint32_t>(c),
-                      static_cast<std::uint32_t>(p)});
-  }
-  // Each signal's log P(z | free) - log P(z | blocked), and which ones enter a footprint.
-  std::vector<double> log_ratio(obs.size(), NAN);
-  for (std::size_t i = 0; i < obs.size(); ++i)
-    log_ratio[i] = obs.received[i] ? (std::isfinite(obs.cn0_dbhz[i])
-                                          ? st.sensor.log_ratio(obs.cn0_dbhz[i], obs.el_deg[i])
-                                          : NAN)
-                                   : st.sensor.missing_log_ratio();
-  std::vector<std::uint8_t> enters(obs.size(), 0);
-  for (const FootprintSignals& sig : passes) {
-    for (const std::uint32_t i : sig.observation) enters[i] = 1;
-    for (const std::uint32_t i : sig.inside_rows) enters[i] = 1;
-  }
-  ev.clutter = clutter_by_elevation(obs, enters, log_ratio, signals);
-  std::stable_sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) {
-    return a.epoch != b.epoch ? a.epoch < b.epoch : a.candidate < b.candidate;
-  });
-  ev.epoch_first.assign(ev.epochs + 1, 0);
-  for (const Row& r : rows) ++ev.epoch_first[r.epoch + 1];
-  std::partial_sum(ev.epoch_first.begin(), ev.epoch_first.end(), ev.epoch_first.begin());
-  ev.crossing_first.push_back(0);
-  for (const Row& r : rows) {
-    const FootprintSignals& sig = passes[r.candidate];
-    const std::uint32_t i = sig.observation[r.path];
-    // Blocked by a roof: P(z | blocked); free of every roof: still blocked by clutter with its
-    // class's share.
-    const double eps = ev.clutter[clutter_band(obs.el_deg[i])];
-    const double r_free = std::exp(log_ratio[i]);
-    ev.candidate.push_back(static_cast<std::uint16_t>(r.candidate));
-    ev.tan_el.push_back(static_cast<float>(obs.tan_el[i]));
-    const double az = obs.grid_az_deg[i] * std::numbers::pi / 180.0;
-    ev.x.push_back(candidate_x[r.epoch * P + r.candidate]);
-    ev.y.push_back(candidate_y[r.epoch * P + r.candidate]);
-    ev.dir_x.push_back(static_cast<float>(std::sin(az)));
-    ev.dir_y.push_back(static_cast<float>(std::cos(az)));
-    ev.z0.push_back(static_cast<float>(obs.receiver_z(i) - signals.height_offset_m));
-    ev.blocked_log_ratio.push_back(static_cast<float>(-std::log((1.0 - eps) * r_free + eps)));
-    for (std::uint32_t k = sig.first[r.path]; k < sig.first[r.path + 1]; ++k) {
-      ev.footprint.push_back(sig.crossings[k].footprint);
-      ev.height_m.push_back(sig.crossings[k].height_m);
-    }
-    ev.crossing_first.push_back(static_cast<std::uint32_t>(ev.footprint.size()));
-  }
-  return ev;
-}
-
-// Every footprint cut into cells of `cell` metres (the cells of a grid over the footprints' box
-// whose centres are inside it; a footprint with none is one cell of its own), and the evidence
-// read per cell: a path that enters a footprint enters each of its cells that it crosses from
-// there on, at the height where it crosses into that cell.
-struct Cells {
-  std::vector<std::uint32_t> footprint;  // per cell
-  Evidence evidence;
-};
-
-Cells split_into_cells(Evidence ev, const std::vector<raster::PlanPolygon>& polygons,
-                       const std::vector<double>& ceiling, double cell) {
-  double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
-  for (const raster::PlanPolygon& p : polygons) {
-    x0 = std::min(x0, p.xmin), y0 = std::min(y0, p.ymin);
-    x1 = std::max(x1, p.xmax), y1 = std::max(y1, p.ymax);
-  }
-  raster::Georef grid;
-  grid.transform = {x0, cell, y1, cell};
-  grid.width = static_cast<std::int64_t>(std::ceil((x1 - x0) / cell)) + 1;
-  grid.height = static_cast<std::int64_t>(std::ceil((y1 - y0) / cell)) + 1;
-  if (static_cast<double>(grid.width) * static_cast<double>(grid.height) > 4e8)
-    fail("joint: {} m cells over the footprints' {:.0f} x {:.0f} m box are too many", cell, x1 - x0,
-         y1 - y0);
-  std::vector<std::int32_t> unit_of(static_cast<std::size_t>(grid.width * grid.height), -1);
-  Cells out;
-  std::vector<std::int32_t> whole(polygons.size(), -1);
-  for (std::size_t f = 0; f < polygons.size(); ++f) {
-    std::size_t count = 0;
-    raster::for_each_cell_inside(grid, polygons[f], [&](std::size_t index) {
-      if (unit_of[index] >= 0) return;
-      unit_of[index] = static_cast<std::int32_t>(out.footprint.size());
-      out.footprint.push_back(static_cast<std::uint32_t>(f));
-      ++count;
-    });
-    if (count == 0) {
-      whole[f] = static_cast<std::int32_t>(out.footprint.size());
-      out.footprint.push_back(static_cast<std::uint32_t>(f));
-    }
-  }
-  Evidence& e = out.evidence;
-  // The paths as they are; the crossings anew.
-  e.epochs = ev.epochs;
-  e.candidates = ev.candidates;
-  e.epoch_first = std::move(ev.epoch_first);
-  e.candidate = std::move(ev.candidate);
-  e.blocked_log_ratio = std::move(ev.blocked_log_ratio);
-  e.tan_el = std::move(ev.tan_el);
-  e.inside = std::move(ev.inside);
-  e.clutter = std::move(ev.clutter);
-  e.crossing_first.assign(1, 0);
-  const auto push = [&](std::uint32_t unit, double z) {
-    e.footprint.push_back(unit);
-    e.height_m.push_back(static_cast<float>(z));
-  };
-  for (std::size_t p = 0; p + 1 < ev.crossing_first.size(); ++p) {
-    const double dx = ev.dir_x[p], dy = ev.dir_y[p], t_el = e.tan_el[p], z0 = ev.z0[p];
-    for (std::uint32_t k = ev.crossing_first[p]; k < ev.crossing_first[p + 1]; ++k) {
-      const std::uint32_t f = ev.footprint[k];
-      if (whole[f] >= 0) {
-        push(static_cast<std::uint32_t>(whole[f]), ev.height_m[k]);
-        continue;
-      }
-      const raster::PlanPolygon& poly = polygons[f];
-      // From the entry to where the path leaves the footprint's box.
-      double t = (ev.height_m[k] - z0) / t_el, t_out = INFINITY;
-      if (std::abs(dx) > 1e-12)
-        t_out = std::min(t_out, ((dx > 0 ? poly.xmax : poly.xmin) - ev.x[p]) / dx);
-      if (std::abs(dy) > 1e-12)
-        t_out = std::min(t_out, ((dy > 0 ? poly.ymax : poly.ymin) - ev.y[p]) / dy);
-      const double px = ev.x[p] + (t + 1e-6) * dx, py = ev.y[p] + (t + 1e-6) * dy;
-      auto col = static_cast<std::int64_t>(std::floor((px - x0) / cell));
-      auto row = static_cast<std::int64_t>(std::floor((y1 - py) / cell));
-      const double step_x = std::abs(dx) > 1e-12 ? cell / std::abs(dx) : INFINITY;
-      const double step_y = std::abs(dy) > 1e-12 ? cell / std::abs(dy) : INFINITY;
-      double next_x = std::abs(dx) > 1e-12
-                          ? (x0 + static_cast<double>(col + (dx > 0)) * cell - ev.x[p]) / dx
-                          : INFINITY;
-      double next_y = std::abs(dy) > 1e-12
-                          ? (y1 - static_cast<double>(row + (dy < 0)) * cell - ev.y[p]) / dy
-                          : INFINITY;
-      t_out = std::min(t_out, (ceiling[f] - z0) / t_el);  // beyond: too high for its cells
-      while (t <= t_out && col >= 0 && row >= 0 && col < grid.width && row < grid.height) {
-        const std::int32_t u = unit_of[static_cast<std::size_t>(row * grid.width + col)];
-        if (u >= 0 && out.footprint[static_cast<std::size_t>(u)] == f)
-          push(static_cast<std::uint32_t>(u), z0 + t * t_el);
-        if (next_x < next_y) {
-          t = next_x, next_x += step_x, col += dx > 0 ? 1 : -1;
-        } else {
-          t = next_y, next_y += step_y, row += dy > 0 ? -1 : 1;
-        }
-      }
-    }
-    e.crossing_first.push_back(static_cast<std::uint32_t>(e.footprint.size()));
-  }
-  return out;
-}
 
 // One footprint's roof grid: candidate roof k is low + k step; a path entering at z is blocked
 // by roofs from bin(z) up.
@@ -366,7 +90,7 @@ RoofChoice choose_roof(const RoofGrid& g, const double* ll, double depth) {
 // One roof's update then reads only the paths that enter that footprint.
 class JointProblem {
  public:
-  JointProblem(const Evidence& ev, std::size_t footprints, const JointSettings& st)
+  JointProblem(const JointEvidence& ev, std::size_t footprints, const JointSettings& st)
       : P_(static_cast<std::size_t>(ev.candidates)),
         depths_(st.roof_depths_m),
         inside_(ev.inside),
@@ -632,7 +356,7 @@ JointFit fit_joint_roofs(const gnss::MapObservations& obs, const raster::Buildin
     clock = now;
     return s;
   };
-  Evidence ev = gather_evidence(obs, buildings, signals, st, backend);
+  JointEvidence ev = gather_joint_evidence(obs, buildings, signals, st, backend);
   JointFit fit;
   fit.seconds.push_back(lap());
   fit.epochs = ev.epochs;
@@ -674,7 +398,7 @@ JointFit fit_joint_roofs(const gnss::MapObservations& obs, const raster::Buildin
                                 choice[f].roof.top);
     if (std::isfinite(top)) ceiling[f] = top + kCellHeadroom;
   }
-  Cells cells = split_into_cells(std::move(ev), polygons, ceiling, st.cell_m);
+  JointCells cells = split_joint_cells(std::move(ev), polygons, ceiling, st.cell_m);
   fit.seconds.push_back(lap());
   const std::size_t U = cells.footprint.size();
   JointSettings flat = st;
