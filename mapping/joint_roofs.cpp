@@ -6,8 +6,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <limits>
-#include <numbers>
 #include <numeric>
 
 #include "core/error.hpp"
@@ -96,19 +94,18 @@ class JointProblem {
         inside_(ev.inside),
         candidate_(ev.candidate),
         tan_el_(ev.tan_el),
+        log_ratio_(ev.blocked_log_ratio),
         entries_(footprints),
         groups_(footprints),
         grids_(footprints),
         roofs_(footprints) {
     const std::size_t paths = ev.candidate.size();
     path_epoch_.resize(paths);
-    log_ratio_.resize(paths);
     exp_ratio_.resize(paths);
     std::vector<double> lo(footprints, INFINITY), hi(footprints, -INFINITY);
     for (std::size_t e = 0; e < ev.epochs; ++e)
       for (std::uint32_t p = ev.epoch_first[e]; p < ev.epoch_first[e + 1]; ++p) {
         path_epoch_[p] = static_cast<std::uint32_t>(e);
-        log_ratio_[p] = ev.blocked_log_ratio[p];
         exp_ratio_[p] = std::exp(static_cast<double>(ev.blocked_log_ratio[p]));
         for (std::uint32_t k = ev.crossing_first[p]; k < ev.crossing_first[p + 1]; ++k) {
           const std::uint32_t f = ev.footprint[k];
@@ -304,8 +301,9 @@ class JointProblem {
   const std::vector<std::uint16_t>& candidate_;
   const std::vector<float>& tan_el_;
   std::vector<std::uint32_t> path_epoch_;
-  std::vector<double> log_ratio_,
-      exp_ratio_;                            // per path: log and ratio P(z | blocked) / P(z | free)
+  // Per path: log P(z | blocked) - log P(z | free) (the evidence's), and its exponential.
+  const std::vector<float>& log_ratio_;
+  std::vector<double> exp_ratio_;
   std::vector<std::vector<Entry>> entries_;  // per footprint, in path order
   std::vector<std::vector<std::uint32_t>>
       groups_;  // per footprint: its epochs' first entries + end
