@@ -2,8 +2,10 @@
 // the DSM inside it minus the median of the DTM there (footprints at least --min-height tall);
 // prints, per method, the median and 90th percentile of |error| over the footprints with an
 // estimate, the bias, and how many had one; with --by-signals, the same per band of contributing
-// signals (the paper's Fig. 12 question).
+// signals (the paper's Fig. 12 question); with --errors, every scored row as CSV
+// (id,method,truth_m,height_m,error_m,signals,area_m2) for finding where a method fails.
 //   heights_eval --heights h.csv --footprints f.geojson --dsm dsm.tif --dtm dtm.tif [--by-signals]
+//                [--errors rows.csv]
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
@@ -23,7 +25,7 @@
 using namespace umbra;
 
 int main(int argc, char** argv) {
-  std::string heights, footprints, dsm_path, dtm_path, label = "-";
+  std::string heights, footprints, dsm_path, dtm_path, errors_path, label = "-";
   double min_height = 2.5;
   bool by_signals = false;
   CLI::App app("Score umbra heights against a DSM");
@@ -34,17 +36,28 @@ int main(int argc, char** argv) {
   app.add_option("--min-height", min_height);
   app.add_option("--label", label, "First column of every row");
   app.add_flag("--by-signals", by_signals);
+  app.add_option("--errors", errors_path, "Write every scored row as CSV");
   CLI11_PARSE(app, argc, argv);
   try {
     const auto dsm = raster::RasterSource::open(dsm_path, raster::GridCheck::any).read_all();
     const auto dtm = raster::RasterSource::open(dtm_path, raster::GridCheck::any).read_all();
     const raster::BuildingSet set = raster::read_buildings(footprints, {});
-    std::map<std::string, double> truth;
+    std::map<std::string, double> truth, area;
     for (const raster::Building& b : set.buildings) {
       const raster::PlanPolygon p = raster::make_plan_polygon(b.rings);
-      const double roof = raster::percentile(raster::cells_inside(dsm, p), 90);
+      const std::vector<double> cells = raster::cells_inside(dsm, p);
+      const double roof = raster::percentile(cells, 90);
       const double ground = raster::percentile(raster::cells_inside(dtm, p), 50);
-      if (roof - ground >= min_height) truth[b.id] = roof - ground;
+      if (roof - ground < min_height) continue;
+      truth[b.id] = roof - ground;
+      area[b.id] = static_cast<double>(cells.size()) * dsm.georef.transform.cell_width_m *
+                   dsm.georef.transform.cell_height_m;
+    }
+    std::ofstream errors;
+    if (!errors_path.empty()) {
+      errors.open(errors_path);
+      if (!errors) throw Error(errors_path + ": cannot write");
+      errors << "id,method,truth_m,height_m,error_m,signals,area_m2\n";
     }
     std::ifstream in(heights);
     std::string line;
@@ -69,6 +82,9 @@ int main(int argc, char** argv) {
         continue;
       }
       rows[f[1]].push_back({std::stod(f[2]) - t->second, std::stod(f[5])});
+      if (errors.is_open())
+        errors << fmt::format("{},{},{:.2f},{},{:.2f},{},{:.0f}\n", f[0], f[1], t->second, f[2],
+                              std::stod(f[2]) - t->second, f[5], area[f[0]]);
     }
     const auto stats = [](const std::vector<Row>& r) {
       std::vector<double> a, e;

@@ -37,6 +37,7 @@ namespace {
 struct HeightsOptions {
   std::string observations, footprints, output, geojson, cityjson, plots, peaks, dtm;
   std::string method = "edge", occluders = "first", derivative = "sg", impute = "10";
+  std::string clutter = "map";
   raster::BuildingOptions buildings;
   mapping::SignalSettings signals;
   mapping::HeightSettings heights;
@@ -83,6 +84,13 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
     o.voxel.sensor = o.joint.sensor = voxel::read_sensor_model(o.sensor_config);
   o.voxel.rise_m = o.voxel_top.value_or(o.signals.max_rise_m);
   if (voxel_baseline) o.voxel.validate();
+  o.joint.clutter_voxel = o.voxel;
+  if (o.clutter == "map")
+    o.joint.clutter_map = true;
+  else if (o.clutter == "elevation")
+    o.joint.clutter_map = false;
+  else
+    fail("--clutter '{}' is unknown (map, elevation)", o.clutter);
   o.joint.step_m = o.heights.step_m;
   o.joint.seed = o.heights.seed;
   if (joint) o.joint.validate();
@@ -142,6 +150,11 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
         fit.positions_inside, fit.epochs_inside, fit.sweeps, fit.cells, fit.cell_sweeps,
         std::chrono::duration<double>(std::chrono::steady_clock::now() - joint_start).count(),
         fmt::join(fit.seconds, " "), fmt::join(fit.clutter, " "));
+    if (o.joint.clutter_map)
+      log::info(
+          "heights: joint: {} of {} signals pass under the clutter map; their share blocked by "
+          "no footprint per 5 degrees: {:.2f}",
+          fit.signals_under_map, obs.size(), fmt::join(fit.clutter_under_map, " "));
   }
 
   mapping::HeightReport report{buildings, estimates, {}};
@@ -279,6 +292,17 @@ void add_heights_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--cell-prior", o->joint.cell_prior_m,
                   "joint: scale of the Laplace prior that ties a cell's roof to its footprint's, m")
       ->check(finite_in(0.01, 100, "m"))
+      ->capture_default_str();
+  cmd->add_option("--clutter", o->clutter,
+                  "joint: what blocks signals besides the footprints: map (a share per elevation "
+                  "for the signals whose path passes under the voxel map's columns outside the "
+                  "footprints, set by --voxel-*, and another for the rest) or elevation (one "
+                  "share per elevation)")
+      ->capture_default_str();
+  cmd->add_option("--clutter-margin", o->joint.clutter_margin_m,
+                  "joint, --clutter map: the map's columns this close to a footprint are its own "
+                  "(position error smears its walls outwards), m")
+      ->check(finite_in(0, 100, "m"))
       ->capture_default_str();
   cmd->add_option("--roof-percentile", o->joint.roof_percentile,
                   "joint with cells: the footprint's height is this percentile of its cells' roofs")

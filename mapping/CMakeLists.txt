@@ -15,6 +15,7 @@ add_library(umbra_mapping
   composite_image.cpp
   building_heights.cpp
   voxel_baseline.cpp
+  joint_clutter.cpp
   joint_evidence.cpp
   joint_roofs.cpp
   crossing_bench.cpp

@@ -38,9 +38,10 @@ std::vector<std::uint32_t> number_epochs(const gnss::MapObservations& obs, std::
 // the footprints' extent, the difference between a roof and its model), from the signals whose
 // path enters no footprint from any candidate position: the weight eps that maximises
 // sum log((1 - eps) r + eps) over their likelihood ratios r = P(z | free) / P(z | blocked), per
-// band of kClutterBand degrees of elevation (a band with fewer than kClutterMinimum signals
-// takes the share over all of them). Classes by the rise of the path where it leaves the
-// footprints' extent, with or without the elevation, scored worse on the Delft simulation.
+// band of kClutterBand degrees of elevation and clutter class (a band with fewer than
+// kClutterMinimum signals takes the share over all of its class). Classes by the rise of the
+// path where it leaves the footprints' extent, with or without the elevation, scored worse on
+// the Delft simulation than the voxel map's clutter.
 constexpr double kClutterBand = 5.0;
 constexpr std::size_t kClutterBands = 18;
 constexpr std::size_t kClutterMinimum = 100;
@@ -66,22 +67,33 @@ double clutter_share(const std::vector<double>& ratios) {
   return 0.5 * (lo + hi);
 }
 
+std::size_t clutter_index(std::span<const std::uint8_t> under_clutter, std::size_t i,
+                          double el_deg) {
+  return (under_clutter.empty() ? 0 : under_clutter[i]) * kClutterBands + clutter_band(el_deg);
+}
+
 std::vector<double> clutter_by_elevation(const gnss::MapObservations& obs,
                                          const std::vector<std::uint8_t>& enters,
                                          const std::vector<double>& log_ratio,
-                                         const SignalSettings& signals) {
-  std::vector<std::vector<double>> ratios(kClutterBands);
-  std::vector<double> all;
+                                         const SignalSettings& signals,
+                                         std::span<const std::uint8_t> under_clutter) {
+  const std::size_t classes = under_clutter.empty() ? 1 : 2;
+  std::vector<std::vector<double>> ratios(classes * kClutterBands), all(classes);
   for (std::size_t i = 0; i < obs.size(); ++i) {
     if (enters[i] || !std::isfinite(log_ratio[i]) || !(obs.el_deg[i] > signals.min_elevation_deg))
       continue;
-    ratios[clutter_band(obs.el_deg[i])].push_back(std::exp(log_ratio[i]));
-    all.push_back(std::exp(log_ratio[i]));
+    const std::size_t k = clutter_index(under_clutter, i, obs.el_deg[i]);
+    ratios[k].push_back(std::exp(log_ratio[i]));
+    all[k / kClutterBands].push_back(std::exp(log_ratio[i]));
   }
-  const double pooled = clutter_share(all);
-  std::vector<double> out(kClutterBands, pooled);
-  for (std::size_t b = 0; b < kClutterBands; ++b)
-    if (ratios[b].size() >= kClutterMinimum) out[b] = clutter_share(ratios[b]);
+  std::vector<double> out(classes * kClutterBands);
+  for (std::size_t c = 0; c < classes; ++c) {
+    const double pooled = clutter_share(all[c]);
+    for (std::size_t b = 0; b < kClutterBands; ++b) {
+      const std::vector<double>& r = ratios[c * kClutterBands + b];
+      out[c * kClutterBands + b] = r.size() >= kClutterMinimum ? clutter_share(r) : pooled;
+    }
+  }
   return out;
 }
 
@@ -90,7 +102,10 @@ std::vector<double> clutter_by_elevation(const gnss::MapObservations& obs,
 JointEvidence gather_joint_evidence(const gnss::MapObservations& obs,
                                     const raster::BuildingSet& buildings,
                                     const SignalSettings& signals, const JointSettings& st,
-                                    kernels::Backend& backend) {
+                                    kernels::Backend& backend,
+                                    std::span<const std::uint8_t> under_clutter) {
+  if (!under_clutter.empty() && under_clutter.size() != obs.size())
+    fail("joint: {} clutter classes for {} observations", under_clutter.size(), obs.size());
   JointEvidence ev;
   std::vector<std::uint32_t> receiver_of_epoch;
   const std::vector<std::uint32_t> epoch = number_epochs(obs, ev.epochs, receiver_of_epoch);
@@ -144,7 +159,7 @@ JointEvidence gather_joint_evidence(const gnss::MapObservations& obs,
     for (const std::uint32_t i : sig.observation) enters[i] = 1;
     for (const std::uint32_t i : sig.inside_rows) enters[i] = 1;
   }
-  ev.clutter = clutter_by_elevation(obs, enters, log_ratio, signals);
+  ev.clutter = clutter_by_elevation(obs, enters, log_ratio, signals, under_clutter);
   std::stable_sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) {
     return a.epoch != b.epoch ? a.epoch < b.epoch : a.candidate < b.candidate;
   });
@@ -157,7 +172,7 @@ JointEvidence gather_joint_evidence(const gnss::MapObservations& obs,
     const std::uint32_t i = sig.observation[r.path];
     // Blocked by a roof: P(z | blocked); free of every roof: still blocked by clutter with its
     // class's share.
-    const double eps = ev.clutter[clutter_band(obs.el_deg[i])];
+    const double eps = ev.clutter[clutter_index(under_clutter, i, obs.el_deg[i])];
     const double r_free = std::exp(log_ratio[i]);
     ev.candidate.push_back(static_cast<std::uint16_t>(r.candidate));
     ev.tan_el.push_back(static_cast<float>(obs.tan_el[i]));

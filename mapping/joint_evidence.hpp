@@ -3,6 +3,7 @@
 // epoch with the footprints it enters, its signal's log-likelihood ratio (with the clutter
 // share of its elevation), and the same read per cell of the footprints.
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "gnss/map_observations.hpp"
@@ -28,17 +29,21 @@ struct JointEvidence {
   std::vector<std::uint32_t> footprint;       // per crossing: the footprint, or cell, entered
   std::vector<float> height_m;                // per crossing: where the path enters it
   std::vector<std::uint8_t> inside;           // per (epoch, candidate): weight 0
-  std::vector<double> clutter;                // per elevation band: blocked by no footprint
+  // Per clutter class (clear, under the clutter map) and elevation band, class-major: the share
+  // blocked by no footprint.
+  std::vector<double> clutter;
 };
 
 // The epochs of `obs` (its (time, receiver) pairs), each with settings.position_samples
 // candidate positions (one, the reported, without a sigma); every candidate path through the
-// footprint crossing kernel of `backend`; the clutter share per elevation from the signals
-// whose path enters no footprint.
+// footprint crossing kernel of `backend`; the clutter share per class and elevation from the
+// signals whose path enters no footprint. `under_clutter`: per observation, 1 where its path
+// passes under the clutter map (mapping/joint_clutter.hpp); empty: one class.
 JointEvidence gather_joint_evidence(const gnss::MapObservations& obs,
                                     const raster::BuildingSet& buildings,
                                     const SignalSettings& signals, const JointSettings& settings,
-                                    kernels::Backend& backend);
+                                    kernels::Backend& backend,
+                                    std::span<const std::uint8_t> under_clutter = {});
 
 // Every footprint cut into cells of `cell` metres (the cells of a grid over the footprints' box
 // whose centres are inside it; a footprint with none is one cell of its own), and the evidence

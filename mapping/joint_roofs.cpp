@@ -10,6 +10,7 @@
 
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "mapping/joint_clutter.hpp"
 #include "mapping/joint_evidence.hpp"
 #include "raster/footprint_cells.hpp"
 #include "raster/footprint_geometry.hpp"
@@ -27,6 +28,9 @@ void JointSettings::validate() const {
       !(roof_depths_m.front() >= 0 && roof_depths_m.back() <= 50))
     fail("--roof-depths must ascend within [0, 50] m");
   sensor.validate("the sensor model");
+  if (!(clutter_margin_m >= 0 && clutter_margin_m <= 100))
+    fail("--clutter-margin {} must be in [0, 100] m", clutter_margin_m);
+  if (clutter_map) clutter_voxel.validate();
 }
 
 namespace {
@@ -354,8 +358,19 @@ JointFit fit_joint_roofs(const gnss::MapObservations& obs, const raster::Buildin
     clock = now;
     return s;
   };
-  JointEvidence ev = gather_joint_evidence(obs, buildings, signals, st, backend);
+  std::vector<raster::PlanPolygon> polygons;
+  for (const raster::Building& b : buildings.buildings)
+    polygons.push_back(raster::make_plan_polygon(b.rings));
   JointFit fit;
+  std::vector<std::uint8_t> under_clutter;
+  if (st.clutter_map) {
+    const voxel::FootprintRoofs map =
+        voxel::footprint_roofs(obs, polygons, st.clutter_voxel, backend);
+    under_clutter = paths_under_clutter(obs, map.heights, polygons, st.clutter_margin_m);
+    for (const std::uint8_t u : under_clutter) fit.signals_under_map += u;
+    fit.seconds.push_back(lap());
+  }
+  JointEvidence ev = gather_joint_evidence(obs, buildings, signals, st, backend, under_clutter);
   fit.seconds.push_back(lap());
   fit.epochs = ev.epochs;
   const auto P = static_cast<std::size_t>(ev.candidates);
@@ -365,7 +380,9 @@ JointFit fit_joint_roofs(const gnss::MapObservations& obs, const raster::Buildin
     fit.positions_inside += in;
     fit.epochs_inside += in == P;
   }
-  fit.clutter = ev.clutter;
+  constexpr std::size_t kBands = 18;
+  fit.clutter.assign(ev.clutter.begin(), ev.clutter.begin() + kBands);
+  fit.clutter_under_map.assign(ev.clutter.begin() + kBands, ev.clutter.end());
   std::vector<RoofChoice> choice(F);
   {
     JointProblem problem(ev, F, st);
@@ -384,9 +401,6 @@ JointFit fit_joint_roofs(const gnss::MapObservations& obs, const raster::Buildin
   fit.seconds.push_back(lap());
   if (!(st.cell_m > 0)) return fit;
   // Cells: each starts at its footprint's flat roof, which is also its prior's centre.
-  std::vector<raster::PlanPolygon> polygons;
-  for (const raster::Building& b : buildings.buildings)
-    polygons.push_back(raster::make_plan_polygon(b.rings));
   // A path is followed through a footprint's cells until it is kCellHeadroom above the
   // footprint's roof: a cell roof that high would take far more evidence than its prior allows
   // (on large blocks the cells of every path otherwise run to gigabytes).

@@ -7,7 +7,9 @@
 // buildings is part of the model instead of being filtered out: a path that a nearer roof
 // already blocks says nothing about the roofs behind it. What no footprint explains (trees,
 // buildings beyond the footprints) is a share of blocked signals per elevation, estimated from
-// the signals whose path enters no footprint.
+// the signals whose path enters no footprint, in two classes when the clutter is mapped: the
+// signals whose path passes under something the voxel map of the same signals holds outside
+// the footprints (mapping/joint_clutter.hpp), and the others.
 //
 // Receiver-position error: an epoch's reported position is the truth plus one Gaussian draw
 // (sigma per horizontal axis) shared by every signal of the epoch, so the likelihood of an epoch
@@ -32,6 +34,7 @@
 #include "mapping/building_heights.hpp"
 #include "mapping/footprint_signals.hpp"
 #include "raster/building_footprints.hpp"
+#include "voxel/footprint_roofs.hpp"
 #include "voxel/sensor_model.hpp"
 
 namespace umbra::mapping {
@@ -54,6 +57,11 @@ struct JointSettings {
   double roof_percentile = 90;
   std::uint64_t seed = 1;  // the per-epoch turn of the candidate pattern
   voxel::SensorModel sensor;
+  // Clutter classes from the voxel map of the same signals (`--clutter map`): its columns at
+  // least `clutter_margin_m` outside every footprint. Off: one class, by elevation only.
+  bool clutter_map = true;
+  double clutter_margin_m = 2.0;
+  voxel::FootprintRoofSettings clutter_voxel;
   void validate() const;
 };
 
@@ -75,8 +83,10 @@ struct JointFit {
   std::uint64_t positions_inside = 0;  // candidate positions inside a footprint (weight 0)
   std::uint64_t epochs_inside = 0;     // epochs with every candidate inside: not used
   // The share of signals blocked by something that is not a footprint, per 5 degrees of
-  // elevation from 0.
-  std::vector<double> clutter;
+  // elevation from 0: of the signals clear of the clutter map (all of them without one), and of
+  // those under it (empty without a map).
+  std::vector<double> clutter, clutter_under_map;
+  std::uint64_t signals_under_map = 0;  // signals whose path passes under the clutter map
 };
 
 // `signals` sets the paths as for the other methods (elevation cut, --max-rise, height offset);

@@ -71,8 +71,8 @@ FootprintRoofs footprint_roofs(const gnss::MapObservations& obs,
                     &evidence, &progress);
     progress.finish();
   }
-  const HeightRaster heights = height_raster(map, evidence, settings.update.initial_log_odds());
-  out.roofs = footprint_heights(heights, footprints);
+  out.heights = height_raster(map, evidence, settings.update.initial_log_odds());
+  out.roofs = footprint_heights(out.heights, footprints);
   out.rays = set.rays.size();
   out.voxels = map.known_voxels();
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

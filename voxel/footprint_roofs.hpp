@@ -12,6 +12,7 @@
 #include "raster/footprint_geometry.hpp"
 #include "voxel/accumulate.hpp"
 #include "voxel/footprint_heights.hpp"
+#include "voxel/height_raster.hpp"
 #include "voxel/sensor_model.hpp"
 
 namespace umbra::voxel {
@@ -29,6 +30,7 @@ struct FootprintRoofSettings {
 
 struct FootprintRoofs {
   std::vector<FootprintHeight> roofs;  // per footprint, elevations in the observations' frame
+  HeightRaster heights;                // the map's LOD1 columns (voxel/height_raster.hpp)
   MapVolume volume;
   std::uint64_t rays = 0, voxels = 0;
   double seconds = 0;
