@@ -223,6 +223,10 @@ TEST_F(CliHeights, TheJointFitFindsTheBlockAndVulkanGivesTheSameBytes) {
   r = test::run_umbra("-q " + args + (d / "js.csv").string() + " --position-sigma 1");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NEAR(std::stod(rows(d / "js.csv", header).at("joint")[2]), 18.0, 1.0);
+  // Clutter by elevation only (no voxel map): nothing but the block here, the same roof.
+  r = test::run_umbra("-q " + args + (d / "je.csv").string() + " --clutter elevation");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NEAR(std::stod(rows(d / "je.csv", header).at("joint")[2]), 18.0, 0.5);
   if (test::run_umbra("devices --json").exit_code != 0) return;  // no Vulkan here
   r = test::run_umbra("-q --backend vulkan " + args + (d / "jk.csv").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -262,6 +266,13 @@ TEST_F(CliHeights, BadInputIsOneLineAndLeavesNoOutput) {
                       " --method joint --roof-depths 4,2 -o " + out.string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("--roof-depths must ascend"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  r = test::run_umbra("-q heights " + (d / "sim.csv").string() + " " + (d / "b.geojson").string() +
+                      " --method joint --clutter trees -o " + out.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--clutter 'trees' is unknown (map, elevation)"), std::string::npos)
+      << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_FALSE(std::filesystem::exists(out));
 }

@@ -1,7 +1,8 @@
 // The joint roof fit (mapping/joint_roofs): on signals computed from exact prisms, every roof is
 // found, a roof behind a taller one included, and each is a maximum of the likelihood evaluated
-// here by brute force; candidate positions inside a footprint weigh nothing; the fit is the same
-// at any thread count.
+// here by brute force; a building the footprints do not hold is read as clutter from the voxel
+// map rather than as a higher roof; candidate positions inside a footprint weigh nothing; the
+// fit is the same at any thread count.
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
@@ -10,7 +11,9 @@
 
 #include "core/error.hpp"
 #include "kernels/backend.hpp"
+#include "mapping/joint_clutter.hpp"
 #include "mapping/joint_roofs.hpp"
+#include "raster/footprint_geometry.hpp"
 
 namespace umbra::mapping {
 namespace {
@@ -22,11 +25,11 @@ struct Box {
 // Two blocks side by side on flat ground: A (20 m) and, 10 m east of it, B (12 m).
 const std::vector<Box> kBoxes = {{0, 0, 20, 30, 20.0}, {30, 0, 45, 30, 12.0}};
 
-raster::BuildingSet buildings() {
+raster::BuildingSet buildings(const std::vector<Box>& boxes = kBoxes) {
   raster::BuildingSet set;
   set.crs_wkt = "EPSG:3857";
-  for (std::size_t i = 0; i < kBoxes.size(); ++i) {
-    const Box& b = kBoxes[i];
+  for (std::size_t i = 0; i < boxes.size(); ++i) {
+    const Box& b = boxes[i];
     raster::Building building;
     building.id.push_back(static_cast<char>('A' + i));
     building.rings = {{{b.x0, b.y0}, {b.x1, b.y0}, {b.x1, b.y1}, {b.x0, b.y1}, {b.x0, b.y0}}};
@@ -162,6 +165,80 @@ TEST(JointRoofs, CellsGiveTheNinetiethPercentileOfARoofOfTwoHeights) {
   EXPECT_LT(prism.roofs[0].roof_m, 19.0);
   EXPECT_GT(prism.roofs[0].roof_m, 10.0);
   EXPECT_NEAR(cells.roofs[1].roof_m, 12.0, 1.0);
+}
+
+TEST(JointRoofs, ABuildingTheFootprintsDoNotHoldIsClutterNotRoof) {
+  // A (8 m) is the only footprint; U, 40 m tall, stands 5 m east of it. The receivers west of A
+  // see U over A: paths that clear A's roof are blocked by U behind it. Most signals that enter
+  // no footprint are free (receivers in the open far away), so one clutter share per elevation
+  // is small and those signals raise A's roof (to 26 m); the voxel map of the same signals holds
+  // U (seen from its other sides too), and the signals under it get their own share.
+  const std::vector<Box> truth = {{0, 0, 20, 30, 8.0}, {25, 0, 45, 30, 40.0}};
+  const gnss::MapObservations obs = observations({{-30, 0},
+                                                  {-30, 8},
+                                                  {-30, 15},
+                                                  {-30, 22},
+                                                  {-30, 30},
+                                                  {-50, 15},
+                                                  {10, -20},
+                                                  {10, 50},
+                                                  {55, 15},
+                                                  {35, -10},
+                                                  {35, 40},
+                                                  {-150, -150},
+                                                  {-150, 150},
+                                                  {150, -150},
+                                                  {150, 150}},
+                                                 truth);
+  const raster::BuildingSet a_only = buildings({truth[0]});
+  const auto backend = kernels::make_cpu_backend();
+  JointSettings st;
+  st.cell_m = 0;
+  st.clutter_map = false;
+  const JointFit by_elevation = fit_joint_roofs(obs, a_only, SignalSettings{}, st, *backend);
+  st.clutter_map = true;
+  const JointFit mapped = fit_joint_roofs(obs, a_only, SignalSettings{}, st, *backend);
+  EXPECT_GT(by_elevation.roofs[0].roof_m, 12.0);
+  EXPECT_NEAR(mapped.roofs[0].roof_m, 8.0, 0.75);
+  EXPECT_GT(mapped.signals_under_map, 0u);
+  EXPECT_TRUE(by_elevation.clutter_under_map.empty());
+  ASSERT_EQ(mapped.clutter_under_map.size(), 18u);
+  // Under the map, signals at 20-25 degrees are mostly blocked; clear of it, almost none.
+  EXPECT_GT(mapped.clutter_under_map[4], 0.5);
+  EXPECT_LT(mapped.clutter[4], 0.1);
+}
+
+TEST(JointClutter, APathIsUnderClutterWhereItPassesBelowAnOutsideColumn) {
+  // A 100 x 100 m raster of 1 m columns on a floor at -5 m; a 20 m tower at x 60..65, y 40..45;
+  // a 30 m column at x 41, y 45, 1 m outside the footprint x 30..40, y 40..50.
+  voxel::HeightRaster h;
+  h.georef.width = h.georef.height = 100;
+  h.georef.transform = {0, 1, 100, 1};
+  h.height.assign(100 * 100, -5.0f);
+  for (int row = 55; row < 60; ++row)
+    for (int col = 60; col < 65; ++col) h.height[row * 100 + col] = 20.0f;
+  h.height[54 * 100 + 41] = 30.0f;
+  const std::vector<raster::PlanPolygon> footprint = {
+      raster::make_plan_polygon({{{30, 40}, {40, 40}, {40, 50}, {30, 50}, {30, 40}}})};
+  gnss::MapObservations obs;
+  const auto add = [&](double x, double y, double az, double tan_el) {
+    obs.x.push_back(x), obs.y.push_back(y), obs.z.push_back(0.0);
+    obs.convergence_deg.push_back(0.0);
+    obs.receiver.push_back(static_cast<std::uint32_t>(obs.x.size() - 1));
+    obs.grid_az_deg.push_back(az);
+    obs.tan_el.push_back(tan_el);
+    obs.el_deg.push_back(std::atan(tan_el) * 180 / std::numbers::pi);
+    obs.cn0_dbhz.push_back(40), obs.received.push_back(1), obs.time.push_back(0);
+  };
+  add(50.5, 42.5, 90, 0.5);   // east: 5 m up at the tower's wall (x 60), below its 20 m
+  add(50.5, 42.5, 90, 3.0);   // east, steep: 28.5 m up there, above it
+  add(50.5, 45.5, 270, 0.1);  // west: under the 30 m column at x 41, within 2 m of the footprint
+  add(50.5, 42.5, 0, 0.2);    // north: nothing but floor
+  add(99.5, 42.5, 90, 0.1);   // east from the raster's edge: leaves it at once
+  const std::vector<std::uint8_t> margin2 = paths_under_clutter(obs, h, footprint, 2.0);
+  EXPECT_EQ(margin2, (std::vector<std::uint8_t>{1, 0, 0, 0, 0}));
+  const std::vector<std::uint8_t> margin0 = paths_under_clutter(obs, h, footprint, 0.0);
+  EXPECT_EQ(margin0, (std::vector<std::uint8_t>{1, 0, 1, 0, 0}));
 }
 
 TEST(JointRoofs, CandidatePositionsInsideAFootprintWeighNothing) {
