@@ -123,11 +123,12 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
               signals.paths_beyond_capacity, kFootprintRayCapacity, kFootprintRayCapacity);
   std::vector<mapping::FootprintEstimate> estimates =
       mapping::estimate_heights(signals, o.heights, !o.plots.empty());
+  std::optional<voxel::HeightRaster> voxel_map;  // the baseline's, for the joint fit's clutter
   if (voxel_baseline) {
     std::vector<raster::PlanPolygon> polygons;
     for (const raster::Building& b : buildings.buildings)
       polygons.push_back(raster::make_plan_polygon(b.rings));
-    const voxel::FootprintRoofs roofs = voxel::footprint_roofs(obs, polygons, o.voxel, *backend);
+    voxel::FootprintRoofs roofs = voxel::footprint_roofs(obs, polygons, o.voxel, *backend);
     mapping::set_voxel_readings(estimates, roofs.roofs, o.signals.height_offset_m, signals);
     const voxel::Box3& box = roofs.volume.bounds;
     log::info(
@@ -135,11 +136,12 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
         "{:.1f},{:.1f},{:.1f}, {:.1f} s",
         roofs.rays, roofs.voxels, o.voxel.resolution_m, box.min[0], box.min[1], box.min[2],
         box.max[0], box.max[1], box.max[2], roofs.seconds);
+    voxel_map = std::move(roofs.heights);
   }
   if (joint) {
     const auto joint_start = std::chrono::steady_clock::now();
-    const mapping::JointFit fit =
-        mapping::fit_joint_roofs(obs, buildings, o.signals, o.joint, *backend);
+    const mapping::JointFit fit = mapping::fit_joint_roofs(
+        obs, buildings, o.signals, o.joint, *backend, voxel_map ? &*voxel_map : nullptr);
     mapping::set_external_readings(estimates, mapping::HeightMethod::joint, fit.roofs, signals,
                                    o.heights.min_signals);
     log::info(
@@ -257,17 +259,19 @@ void add_heights_command(CLI::App& app, const GlobalOptions& global) {
                   "the others as all,voxel,joint)")
       ->capture_default_str();
   cmd->add_option("--voxel-resolution", o->voxel.resolution_m,
-                  "voxel: voxel size of the baseline's noisy-or map, m")
+                  "voxel, and joint's --clutter map: voxel size of the noisy-or map, m")
       ->check(finite_in(0.05, 20, "m"))
       ->capture_default_str();
-  cmd->add_option("--voxel-margin", o->voxel.margin_m,
-                  "voxel: the map's box is the footprints' extent widened by this, m")
+  cmd->add_option(
+         "--voxel-margin", o->voxel.margin_m,
+         "voxel, joint's clutter map: its box is the footprints' extent widened by this, m")
       ->check(finite_in(0, 10000, "m"))
       ->capture_default_str();
-  cmd->add_option("--voxel-top", o->voxel_top,
-                  "voxel: the map's box reaches this far above the highest receiver, m (default: "
-                  "--max-rise; a city's tallest roof plus a few metres gives the same roofs "
-                  "sooner)")
+  cmd->add_option(
+         "--voxel-top", o->voxel_top,
+         "voxel, joint's clutter map: its box reaches this far above the highest receiver, m "
+         "(default: --max-rise; a city's tallest roof plus a few metres gives the same roofs "
+         "sooner)")
       ->check(finite_in(1, 2000, "m"));
   cmd->add_option("--sensor-config,--voxel-config", o->sensor_config,
                   "voxel, joint: sensor-model JSON (umbra voxel --print-config; default: its "

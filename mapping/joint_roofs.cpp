@@ -348,7 +348,7 @@ int sweep(JointProblem& problem, std::vector<RoofChoice>& choice, int max_sweeps
 
 JointFit fit_joint_roofs(const gnss::MapObservations& obs, const raster::BuildingSet& buildings,
                          const SignalSettings& signals, const JointSettings& st,
-                         kernels::Backend& backend) {
+                         kernels::Backend& backend, const voxel::HeightRaster* clutter_map) {
   st.validate();
   const std::size_t F = buildings.buildings.size();
   auto clock = std::chrono::steady_clock::now();
@@ -364,9 +364,12 @@ JointFit fit_joint_roofs(const gnss::MapObservations& obs, const raster::Buildin
   JointFit fit;
   std::vector<std::uint8_t> under_clutter;
   if (st.clutter_map) {
-    const voxel::FootprintRoofs map =
-        voxel::footprint_roofs(obs, polygons, st.clutter_voxel, backend);
-    under_clutter = paths_under_clutter(obs, map.heights, polygons, st.clutter_margin_m);
+    voxel::FootprintRoofs built;
+    if (!clutter_map) {
+      built = voxel::footprint_roofs(obs, polygons, st.clutter_voxel, backend);
+      clutter_map = &built.heights;
+    }
+    under_clutter = paths_under_clutter(obs, *clutter_map, polygons, st.clutter_margin_m);
     for (const std::uint8_t u : under_clutter) fit.signals_under_map += u;
     fit.seconds.push_back(lap());
   }

@@ -90,9 +90,12 @@ struct JointFit {
 };
 
 // `signals` sets the paths as for the other methods (elevation cut, --max-rise, height offset);
-// missing signals always count, with the sensor model's own likelihood.
+// missing signals always count, with the sensor model's own likelihood. `clutter_map`: the
+// height raster of the voxel map built with settings.clutter_voxel, when the caller has it
+// already (the voxel baseline's); else it is built here when settings.clutter_map.
 JointFit fit_joint_roofs(const gnss::MapObservations& obs, const raster::BuildingSet& buildings,
                          const SignalSettings& signals, const JointSettings& settings,
-                         kernels::Backend& backend);
+                         kernels::Backend& backend,
+                         const voxel::HeightRaster* clutter_map = nullptr);
 
 }  // namespace umbra::mapping
