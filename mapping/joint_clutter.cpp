@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "raster/footprint_cells.hpp"
+#include "raster/grid_walk.hpp"
 
 namespace umbra::mapping {
 
@@ -30,43 +31,25 @@ std::vector<std::uint8_t> paths_under_clutter(const gnss::MapObservations& obs,
     if (!own.data[k] && std::isfinite(heights.height[k])) top = std::max(top, heights.height[k]);
 
   std::vector<std::uint8_t> under(obs.size(), 0);
-  const double x0 = g.transform.origin_x, y1 = g.transform.origin_y;
   tbb::parallel_for(std::size_t{0}, obs.size(), [&](std::size_t i) {
     const double t_el = obs.tan_el[i];
     if (!(t_el > 0) || !std::isfinite(t_el)) return;
     const double az = obs.grid_az_deg[i] * std::numbers::pi / 180.0;
     const double dx = std::sin(az), dy = std::cos(az);
-    const double px = obs.x[obs.receiver[i]], py = obs.y[obs.receiver[i]];
     const double z0 = obs.receiver_z(i);
-    auto col = static_cast<std::int64_t>(std::floor((px - x0) / cell));
-    auto row = static_cast<std::int64_t>(std::floor((y1 - py) / cell));
-    const double step_x = std::abs(dx) > 1e-12 ? cell / std::abs(dx) : INFINITY;
-    const double step_y = std::abs(dy) > 1e-12 ? cell / std::abs(dy) : INFINITY;
-    double next_x = std::abs(dx) > 1e-12
-                        ? (x0 + static_cast<double>(col + (dx > 0)) * cell - px) / dx
-                        : INFINITY;
-    double next_y = std::abs(dy) > 1e-12
-                        ? (y1 - static_cast<double>(row + (dy < 0)) * cell - py) / dy
-                        : INFINITY;
     // The path's lowest point in a column is where it enters it (it rises as it goes).
-    double t = 0;
-    while (z0 + t * t_el <= top) {
-      if (col >= 0 && row >= 0 && col < g.width && row < g.height) {
-        const auto k = static_cast<std::size_t>(row * g.width + col);
-        if (!own.data[k] && heights.height[k] > z0 + t * t_el) {
-          under[i] = 1;
-          return;
-        }
-      } else if ((col < 0 && dx <= 0) || (col >= g.width && dx >= 0) || (row < 0 && dy >= 0) ||
-                 (row >= g.height && dy <= 0)) {
-        return;  // outside the raster and moving away from it
-      }
-      if (next_x < next_y) {
-        t = next_x, next_x += step_x, col += dx > 0 ? 1 : -1;
-      } else {
-        t = next_y, next_y += step_y, row += dy > 0 ? -1 : 1;
-      }
-    }
+    raster::walk_grid_cells(g.transform, obs.x[obs.receiver[i]], obs.y[obs.receiver[i]], dx, dy,
+                            0.0, [&](std::int64_t row, std::int64_t col, double t) {
+                              const double z = z0 + t * t_el;
+                              if (z > top) return false;
+                              if (col < 0 || row < 0 || col >= g.width || row >= g.height)
+                                // Outside the raster: on, unless moving away from it.
+                                return !((col < 0 && dx <= 0) || (col >= g.width && dx >= 0) ||
+                                         (row < 0 && dy >= 0) || (row >= g.height && dy <= 0));
+                              const auto k = static_cast<std::size_t>(row * g.width + col);
+                              if (!own.data[k] && heights.height[k] > z) under[i] = 1;
+                              return under[i] == 0;
+                            });
   });
   return under;
 }

@@ -8,6 +8,7 @@
 #include "core/counter_rng.hpp"
 #include "core/error.hpp"
 #include "raster/footprint_cells.hpp"
+#include "raster/grid_walk.hpp"
 
 namespace umbra::mapping {
 namespace {
@@ -252,28 +253,17 @@ JointCells split_joint_cells(JointEvidence ev, const std::vector<raster::PlanPol
         t_out = std::min(t_out, ((dx > 0 ? poly.xmax : poly.xmin) - ev.x[p]) / dx);
       if (std::abs(dy) > 1e-12)
         t_out = std::min(t_out, ((dy > 0 ? poly.ymax : poly.ymin) - ev.y[p]) / dy);
-      const double px = ev.x[p] + (t + 1e-6) * dx, py = ev.y[p] + (t + 1e-6) * dy;
-      auto col = static_cast<std::int64_t>(std::floor((px - x0) / cell));
-      auto row = static_cast<std::int64_t>(std::floor((y1 - py) / cell));
-      const double step_x = std::abs(dx) > 1e-12 ? cell / std::abs(dx) : INFINITY;
-      const double step_y = std::abs(dy) > 1e-12 ? cell / std::abs(dy) : INFINITY;
-      double next_x = std::abs(dx) > 1e-12
-                          ? (x0 + static_cast<double>(col + (dx > 0)) * cell - ev.x[p]) / dx
-                          : INFINITY;
-      double next_y = std::abs(dy) > 1e-12
-                          ? (y1 - static_cast<double>(row + (dy < 0)) * cell - ev.y[p]) / dy
-                          : INFINITY;
       t_out = std::min(t_out, (ceiling[f] - z0) / t_el);  // beyond: too high for its cells
-      while (t <= t_out && col >= 0 && row >= 0 && col < grid.width && row < grid.height) {
-        const std::int32_t u = unit_of[static_cast<std::size_t>(row * grid.width + col)];
-        if (u >= 0 && out.footprint[static_cast<std::size_t>(u)] == f)
-          push(static_cast<std::uint32_t>(u), z0 + t * t_el);
-        if (next_x < next_y) {
-          t = next_x, next_x += step_x, col += dx > 0 ? 1 : -1;
-        } else {
-          t = next_y, next_y += step_y, row += dy > 0 ? -1 : 1;
-        }
-      }
+      raster::walk_grid_cells(
+          grid.transform, ev.x[p], ev.y[p], dx, dy, t,
+          [&](std::int64_t row, std::int64_t col, double t_cell) {
+            if (t_cell > t_out || col < 0 || row < 0 || col >= grid.width || row >= grid.height)
+              return false;
+            const std::int32_t u = unit_of[static_cast<std::size_t>(row * grid.width + col)];
+            if (u >= 0 && out.footprint[static_cast<std::size_t>(u)] == f)
+              push(static_cast<std::uint32_t>(u), z0 + t_cell * t_el);
+            return true;
+          });
     }
     e.crossing_first.push_back(static_cast<std::uint32_t>(e.footprint.size()));
   }
