@@ -48,7 +48,7 @@ int main(int argc, char** argv) {
       const std::vector<double> cells = raster::cells_inside(dsm, p);
       const double roof = raster::percentile(cells, 90);
       const double ground = raster::percentile(raster::cells_inside(dtm, p), 50);
-      if (roof - ground < min_height) continue;
+      if (!(roof - ground >= min_height)) continue;  // NaN: outside the DSM
       truth[b.id] = roof - ground;
       area[b.id] = static_cast<double>(cells.size()) * dsm.georef.transform.cell_width_m *
                    dsm.georef.transform.cell_height_m;
