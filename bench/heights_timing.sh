@@ -3,7 +3,8 @@
 # epochs simulated over the bundled Delft DSM (2 m position error; 45 000 epochs give about 10^6
 # observations), then `umbra heights` for the 160 BGT footprints — the default (edge, 20
 # bootstrap replicates), every method without and with the bootstrap, the voxel baseline, the
-# joint fit (without and with the position mixture), and the default on one thread against two. Wall time and peak RSS per run (/usr/bin/time), the table's rows and
+# joint fit (without and with the position mixture, and without its clutter map), and the
+# default on one thread against two. Wall time and peak RSS per run (/usr/bin/time), the rows and
 # footprints with a height. Appends rows to bench/results/heights_timing.md.
 #   bash bench/heights_timing.sh [EPOCHS] [build]
 set -euo pipefail
@@ -47,5 +48,6 @@ run "all six methods, bootstrap 20, 2 threads" 2 --method all >/dev/null
 run "voxel baseline (1 m voxels), 2 threads" 2 --method voxel --bootstrap 0 >/dev/null
 run "joint, reported positions taken as true, 2 threads" 2 --method joint --bootstrap 0 >/dev/null
 run "joint, --position-sigma 2 (16 candidates), 2 threads" 2 --method joint --position-sigma 2 --bootstrap 0 >/dev/null
+run "joint, --position-sigma 2, --clutter elevation (no voxel map), 2 threads" 2 --method joint --position-sigma 2 --clutter elevation --bootstrap 0 >/dev/null
 echo "| $(date -u +%Y-%m-%d) | $(nproc) | $rows | 160 | default: 1 thread / 2 threads | $(python3 -c "print('%.2fx' % ($one / $two))") | | |" >>"$out"
 tail -n 6 "$out"
