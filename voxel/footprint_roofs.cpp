@@ -26,8 +26,10 @@ FootprintRoofs footprint_roofs(const gnss::MapObservations& obs,
                                const FootprintRoofSettings& settings, kernels::Backend& backend) {
   const auto start = std::chrono::steady_clock::now();
   settings.validate();
-  if (footprints.empty()) fail("--method voxel: no footprints");
-  if (obs.positions() == 0) fail("--method voxel: no observations");
+  if (footprints.empty())
+    fail("the voxel map over the footprints (--method voxel, --clutter map): no footprints");
+  if (obs.positions() == 0)
+    fail("the voxel map over the footprints (--method voxel, --clutter map): no observations");
   constexpr double inf = std::numeric_limits<double>::infinity();
   Box3 box{{inf, inf, inf}, {-inf, -inf, -inf}};
   for (const raster::PlanPolygon& p : footprints) {
@@ -60,7 +62,8 @@ FootprintRoofs footprint_roofs(const gnss::MapObservations& obs,
   const RaySet set = rays_from_observations(obs, out.volume, settings.sensor, PositionSampling{});
   if (set.rays.empty())
     fail(
-        "--method voxel: no observation's ray crosses the footprints' box ({:.1f}, {:.1f} .. "
+        "the voxel map over the footprints (--method voxel, --clutter map): no observation's "
+        "ray crosses the footprints' box ({:.1f}, {:.1f} .. "
         "{:.1f}, {:.1f})",
         box.min[0], box.min[1], box.max[0], box.max[1]);
 
