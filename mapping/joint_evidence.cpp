@@ -44,7 +44,6 @@ std::vector<std::uint32_t> number_epochs(const gnss::MapObservations& obs, std::
 // path where it leaves the footprints' extent, with or without the elevation, scored worse on
 // the Delft simulation than the voxel map's clutter.
 constexpr double kClutterBand = 5.0;
-constexpr std::size_t kClutterBands = 18;
 constexpr std::size_t kClutterMinimum = 100;
 
 std::size_t clutter_band(double el_deg) {
@@ -73,11 +72,11 @@ std::size_t clutter_index(std::span<const std::uint8_t> under_clutter, std::size
   return (under_clutter.empty() ? 0 : under_clutter[i]) * kClutterBands + clutter_band(el_deg);
 }
 
-std::vector<double> clutter_by_elevation(const gnss::MapObservations& obs,
-                                         const std::vector<std::uint8_t>& enters,
-                                         const std::vector<double>& log_ratio,
-                                         const SignalSettings& signals,
-                                         std::span<const std::uint8_t> under_clutter) {
+std::vector<double> clutter_shares(const gnss::MapObservations& obs,
+                                   const std::vector<std::uint8_t>& enters,
+                                   const std::vector<double>& log_ratio,
+                                   const SignalSettings& signals,
+                                   std::span<const std::uint8_t> under_clutter) {
   const std::size_t classes = under_clutter.empty() ? 1 : 2;
   std::vector<std::vector<double>> ratios(classes * kClutterBands), all(classes);
   for (std::size_t i = 0; i < obs.size(); ++i) {
@@ -160,7 +159,7 @@ JointEvidence gather_joint_evidence(const gnss::MapObservations& obs,
     for (const std::uint32_t i : sig.observation) enters[i] = 1;
     for (const std::uint32_t i : sig.inside_rows) enters[i] = 1;
   }
-  ev.clutter = clutter_by_elevation(obs, enters, log_ratio, signals, under_clutter);
+  ev.clutter = clutter_shares(obs, enters, log_ratio, signals, under_clutter);
   std::stable_sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) {
     return a.epoch != b.epoch ? a.epoch < b.epoch : a.candidate < b.candidate;
   });

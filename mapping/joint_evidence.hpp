@@ -15,6 +15,9 @@
 
 namespace umbra::mapping {
 
+// The clutter shares' elevation bands: 5 degrees each from 0.
+inline constexpr std::size_t kClutterBands = 18;
+
 // Every candidate path of every epoch, grouped by epoch (then candidate), with its crossings.
 struct JointEvidence {
   std::size_t epochs = 0;

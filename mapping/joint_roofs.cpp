@@ -383,9 +383,8 @@ JointFit fit_joint_roofs(const gnss::MapObservations& obs, const raster::Buildin
     fit.positions_inside += in;
     fit.epochs_inside += in == P;
   }
-  constexpr std::size_t kBands = 18;
-  fit.clutter.assign(ev.clutter.begin(), ev.clutter.begin() + kBands);
-  fit.clutter_under_map.assign(ev.clutter.begin() + kBands, ev.clutter.end());
+  fit.clutter.assign(ev.clutter.begin(), ev.clutter.begin() + kClutterBands);
+  fit.clutter_under_map.assign(ev.clutter.begin() + kClutterBands, ev.clutter.end());
   std::vector<RoofChoice> choice(F);
   {
     JointProblem problem(ev, F, st);
