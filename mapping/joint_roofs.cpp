@@ -107,6 +107,11 @@ class JointProblem {
     path_epoch_.resize(paths);
     exp_ratio_.resize(paths);
     std::vector<double> lo(footprints, INFINITY), hi(footprints, -INFINITY);
+    {  // Exact sizes: on large blocks the cells' entries are most of the fit's memory.
+      std::vector<std::size_t> count(footprints, 0);
+      for (const std::uint32_t f : ev.footprint) ++count[f];
+      for (std::size_t f = 0; f < footprints; ++f) entries_[f].reserve(count[f]);
+    }
     for (std::size_t e = 0; e < ev.epochs; ++e)
       for (std::uint32_t p = ev.epoch_first[e]; p < ev.epoch_first[e + 1]; ++p) {
         path_epoch_[p] = static_cast<std::uint32_t>(e);
