@@ -28,15 +28,12 @@ FootprintSignals cross_footprints(const gnss::MapObservations& obs,
   settings.validate();
   FootprintSignals out;
   // The footprints as edges in a local frame (floats hold centimetres within 100 km of it).
-  double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
   std::vector<raster::PlanPolygon> polygons;
-  for (const raster::Building& b : buildings.buildings) {
+  for (const raster::Building& b : buildings.buildings)
     polygons.push_back(raster::make_plan_polygon(b.rings));
-    const raster::PlanPolygon& p = polygons.back();
-    x0 = std::min(x0, p.xmin), y0 = std::min(y0, p.ymin);
-    x1 = std::max(x1, p.xmax), y1 = std::max(y1, p.ymax);
-  }
-  const double ox = std::round(0.5 * (x0 + x1)), oy = std::round(0.5 * (y0 + y1));
+  const raster::PlanBox extent = raster::extent_of(polygons);
+  const double ox = std::round(0.5 * (extent.xmin + extent.xmax));
+  const double oy = std::round(0.5 * (extent.ymin + extent.ymax));
   std::vector<float> boxes, edges;
   std::vector<std::uint32_t> edge_first{0};
   for (const raster::PlanPolygon& p : polygons) {

@@ -194,11 +194,8 @@ JointEvidence gather_joint_evidence(const gnss::MapObservations& obs,
 
 JointCells split_joint_cells(JointEvidence ev, const std::vector<raster::PlanPolygon>& polygons,
                              const std::vector<double>& ceiling, double cell) {
-  double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
-  for (const raster::PlanPolygon& p : polygons) {
-    x0 = std::min(x0, p.xmin), y0 = std::min(y0, p.ymin);
-    x1 = std::max(x1, p.xmax), y1 = std::max(y1, p.ymax);
-  }
+  const raster::PlanBox extent = raster::extent_of(polygons);
+  const double x0 = extent.xmin, y0 = extent.ymin, x1 = extent.xmax, y1 = extent.ymax;
   raster::Georef grid;
   grid.transform = {x0, cell, y1, cell};
   grid.width = static_cast<std::int64_t>(std::ceil((x1 - x0) / cell)) + 1;

@@ -6,6 +6,15 @@
 
 namespace umbra::raster {
 
+PlanBox extent_of(std::span<const PlanPolygon> polygons) {
+  PlanBox box;
+  for (const PlanPolygon& p : polygons) {
+    box.xmin = std::min(box.xmin, p.xmin), box.ymin = std::min(box.ymin, p.ymin);
+    box.xmax = std::max(box.xmax, p.xmax), box.ymax = std::max(box.ymax, p.ymax);
+  }
+  return box;
+}
+
 PlanPolygon make_plan_polygon(const std::vector<Ring>& rings) {
   PlanPolygon p;
   p.xmin = p.ymin = std::numeric_limits<double>::infinity();

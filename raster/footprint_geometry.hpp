@@ -5,7 +5,9 @@
 // it. The 3D-mapping paper's "intersection height" is the height of the signal path at that
 // crossing; its composite images put the crossing's perimeter position on their x axis. Used by
 // the sample-size metrics and the study; next by building heights and road-side cuboids.
+#include <cmath>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "raster/footprints.hpp"
@@ -17,6 +19,12 @@ struct PlanPolygon {
   double xmin = 0, ymin = 0, xmax = 0, ymax = 0;
 };
 PlanPolygon make_plan_polygon(const std::vector<Ring>& rings);
+
+// The box holding every polygon (infinite and inverted when there are none).
+struct PlanBox {
+  double xmin = INFINITY, ymin = INFINITY, xmax = -INFINITY, ymax = -INFINITY;
+};
+PlanBox extent_of(std::span<const PlanPolygon> polygons);
 
 enum class RayHitKind {
   miss,    // the path never passes over the footprint

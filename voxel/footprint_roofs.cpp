@@ -31,13 +31,8 @@ FootprintRoofs footprint_roofs(const gnss::MapObservations& obs,
   if (obs.positions() == 0)
     fail("the voxel map over the footprints (--method voxel, --clutter map): no observations");
   constexpr double inf = std::numeric_limits<double>::infinity();
-  Box3 box{{inf, inf, inf}, {-inf, -inf, -inf}};
-  for (const raster::PlanPolygon& p : footprints) {
-    box.min[0] = std::min(box.min[0], p.xmin);
-    box.min[1] = std::min(box.min[1], p.ymin);
-    box.max[0] = std::max(box.max[0], p.xmax);
-    box.max[1] = std::max(box.max[1], p.ymax);
-  }
+  const raster::PlanBox extent = raster::extent_of(footprints);
+  Box3 box{{extent.xmin, extent.ymin, inf}, {extent.xmax, extent.ymax, -inf}};
   for (std::size_t i = 0; i < obs.positions(); ++i) {
     box.min[2] = std::min(box.min[2], obs.z[i]);
     box.max[2] = std::max(box.max[2], obs.z[i]);
