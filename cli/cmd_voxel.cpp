@@ -39,6 +39,7 @@ struct VoxelOptions {
   std::string slice_png;
   double slice_northing = NAN;
   std::string memory, swap_dir, entropy;
+  std::string order = "auto";
   bool json = false;
 };
 
@@ -144,6 +145,9 @@ void run_voxel(const VoxelOptions& o, const GlobalOptions& global, voxel::RankGr
   job.sampling.sigma_v_m = o.position_sigma_v;
   job.sampling.seed = o.seed;
   job.update_map = o.update_map;
+  job.order = o.order == "tiles"  ? voxel::RayOrder::tiles
+              : o.order == "rays" ? voxel::RayOrder::rays
+                                  : voxel::RayOrder::automatic;
   job.map_output = o.output;
   job.height_raster = o.height_raster;
   job.height_png = o.height_png;
@@ -309,6 +313,13 @@ void add_voxel_command(CLI::App& app, const GlobalOptions& global, voxel::RankGr
                   "Bricks held in memory, e.g. 4G (default: no limit); the others page out by "
                   "256 x 256-voxel tiles to --swap-dir. Gives the same map; .ot/.bt, raster and "
                   "slice outputs read it all back, a .uvx output does not");
+  cmd->add_option("--order", o->order,
+                  "How rays meet the map: rays (batches against the whole map: every rule, "
+                  "backend and output), tiles (octomap rule, CPU, .uvx output: each 256 x "
+                  "256-voxel tile built on its own from the rays' pieces in it, the same map in "
+                  "far less time and memory), auto (tiles where they apply)")
+      ->check(CLI::IsMember({"auto", "rays", "tiles"}))
+      ->capture_default_str();
   cmd->add_option("--swap-dir", o->swap_dir,
                   "Where --memory pages tiles out (default: the system's temporary directory)");
   cmd->add_option("--height-raster", o->height_raster,

@@ -221,7 +221,9 @@ TEST(CliVoxel, UvxMapUnderAMemoryBudgetIsTheSameMap) {
         " --bounds 0,0,0,200,200,100 --resolution 0.5 --origin auto --update " + rule;
     auto r = test::run_umbra("voxel" + inputs + common + " -o " + (dir / "mem.uvx").string());
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    r = test::run_umbra("voxel" + inputs + common + " --memory 16M --swap-dir " +
+    // The octomap rule's map above was built tile by tile (--order auto); this one in batches
+    // of rays against the whole map, paged.
+    r = test::run_umbra("voxel" + inputs + common + " --order rays --memory 16M --swap-dir " +
                         dir.path().string() + " --json -o " + (dir / "paged.uvx").string());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_EQ(r.out.find("\"tiles_paged_out\": 0,"), std::string::npos) << r.out;
@@ -253,27 +255,38 @@ TEST(CliVoxel, UvxMapUnderAMemoryBudgetIsTheSameMap) {
     for (const char* d : {"mem.uvx", "paged.uvx", "ab.uvx", "abc.uvx"})
       std::filesystem::remove_all(dir / d);
   }
-  // A damaged tile: one line naming it, and no output.
+  // A damaged tile: one line naming it, and no output (in batches, and tile by tile).
+  for (const std::string rule : {"noisy-or", "octomap"}) {
+    const std::string common = " --bounds 0,0,0,200,200,100 --origin auto --update " + rule;
+    auto r = test::run_umbra("voxel --rays " + (dir / "a.csv").string() + common + " -o " +
+                             (dir / "a.uvx").string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    std::filesystem::path tile;
+    for (const auto& e : std::filesystem::directory_iterator(dir / "a.uvx" / "tiles"))
+      tile = e.path();
+    {
+      std::fstream f(tile, std::ios::in | std::ios::out | std::ios::binary);
+      f.seekp(200);
+      f.put('\x55');
+    }
+    // Quiet: tile by tile, the map is opened lazily, and its "continuing" line comes first.
+    r = test::run_umbra("-q voxel --rays " + (dir / "b.csv").string() + common + " --update-map " +
+                        (dir / "a.uvx").string() + " -o " + (dir / "b.uvx").string());
+    EXPECT_NE(r.exit_code, 0);
+    EXPECT_NE(r.err.find(tile.filename().string()), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("checksum"), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << rule << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "b.uvx")) << rule;
+    std::filesystem::remove_all(dir / "a.uvx");
+  }
+  // Tile by tile is for the octomap rule and a .uvx map: said in one line, nothing written.
   auto r =
       test::run_umbra("voxel --rays " + (dir / "a.csv").string() +
-                      " --bounds 0,0,0,200,200,100 --origin auto -o " + (dir / "a.uvx").string());
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  std::filesystem::path tile;
-  for (const auto& e : std::filesystem::directory_iterator(dir / "a.uvx" / "tiles"))
-    tile = e.path();
-  {
-    std::fstream f(tile, std::ios::in | std::ios::out | std::ios::binary);
-    f.seekp(200);
-    f.put('\x55');
-  }
-  r = test::run_umbra("voxel --rays " + (dir / "b.csv").string() +
-                      " --bounds 0,0,0,200,200,100 --origin auto --update-map " +
-                      (dir / "a.uvx").string() + " -o " + (dir / "b.uvx").string());
+                      " --bounds 0,0,0,200,200,100 --order tiles -o " + (dir / "n.uvx").string());
   EXPECT_NE(r.exit_code, 0);
-  EXPECT_NE(r.err.find(tile.filename().string()), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("checksum"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--order tiles"), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_FALSE(std::filesystem::exists(dir / "b.uvx"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "n.uvx"));
 }
 
 // --entropy: a band per voxel layer, each known voxel's entropy of its .ot log-odds, NaN for
@@ -372,6 +385,21 @@ TEST(CliVoxel, FootprintHeightsKeepEveryFieldAndAddTheEstimates) {
   EXPECT_GE(height_of("block"), 19.0);
   EXPECT_LE(height_of("block"), 23.0);
   EXPECT_LE(height_of("yard"), 1.0);
+
+  // Tile by tile (the octomap rule into a .uvx map) the raster, the heights and the map are the
+  // batch path's: the columns' rays are counted as the tiles are built, the map read back.
+  for (const std::string order : {"rays", "tiles"}) {
+    const auto o = test::run_umbra("voxel --rays " + (dir / "rays.csv").string() +
+                                   " --bounds 0,0,0,100,100,40 --update octomap --order " + order +
+                                   " -o " + (dir / (order + ".uvx")).string() + " --footprints " +
+                                   (dir / "fp.geojson").string() + " --footprint-heights " +
+                                   (dir / (order + ".geojson")).string() + " --height-raster " +
+                                   (dir / (order + ".tif")).string());
+    ASSERT_EQ(o.exit_code, 0) << o.err;
+  }
+  EXPECT_TRUE(file_bytes(dir / "rays.tif") == file_bytes(dir / "tiles.tif"));
+  EXPECT_TRUE(file_bytes(dir / "rays.geojson") == file_bytes(dir / "tiles.geojson"));
+  EXPECT_TRUE(files_under(dir / "rays.uvx") == files_under(dir / "tiles.uvx"));
 }
 
 TEST(CliVoxel, BadInputIsOneLineAndLeavesNoOutput) {

@@ -80,6 +80,43 @@ TEST(VoxelOctomap, KeysAndRayTraversalsEqualLiboctomaps) {
   }
 }
 
+// A walk resumed from the steps an earlier walk of the ray had taken (how --order tiles starts
+// a ray's piece in each tile) crosses exactly the rest of liboctomap's traversal.
+TEST(VoxelOctomap, AWalkResumedFromAnyStepCrossesTheRestOfLiboctomapsRay) {
+  for (const double resolution : {1.0, 0.25}) {
+    octomap::OcTree tree(resolution);
+    const voxel::OctomapGrid grid(resolution);
+    octomap::KeyRay oracle;
+    std::size_t resumed = 0;
+    for (const Ray& r : random_rays(400, 0.0, 9)) {
+      ASSERT_TRUE(tree.computeRayKeys(octomap::point3d(r.origin[0], r.origin[1], r.origin[2]),
+                                      octomap::point3d(r.end[0], r.end[1], r.end[2]), oracle));
+      const std::vector<octomap::OcTreeKey> keys(oracle.begin(), oracle.end());
+      std::vector<voxel::OctomapRayWalk::Steps> steps;
+      voxel::OctomapRayWalk whole(grid, r.origin, r.end);
+      if (whole.empty()) continue;
+      do steps.push_back(whole.steps());
+      while (whole.next());
+      ASSERT_EQ(steps.size(), keys.size());
+      for (std::size_t from = 0; from < keys.size(); from += 1 + from / 3) {
+        voxel::OctomapRayWalk walk(grid, r.origin, r.end);
+        walk.skip(steps[from]);
+        for (std::size_t i = from;; ++i) {
+          ASSERT_LT(i, keys.size());
+          ASSERT_EQ(walk.key(), (VoxelKey{keys[i][0], keys[i][1], keys[i][2]}))
+              << i << " from " << from;
+          if (!walk.next()) {
+            ASSERT_EQ(i + 1, keys.size());
+            break;
+          }
+        }
+        ++resumed;
+      }
+    }
+    EXPECT_GT(resumed, 4000u);
+  }
+}
+
 TEST(VoxelOctomap, FreeAndBlockedRaysGiveLiboctomapsVoxelsBitForBit) {
   for (const double blocked_share : {0.0, 0.3}) {
     const double resolution = 1.0;

@@ -15,6 +15,7 @@ add_library(umbra_voxel
   sensor_model.cpp
   rays.cpp
   accumulate.cpp
+  tile_sweep.cpp
   octomap_io.cpp
   height_raster.cpp
   entropy_raster.cpp

@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "core/default_init_allocator.hpp"
+#include "core/elapsed.hpp"
 #include "core/error.hpp"
 #include "core/progress.hpp"
 #include "kernels/host_workers.hpp"
@@ -16,10 +17,7 @@
 namespace umbra::voxel {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
+using Clock = SteadyClock;
 
 constexpr std::size_t kTraversalChunk = 256;  // rays per parallel traversal task
 
@@ -403,14 +401,14 @@ class BatchBuilder {
   std::uint64_t newly_touched_ = 0;
 };
 
-float octomap_update(const VoxelRay& ray, const UpdateSettings& s) {
+}  // namespace
+
+float octomap_ray_update(const VoxelRay& ray, const UpdateSettings& s) {
   const OctomapParameters& p = s.octomap;
   if (!s.soft) return (ray.log_ratio >= 0.0f ? p.miss : p.hit) * ray.weight;
   const float los = 1.0f / (1.0f + std::exp(-ray.log_ratio));
   return (los * p.miss + (1.0f - los) * p.hit) * ray.weight;
 }
-
-}  // namespace
 
 void UpdateSettings::validate() const {
   if (passes < 1 || passes > 100) fail("--passes {} must be 1..100", passes);
@@ -526,7 +524,7 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
         stats.voxel_updates += builder.incidences();
         update.resize(batch_rays.size());
         for (std::size_t r = 0; r < batch_rays.size(); ++r)
-          update[r] = octomap_update(batch_rays[r], settings);
+          update[r] = octomap_ray_update(batch_rays[r], settings);
         t = Clock::now();
         kernel.octomap(builder.map_batch(), update, map.clamp_min, map.clamp_max,
                        map.bricks.values());
@@ -573,7 +571,7 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
       } else {
         update.resize(batch_rays.size());
         for (std::size_t r = 0; r < batch_rays.size(); ++r)
-          update[r] = octomap_update(batch_rays[r], settings);
+          update[r] = octomap_ray_update(batch_rays[r], settings);
         kernel.octomap(batch, update, map.clamp_min, map.clamp_max, belief);
         stats.kernel_seconds += seconds_since(t);
         t = Clock::now();

@@ -36,6 +36,11 @@ struct UpdateSettings {
   float initial_log_odds() const;
 };
 
+// The octomap rule's log-odds change for every voxel the ray crosses: OctoMap's miss for a ray
+// the sensor model calls free, its hit for a blocked one (scaled by P(LOS) and P(blocked) with
+// `soft`), times the ray's weight.
+float octomap_ray_update(const VoxelRay& ray, const UpdateSettings& settings);
+
 // Rays through each voxel column of the map's box (the height raster's pixels): all, those the
 // sensor model calls LOS (P >= 0.5) and the others. Counted once per ray (in the first pass).
 struct ColumnEvidence {

@@ -3,6 +3,7 @@
 // at most half full, backward-shift erase so no tombstones). A lookup is one or two probes of
 // two flat arrays, where std::unordered_map chases a node pointer per lookup; lookups are on
 // every ray's path through the map.
+#include <algorithm>
 #include <cstdint>
 #include <utility>
 #include <vector>
@@ -26,6 +27,11 @@ class BrickIndex {
   // The key's value, inserting `value` where the key is absent (second: inserted).
   std::pair<std::uint32_t, bool> insert(std::uint64_t key, std::uint32_t value);
   bool erase(std::uint64_t key);
+  // Forgets every key, keeping the table's room.
+  void clear() {
+    std::fill(keys_.begin(), keys_.end(), kEmpty);
+    size_ = 0;
+  }
   std::size_t size() const { return size_; }
   std::size_t memory_bytes() const {
     return keys_.capacity() * sizeof(std::uint64_t) + values_.capacity() * sizeof(std::uint32_t);

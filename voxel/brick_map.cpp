@@ -132,6 +132,19 @@ void BrickMap::reserve_capacity(std::size_t bricks) {
   advise_arrays();
 }
 
+void BrickMap::clear() {
+  brick_index_.clear();
+  uniform_.clear();
+  brick_keys_.clear();
+  free_.clear();
+  values_.clear();
+  known_.clear();
+  touched_.clear();
+  used_.clear();
+  known_count_ = 0;
+  forget_cache();
+}
+
 void BrickMap::advise_arrays() const {
   advise_huge_pages(values_);
   advise_huge_pages(known_);

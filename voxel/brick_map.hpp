@@ -127,6 +127,8 @@ class BrickMap {
   // Room for this many dense bricks without moving the arrays (address space only: pages
   // become memory as bricks fill them), so that growing past a budget never copies the map.
   void reserve_capacity(std::size_t bricks);
+  // Forgets every brick, keeping the arrays' room (a scratch map reused tile after tile).
+  void clear();
 
   // Collapses every dense brick whose voxels are all known with one value (bit for bit) and
   // all or none touched; returns how many did.

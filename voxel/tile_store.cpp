@@ -158,6 +158,21 @@ void TileStore::load_tiles_of(std::span<const BrickMap::BrickKey> keys, BrickMap
   }
 }
 
+std::vector<std::uint64_t> TileStore::tiles_on_disk() const {
+  std::vector<std::uint64_t> tiles;
+  tiles.reserve(on_disk_.size());
+  for (const auto& [tile, entry] : on_disk_) tiles.push_back(tile);
+  std::sort(tiles.begin(), tiles.end());
+  return tiles;
+}
+
+bool TileStore::read_tile_copy(TileId tile, BrickMap& into) const {
+  const auto it = on_disk_.find(tile.packed());
+  if (it == on_disk_.end()) return false;
+  read_tile(it->second, tile, into);
+  return true;
+}
+
 void TileStore::load_all(BrickMap& bricks) {
   while (!on_disk_.empty()) load(on_disk_.begin()->first, bricks);
 }

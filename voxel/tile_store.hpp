@@ -10,6 +10,7 @@
 #include <functional>
 #include <span>
 #include <unordered_map>
+#include <vector>
 
 #include "voxel/brick_map.hpp"
 #include "voxel/tile_file.hpp"
@@ -41,6 +42,10 @@ class TileStore {
   void load_tiles_of(std::span<const BrickMap::BrickKey> keys, BrickMap& bricks);
   void load_all(BrickMap& bricks);
   bool has_tiles_on_disk() const { return !on_disk_.empty(); }
+  // The tiles on disk (by TileId::packed()), and one of them read into `into` without
+  // forgetting it (false when `tile` is not on disk); concurrent calls may read different tiles.
+  std::vector<std::uint64_t> tiles_on_disk() const;
+  bool read_tile_copy(TileId tile, BrickMap& into) const;
 
   // Over the map, in memory or on disk.
   std::uint64_t known_voxels(const BrickMap& bricks) const;

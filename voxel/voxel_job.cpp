@@ -9,7 +9,9 @@
 #include <new>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 
+#include "core/elapsed.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/progress.hpp"
@@ -22,15 +24,13 @@
 #include "voxel/height_raster.hpp"
 #include "voxel/octomap_io.hpp"
 #include "voxel/rank_job.hpp"
+#include "voxel/tile_sweep.hpp"
 #include "voxel/voxel_map_dir.hpp"
 
 namespace umbra::voxel {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
+using Clock = SteadyClock;
 
 std::uint64_t peak_rss_bytes() {
   rusage usage{};
@@ -91,7 +91,115 @@ RaySet read_rays_agreed(const VoxelJob& job, const std::filesystem::path& path, 
   return set;
 }
 
+using Inputs = std::vector<std::pair<std::filesystem::path, bool>>;  // path, is a table
+
+// --order tiles: every input's rays in order, cut into tiles and built tile by tile into the .uvx
+// map (voxel/tile_sweep.hpp). A failure leaves the directory as it was: the tiles it wrote go.
+void build_by_tiles(const VoxelJob& job, VoxelMap& map, ColumnEvidence* evidence,
+                    const Inputs& inputs, VoxelSummary& s) {
+  namespace fs = std::filesystem;
+  std::vector<VoxelRay> rays;
+  for (const auto& [path, is_observations] : inputs) {
+    const auto t = Clock::now();
+    RaySet set = read_rays(job, path, is_observations, nullptr);
+    s.read_seconds += seconds_since(t);
+    s.inputs += set.inputs;
+    s.rays += set.rays.size();
+    s.rays_outside += set.outside;
+    s.missing_signals += set.missing;
+    if (set.rays.empty()) log::warn("{}: none of its rays crosses the map's box", path.string());
+    if (rays.empty())
+      rays = std::move(set.rays);
+    else
+      rays.insert(rays.end(), set.rays.begin(), set.rays.end());
+  }
+  if (rays.empty()) return;
+  const fs::path dir = job.map_output, tiles_dir = dir / "tiles";
+  std::error_code ec;
+  const bool existed = fs::exists(dir);
+  std::set<fs::path> before;
+  for (const auto& e : fs::directory_iterator(tiles_dir, ec)) before.insert(e.path());
+  map.rule = UpdateRule::octomap;
+  map.clamp_min = job.update.octomap.clamp_min;
+  map.clamp_max = job.update.octomap.clamp_max;
+  try {
+    std::vector<MapTileEntry> entries;
+    const TileSweepStats swept =
+        sweep_tiles(map, rays, job.update, evidence, dir, entries, job.memory_budget);
+    rays = {};
+    const auto t = Clock::now();
+    const MapDirSummary written = write_voxel_map_manifest(map, dir, std::move(entries));
+    s.write_seconds += seconds_since(t);
+    s.update.add(swept.update);
+    s.order = RayOrder::tiles;
+    s.tiles_built = swept.tiles;
+    s.ray_pieces = swept.pieces;
+    s.tile_buffer_bytes = swept.peak_tile_bytes;
+    s.piece_bytes = swept.piece_bytes;
+    s.tiles.peak_resident_bytes = swept.peak_tile_bytes;
+    s.known_voxels = written.known_voxels;
+    s.occupied_voxels = written.occupied_voxels;
+    s.bricks = written.dense + written.uniform;
+    s.uniform_bricks = written.uniform;
+    s.map_bytes = swept.map_bytes;
+    s.bytes_per_voxel = s.known_voxels ? static_cast<double>(s.map_bytes) / s.known_voxels : 0.0;
+  } catch (...) {
+    if (!existed) {
+      fs::remove_all(dir, ec);
+    } else {
+      for (const auto& e : fs::directory_iterator(tiles_dir, ec))
+        if (before.count(e.path()) == 0) fs::remove(e.path(), ec);
+    }
+    throw;
+  }
+}
+
+// The outputs read from the whole map in memory: OctoMap files, the slice, the entropy, and the
+// column outputs (height raster and PNG, footprint heights).
+void write_whole_map_outputs(const VoxelJob& job, const VoxelMap& map,
+                             const ColumnEvidence& evidence, bool wants_columns, VoxelSummary& s) {
+  const auto t = Clock::now();
+  if (!job.map_output.empty() && is_octomap_path(job.map_output))
+    write_octomap(map, job.map_output);
+  if (!job.slice_png.empty()) write_slice_png(map, job.slice_northing, job.slice_png);
+  if (!job.entropy.empty()) write_entropy_raster(map, job.entropy);
+  if (wants_columns) {
+    const HeightRaster heights = height_raster(map, evidence, job.update.initial_log_odds());
+    if (!job.height_raster.empty()) write_height_raster(heights, job.height_raster);
+    if (!job.height_png.empty())
+      write_height_png(heights, job.volume.bounds.min[2], job.volume.bounds.max[2], job.height_png);
+    if (!job.footprint_heights.empty()) {
+      raster::FootprintFields fields;
+      fields.height.clear();  // no height field is needed
+      const raster::FootprintSet set = raster::read_footprints(job.footprints, fields);
+      const std::vector<FootprintHeight> fh = footprint_heights(heights, set);
+      std::vector<std::vector<double>> values;
+      for (const FootprintHeight& f : fh) {
+        values.push_back(
+            {f.height_m, f.height_low_m, f.height_high_m, static_cast<double>(f.rays)});
+        s.footprints_with_height += f.columns > 0;
+      }
+      s.footprints = fh.size();
+      raster::annotate_footprints(job.footprints, job.footprint_heights, kFootprintHeightFields,
+                                  values);
+    }
+  }
+  s.write_seconds += seconds_since(t);
+}
+
 }  // namespace
+
+const char* to_string(RayOrder order) {
+  switch (order) {
+    case RayOrder::automatic:
+      return "auto";
+    case RayOrder::rays:
+      return "rays";
+    case RayOrder::tiles:
+      return "tiles";
+  }
+  return "?";
+}
 
 VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankGroup* group) {
   const auto start = Clock::now();
@@ -112,13 +220,25 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
         "of the origin); move the origin into the area with --origin auto, or write a .uvx map",
         job.map_output.string());
   kernels::VoxelRayKernel& kernel = backend.get<kernels::VoxelRayKernel>();
+  const bool tiles_apply = job.update.rule == UpdateRule::octomap && group == nullptr &&
+                           kernel.indexes_whole_map() && !job.map_output.empty() &&
+                           is_voxel_map_dir(job.map_output) &&
+                           (job.update_map.empty() || is_voxel_map_dir(job.update_map));
+  if (job.order == RayOrder::tiles && !tiles_apply)
+    fail(
+        "voxel: --order tiles builds a .uvx map (-o NAME.uvx, --update-map a .uvx if any) with "
+        "the octomap rule, on the CPU backend, in one process");
+  const bool by_tiles =
+      job.order == RayOrder::tiles || (job.order == RayOrder::automatic && tiles_apply);
 
   VoxelMap map;
   map.volume = job.volume;
   map.store = std::make_unique<TileStore>(job.memory_budget, job.swap_dir);
   // Under a budget the brick arrays never move: twice the budget's bricks of address space
   // (a batch may need more than the budget for a while).
-  if (job.memory_budget > 0)
+  if (by_tiles) {
+    // Only the tiles being built are in memory, each in its own buffer.
+  } else if (job.memory_budget > 0)
     map.bricks.reserve_capacity(2 * job.memory_budget / BrickMap::kDenseBrickBytes);
   else
     try {
@@ -132,7 +252,8 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
     // A rank reads only its own tiles when they are read lazily (rays never reach the others),
     // else it reads all and forgets the others'. Rank 0 reads all: the others' tiles reach it
     // at the end, and its store must not hold old copies of them.
-    const bool lazy = job.memory_budget > 0 && (group == nullptr || group->rank() != 0);
+    const bool lazy =
+        by_tiles || (job.memory_budget > 0 && (group == nullptr || group->rank() != 0));
     if (is_voxel_map_dir(job.update_map))
       open_voxel_map_dir(job.update_map, map, lazy);
     else
@@ -168,7 +289,7 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
   MapDirSummary written;
   // Inputs in the order given, each one update of the map the earlier ones left: adding a
   // table to a map equals building from both.
-  std::vector<std::pair<std::filesystem::path, bool>> inputs;
+  Inputs inputs;
   for (const auto& p : job.observations) inputs.emplace_back(p, true);
   for (const auto& p : job.ray_files) inputs.emplace_back(p, false);
   const auto accumulate_inputs = [&] {
@@ -214,7 +335,9 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
     written = write_rank_tiles(map, job.map_output, *tiles, *group);
     s.write_seconds = seconds_since(t);
   };
-  if (group == nullptr) {
+  if (by_tiles) {
+    build_by_tiles(job, map, wants_columns ? &evidence : nullptr, inputs, s);
+  } else if (group == nullptr) {
     accumulate_inputs();
   } else {
     // An error names the rank and its tiles (mpirun names the rank of one that died).
@@ -243,6 +366,18 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
     s.total_seconds = seconds_since(start);
     return s;
   }
+  if (by_tiles) {
+    if (whole_map) {
+      log::info("voxel: reading the map back for the raster, slice and entropy outputs");
+      VoxelMap built;
+      built.volume = job.volume;
+      open_voxel_map_dir(job.map_output, built, /*lazy=*/false);
+      write_whole_map_outputs(job, built, evidence, wants_columns, s);
+    }
+    s.peak_rss_bytes = std::max(s.peak_rss_bytes, peak_rss_bytes());
+    s.total_seconds = seconds_since(start);
+    return s;
+  }
   s.known_voxels = map.known_voxels();
   s.bricks = map.store->dense_bricks(map.bricks) + map.store->uniform_bricks(map.bricks);
   s.uniform_bricks = map.store->uniform_bricks(map.bricks);
@@ -268,32 +403,8 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
     s.occupied_voxels = occupied.load();
   }
   s.tiles = map.store->stats();
-  if (!job.map_output.empty() && is_octomap_path(job.map_output))
-    write_octomap(map, job.map_output);
-  if (!job.slice_png.empty()) write_slice_png(map, job.slice_northing, job.slice_png);
-  if (!job.entropy.empty()) write_entropy_raster(map, job.entropy);
-  if (wants_columns) {
-    const HeightRaster heights = height_raster(map, evidence, job.update.initial_log_odds());
-    if (!job.height_raster.empty()) write_height_raster(heights, job.height_raster);
-    if (!job.height_png.empty())
-      write_height_png(heights, job.volume.bounds.min[2], job.volume.bounds.max[2], job.height_png);
-    if (!job.footprint_heights.empty()) {
-      raster::FootprintFields fields;
-      fields.height.clear();  // no height field is needed
-      const raster::FootprintSet set = raster::read_footprints(job.footprints, fields);
-      const std::vector<FootprintHeight> fh = footprint_heights(heights, set);
-      std::vector<std::vector<double>> values;
-      for (const FootprintHeight& f : fh) {
-        values.push_back(
-            {f.height_m, f.height_low_m, f.height_high_m, static_cast<double>(f.rays)});
-        s.footprints_with_height += f.columns > 0;
-      }
-      s.footprints = fh.size();
-      raster::annotate_footprints(job.footprints, job.footprint_heights, kFootprintHeightFields,
-                                  values);
-    }
-  }
   s.write_seconds = seconds_since(t);
+  write_whole_map_outputs(job, map, evidence, wants_columns, s);
   s.peak_rss_bytes = std::max(s.peak_rss_bytes, peak_rss_bytes());
   s.total_seconds = seconds_since(start);
   return s;
@@ -302,6 +413,7 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
 std::string VoxelSummary::json(const VoxelJob& job) const {
   nlohmann::ordered_json doc;
   doc["update"] = to_string(job.update.rule);
+  doc["order"] = to_string(order);
   doc["soft"] = job.update.soft;
   doc["passes"] = update.passes;
   doc["sensor_model"] = to_string(job.sensor.kind);
@@ -324,6 +436,12 @@ std::string VoxelSummary::json(const VoxelJob& job) const {
   doc["tiles_paged_out"] = tiles.tiles_paged_out;
   doc["tiles_read"] = tiles.tiles_read;
   doc["peak_resident_bytes"] = tiles.peak_resident_bytes;
+  if (order == RayOrder::tiles) {
+    doc["tiles_built"] = tiles_built;
+    doc["ray_pieces"] = ray_pieces;
+    doc["tile_buffer_bytes"] = tile_buffer_bytes;
+    doc["piece_bytes"] = piece_bytes;
+  }
   doc["map_bytes"] = map_bytes;
   doc["bytes_per_voxel"] = bytes_per_voxel;
   doc["peak_rss_bytes"] = peak_rss_bytes;

@@ -13,6 +13,14 @@
 
 namespace umbra::voxel {
 
+// How the rays meet the map: `rays`, in batches against the whole map (every rule and backend,
+// split over ranks; tiles paged to disk under --memory); `tiles`, each x/y tile built on its
+// own from the rays' pieces in it (voxel/tile_sweep.hpp: the octomap rule on the CPU with a
+// .uvx output, the same map in a fraction of the time and memory); `automatic`, tiles where
+// they apply.
+enum class RayOrder { automatic, rays, tiles };
+const char* to_string(RayOrder order);
+
 struct VoxelJob {
   std::vector<std::filesystem::path> observations;  // tables of `umbra obs` / `umbra simulate`
   std::vector<std::filesystem::path> ray_files;     // RAYS.csv
@@ -22,6 +30,7 @@ struct VoxelJob {
   UpdateSettings update;
   PositionSampling sampling;
   std::filesystem::path update_map;  // an existing .ot/.bt/.uvx to continue
+  RayOrder order = RayOrder::automatic;
   // The bricks held in memory (0: no limit); the others page out by tiles to `swap_dir`.
   std::size_t memory_budget = 0;
   std::filesystem::path swap_dir;
@@ -47,6 +56,11 @@ struct VoxelSummary {
   std::uint64_t peak_rss_bytes = 0;
   double read_seconds = 0, write_seconds = 0, total_seconds = 0;
   std::uint64_t footprints = 0, footprints_with_height = 0;
+  // --order tiles: the order taken, tiles built, ray pieces (one per ray and tile it crosses)
+  // and the peak bytes of the tile buffers and of the pieces' lists.
+  RayOrder order = RayOrder::rays;
+  std::uint64_t tiles_built = 0, ray_pieces = 0;
+  std::uint64_t tile_buffer_bytes = 0, piece_bytes = 0;
   // Split over ranks (voxel/ranks.hpp): how many, the ray copies sent to them and the bytes
   // the ranks sent each other (rays, ray sums, tiles, evidence).
   int ranks = 1;

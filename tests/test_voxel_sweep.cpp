@@ -1,0 +1,149 @@
+// The octomap rule tile by tile (voxel/tile_sweep.hpp) against the batch path it must equal:
+// the same .uvx bytes and the same rays per column over a map of many tiles (free, blocked,
+// soft and weighted rays), the same when continuing an existing map, and refused for noisy-or.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <random>
+
+#include "core/error.hpp"
+#include "kernels/backend.hpp"
+#include "tests/test_support.hpp"
+#include "voxel/accumulate.hpp"
+#include "voxel/tile_file.hpp"
+#include "voxel/tile_sweep.hpp"
+#include "voxel/voxel_map_dir.hpp"
+
+namespace umbra {
+namespace {
+
+using voxel::VoxelRay;
+
+// Street receivers over a SIDE x SIDE m area towards random azimuths and elevations, up to the
+// box's top; a third blocked, some with half weight (position samples), in no order.
+std::vector<VoxelRay> street_rays(int count, double side, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<VoxelRay> rays;
+  for (int i = 0; i < count; ++i) {
+    const double x = side * u(rng), y = side * u(rng);
+    const double az = 2 * M_PI * u(rng), el = (10 + 80 * u(rng)) * M_PI / 180;
+    const double len = 38 / std::sin(el);
+    VoxelRay r;
+    r.origin = {static_cast<float>(x), static_cast<float>(y), 1.5f};
+    r.end = {static_cast<float>(x + len * std::sin(az) * std::cos(el)),
+             static_cast<float>(y + len * std::cos(az) * std::cos(el)),
+             static_cast<float>(1.5 + len * std::sin(el))};
+    r.log_ratio = static_cast<float>(u(rng) < 0.33 ? -1 - 3 * u(rng) : 0.5 + 3 * u(rng));
+    r.weight = u(rng) < 0.2 ? 0.5f : 1.0f;
+    rays.push_back(r);
+  }
+  return rays;
+}
+
+// 0.5 m voxels: tiles of 128 m, so the 300 m area and its margin hold about 16 of them.
+voxel::VoxelMap map_over(double side) {
+  voxel::VoxelMap map;
+  map.volume.bounds = {{-80, -80, 0}, {side + 80, side + 80, 40}};
+  map.volume.resolution = 0.5;
+  map.volume.centre_origin();
+  return map;
+}
+
+std::map<std::string, std::string> files_of(const std::filesystem::path& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    if (e.is_regular_file())
+      out[std::filesystem::relative(e.path(), dir).string()] = voxel::read_whole_file(e.path());
+  return out;
+}
+
+// The batch path's map of `rays` (after `earlier`, if any), written to `dir`.
+voxel::MapDirSummary batch_map(const std::vector<std::vector<VoxelRay>>& inputs,
+                               const voxel::UpdateSettings& s, voxel::ColumnEvidence* evidence,
+                               const std::filesystem::path& dir) {
+  const auto cpu = kernels::make_cpu_backend();
+  voxel::VoxelMap map = map_over(300);
+  if (evidence != nullptr) evidence->reset(map);
+  for (const auto& rays : inputs)
+    voxel::accumulate_rays(map, rays, s, cpu->get<kernels::VoxelRayKernel>(), evidence, nullptr);
+  return voxel::write_voxel_map_dir(map, dir);
+}
+
+voxel::MapDirSummary swept_map(voxel::VoxelMap& map, const std::vector<VoxelRay>& rays,
+                               const voxel::UpdateSettings& s, voxel::ColumnEvidence* evidence,
+                               const std::filesystem::path& dir, voxel::TileSweepStats* stats,
+                               std::size_t budget = 0) {
+  map.rule = voxel::UpdateRule::octomap;
+  map.clamp_min = s.octomap.clamp_min;
+  map.clamp_max = s.octomap.clamp_max;
+  std::vector<voxel::MapTileEntry> tiles;
+  *stats = voxel::sweep_tiles(map, rays, s, evidence, dir, tiles, budget);
+  return voxel::write_voxel_map_manifest(map, dir, std::move(tiles));
+}
+
+TEST(VoxelSweep, TilesGiveTheBatchPathsBytesAndColumnCounts) {
+  test::TempDir tmp;
+  const std::vector<VoxelRay> rays = street_rays(6000, 300, 31);
+  for (const bool soft : {false, true}) {
+    voxel::UpdateSettings s;
+    s.rule = voxel::UpdateRule::octomap;
+    s.soft = soft;
+    s.batch_rays = 700;
+    voxel::ColumnEvidence by_batches, by_tiles;
+    const auto a = batch_map({rays}, s, &by_batches, tmp.path() / "batches.uvx");
+    voxel::VoxelMap map = map_over(300);
+    by_tiles.reset(map);
+    voxel::TileSweepStats st;
+    // A budget of one byte: one tile at a time (and a warning), the same map.
+    const auto b = swept_map(map, rays, s, &by_tiles, tmp.path() / "tiles.uvx", &st, soft ? 1 : 0);
+    EXPECT_GE(a.tiles, 16u);
+    EXPECT_EQ(b.tiles, a.tiles);
+    EXPECT_EQ(st.tiles, a.tiles);
+    EXPECT_GT(st.pieces, rays.size() * 5 / 4);  // rays of up to 215 m across 128 m tiles
+    EXPECT_EQ(b.known_voxels, a.known_voxels);
+    EXPECT_EQ(st.update.voxels_touched, a.known_voxels);
+    EXPECT_EQ(b.occupied_voxels, a.occupied_voxels);
+    EXPECT_GT(a.occupied_voxels, 0u);
+    EXPECT_LT(a.occupied_voxels, a.known_voxels);
+    EXPECT_EQ(files_of(tmp.path() / "tiles.uvx"), files_of(tmp.path() / "batches.uvx")) << soft;
+    EXPECT_EQ(by_tiles.rays, by_batches.rays);
+    EXPECT_EQ(by_tiles.los, by_batches.los);
+    EXPECT_EQ(by_tiles.blocked, by_batches.blocked);
+    std::filesystem::remove_all(tmp.path() / "batches.uvx");
+    std::filesystem::remove_all(tmp.path() / "tiles.uvx");
+  }
+}
+
+TEST(VoxelSweep, ContinuingAMapTileByTileEqualsBuildingFromBoth) {
+  test::TempDir tmp;
+  const std::vector<VoxelRay> first = street_rays(3000, 300, 41),
+                              second = street_rays(1000, 150, 42);
+  voxel::UpdateSettings s;
+  s.rule = voxel::UpdateRule::octomap;
+  batch_map({first, second}, s, nullptr, tmp.path() / "both.uvx");
+  batch_map({first}, s, nullptr, tmp.path() / "first.uvx");
+  // The second set reaches only some of the first's tiles: the others are carried over.
+  voxel::VoxelMap map = map_over(300);
+  voxel::open_voxel_map_dir(tmp.path() / "first.uvx", map, /*lazy=*/true);
+  voxel::TileSweepStats st;
+  swept_map(map, second, s, nullptr, tmp.path() / "first.uvx", &st);
+  EXPECT_EQ(files_of(tmp.path() / "first.uvx"), files_of(tmp.path() / "both.uvx"));
+  EXPECT_LT(st.update.voxels_touched, map.known_voxels());
+}
+
+TEST(VoxelSweep, TheNoisyOrRuleIsRefused) {
+  test::TempDir tmp;
+  voxel::VoxelMap map = map_over(300);
+  voxel::UpdateSettings s;  // noisy-or
+  std::vector<voxel::MapTileEntry> tiles;
+  EXPECT_THROW(
+      voxel::sweep_tiles(map, street_rays(10, 300, 1), s, nullptr, tmp.path() / "m.uvx", tiles),
+      Error);
+  EXPECT_FALSE(std::filesystem::exists(tmp.path() / "m.uvx"));
+}
+
+}  // namespace
+}  // namespace umbra

@@ -1,0 +1,457 @@
+#include "voxel/tile_sweep.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <bit>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+
+#include "core/elapsed.hpp"
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "core/progress.hpp"
+#include "kernels/host_workers.hpp"
+
+namespace umbra::voxel {
+namespace {
+
+using Clock = SteadyClock;
+
+constexpr std::size_t kChunkRays = std::size_t{1} << 16;
+constexpr int kSide = static_cast<int>(kTileBricks) * BrickMap::kBrickSide;  // voxels a tile side
+constexpr int kTileShift = 8;                                                // log2(kSide)
+static_assert(1 << kTileShift == kSide);
+constexpr int kLayerBricks = static_cast<int>(kTileBricks * kTileBricks);
+
+// A tile's index along one axis (as tile_of(brick_key) gives it).
+std::uint32_t tile_axis(AxisKey k) {
+  return static_cast<std::uint32_t>((static_cast<std::int64_t>(k) + BrickMap::kAxisBias) >>
+                                    kTileShift);
+}
+AxisKey tile_first_key(std::uint32_t t) {
+  return static_cast<AxisKey>((static_cast<std::int64_t>(t) << kTileShift) - BrickMap::kAxisBias);
+}
+AxisKey brick_layer_key(std::int64_t layer) {
+  return static_cast<AxisKey>(layer * BrickMap::kBrickSide - BrickMap::kAxisBias);
+}
+std::int64_t brick_layer(AxisKey z) {
+  return (static_cast<std::int64_t>(z) + BrickMap::kAxisBias) >> 3;
+}
+
+// The tiles the rays reach: those of their end points' keys and between (a ray's keys change
+// monotonically from its origin's to its end's, and its walk never passes the end).
+struct TileGrid {
+  std::uint32_t x0 = 0, y0 = 0, nx = 0, ny = 0;
+  TileGrid(const OctomapGrid& grid, std::span<const VoxelRay> rays) {
+    std::uint32_t x_lo = UINT32_MAX, y_lo = UINT32_MAX, x_hi = 0, y_hi = 0;
+    for (const VoxelRay& r : rays)
+      for (const auto& p : {r.origin, r.end}) {
+        const VoxelKey k = grid.key(p);
+        x_lo = std::min(x_lo, tile_axis(k.x));
+        x_hi = std::max(x_hi, tile_axis(k.x));
+        y_lo = std::min(y_lo, tile_axis(k.y));
+        y_hi = std::max(y_hi, tile_axis(k.y));
+      }
+    if (x_lo > x_hi) return;  // no rays
+    x0 = x_lo;
+    y0 = y_lo;
+    nx = x_hi - x_lo + 1;
+    ny = y_hi - y_lo + 1;
+  }
+  std::size_t size() const { return std::size_t{nx} * ny; }
+  std::uint32_t index(const VoxelKey& k) const {
+    const std::uint32_t tx = tile_axis(k.x) - x0, ty = tile_axis(k.y) - y0;
+    if (tx >= nx || ty >= ny)
+      fail("voxel: internal error: a ray reaches voxel ({}, {}, {}) beyond its end points", k.x,
+           k.y, k.z);
+    return ty * nx + tx;
+  }
+  TileId id(std::size_t index) const {
+    return {x0 + static_cast<std::uint32_t>(index % nx),
+            y0 + static_cast<std::uint32_t>(index / nx)};
+  }
+};
+
+// Where a ray enters a tile: its index and the steps its walk had taken there.
+struct Piece {
+  std::uint32_t ray = 0;
+  OctomapRayWalk::Steps steps{};
+};
+
+// A chunk of rays cut into pieces, grouped by tile (in ray order within each).
+struct Chunk {
+  std::vector<Piece> pieces;
+  std::vector<std::uint32_t> first;                         // per tile, into pieces; size tiles + 1
+  std::int64_t layer_lo = INT64_MAX, layer_hi = INT64_MIN;  // brick layers the rays reach
+  std::uint64_t incidences = 0;
+};
+
+void cut_chunk(const OctomapGrid& grid, const TileGrid& tiles, std::span<const VoxelRay> rays,
+               std::size_t begin, Chunk& out) {
+  struct Cut {
+    std::uint32_t tile;
+    Piece piece;
+  };
+  std::vector<Cut> cuts;
+  cuts.reserve(rays.size() * 3);
+  AxisKey z_lo = INT32_MAX, z_hi = INT32_MIN;
+  for (std::size_t r = 0; r < rays.size(); ++r) {
+    OctomapRayWalk walk(grid, rays[r].origin, rays[r].end);
+    if (walk.empty()) continue;
+    const auto ray = static_cast<std::uint32_t>(begin + r);
+    VoxelKey key = walk.key();
+    z_lo = std::min(z_lo, key.z);
+    z_hi = std::max(z_hi, key.z);
+    std::uint32_t tile = tiles.index(key);
+    cuts.push_back({tile, {ray, {}}});
+    std::uint64_t voxels = 1;
+    while (walk.next()) {
+      ++voxels;
+      if (walk.last_axis() == 2) continue;
+      const std::uint32_t t = tiles.index(walk.key());
+      if (t != tile) {
+        tile = t;
+        cuts.push_back({t, {ray, walk.steps()}});
+      }
+    }
+    // Keys change monotonically along a ray: its z extent is its first and last voxel's.
+    key = walk.key();
+    z_lo = std::min(z_lo, key.z);
+    z_hi = std::max(z_hi, key.z);
+    out.incidences += voxels;
+  }
+  // Grouped by tile, stably (a counting sort).
+  out.first.assign(tiles.size() + 1, 0);
+  for (const Cut& c : cuts) ++out.first[c.tile + 1];
+  for (std::size_t t = 0; t < tiles.size(); ++t) out.first[t + 1] += out.first[t];
+  std::vector<std::uint32_t> next(out.first.begin(), out.first.end() - 1);
+  out.pieces.resize(cuts.size());
+  for (const Cut& c : cuts) out.pieces[next[c.tile]++] = c.piece;
+  if (z_lo <= z_hi) {
+    out.layer_lo = brick_layer(z_lo);
+    out.layer_hi = brick_layer(z_hi);
+  }
+}
+
+// One tile's voxels, dense: bricks by (layer, y, x) within the tile, 512 voxels each. An
+// unknown voxel holds NaN (no rule's value is NaN), so that an update reads and writes one
+// cache line; which voxels this run touched is kept only for a tile of an existing map.
+class TileBuffer {
+ public:
+  void reset(TileId id, std::int64_t layer_lo, std::int64_t layer_hi, bool continued) {
+    x0_ = tile_first_key(id.x);
+    y0_ = tile_first_key(id.y);
+    layer_lo_ = layer_lo;
+    z0_ = brick_layer_key(layer_lo);
+    if (layer_hi - layer_lo >= kMaxLayers)
+      fail("voxel: --order tiles: the rays span {} voxels of height; it takes at most {}",
+           (layer_hi - layer_lo + 1) * BrickMap::kBrickSide, kMaxLayers * BrickMap::kBrickSide);
+    layers_ = static_cast<int>(layer_hi - layer_lo + 1);
+    const std::size_t bricks = brick_count();
+    values_.resize(bricks * BrickMap::kBrickVoxels);
+    std::fill(values_.begin(), values_.end(), kUnknown);
+    continued_ = continued;
+    touched_.assign(continued ? bricks * BrickMap::kMaskWords : 0, 0);
+  }
+  std::size_t bytes() const {
+    return values_.size() * sizeof(float) + touched_.size() * sizeof(std::uint64_t);
+  }
+
+  // An existing brick (a tile of the map being continued).
+  void load(BrickMap::BrickKey key, std::span<const float> values, const BrickMap::Mask& known) {
+    const std::size_t b = brick_of(BrickMap::brick_origin(key));
+    float* out = values_.data() + b * BrickMap::kBrickVoxels;
+    for (int i = 0; i < BrickMap::kBrickVoxels; ++i)
+      if ((known[static_cast<std::size_t>(i >> 6)] >> (i & 63)) & 1u)
+        out[i] = values[static_cast<std::size_t>(i)];
+  }
+
+  // The piece's voxels in this tile: OctoMap's update with clamping, in the order they come.
+  // The walk runs first, prefetching each voxel's value, and the updates follow: a tile is tens
+  // of megabytes, so nearly every voxel is a cache miss, and this way many are in flight at
+  // once instead of one per step of the walk.
+  void apply(OctomapRayWalk& walk, float update, float clamp_min, float clamp_max, float initial,
+             ColumnEvidence* evidence, bool los) {
+    slots_.clear();
+    std::uint32_t previous_column = ~0u;
+    for (;;) {
+      const VoxelKey k = walk.key();
+      const auto lx = static_cast<std::uint32_t>(k.x - x0_);
+      const auto ly = static_cast<std::uint32_t>(k.y - y0_);
+      if (lx >= static_cast<std::uint32_t>(kSide) || ly >= static_cast<std::uint32_t>(kSide)) break;
+      const auto lz = static_cast<std::uint32_t>(k.z - z0_);
+      const std::uint32_t slot =
+          ((((lz >> 3) * kTileBricks + (ly >> 3)) * kTileBricks + (lx >> 3)) << 9) | (lx & 7u) |
+          ((ly & 7u) << 3) | ((lz & 7u) << 6);
+      __builtin_prefetch(values_.data() + slot, 1);
+      slots_.push_back(slot);
+      if (evidence != nullptr) {
+        const std::uint32_t column = ly * kSide + lx;
+        if (column != previous_column) {
+          previous_column = column;
+          count_column(*evidence, k, los);
+        }
+      }
+      if (!walk.next()) break;
+    }
+    float* values = values_.data();
+    for (const std::uint32_t slot : slots_) {
+      float v = values[slot];
+      if (std::isnan(v)) v = initial;
+      v += update;
+      if (v < clamp_min)
+        v = clamp_min;
+      else if (v > clamp_max)
+        v = clamp_max;
+      values[slot] = v;
+    }
+    if (continued_)
+      for (const std::uint32_t slot : slots_)
+        touched_[slot >> 6] |= std::uint64_t{1} << (slot & 63);
+  }
+
+  // The tile's known bricks into `into` (which then collapses its uniform ones); returns the
+  // voxels this run touched.
+  std::uint64_t emit(BrickMap& into) const {
+    const std::size_t bricks = brick_count();
+    std::vector<BrickMap::Mask> known(bricks);
+    std::size_t known_bricks = 0;
+    for (std::size_t b = 0; b < bricks; ++b) {
+      const float* v = values_.data() + b * BrickMap::kBrickVoxels;
+      bool any = false;
+      for (int w = 0; w < BrickMap::kMaskWords; ++w) {
+        std::uint64_t bits = 0;
+        for (int i = 0; i < 64; ++i)
+          bits |= static_cast<std::uint64_t>(!std::isnan(v[w * 64 + i])) << i;
+        known[b][static_cast<std::size_t>(w)] = bits;
+        any |= bits != 0;
+      }
+      known_bricks += any;
+    }
+    into.reserve_capacity(known_bricks);  // no copying as it fills
+    std::uint64_t touched = 0;
+    for (std::size_t b = 0; b < bricks; ++b) {
+      BrickMap::Mask touch = known[b];  // a new tile: every known voxel is this run's
+      bool any = false;
+      for (int w = 0; w < BrickMap::kMaskWords; ++w) {
+        if (continued_)
+          touch[static_cast<std::size_t>(w)] =
+              touched_[b * BrickMap::kMaskWords + static_cast<std::size_t>(w)];
+        any |= known[b][static_cast<std::size_t>(w)] != 0;
+        touched += static_cast<std::uint64_t>(std::popcount(touch[static_cast<std::size_t>(w)]));
+      }
+      if (!any) continue;
+      const auto bx = static_cast<AxisKey>(b % kTileBricks);
+      const auto by = static_cast<AxisKey>((b / kTileBricks) % kTileBricks);
+      const auto layer = static_cast<std::int64_t>(b / kLayerBricks);
+      const VoxelKey origin{x0_ + bx * BrickMap::kBrickSide, y0_ + by * BrickMap::kBrickSide,
+                            brick_layer_key(layer_lo_ + layer)};
+      into.insert_dense(BrickMap::brick_key(origin),
+                        std::span<const float>(values_.data() + b * BrickMap::kBrickVoxels,
+                                               BrickMap::kBrickVoxels),
+                        known[b], touch);
+    }
+    into.collapse_uniform();
+    return touched;
+  }
+
+ private:
+  static constexpr float kUnknown = std::numeric_limits<float>::quiet_NaN();
+  // Slots are 32-bit: 2^32 / (1024 bricks a layer x 512 voxels).
+  static constexpr std::int64_t kMaxLayers = std::int64_t{1} << 13;
+  std::size_t brick_count() const {
+    return std::size_t{kLayerBricks} * static_cast<std::size_t>(layers_);
+  }
+  std::size_t brick_of(const VoxelKey& origin) const {
+    const std::size_t bx = static_cast<std::size_t>(origin.x - x0_) >> 3;
+    const std::size_t by = static_cast<std::size_t>(origin.y - y0_) >> 3;
+    const std::size_t bz = static_cast<std::size_t>(origin.z - z0_) >> 3;
+    return (bz * kTileBricks + by) * kTileBricks + bx;
+  }
+  static void count_column(ColumnEvidence& e, const VoxelKey& key, bool los) {
+    const std::int64_t cx = key.x - e.first.x, cy = key.y - e.first.y;
+    if (cx < 0 || cy < 0 || cx >= e.width || cy >= e.height) return;
+    const auto c = static_cast<std::size_t>(cy * e.width + cx);
+    ++e.rays[c];
+    ++(los ? e.los : e.blocked)[c];
+  }
+
+  AxisKey x0_ = 0, y0_ = 0, z0_ = 0;
+  std::int64_t layer_lo_ = 0;
+  int layers_ = 0;
+  bool continued_ = false;
+  std::vector<float> values_;
+  std::vector<std::uint64_t> touched_;
+  std::vector<std::uint32_t> slots_;  // of the piece being applied
+};
+
+}  // namespace
+
+TileSweepStats sweep_tiles(const VoxelMap& map, std::span<const VoxelRay> rays,
+                           const UpdateSettings& settings, ColumnEvidence* evidence,
+                           const std::filesystem::path& dir, std::vector<MapTileEntry>& entries,
+                           std::size_t memory_budget) {
+  if (settings.rule != UpdateRule::octomap)
+    fail("voxel: --order tiles applies the octomap rule only (noisy-or needs whole rays)");
+  if (rays.size() >= std::size_t{UINT32_MAX})
+    fail("voxel: --order tiles takes at most {} rays a run", UINT32_MAX - 1);
+  TileSweepStats stats;
+  stats.update.rays = rays.size();
+  stats.update.passes = 1;
+  const OctomapGrid grid = map.grid();
+  const TileGrid tiles(grid, rays);
+
+  // Every ray cut into its tiles' pieces.
+  auto t = Clock::now();
+  const std::size_t chunk_count = (rays.size() + kChunkRays - 1) / kChunkRays;
+  std::vector<Chunk> chunks(chunk_count);
+  {
+    Progress progress("voxel: cutting rays into tiles", rays.size());
+    tbb::parallel_for(std::size_t{0}, chunk_count, [&](std::size_t c) {
+      const std::size_t begin = c * kChunkRays, end = std::min(rays.size(), begin + kChunkRays);
+      cut_chunk(grid, tiles, rays.subspan(begin, end - begin), begin, chunks[c]);
+      progress.advance(end - begin);
+    });
+    progress.finish();
+  }
+  std::int64_t layer_lo = INT64_MAX, layer_hi = INT64_MIN;
+  std::vector<std::uint64_t> tile_pieces(tiles.size(), 0);
+  for (const Chunk& c : chunks) {
+    layer_lo = std::min(layer_lo, c.layer_lo);
+    layer_hi = std::max(layer_hi, c.layer_hi);
+    stats.update.voxel_updates += c.incidences;
+    stats.pieces += c.pieces.size();
+    stats.piece_bytes += c.pieces.capacity() * sizeof(Piece) + c.first.capacity() * 4;
+    for (std::size_t i = 0; i < tiles.size(); ++i) tile_pieces[i] += c.first[i + 1] - c.first[i];
+  }
+  stats.update.traverse_seconds = seconds_since(t);
+
+  // The tiles to build: those the rays reach and those of the existing map.
+  struct Job {
+    TileId id;
+    std::size_t index;  // in `tiles`, or SIZE_MAX outside its grid
+    std::uint64_t pieces;
+  };
+  std::vector<Job> jobs;
+  for (std::size_t i = 0; i < tiles.size(); ++i)
+    if (tile_pieces[i] > 0) jobs.push_back({tiles.id(i), i, tile_pieces[i]});
+  for (const std::uint64_t packed : map.store->tiles_on_disk()) {
+    const TileId id = TileId::unpack(packed);
+    const bool inside = id.x >= tiles.x0 && id.x - tiles.x0 < tiles.nx && id.y >= tiles.y0 &&
+                        id.y - tiles.y0 < tiles.ny;
+    const std::size_t index =
+        inside ? std::size_t{id.y - tiles.y0} * tiles.nx + (id.x - tiles.x0) : SIZE_MAX;
+    if (index == SIZE_MAX || tile_pieces[index] == 0) jobs.push_back({id, index, 0});
+  }
+  std::sort(jobs.begin(), jobs.end(),
+            [](const Job& a, const Job& b) { return a.id.packed() < b.id.packed(); });
+  stats.tiles = jobs.size();
+
+  t = Clock::now();
+  const float clamp_min = settings.octomap.clamp_min, clamp_max = settings.octomap.clamp_max;
+  const float initial = settings.initial_log_odds();
+  tbb::enumerable_thread_specific<TileBuffer> buffers;
+  tbb::enumerable_thread_specific<VoxelMap> tile_maps;
+  std::atomic<std::size_t> in_flight{0}, peak{0};
+  std::atomic<std::uint64_t> touched{0}, map_bytes{0};
+  std::mutex entries_lock;
+  Progress progress("voxel: building tiles", stats.pieces);
+  // A tile in the making holds its buffer and, as it is written, about as much again in bricks:
+  // under a budget, only as many tiles at once as it has room for.
+  const std::size_t tile_bytes =
+      std::size_t{kLayerBricks} *
+      static_cast<std::size_t>(std::max<std::int64_t>(1, layer_hi - layer_lo + 1)) *
+      BrickMap::kDenseBrickBytes * 2;
+  std::size_t concurrent = kernels::host_worker_count();
+  if (memory_budget > 0) {
+    concurrent = std::clamp<std::size_t>(memory_budget / tile_bytes, 1, concurrent);
+    if (tile_bytes > memory_budget)
+      log::warn(
+          "voxel: a tile of this map takes about {:.0f} MiB to build, over --memory {:.0f} MiB",
+          tile_bytes / 1048576.0, memory_budget / 1048576.0);
+  }
+  tbb::task_arena arena(static_cast<int>(concurrent));
+  arena.execute([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, jobs.size(), 1),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+          for (std::size_t j = range.begin(); j != range.end(); ++j) {
+            const Job& job = jobs[j];
+            // The tile's bricks as the map holds them, in a map each thread reuses.
+            VoxelMap& tile_map = tile_maps.local();
+            tile_map.volume = map.volume;
+            tile_map.rule = UpdateRule::octomap;
+            tile_map.clamp_min = clamp_min;
+            tile_map.clamp_max = clamp_max;
+            tile_map.bricks.clear();
+            // The existing tile first (its bricks may reach other heights than the rays).
+            BrickMap existing;
+            const bool continued = map.store->read_tile_copy(job.id, existing);
+            std::int64_t lo = layer_lo, hi = layer_hi;
+            const auto reach = [&](BrickMap::BrickKey key) {
+              const std::int64_t layer = brick_layer(BrickMap::brick_origin(key).z);
+              lo = std::min(lo, layer);
+              hi = std::max(hi, layer);
+            };
+            existing.for_each_dense([&](BrickMap::BrickKey key, std::uint32_t) { reach(key); });
+            existing.for_each_uniform(
+                [&](BrickMap::BrickKey key, const BrickMap::Uniform&) { reach(key); });
+            if (lo > hi) continue;  // no ray and an empty tile
+            TileBuffer& buffer = buffers.local();
+            buffer.reset(job.id, lo, hi, continued);
+            const std::size_t bytes = buffer.bytes();
+            const std::size_t now = in_flight.fetch_add(bytes) + bytes;
+            for (std::size_t p = peak.load(); now > p && !peak.compare_exchange_weak(p, now);) {
+            }
+            if (continued) {
+              existing.for_each_dense([&](BrickMap::BrickKey key, std::uint32_t b) {
+                buffer.load(key, existing.brick_values(b), existing.known_mask(b));
+              });
+              std::vector<float> same(BrickMap::kBrickVoxels);
+              BrickMap::Mask all;
+              all.fill(~std::uint64_t{0});
+              existing.for_each_uniform([&](BrickMap::BrickKey key, const BrickMap::Uniform& u) {
+                std::fill(same.begin(), same.end(), u.value);
+                buffer.load(key, same, all);
+              });
+              existing = BrickMap();
+            }
+            if (job.index != SIZE_MAX)
+              for (const Chunk& c : chunks)
+                for (std::uint32_t k = c.first[job.index]; k < c.first[job.index + 1]; ++k) {
+                  const Piece& piece = c.pieces[k];
+                  const VoxelRay& ray = rays[piece.ray];
+                  OctomapRayWalk walk(grid, ray.origin, ray.end);
+                  walk.skip(piece.steps);
+                  buffer.apply(walk, octomap_ray_update(ray, settings), clamp_min, clamp_max,
+                               initial, evidence, ray.log_ratio >= 0.0f);
+                }
+            touched.fetch_add(buffer.emit(tile_map.bricks));
+            in_flight.fetch_sub(bytes);
+            map_bytes.fetch_add(TileStore::resident_bytes(tile_map.bricks));
+            std::vector<MapTileEntry> written = write_voxel_map_tiles(tile_map, dir, {});
+            {
+              const std::lock_guard<std::mutex> hold(entries_lock);
+              entries.insert(entries.end(), written.begin(), written.end());
+            }
+            progress.advance(job.pieces);
+          }
+        },
+        tbb::simple_partitioner());
+  });
+  progress.finish();
+  stats.update.kernel_seconds = seconds_since(t);
+  stats.update.voxels_touched = touched.load();
+  stats.map_bytes = map_bytes.load();
+  stats.peak_tile_bytes = peak.load();
+  return stats;
+}
+
+}  // namespace umbra::voxel
