@@ -3,6 +3,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cstring>
 #include <fstream>
@@ -64,6 +65,7 @@ class Reader {
 
 std::string encode_header(const Header& h) {
   std::string out(kMagic, sizeof kMagic);
+  out.reserve(kHeaderBytes);
   put(out, h.version);
   put(out, h.flags);
   put(out, h.tile_bricks);
@@ -116,7 +118,7 @@ std::uint64_t occupied_voxels(const BrickMap& map, const TileBricks& bricks) {
     const BrickMap::Mask known = map.known_mask(b);
     const std::span<const float> v = map.brick_values(b);
     for (int i = 0; i < BrickMap::kBrickVoxels; ++i)
-      n += ((known[i >> 6] >> (i & 63)) & 1u) && v[i] >= 0.0f;
+      n += ((known[i >> 6] >> (i & 63)) & 1u) & static_cast<unsigned>(v[i] >= 0.0f);
   }
   for (const BrickMap::BrickKey k : bricks.uniform)
     n += map.find_uniform(k)->value >= 0.0f ? BrickMap::kBrickVoxels : 0;
@@ -138,10 +140,13 @@ std::string encode_tile(const BrickMap& map, TileId tile, const TileBricks& bric
   h.tile_y = tile.y;
   h.dense = static_cast<std::uint32_t>(dense.size());
   h.uniform = static_cast<std::uint32_t>(uniform.size());
-  std::string payload;
-  payload.reserve(uniform.size() * kUniformRecord +
+  // The header's room first, filled in once the payload's size and CRC are known: a tile is
+  // tens of megabytes, not to be copied behind its header.
+  std::string payload(kHeaderBytes, '\0');
+  payload.reserve(kHeaderBytes + uniform.size() * kUniformRecord +
                   dense.size() * (8 + (with_touched ? 2 : 1) * sizeof(BrickMap::Mask)) +
                   dense.size() * BrickMap::kBrickVoxels * sizeof(float));
+  std::array<float, BrickMap::kBrickVoxels> known_values;
   for (const BrickMap::BrickKey key : uniform) {
     if (!(tile_of(key) == tile)) fail("brick {:#x} is not in tile {},{}", key, tile.x, tile.y);
     const BrickMap::Uniform& u = *map.find_uniform(key);
@@ -162,21 +167,28 @@ std::string encode_tile(const BrickMap& map, TileId tile, const TileBricks& bric
       for (const std::uint64_t w : map.touched_mask(b)) put(payload, w);
     // Only the known voxels' values, in voxel order.
     const std::span<const float> v = map.brick_values(b);
-    for (int i = 0; i < BrickMap::kBrickVoxels; ++i)
-      if ((known[i >> 6] >> (i & 63)) & 1u) put(payload, v[i]);
+    std::size_t n = 0;
+    for (int i = 0; i < BrickMap::kBrickVoxels; ++i) {
+      known_values[n] = v[static_cast<std::size_t>(i)];
+      n += (known[static_cast<std::size_t>(i >> 6)] >> (i & 63)) & 1u;
+    }
+    payload.append(reinterpret_cast<const char*>(known_values.data()), n * sizeof(float));
   }
-  h.payload_bytes = payload.size();
-  h.payload_crc = crc32_of(payload);
-  std::string file = encode_header(h);
-  file += payload;
+  const std::string_view body = std::string_view(payload).substr(kHeaderBytes);
+  h.payload_bytes = body.size();
+  h.payload_crc = crc32_of(body);
+  const std::string header = encode_header(h);
+  payload.replace(0, kHeaderBytes, header);
   if (summary != nullptr) {
     summary->tile = tile;
     summary->known_voxels = h.known_voxels;
     summary->dense = h.dense;
     summary->uniform = h.uniform;
-    summary->crc32 = crc32_of(file);
+    // The file's CRC from its two parts' (zlib's crc32_combine): one pass over the payload.
+    summary->crc32 = static_cast<std::uint32_t>(
+        crc32_combine(crc32_of(header), h.payload_crc, static_cast<z_off_t>(body.size())));
   }
-  return file;
+  return payload;
 }
 
 TileSummary decode_tile(std::string_view bytes, const std::string& source, BrickMap& into,
