@@ -127,6 +127,13 @@ std::uint64_t occupied_voxels(const BrickMap& map, const TileBricks& bricks) {
 
 std::string encode_tile(const BrickMap& map, TileId tile, const TileBricks& bricks,
                         bool with_touched, TileSummary* summary) {
+  std::string file;
+  encode_tile_into(file, map, tile, bricks, with_touched, summary);
+  return file;
+}
+
+void encode_tile_into(std::string& payload, const BrickMap& map, TileId tile,
+                      const TileBricks& bricks, bool with_touched, TileSummary* summary) {
   std::vector<std::pair<BrickMap::BrickKey, std::uint32_t>> dense;
   dense.reserve(bricks.dense.size());
   for (const std::uint32_t b : bricks.dense) dense.emplace_back(map.key_of_brick(b), b);
@@ -142,11 +149,12 @@ std::string encode_tile(const BrickMap& map, TileId tile, const TileBricks& bric
   h.uniform = static_cast<std::uint32_t>(uniform.size());
   // The header's room first, filled in once the payload's size and CRC are known: a tile is
   // tens of megabytes, not to be copied behind its header.
-  std::string payload(kHeaderBytes, '\0');
+  payload.assign(kHeaderBytes, '\0');
   payload.reserve(kHeaderBytes + uniform.size() * kUniformRecord +
                   dense.size() * (8 + (with_touched ? 2 : 1) * sizeof(BrickMap::Mask)) +
                   dense.size() * BrickMap::kBrickVoxels * sizeof(float));
   std::array<float, BrickMap::kBrickVoxels> known_values;
+  std::uint64_t occupied = 0;
   for (const BrickMap::BrickKey key : uniform) {
     if (!(tile_of(key) == tile)) fail("brick {:#x} is not in tile {},{}", key, tile.x, tile.y);
     const BrickMap::Uniform& u = *map.find_uniform(key);
@@ -154,6 +162,7 @@ std::string encode_tile(const BrickMap& map, TileId tile, const TileBricks& bric
     put(payload, u.value);
     put(payload, std::uint32_t{with_touched && u.touched ? 1u : 0u});
     h.known_voxels += BrickMap::kBrickVoxels;
+    occupied += u.value >= 0.0f ? BrickMap::kBrickVoxels : 0;
   }
   for (const auto& [key, b] : dense) {
     if (!(tile_of(key) == tile)) fail("brick {:#x} is not in tile {},{}", key, tile.x, tile.y);
@@ -169,8 +178,11 @@ std::string encode_tile(const BrickMap& map, TileId tile, const TileBricks& bric
     const std::span<const float> v = map.brick_values(b);
     std::size_t n = 0;
     for (int i = 0; i < BrickMap::kBrickVoxels; ++i) {
-      known_values[n] = v[static_cast<std::size_t>(i)];
-      n += (known[static_cast<std::size_t>(i >> 6)] >> (i & 63)) & 1u;
+      const float value = v[static_cast<std::size_t>(i)];
+      const std::size_t bit = (known[static_cast<std::size_t>(i >> 6)] >> (i & 63)) & 1u;
+      known_values[n] = value;
+      n += bit;
+      occupied += bit & static_cast<std::size_t>(value >= 0.0f);
     }
     payload.append(reinterpret_cast<const char*>(known_values.data()), n * sizeof(float));
   }
@@ -184,11 +196,11 @@ std::string encode_tile(const BrickMap& map, TileId tile, const TileBricks& bric
     summary->known_voxels = h.known_voxels;
     summary->dense = h.dense;
     summary->uniform = h.uniform;
+    summary->occupied_voxels = occupied;
     // The file's CRC from its two parts' (zlib's crc32_combine): one pass over the payload.
     summary->crc32 = static_cast<std::uint32_t>(
         crc32_combine(crc32_of(header), h.payload_crc, static_cast<z_off_t>(body.size())));
   }
-  return payload;
 }
 
 TileSummary decode_tile(std::string_view bytes, const std::string& source, BrickMap& into,

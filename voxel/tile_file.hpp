@@ -45,13 +45,18 @@ std::uint64_t occupied_voxels(const BrickMap& map, const TileBricks& bricks);
 struct TileSummary {
   TileId tile;
   std::uint64_t known_voxels = 0, dense = 0, uniform = 0;
-  std::uint32_t crc32 = 0;  // of the whole file
+  std::uint32_t crc32 = 0;            // of the whole file
+  std::uint64_t occupied_voxels = 0;  // log-odds >= 0 (counted by encode_tile only)
 };
 
 // The file of tile `tile` holding `bricks` of `map`. `with_touched` keeps the run's touched
 // masks (working tiles paged out during a run; a finished map has none).
 std::string encode_tile(const BrickMap& map, TileId tile, const TileBricks& bricks,
                         bool with_touched, TileSummary* summary = nullptr);
+// The same into `file`, whose room is reused (a tile is tens of megabytes: a fresh string per
+// tile is fresh pages for the kernel to zero).
+void encode_tile_into(std::string& file, const BrickMap& map, TileId tile, const TileBricks& bricks,
+                      bool with_touched, TileSummary* summary = nullptr);
 
 // Inserts the bricks of a tile file into `into`; throws naming `source` (and the byte offset)
 // for a wrong magic, an unknown version, a checksum mismatch, a truncated file or bricks

@@ -218,45 +218,37 @@ class TileBuffer {
   }
 
   // The tile's known bricks into `into` (which then collapses its uniform ones); returns the
-  // voxels this run touched.
+  // voxels this run touched. One pass over the buffer: `into`'s room is reserved for every
+  // brick of the tile (address space; pages only as bricks fill them).
   std::uint64_t emit(BrickMap& into) const {
     const std::size_t bricks = brick_count();
-    std::vector<BrickMap::Mask> known(bricks);
-    std::size_t known_bricks = 0;
-    for (std::size_t b = 0; b < bricks; ++b) {
-      const float* v = values_.data() + b * BrickMap::kBrickVoxels;
-      bool any = false;
-      for (int w = 0; w < BrickMap::kMaskWords; ++w) {
-        std::uint64_t bits = 0;
-        for (int i = 0; i < 64; ++i)
-          bits |= static_cast<std::uint64_t>(!std::isnan(v[w * 64 + i])) << i;
-        known[b][static_cast<std::size_t>(w)] = bits;
-        any |= bits != 0;
-      }
-      known_bricks += any;
-    }
-    into.reserve_capacity(known_bricks);  // no copying as it fills
+    into.reserve_capacity(bricks);
     std::uint64_t touched = 0;
     for (std::size_t b = 0; b < bricks; ++b) {
-      BrickMap::Mask touch = known[b];  // a new tile: every known voxel is this run's
+      const float* v = values_.data() + b * BrickMap::kBrickVoxels;
+      BrickMap::Mask known;
       bool any = false;
-      for (int w = 0; w < BrickMap::kMaskWords; ++w) {
-        if (continued_)
-          touch[static_cast<std::size_t>(w)] =
-              touched_[b * BrickMap::kMaskWords + static_cast<std::size_t>(w)];
-        any |= known[b][static_cast<std::size_t>(w)] != 0;
-        touched += static_cast<std::uint64_t>(std::popcount(touch[static_cast<std::size_t>(w)]));
+      for (std::size_t w = 0; w < BrickMap::kMaskWords; ++w) {
+        std::uint64_t bits = 0;
+        for (int i = 0; i < 64; ++i)
+          bits |= static_cast<std::uint64_t>(!std::isnan(v[w * 64 + static_cast<std::size_t>(i)]))
+                  << i;
+        known[w] = bits;
+        any |= bits != 0;
       }
       if (!any) continue;
+      BrickMap::Mask touch = known;  // a new tile: every known voxel is this run's
+      if (continued_)
+        for (std::size_t w = 0; w < BrickMap::kMaskWords; ++w)
+          touch[w] = touched_[b * BrickMap::kMaskWords + w];
+      for (const std::uint64_t w : touch) touched += static_cast<std::uint64_t>(std::popcount(w));
       const auto bx = static_cast<AxisKey>(b % kTileBricks);
       const auto by = static_cast<AxisKey>((b / kTileBricks) % kTileBricks);
       const auto layer = static_cast<std::int64_t>(b / kLayerBricks);
       const VoxelKey origin{x0_ + bx * BrickMap::kBrickSide, y0_ + by * BrickMap::kBrickSide,
                             brick_layer_key(layer_lo_ + layer)};
       into.insert_dense(BrickMap::brick_key(origin),
-                        std::span<const float>(values_.data() + b * BrickMap::kBrickVoxels,
-                                               BrickMap::kBrickVoxels),
-                        known[b], touch);
+                        std::span<const float>(v, BrickMap::kBrickVoxels), known, touch);
     }
     into.collapse_uniform();
     return touched;
@@ -358,7 +350,8 @@ TileSweepStats sweep_tiles(const VoxelMap& map, std::span<const VoxelRay> rays,
   const float clamp_min = settings.octomap.clamp_min, clamp_max = settings.octomap.clamp_max;
   const float initial = settings.initial_log_odds();
   tbb::enumerable_thread_specific<TileBuffer> buffers;
-  tbb::enumerable_thread_specific<VoxelMap> tile_maps;
+  tbb::enumerable_thread_specific<BrickMap> tile_maps;
+  tbb::enumerable_thread_specific<std::string> files;
   std::atomic<std::size_t> in_flight{0}, peak{0};
   std::atomic<std::uint64_t> touched{0}, map_bytes{0};
   std::mutex entries_lock;
@@ -384,13 +377,9 @@ TileSweepStats sweep_tiles(const VoxelMap& map, std::span<const VoxelRay> rays,
         [&](const tbb::blocked_range<std::size_t>& range) {
           for (std::size_t j = range.begin(); j != range.end(); ++j) {
             const Job& job = jobs[j];
-            // The tile's bricks as the map holds them, in a map each thread reuses.
-            VoxelMap& tile_map = tile_maps.local();
-            tile_map.volume = map.volume;
-            tile_map.rule = UpdateRule::octomap;
-            tile_map.clamp_min = clamp_min;
-            tile_map.clamp_max = clamp_max;
-            tile_map.bricks.clear();
+            // The tile's bricks as the map holds them, in a brick map each thread reuses.
+            BrickMap& tile_bricks = tile_maps.local();
+            tile_bricks.clear();
             // The existing tile first (its bricks may reach other heights than the rays).
             BrickMap existing;
             const bool continued = map.store->read_tile_copy(job.id, existing);
@@ -433,13 +422,15 @@ TileSweepStats sweep_tiles(const VoxelMap& map, std::span<const VoxelRay> rays,
                   buffer.apply(walk, octomap_ray_update(ray, settings), clamp_min, clamp_max,
                                initial, evidence, ray.log_ratio >= 0.0f);
                 }
-            touched.fetch_add(buffer.emit(tile_map.bricks));
+            touched.fetch_add(buffer.emit(tile_bricks));
             in_flight.fetch_sub(bytes);
-            map_bytes.fetch_add(TileStore::resident_bytes(tile_map.bricks));
-            std::vector<MapTileEntry> written = write_voxel_map_tiles(tile_map, dir, {});
-            {
+            map_bytes.fetch_add(TileStore::resident_bytes(tile_bricks));
+            const auto members = group_by_tile(tile_bricks);
+            if (const auto it = members.find(job.id.packed()); it != members.end()) {
+              const MapTileEntry written =
+                  write_voxel_map_tile(tile_bricks, job.id, it->second, dir, files.local());
               const std::lock_guard<std::mutex> hold(entries_lock);
-              entries.insert(entries.end(), written.begin(), written.end());
+              entries.push_back(written);
             }
             progress.advance(job.pieces);
           }

@@ -1,6 +1,7 @@
 #include "voxel/voxel_map_dir.hpp"
 
 #include <fmt/format.h>
+#include <tbb/enumerable_thread_specific.h>
 
 #include <algorithm>
 #include <cmath>
@@ -59,34 +60,39 @@ void prepare_voxel_map_dir(const std::filesystem::path& dir) {
     fail("{}: is a directory with files but no manifest.json: not overwriting it", dir.string());
 }
 
-std::vector<MapTileEntry> write_voxel_map_tiles(const VoxelMap& map,
-                                                const std::filesystem::path& dir,
-                                                const std::function<bool(TileId)>& keep) {
+MapTileEntry write_voxel_map_tile(const BrickMap& bricks, TileId id, const TileBricks& members,
+                                  const std::filesystem::path& dir, std::string& buffer) {
   namespace fs = std::filesystem;
   const fs::path tiles_dir = dir / "tiles";
   std::error_code ec;
   fs::create_directories(tiles_dir, ec);
   if (ec) fail("{}: cannot create the map directory: {}", dir.string(), ec.message());
+  TileSummary t;
+  encode_tile_into(buffer, bricks, id, members, /*with_touched=*/false, &t);
+  const fs::path file = tiles_dir / fmt::format("{}_{}_{:08x}.uvt", id.x, id.y, t.crc32);
+  // The CRC is in the name: a file of that name and size already holds these bytes, unless it
+  // was damaged, which reading it back would say.
+  bool present = fs::exists(file) && fs::file_size(file) == buffer.size();
+  if (present) present = crc32_of(read_whole_file(file)) == t.crc32;
+  if (!present) write_bytes(file, buffer);
+  return {id.x,           id.y,    t.crc32,   buffer.size(),
+          t.known_voxels, t.dense, t.uniform, t.occupied_voxels};
+}
+
+std::vector<MapTileEntry> write_voxel_map_tiles(const VoxelMap& map,
+                                                const std::filesystem::path& dir,
+                                                const std::function<bool(TileId)>& keep) {
   std::vector<MapTileEntry> entries;
   std::mutex entries_lock;
+  tbb::enumerable_thread_specific<std::string> buffers;  // reused tile after tile
   // Tiles are encoded and written in parallel; the manifest lists them in (y, x) order.
-  map.store->for_each_tile_concurrently(map.bricks, [&](TileId id, const BrickMap& bricks,
-                                                        const TileBricks& members) {
-    if (keep && !keep(id)) return;
-    TileSummary t;
-    const std::string bytes = encode_tile(bricks, id, members, /*with_touched=*/false, &t);
-    const std::string name = fmt::format("{}_{}_{:08x}.uvt", id.x, id.y, t.crc32);
-    const fs::path file = tiles_dir / name;
-    // The CRC is in the name: a file of that name and size already holds these bytes, unless it
-    // was damaged, which reading it back would say.
-    bool present = fs::exists(file) && fs::file_size(file) == bytes.size();
-    if (present) present = crc32_of(read_whole_file(file)) == t.crc32;
-    if (!present) write_bytes(file, bytes);
-    const MapTileEntry entry{id.x,           id.y,    t.crc32,   bytes.size(),
-                             t.known_voxels, t.dense, t.uniform, occupied_voxels(bricks, members)};
-    const std::lock_guard<std::mutex> hold(entries_lock);
-    entries.push_back(entry);
-  });
+  map.store->for_each_tile_concurrently(
+      map.bricks, [&](TileId id, const BrickMap& bricks, const TileBricks& members) {
+        if (keep && !keep(id)) return;
+        const MapTileEntry entry = write_voxel_map_tile(bricks, id, members, dir, buffers.local());
+        const std::lock_guard<std::mutex> hold(entries_lock);
+        entries.push_back(entry);
+      });
   return entries;
 }
 

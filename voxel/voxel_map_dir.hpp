@@ -7,6 +7,7 @@
 // manifest is replaced by a rename, and only then are tiles no manifest names removed.
 #include <filesystem>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "voxel/voxel_map.hpp"
@@ -35,6 +36,10 @@ struct MapTileEntry {
   std::uint64_t bytes = 0, known_voxels = 0, dense = 0, uniform = 0, occupied_voxels = 0;
 };
 void prepare_voxel_map_dir(const std::filesystem::path& dir);
+// One tile (`members` of `bricks`) written into `dir`/tiles, its CRC in its name (a file of that
+// name already holding these bytes is kept); `buffer` holds its encoding, its room reused.
+MapTileEntry write_voxel_map_tile(const BrickMap& bricks, TileId id, const TileBricks& members,
+                                  const std::filesystem::path& dir, std::string& buffer);
 std::vector<MapTileEntry> write_voxel_map_tiles(const VoxelMap& map,
                                                 const std::filesystem::path& dir,
                                                 const std::function<bool(TileId)>& keep);
