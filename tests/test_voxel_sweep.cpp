@@ -11,6 +11,7 @@
 #include "core/error.hpp"
 #include "kernels/backend.hpp"
 #include "tests/test_support.hpp"
+#include "tests/voxel_street_rays.hpp"
 #include "voxel/accumulate.hpp"
 #include "voxel/tile_file.hpp"
 #include "voxel/tile_sweep.hpp"
@@ -21,24 +22,15 @@ namespace {
 
 using voxel::VoxelRay;
 
-// Street receivers over a SIDE x SIDE m area towards random azimuths and elevations, up to the
-// box's top; a third blocked, some with half weight (position samples), in no order.
+// Street rays (tests/voxel_street_rays.hpp) with evidence of every strength and some of half
+// weight (position samples).
 std::vector<VoxelRay> street_rays(int count, double side, std::uint32_t seed) {
+  std::vector<VoxelRay> rays = test::street_rays(count, side, seed);
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  std::vector<VoxelRay> rays;
-  for (int i = 0; i < count; ++i) {
-    const double x = side * u(rng), y = side * u(rng);
-    const double az = 2 * M_PI * u(rng), el = (10 + 80 * u(rng)) * M_PI / 180;
-    const double len = 38 / std::sin(el);
-    VoxelRay r;
-    r.origin = {static_cast<float>(x), static_cast<float>(y), 1.5f};
-    r.end = {static_cast<float>(x + len * std::sin(az) * std::cos(el)),
-             static_cast<float>(y + len * std::cos(az) * std::cos(el)),
-             static_cast<float>(1.5 + len * std::sin(el))};
-    r.log_ratio = static_cast<float>(u(rng) < 0.33 ? -1 - 3 * u(rng) : 0.5 + 3 * u(rng));
+  for (VoxelRay& r : rays) {
+    r.log_ratio *= static_cast<float>(0.25 + 1.5 * u(rng));
     r.weight = u(rng) < 0.2 ? 0.5f : 1.0f;
-    rays.push_back(r);
   }
   return rays;
 }
@@ -102,7 +94,7 @@ TEST(VoxelSweep, TilesGiveTheBatchPathsBytesAndColumnCounts) {
     EXPECT_GE(a.tiles, 16u);
     EXPECT_EQ(b.tiles, a.tiles);
     EXPECT_EQ(st.tiles, a.tiles);
-    EXPECT_GT(st.pieces, rays.size() * 5 / 4);  // rays of up to 215 m across 128 m tiles
+    EXPECT_GT(st.pieces, rays.size() * 5 / 4);  // rays of up to 226 m across 128 m tiles
     EXPECT_EQ(b.known_voxels, a.known_voxels);
     EXPECT_EQ(st.update.voxels_touched, a.known_voxels);
     EXPECT_EQ(b.occupied_voxels, a.occupied_voxels);

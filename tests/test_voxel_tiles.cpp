@@ -17,6 +17,7 @@
 #include "core/error.hpp"
 #include "kernels/backend.hpp"
 #include "tests/test_support.hpp"
+#include "tests/voxel_street_rays.hpp"
 #include "voxel/accumulate.hpp"
 #include "voxel/tile_file.hpp"
 #include "voxel/voxel_map_dir.hpp"
@@ -160,25 +161,6 @@ TEST(VoxelTiles, ADamagedTruncatedOrNewerTileIsRefusedNamingTheFile) {
   EXPECT_THROW(voxel::decode_tile(good, "t", into, &other), Error);
 }
 
-std::vector<VoxelRay> rays_over(int count, double side, std::uint32_t seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  std::vector<VoxelRay> rays;
-  for (int i = 0; i < count; ++i) {
-    const double x = side * u(rng), y = side * u(rng);
-    const double az = 2 * M_PI * u(rng), el = (10 + 75 * u(rng)) * M_PI / 180;
-    const double len = 40 / std::sin(el);
-    VoxelRay r;
-    r.origin = {static_cast<float>(x), static_cast<float>(y), 1.5f};
-    r.end = {static_cast<float>(x + len * std::sin(az) * std::cos(el)),
-             static_cast<float>(y + len * std::cos(az) * std::cos(el)),
-             static_cast<float>(1.5 + len * std::sin(el))};
-    r.log_ratio = u(rng) < 0.3 ? -2.0f : 2.0f;
-    rays.push_back(r);
-  }
-  return rays;
-}
-
 voxel::VoxelMap map_over(double side, std::size_t budget, const std::filesystem::path& swap) {
   voxel::VoxelMap map;
   map.volume.bounds = {{-60, -60, 0}, {side + 60, side + 60, 42}};
@@ -202,7 +184,7 @@ TEST_P(VoxelPaging, AMapBuiltUnderABudgetHasTheBytesOfOneBuiltInMemory) {
   const auto cpu = kernels::make_cpu_backend();
   auto& kernel = cpu->get<kernels::VoxelRayKernel>();
   // Ordered west to east, as a walk or a drive gives them: batches move across the tiles.
-  std::vector<VoxelRay> rays = rays_over(4000, 600, 21);
+  std::vector<VoxelRay> rays = test::street_rays(4000, 600, 21);
   std::sort(rays.begin(), rays.end(),
             [](const VoxelRay& a, const VoxelRay& b) { return a.origin[0] < b.origin[0]; });
   voxel::UpdateSettings s;
@@ -240,7 +222,8 @@ TEST(VoxelMapDir, ContinuingAMapLazilyUnderABudgetEqualsBuildingFromBoth) {
   test::TempDir tmp;
   const auto cpu = kernels::make_cpu_backend();
   auto& kernel = cpu->get<kernels::VoxelRayKernel>();
-  const std::vector<VoxelRay> first = rays_over(1500, 400, 3), second = rays_over(1500, 400, 4);
+  const std::vector<VoxelRay> first = test::street_rays(1500, 400, 3),
+                              second = test::street_rays(1500, 400, 4);
   voxel::UpdateSettings s;
   s.batch_rays = 300;
   voxel::VoxelMap both = map_over(400, 0, {});

@@ -103,10 +103,7 @@ void build_by_tiles(const VoxelJob& job, VoxelMap& map, ColumnEvidence* evidence
     const auto t = Clock::now();
     RaySet set = read_rays(job, path, is_observations, nullptr);
     s.read_seconds += seconds_since(t);
-    s.inputs += set.inputs;
-    s.rays += set.rays.size();
-    s.rays_outside += set.outside;
-    s.missing_signals += set.missing;
+    s.count_input(set);
     if (set.rays.empty()) log::warn("{}: none of its rays crosses the map's box", path.string());
     if (rays.empty())
       rays = std::move(set.rays);
@@ -297,10 +294,7 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
       auto t = Clock::now();
       RaySet set = read_rays_agreed(job, path, is_observations, group);
       s.read_seconds += seconds_since(t);
-      s.inputs += set.inputs;
-      s.rays += set.rays.size();
-      s.rays_outside += set.outside;
-      s.missing_signals += set.missing;
+      s.count_input(set);
       std::span<const VoxelRay> rays = set.rays;
       HeldRays held;
       RankShare share;
@@ -408,6 +402,13 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
   s.peak_rss_bytes = std::max(s.peak_rss_bytes, peak_rss_bytes());
   s.total_seconds = seconds_since(start);
   return s;
+}
+
+void VoxelSummary::count_input(const RaySet& set) {
+  inputs += set.inputs;
+  rays += set.rays.size();
+  rays_outside += set.outside;
+  missing_signals += set.missing;
 }
 
 std::string VoxelSummary::json(const VoxelJob& job) const {

@@ -66,6 +66,7 @@ struct VoxelSummary {
   int ranks = 1;
   std::uint64_t ray_copies = 0, communication_bytes = 0;
   std::string json(const VoxelJob& job) const;  // the --json document
+  void count_input(const RaySet& set);          // an input's rows, rays and missing signals
 };
 
 // With `group`, this process is one of the group's ranks (voxel/ranks.hpp): it reads its
