@@ -310,9 +310,10 @@ void add_voxel_command(CLI::App& app, const GlobalOptions& global, voxel::RankGr
                   "The map: OctoMap .ot (log-odds) or .bt (binary), or umbra's tiled .uvx "
                   "directory (no OctoMap key limit; docs/formats.md)");
   cmd->add_option("--memory", o->memory,
-                  "Bricks held in memory, e.g. 4G (default: no limit); the others page out by "
-                  "256 x 256-voxel tiles to --swap-dir. Gives the same map; .ot/.bt, raster and "
-                  "slice outputs read it all back, a .uvx output does not");
+                  "Bricks held in memory, e.g. 4G (default: no limit): in batches the others page "
+                  "out by 256 x 256-voxel tiles to --swap-dir, tile by tile it bounds the tiles "
+                  "built at once. Gives the same map; .ot/.bt, raster and slice outputs read it "
+                  "all back, a .uvx output does not");
   cmd->add_option("--order", o->order,
                   "How rays meet the map: rays (batches against the whole map: every rule, "
                   "backend and output), tiles (octomap rule, CPU, .uvx output: each 256 x "
