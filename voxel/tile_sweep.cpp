@@ -164,13 +164,18 @@ class TileBuffer {
     return values_.size() * sizeof(float) + touched_.size() * sizeof(std::uint64_t);
   }
 
-  // An existing brick (a tile of the map being continued).
-  void load(BrickMap::BrickKey key, std::span<const float> values, const BrickMap::Mask& known) {
-    const std::size_t b = brick_of(BrickMap::brick_origin(key));
-    float* out = values_.data() + b * BrickMap::kBrickVoxels;
-    for (int i = 0; i < BrickMap::kBrickVoxels; ++i)
-      if ((known[static_cast<std::size_t>(i >> 6)] >> (i & 63)) & 1u)
-        out[i] = values[static_cast<std::size_t>(i)];
+  // The bricks of the existing map's tile (the map being continued).
+  void load(const BrickMap& tile) {
+    tile.for_each_dense([&](BrickMap::BrickKey key, std::uint32_t b) {
+      load_brick(key, tile.brick_values(b), tile.known_mask(b));
+    });
+    std::vector<float> same(BrickMap::kBrickVoxels);
+    BrickMap::Mask all;
+    all.fill(~std::uint64_t{0});
+    tile.for_each_uniform([&](BrickMap::BrickKey key, const BrickMap::Uniform& u) {
+      std::fill(same.begin(), same.end(), u.value);
+      load_brick(key, same, all);
+    });
   }
 
   // The piece's voxels in this tile: OctoMap's update with clamping, in the order they come.
@@ -255,6 +260,15 @@ class TileBuffer {
   }
 
  private:
+  void load_brick(BrickMap::BrickKey key, std::span<const float> values,
+                  const BrickMap::Mask& known) {
+    const std::size_t b = brick_of(BrickMap::brick_origin(key));
+    float* out = values_.data() + b * BrickMap::kBrickVoxels;
+    for (int i = 0; i < BrickMap::kBrickVoxels; ++i)
+      if ((known[static_cast<std::size_t>(i >> 6)] >> (i & 63)) & 1u)
+        out[i] = values[static_cast<std::size_t>(i)];
+  }
+
   static constexpr float kUnknown = std::numeric_limits<float>::quiet_NaN();
   // Slots are 32-bit: 2^32 / (1024 bricks a layer x 512 voxels).
   static constexpr std::int64_t kMaxLayers = std::int64_t{1} << 13;
@@ -400,16 +414,7 @@ TileSweepStats sweep_tiles(const VoxelMap& map, std::span<const VoxelRay> rays,
             for (std::size_t p = peak.load(); now > p && !peak.compare_exchange_weak(p, now);) {
             }
             if (continued) {
-              existing.for_each_dense([&](BrickMap::BrickKey key, std::uint32_t b) {
-                buffer.load(key, existing.brick_values(b), existing.known_mask(b));
-              });
-              std::vector<float> same(BrickMap::kBrickVoxels);
-              BrickMap::Mask all;
-              all.fill(~std::uint64_t{0});
-              existing.for_each_uniform([&](BrickMap::BrickKey key, const BrickMap::Uniform& u) {
-                std::fill(same.begin(), same.end(), u.value);
-                buffer.load(key, same, all);
-              });
+              buffer.load(existing);
               existing = BrickMap();
             }
             if (job.index != SIZE_MAX)
