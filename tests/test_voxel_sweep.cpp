@@ -44,15 +44,7 @@ voxel::VoxelMap map_over(double side) {
   return map;
 }
 
-std::map<std::string, std::string> files_of(const std::filesystem::path& dir) {
-  std::map<std::string, std::string> out;
-  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
-    if (e.is_regular_file())
-      out[std::filesystem::relative(e.path(), dir).string()] = voxel::read_whole_file(e.path());
-  return out;
-}
-
-// The batch path's map of `rays` (after `earlier`, if any), written to `dir`.
+// The batch path's map of the inputs, one after the other, written to `dir`.
 voxel::MapDirSummary batch_map(const std::vector<std::vector<VoxelRay>>& inputs,
                                const voxel::UpdateSettings& s, voxel::ColumnEvidence* evidence,
                                const std::filesystem::path& dir) {
@@ -100,7 +92,9 @@ TEST(VoxelSweep, TilesGiveTheBatchPathsBytesAndColumnCounts) {
     EXPECT_EQ(b.occupied_voxels, a.occupied_voxels);
     EXPECT_GT(a.occupied_voxels, 0u);
     EXPECT_LT(a.occupied_voxels, a.known_voxels);
-    EXPECT_EQ(files_of(tmp.path() / "tiles.uvx"), files_of(tmp.path() / "batches.uvx")) << soft;
+    EXPECT_EQ(test::files_under(tmp.path() / "tiles.uvx"),
+              test::files_under(tmp.path() / "batches.uvx"))
+        << soft;
     EXPECT_EQ(by_tiles.rays, by_batches.rays);
     EXPECT_EQ(by_tiles.los, by_batches.los);
     EXPECT_EQ(by_tiles.blocked, by_batches.blocked);
@@ -122,7 +116,8 @@ TEST(VoxelSweep, ContinuingAMapTileByTileEqualsBuildingFromBoth) {
   voxel::open_voxel_map_dir(tmp.path() / "first.uvx", map, /*lazy=*/true);
   voxel::TileSweepStats st;
   swept_map(map, second, s, nullptr, tmp.path() / "first.uvx", &st);
-  EXPECT_EQ(files_of(tmp.path() / "first.uvx"), files_of(tmp.path() / "both.uvx"));
+  EXPECT_EQ(test::files_under(tmp.path() / "first.uvx"),
+            test::files_under(tmp.path() / "both.uvx"));
   EXPECT_LT(st.update.voxels_touched, map.known_voxels());
 }
 

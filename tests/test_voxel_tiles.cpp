@@ -169,14 +169,6 @@ voxel::VoxelMap map_over(double side, std::size_t budget, const std::filesystem:
   return map;
 }
 
-std::map<std::string, std::string> files_of(const std::filesystem::path& dir) {
-  std::map<std::string, std::string> out;
-  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
-    if (e.is_regular_file())
-      out[std::filesystem::relative(e.path(), dir).string()] = voxel::read_whole_file(e.path());
-  return out;
-}
-
 class VoxelPaging : public ::testing::TestWithParam<voxel::UpdateRule> {};
 
 TEST_P(VoxelPaging, AMapBuiltUnderABudgetHasTheBytesOfOneBuiltInMemory) {
@@ -208,7 +200,7 @@ TEST_P(VoxelPaging, AMapBuiltUnderABudgetHasTheBytesOfOneBuiltInMemory) {
   EXPECT_EQ(a.known_voxels, memory.known_voxels());
   EXPECT_EQ(b.occupied_voxels, a.occupied_voxels);
   EXPECT_GT(a.tiles, 8u);
-  EXPECT_EQ(files_of(tmp.path() / "a.uvx"), files_of(tmp.path() / "b.uvx"));
+  EXPECT_EQ(test::files_under(tmp.path() / "a.uvx"), test::files_under(tmp.path() / "b.uvx"));
   // And voxel for voxel, once every tile is back in memory.
   paged.store->load_all(paged.bricks);
   EXPECT_EQ(dump(paged.bricks), dump(memory.bricks));
@@ -241,10 +233,10 @@ TEST(VoxelMapDir, ContinuingAMapLazilyUnderABudgetEqualsBuildingFromBoth) {
   voxel::accumulate_rays(b, second, s, kernel, nullptr, nullptr);
   // Written over the map it was read from: the old tiles go only after the new manifest.
   voxel::write_voxel_map_dir(b, tmp.path() / "step.uvx");
-  EXPECT_EQ(files_of(tmp.path() / "step.uvx"), files_of(tmp.path() / "both.uvx"));
+  EXPECT_EQ(test::files_under(tmp.path() / "step.uvx"), test::files_under(tmp.path() / "both.uvx"));
 
   // A tile changed after the manifest was written is refused, naming it.
-  const auto tiles = files_of(tmp.path() / "both.uvx");
+  const auto tiles = test::files_under(tmp.path() / "both.uvx");
   const std::string victim = std::next(tiles.begin())->first;  // a tile (manifest.json is first)
   ASSERT_NE(victim.find(".uvt"), std::string::npos);
   {
