@@ -45,6 +45,15 @@ UMBRA_CONSTANT(UMBRA_U32, kVoxelRaySumCap, 2147483648u)
 UMBRA_CONSTANT(float, kUmbraLn2, 0.693147180559945f)
 UMBRA_CONSTANT(float, kUmbraLog2e, 1.44269504088896f)
 
+// OctoMap's update of one voxel by one ray: the ray's log-odds change added, then clamped to
+// [lo, hi], in float (liboctomap's updateNodeLogOdds), so every backend gives liboctomap's bits.
+UMBRA_INLINE float umbra_octomap_add(float v, float update, float lo, float hi) {
+  UMBRA_PRECISE float sum = v + update;
+  if (sum < lo) return lo;
+  if (sum > hi) return hi;
+  return sum;
+}
+
 // 2^x for x clamped to [-60, 60]; relative error < 2e-7 (Taylor series of e^(f ln 2), f in [0, 1)).
 UMBRA_INLINE float umbra_exp2(float x) {
   UMBRA_PRECISE float c = umbra_minf(umbra_maxf(x, -60.0f), 60.0f);

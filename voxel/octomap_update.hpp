@@ -7,6 +7,7 @@
 #include <cmath>
 #include <span>
 
+#include "kernels/voxel_common.h"
 #include "voxel/brick_map.hpp"
 
 namespace umbra::voxel {
@@ -28,11 +29,7 @@ inline void add_along_ray(BrickMap& map, std::span<const VoxelKey> keys, float u
                           const OctomapParameters& p) {
   for (const VoxelKey& k : keys) {
     float& v = map.touch(k);
-    v += update;
-    if (v < p.clamp_min)
-      v = p.clamp_min;
-    else if (v > p.clamp_max)
-      v = p.clamp_max;
+    v = umbra_octomap_add(v, update, p.clamp_min, p.clamp_max);
   }
 }
 

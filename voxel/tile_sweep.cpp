@@ -18,6 +18,7 @@
 #include "core/log.hpp"
 #include "core/progress.hpp"
 #include "kernels/host_workers.hpp"
+#include "kernels/voxel_common.h"
 
 namespace umbra::voxel {
 namespace {
@@ -208,14 +209,8 @@ class TileBuffer {
     }
     float* values = values_.data();
     for (const std::uint32_t slot : slots_) {
-      float v = values[slot];
-      if (std::isnan(v)) v = initial;
-      v += update;
-      if (v < clamp_min)
-        v = clamp_min;
-      else if (v > clamp_max)
-        v = clamp_max;
-      values[slot] = v;
+      const float v = values[slot];
+      values[slot] = umbra_octomap_add(std::isnan(v) ? initial : v, update, clamp_min, clamp_max);
     }
     if (continued_)
       for (const std::uint32_t slot : slots_)

@@ -67,12 +67,7 @@ class CpuVoxelRayKernel final : public VoxelRayKernel {
                float clamp_max, std::span<float> belief) override {
     // Each worker applies the updates of its own voxels in ray order: a serial loop's values.
     const auto apply = [&](std::uint32_t s, std::size_t r) {
-      float& v = belief[s];
-      v += update[r];
-      if (v < clamp_min)
-        v = clamp_min;
-      else if (v > clamp_max)
-        v = clamp_max;
+      belief[s] = umbra_octomap_add(belief[s], update[r], clamp_min, clamp_max);
     };
     const VoxelIncidenceBins& bins = batch.bins;
     if (bins.workers() > 0 && !bins.rays.empty()) {

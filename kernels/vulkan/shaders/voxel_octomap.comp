@@ -1,6 +1,8 @@
 #version 450
 // OctoMap's ordered, clamped update on the GPU: one invocation per voxel, its rays' updates in
 // ray order (the host lists them so), float additions as on the CPU: the same bits.
+#extension GL_GOOGLE_include_directive : require
+#include "kernels/voxel_common.h"
 layout(local_size_x = 64) in;
 layout(push_constant) uniform Push {
   uint slots;
@@ -16,12 +18,7 @@ void main() {
   const uint u = gl_GlobalInvocationID.x;
   if (u >= p.slots) return;
   precise float v = belief[u];
-  for (uint i = slot_first[u]; i < slot_first[u + 1]; ++i) {
-    v = v + update[entry_ray[i]];
-    if (v < p.clamp_min)
-      v = p.clamp_min;
-    else if (v > p.clamp_max)
-      v = p.clamp_max;
-  }
+  for (uint i = slot_first[u]; i < slot_first[u + 1]; ++i)
+    v = umbra_octomap_add(v, update[entry_ray[i]], p.clamp_min, p.clamp_max);
   belief[u] = v;
 }
