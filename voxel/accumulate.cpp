@@ -365,11 +365,7 @@ class BatchBuilder {
           if (!first && key.x == previous.x && key.y == previous.y) continue;
           first = false;
           previous = key;
-          const std::int64_t cx = key.x - e.first.x, cy = key.y - e.first.y;
-          if (cx < 0 || cy < 0 || cx >= e.width || cy >= e.height) continue;
-          const auto c = static_cast<std::size_t>(cy * e.width + cx);
-          ++e.rays[c];
-          ++(los ? e.los : e.blocked)[c];
+          e.count(key, los);
         }
         k += length;
         ++r;

@@ -49,6 +49,14 @@ struct ColumnEvidence {
   std::vector<std::uint32_t> rays, los, blocked;
   // Sized to the map's box; refuses a box of more than 4·10^8 columns.
   void reset(const VoxelMap& map);
+  // One ray passing through the column of `key` (nothing outside the box).
+  void count(const VoxelKey& key, bool ray_is_los) {
+    const std::int64_t cx = key.x - first.x, cy = key.y - first.y;
+    if (cx < 0 || cy < 0 || cx >= width || cy >= height) return;
+    const auto c = static_cast<std::size_t>(cy * width + cx);
+    ++rays[c];
+    ++(ray_is_los ? los : blocked)[c];
+  }
 };
 
 struct UpdateStats {

@@ -202,7 +202,7 @@ class TileBuffer {
         const std::uint32_t column = ly * kSide + lx;
         if (column != previous_column) {
           previous_column = column;
-          count_column(*evidence, k, los);
+          evidence->count(k, los);
         }
       }
       if (!walk.next()) break;
@@ -275,13 +275,6 @@ class TileBuffer {
     const std::size_t by = static_cast<std::size_t>(origin.y - y0_) >> 3;
     const std::size_t bz = static_cast<std::size_t>(origin.z - z0_) >> 3;
     return (bz * kTileBricks + by) * kTileBricks + bx;
-  }
-  static void count_column(ColumnEvidence& e, const VoxelKey& key, bool los) {
-    const std::int64_t cx = key.x - e.first.x, cy = key.y - e.first.y;
-    if (cx < 0 || cy < 0 || cx >= e.width || cy >= e.height) return;
-    const auto c = static_cast<std::size_t>(cy * e.width + cx);
-    ++e.rays[c];
-    ++(los ? e.los : e.blocked)[c];
   }
 
   AxisKey x0_ = 0, y0_ = 0, z0_ = 0;
