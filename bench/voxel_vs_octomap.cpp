@@ -27,6 +27,7 @@
 
 #include "core/allocator_tuning.hpp"
 #include "core/counter_rng.hpp"
+#include "core/elapsed.hpp"
 #include "kernels/backend.hpp"
 #include "voxel/accumulate.hpp"
 
@@ -34,10 +35,6 @@ namespace {
 
 using namespace umbra;
 using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
 
 std::vector<voxel::VoxelRay> make_rays(std::size_t count, double blocked_share) {
   const CounterRng rng(7);

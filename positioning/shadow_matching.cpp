@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 #include <utility>
 
+#include "core/elapsed.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "kernels/sem_settings.hpp"
@@ -34,9 +35,6 @@ void ShadowSettings::validate() const {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
 
 // Per signal: the azimuth index and the two log-likelihoods.
 struct SignalTerm {

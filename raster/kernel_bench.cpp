@@ -5,14 +5,11 @@
 #include <cstring>
 #include <span>
 
+#include "core/elapsed.hpp"
 #include "core/log.hpp"
 
 namespace umbra::raster {
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 // Every target cell in one order, whole rows spread over the grid (van der Corput order of the
 // rows), so that the first N serve any size and every backend's first N are the same cells.

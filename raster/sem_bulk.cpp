@@ -8,6 +8,7 @@
 #include <memory>
 #include <vector>
 
+#include "core/elapsed.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "raster/bulk_budget.hpp"
@@ -18,10 +19,6 @@
 
 namespace umbra::raster {
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 // Fills one target's outputs from its mask.
 void fill_outputs(TileBuffers& tile, std::size_t pixel, std::span<const float> mask,

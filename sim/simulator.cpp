@@ -12,6 +12,7 @@
 
 #include "core/angles.hpp"
 #include "core/counter_rng.hpp"
+#include "core/elapsed.hpp"
 #include "core/error.hpp"
 #include "core/progress.hpp"
 #include "gnss/dsm_frame.hpp"
@@ -30,10 +31,6 @@ struct CellMasks {
   std::vector<float> elevation, distance;
   std::vector<double> ground;  // DSM height of each cell
 };
-
-double elapsed_s(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 std::string receiver_name(const ReceiverPlan& plan, std::uint32_t r) {
   return r < plan.names.size() ? plan.names[r] : std::to_string(r);
@@ -109,7 +106,7 @@ SimulationStats simulate(const raster::RasterSource& dsm, const gnss::SkyTable& 
       masks.ground[first + i] = batch[i].ground_m;
     }
   }
-  stats.sem_seconds = elapsed_s(t_sem);
+  stats.sem_seconds = seconds_since(t_sem);
 
   // Unit-variance position-error processes: first-order Gauss-Markov along each receiver's
   // epochs (white when the correlation time is 0 or the receivers are one-off random draws).
@@ -230,7 +227,7 @@ SimulationStats simulate(const raster::RasterSource& dsm, const gnss::SkyTable& 
     }
   }
   progress.finish();
-  stats.signal_seconds = elapsed_s(t_signal);
+  stats.signal_seconds = seconds_since(t_signal);
   return stats;
 }
 

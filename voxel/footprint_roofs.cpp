@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/elapsed.hpp"
 #include "core/error.hpp"
 #include "core/progress.hpp"
 #include "voxel/height_raster.hpp"
@@ -73,7 +74,7 @@ FootprintRoofs footprint_roofs(const gnss::MapObservations& obs,
   out.roofs = footprint_heights(out.heights, footprints);
   out.rays = set.rays.size();
   out.voxels = map.known_voxels();
-  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  out.seconds = seconds_since(start);
   return out;
 }
 
