@@ -131,7 +131,6 @@ void build_by_tiles(const VoxelJob& job, VoxelMap& map, ColumnEvidence* evidence
     s.order = RayOrder::tiles;
     s.tiles_built = swept.tiles;
     s.ray_pieces = swept.pieces;
-    s.tile_buffer_bytes = swept.peak_tile_bytes;
     s.piece_bytes = swept.piece_bytes;
     s.tiles.peak_resident_bytes = swept.peak_tile_bytes;
     s.known_voxels = written.known_voxels;
@@ -440,7 +439,6 @@ std::string VoxelSummary::json(const VoxelJob& job) const {
   if (order == RayOrder::tiles) {
     doc["tiles_built"] = tiles_built;
     doc["ray_pieces"] = ray_pieces;
-    doc["tile_buffer_bytes"] = tile_buffer_bytes;
     doc["piece_bytes"] = piece_bytes;
   }
   doc["map_bytes"] = map_bytes;

@@ -57,10 +57,9 @@ struct VoxelSummary {
   double read_seconds = 0, write_seconds = 0, total_seconds = 0;
   std::uint64_t footprints = 0, footprints_with_height = 0;
   // --order tiles: the order taken, tiles built, ray pieces (one per ray and tile it crosses)
-  // and the peak bytes of the tile buffers and of the pieces' lists.
+  // and the bytes of the pieces' lists (the tile buffers' peak is tiles.peak_resident_bytes).
   RayOrder order = RayOrder::rays;
-  std::uint64_t tiles_built = 0, ray_pieces = 0;
-  std::uint64_t tile_buffer_bytes = 0, piece_bytes = 0;
+  std::uint64_t tiles_built = 0, ray_pieces = 0, piece_bytes = 0;
   // Split over ranks (voxel/ranks.hpp): how many, the ray copies sent to them and the bytes
   // the ranks sent each other (rays, ray sums, tiles, evidence).
   int ranks = 1;
