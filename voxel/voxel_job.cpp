@@ -9,7 +9,6 @@
 #include <new>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <set>
 
 #include "core/elapsed.hpp"
 #include "core/error.hpp"
@@ -94,7 +93,7 @@ RaySet read_rays_agreed(const VoxelJob& job, const std::filesystem::path& path, 
 using Inputs = std::vector<std::pair<std::filesystem::path, bool>>;  // path, is a table
 
 // --order tiles: every input's rays in order, cut into tiles and built tile by tile into the .uvx
-// map (voxel/tile_sweep.hpp). A failure leaves the directory as it was: the tiles it wrote go.
+// map (voxel/tile_sweep.hpp). A failure leaves the directory as it was (MapDirWrite).
 void build_by_tiles(const VoxelJob& job, VoxelMap& map, ColumnEvidence* evidence,
                     const Inputs& inputs, VoxelSummary& s) {
   namespace fs = std::filesystem;
@@ -111,43 +110,31 @@ void build_by_tiles(const VoxelJob& job, VoxelMap& map, ColumnEvidence* evidence
       rays.insert(rays.end(), set.rays.begin(), set.rays.end());
   }
   if (rays.empty()) return;
-  const fs::path dir = job.map_output, tiles_dir = dir / "tiles";
-  std::error_code ec;
-  const bool existed = fs::exists(dir);
-  std::set<fs::path> before;
-  for (const auto& e : fs::directory_iterator(tiles_dir, ec)) before.insert(e.path());
+  const fs::path dir = job.map_output;
+  MapDirWrite write(dir);
   map.rule = UpdateRule::octomap;
   map.clamp_min = job.update.octomap.clamp_min;
   map.clamp_max = job.update.octomap.clamp_max;
-  try {
-    std::vector<MapTileEntry> entries;
-    const TileSweepStats swept =
-        sweep_tiles(map, rays, job.update, evidence, dir, entries, job.memory_budget);
-    rays = {};
-    const auto t = Clock::now();
-    const MapDirSummary written = write_voxel_map_manifest(map, dir, std::move(entries));
-    s.write_seconds += seconds_since(t);
-    s.update.add(swept.update);
-    s.order = RayOrder::tiles;
-    s.tiles_built = swept.tiles;
-    s.ray_pieces = swept.pieces;
-    s.piece_bytes = swept.piece_bytes;
-    s.tiles.peak_resident_bytes = swept.peak_tile_bytes;
-    s.known_voxels = written.known_voxels;
-    s.occupied_voxels = written.occupied_voxels;
-    s.bricks = written.dense + written.uniform;
-    s.uniform_bricks = written.uniform;
-    s.map_bytes = swept.map_bytes;
-    s.bytes_per_voxel = s.known_voxels ? static_cast<double>(s.map_bytes) / s.known_voxels : 0.0;
-  } catch (...) {
-    if (!existed) {
-      fs::remove_all(dir, ec);
-    } else {
-      for (const auto& e : fs::directory_iterator(tiles_dir, ec))
-        if (before.count(e.path()) == 0) fs::remove(e.path(), ec);
-    }
-    throw;
-  }
+  std::vector<MapTileEntry> entries;
+  const TileSweepStats swept =
+      sweep_tiles(map, rays, job.update, evidence, dir, entries, job.memory_budget);
+  rays = {};
+  const auto t = Clock::now();
+  const MapDirSummary written = write_voxel_map_manifest(map, dir, std::move(entries));
+  write.commit();
+  s.write_seconds += seconds_since(t);
+  s.update.add(swept.update);
+  s.order = RayOrder::tiles;
+  s.tiles_built = swept.tiles;
+  s.ray_pieces = swept.pieces;
+  s.piece_bytes = swept.piece_bytes;
+  s.tiles.peak_resident_bytes = swept.peak_tile_bytes;
+  s.known_voxels = written.known_voxels;
+  s.occupied_voxels = written.occupied_voxels;
+  s.bricks = written.dense + written.uniform;
+  s.uniform_bricks = written.uniform;
+  s.map_bytes = swept.map_bytes;
+  s.bytes_per_voxel = s.known_voxels ? static_cast<double>(s.map_bytes) / s.known_voxels : 0.0;
 }
 
 // The outputs read from the whole map in memory: OctoMap files, the slice, the entropy, and the

@@ -60,6 +60,24 @@ void prepare_voxel_map_dir(const std::filesystem::path& dir) {
     fail("{}: is a directory with files but no manifest.json: not overwriting it", dir.string());
 }
 
+MapDirWrite::MapDirWrite(std::filesystem::path dir) : dir_(std::move(dir)) {
+  std::error_code ec;
+  existed_ = std::filesystem::exists(dir_, ec);
+  for (const auto& e : std::filesystem::directory_iterator(dir_ / "tiles", ec))
+    before_.insert(e.path());
+}
+
+MapDirWrite::~MapDirWrite() {
+  if (committed_) return;
+  std::error_code ec;
+  if (!existed_) {
+    std::filesystem::remove_all(dir_, ec);
+    return;
+  }
+  for (const auto& e : std::filesystem::directory_iterator(dir_ / "tiles", ec))
+    if (before_.count(e.path()) == 0) std::filesystem::remove(e.path(), ec);
+}
+
 MapTileEntry write_voxel_map_tile(const BrickMap& bricks, TileId id, const TileBricks& members,
                                   const std::filesystem::path& dir, std::string& buffer) {
   namespace fs = std::filesystem;
@@ -160,7 +178,10 @@ MapDirSummary write_voxel_map_manifest(const VoxelMap& map, const std::filesyste
 
 MapDirSummary write_voxel_map_dir(const VoxelMap& map, const std::filesystem::path& dir) {
   prepare_voxel_map_dir(dir);
-  return write_voxel_map_manifest(map, dir, write_voxel_map_tiles(map, dir, {}));
+  MapDirWrite write(dir);
+  const MapDirSummary s = write_voxel_map_manifest(map, dir, write_voxel_map_tiles(map, dir, {}));
+  write.commit();
+  return s;
 }
 
 void open_voxel_map_dir(const std::filesystem::path& dir, VoxelMap& map, bool lazy) {

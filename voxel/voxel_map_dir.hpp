@@ -7,6 +7,7 @@
 // manifest is replaced by a rename, and only then are tiles no manifest names removed.
 #include <filesystem>
 #include <functional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,23 @@ struct MapTileEntry {
   std::uint64_t bytes = 0, known_voxels = 0, dense = 0, uniform = 0, occupied_voxels = 0;
 };
 void prepare_voxel_map_dir(const std::filesystem::path& dir);
+// Undoes a write of the map at `dir` that does not finish (an error thrown through it): the
+// tile files it added go, and `dir` itself when it did not exist before; a manifest already
+// there and the tiles it names are left as they were. commit() once the new manifest is written.
+class MapDirWrite {
+ public:
+  explicit MapDirWrite(std::filesystem::path dir);
+  ~MapDirWrite();
+  MapDirWrite(const MapDirWrite&) = delete;
+  MapDirWrite& operator=(const MapDirWrite&) = delete;
+  void commit() { committed_ = true; }
+
+ private:
+  std::filesystem::path dir_;
+  bool existed_ = false;
+  std::set<std::filesystem::path> before_;  // the tile files already there
+  bool committed_ = false;
+};
 // One tile (`members` of `bricks`) written into `dir`/tiles, its CRC in its name (a file of that
 // name already holding these bytes is kept); `buffer` holds its encoding, its room reused.
 MapTileEntry write_voxel_map_tile(const BrickMap& bricks, TileId id, const TileBricks& members,
