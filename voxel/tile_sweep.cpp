@@ -12,6 +12,8 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
+#include <optional>
+#include <string>
 
 #include "core/elapsed.hpp"
 #include "core/error.hpp"
@@ -286,6 +288,123 @@ class TileBuffer {
   std::vector<std::uint32_t> slots_;  // of the piece being applied
 };
 
+// A tile to build: its id, its index in the rays' grid (SIZE_MAX: outside it, a tile only the
+// existing map holds) and its pieces.
+struct TileJob {
+  TileId id;
+  std::size_t index;
+  std::uint64_t pieces;
+};
+
+// The tiles the rays reach and those of the existing map, in (y, x) order.
+std::vector<TileJob> tiles_to_build(const TileGrid& tiles, std::span<const std::uint64_t> pieces,
+                                    const TileStore& store) {
+  std::vector<TileJob> jobs;
+  for (std::size_t i = 0; i < tiles.size(); ++i)
+    if (pieces[i] > 0) jobs.push_back({tiles.id(i), i, pieces[i]});
+  for (const std::uint64_t packed : store.tiles_on_disk()) {
+    const TileId id = TileId::unpack(packed);
+    const bool inside = id.x >= tiles.x0 && id.x - tiles.x0 < tiles.nx && id.y >= tiles.y0 &&
+                        id.y - tiles.y0 < tiles.ny;
+    const std::size_t index =
+        inside ? std::size_t{id.y - tiles.y0} * tiles.nx + (id.x - tiles.x0) : SIZE_MAX;
+    if (index == SIZE_MAX || pieces[index] == 0) jobs.push_back({id, index, 0});
+  }
+  std::sort(jobs.begin(), jobs.end(),
+            [](const TileJob& a, const TileJob& b) { return a.id.packed() < b.id.packed(); });
+  return jobs;
+}
+
+// How many tiles to build at once: one per worker, fewer under a budget. A tile in the making
+// holds its buffer and, as it is written, about as much again in bricks.
+std::size_t tiles_at_once(std::int64_t layers, std::size_t memory_budget) {
+  const std::size_t tile_bytes = std::size_t{kLayerBricks} *
+                                 static_cast<std::size_t>(std::max<std::int64_t>(1, layers)) *
+                                 BrickMap::kDenseBrickBytes * 2;
+  const std::size_t workers = kernels::host_worker_count();
+  if (memory_budget == 0) return workers;
+  if (tile_bytes > memory_budget)
+    log::warn("voxel: a tile of this map takes about {:.0f} MiB to build, over --memory {:.0f} MiB",
+              tile_bytes / 1048576.0, memory_budget / 1048576.0);
+  return std::clamp<std::size_t>(memory_budget / tile_bytes, 1, workers);
+}
+
+// What every tile's build reads.
+struct SweepInputs {
+  const VoxelMap& map;
+  std::span<const VoxelRay> rays;
+  const std::vector<Chunk>& chunks;
+  OctomapGrid grid;
+  const UpdateSettings& settings;
+  ColumnEvidence* evidence;
+  std::filesystem::path dir;
+  std::int64_t layer_lo, layer_hi;  // the rays' brick layers
+};
+
+// A thread's room, reused tile after tile: the buffer, the tile's bricks and its file.
+struct TileScratch {
+  TileBuffer buffer;
+  BrickMap bricks;
+  std::string file;
+};
+
+// Totals over the tiles built concurrently.
+struct SweepCounters {
+  std::atomic<std::size_t> in_flight{0}, peak{0};  // buffer bytes
+  std::atomic<std::uint64_t> touched{0}, map_bytes{0};
+};
+
+// Builds tile `job` — the existing map's tile, then its pieces in ray order — and writes its
+// file; nothing for a tile with no ray and no bricks.
+std::optional<MapTileEntry> build_tile(const SweepInputs& in, const TileJob& job,
+                                       TileScratch& scratch, SweepCounters& counters) {
+  // The existing tile first (its bricks may reach other heights than the rays).
+  BrickMap existing;
+  const bool continued = in.map.store->read_tile_copy(job.id, existing);
+  std::int64_t lo = in.layer_lo, hi = in.layer_hi;
+  const auto reach = [&](BrickMap::BrickKey key) {
+    const std::int64_t layer = brick_layer(BrickMap::brick_origin(key).z);
+    lo = std::min(lo, layer);
+    hi = std::max(hi, layer);
+  };
+  existing.for_each_dense([&](BrickMap::BrickKey key, std::uint32_t) { reach(key); });
+  existing.for_each_uniform([&](BrickMap::BrickKey key, const BrickMap::Uniform&) { reach(key); });
+  if (lo > hi) return std::nullopt;
+
+  TileBuffer& buffer = scratch.buffer;
+  buffer.reset(job.id, lo, hi, continued);
+  const std::size_t bytes = buffer.bytes();
+  const std::size_t now = counters.in_flight.fetch_add(bytes) + bytes;
+  for (std::size_t p = counters.peak.load();
+       now > p && !counters.peak.compare_exchange_weak(p, now);) {
+  }
+  if (continued) {
+    buffer.load(existing);
+    existing = BrickMap();
+  }
+  const float initial = in.settings.initial_log_odds();
+  const float clamp_min = in.settings.octomap.clamp_min, clamp_max = in.settings.octomap.clamp_max;
+  if (job.index != SIZE_MAX)
+    for (const Chunk& c : in.chunks)
+      for (std::uint32_t k = c.first[job.index]; k < c.first[job.index + 1]; ++k) {
+        const Piece& piece = c.pieces[k];
+        const VoxelRay& ray = in.rays[piece.ray];
+        OctomapRayWalk walk(in.grid, ray.origin, ray.end);
+        walk.skip(piece.steps);
+        buffer.apply(walk, octomap_ray_update(ray, in.settings), clamp_min, clamp_max, initial,
+                     in.evidence, ray.log_ratio >= 0.0f);
+      }
+  BrickMap& bricks = scratch.bricks;
+  bricks.clear();
+  counters.touched.fetch_add(buffer.emit(bricks));
+  counters.in_flight.fetch_sub(bytes);
+  counters.map_bytes.fetch_add(TileStore::resident_bytes(bricks));
+  const auto members = group_by_tile(bricks);
+  const auto it = members.find(job.id.packed());
+  if (it == members.end()) return std::nullopt;
+  return write_voxel_map_tile(bricks, job.id, it->second, in.dir, scratch.file);
+}
+
 }  // namespace
 
 TileSweepStats sweep_tiles(const VoxelMap& map, std::span<const VoxelRay> rays,
@@ -327,114 +446,35 @@ TileSweepStats sweep_tiles(const VoxelMap& map, std::span<const VoxelRay> rays,
   }
   stats.update.traverse_seconds = seconds_since(t);
 
-  // The tiles to build: those the rays reach and those of the existing map.
-  struct Job {
-    TileId id;
-    std::size_t index;  // in `tiles`, or SIZE_MAX outside its grid
-    std::uint64_t pieces;
-  };
-  std::vector<Job> jobs;
-  for (std::size_t i = 0; i < tiles.size(); ++i)
-    if (tile_pieces[i] > 0) jobs.push_back({tiles.id(i), i, tile_pieces[i]});
-  for (const std::uint64_t packed : map.store->tiles_on_disk()) {
-    const TileId id = TileId::unpack(packed);
-    const bool inside = id.x >= tiles.x0 && id.x - tiles.x0 < tiles.nx && id.y >= tiles.y0 &&
-                        id.y - tiles.y0 < tiles.ny;
-    const std::size_t index =
-        inside ? std::size_t{id.y - tiles.y0} * tiles.nx + (id.x - tiles.x0) : SIZE_MAX;
-    if (index == SIZE_MAX || tile_pieces[index] == 0) jobs.push_back({id, index, 0});
-  }
-  std::sort(jobs.begin(), jobs.end(),
-            [](const Job& a, const Job& b) { return a.id.packed() < b.id.packed(); });
+  const std::vector<TileJob> jobs = tiles_to_build(tiles, tile_pieces, *map.store);
   stats.tiles = jobs.size();
 
   t = Clock::now();
-  const float clamp_min = settings.octomap.clamp_min, clamp_max = settings.octomap.clamp_max;
-  const float initial = settings.initial_log_odds();
-  tbb::enumerable_thread_specific<TileBuffer> buffers;
-  tbb::enumerable_thread_specific<BrickMap> tile_maps;
-  tbb::enumerable_thread_specific<std::string> files;
-  std::atomic<std::size_t> in_flight{0}, peak{0};
-  std::atomic<std::uint64_t> touched{0}, map_bytes{0};
+  const SweepInputs in{map, rays, chunks, grid, settings, evidence, dir, layer_lo, layer_hi};
+  tbb::enumerable_thread_specific<TileScratch> scratch;
+  SweepCounters counters;
   std::mutex entries_lock;
   Progress progress("voxel: building tiles", stats.pieces);
-  // A tile in the making holds its buffer and, as it is written, about as much again in bricks:
-  // under a budget, only as many tiles at once as it has room for.
-  const std::size_t tile_bytes =
-      std::size_t{kLayerBricks} *
-      static_cast<std::size_t>(std::max<std::int64_t>(1, layer_hi - layer_lo + 1)) *
-      BrickMap::kDenseBrickBytes * 2;
-  std::size_t concurrent = kernels::host_worker_count();
-  if (memory_budget > 0) {
-    concurrent = std::clamp<std::size_t>(memory_budget / tile_bytes, 1, concurrent);
-    if (tile_bytes > memory_budget)
-      log::warn(
-          "voxel: a tile of this map takes about {:.0f} MiB to build, over --memory {:.0f} MiB",
-          tile_bytes / 1048576.0, memory_budget / 1048576.0);
-  }
-  tbb::task_arena arena(static_cast<int>(concurrent));
+  tbb::task_arena arena(static_cast<int>(tiles_at_once(layer_hi - layer_lo + 1, memory_budget)));
   arena.execute([&] {
     tbb::parallel_for(
         tbb::blocked_range<std::size_t>(0, jobs.size(), 1),
         [&](const tbb::blocked_range<std::size_t>& range) {
           for (std::size_t j = range.begin(); j != range.end(); ++j) {
-            const Job& job = jobs[j];
-            // The tile's bricks as the map holds them, in a brick map each thread reuses.
-            BrickMap& tile_bricks = tile_maps.local();
-            tile_bricks.clear();
-            // The existing tile first (its bricks may reach other heights than the rays).
-            BrickMap existing;
-            const bool continued = map.store->read_tile_copy(job.id, existing);
-            std::int64_t lo = layer_lo, hi = layer_hi;
-            const auto reach = [&](BrickMap::BrickKey key) {
-              const std::int64_t layer = brick_layer(BrickMap::brick_origin(key).z);
-              lo = std::min(lo, layer);
-              hi = std::max(hi, layer);
-            };
-            existing.for_each_dense([&](BrickMap::BrickKey key, std::uint32_t) { reach(key); });
-            existing.for_each_uniform(
-                [&](BrickMap::BrickKey key, const BrickMap::Uniform&) { reach(key); });
-            if (lo > hi) continue;  // no ray and an empty tile
-            TileBuffer& buffer = buffers.local();
-            buffer.reset(job.id, lo, hi, continued);
-            const std::size_t bytes = buffer.bytes();
-            const std::size_t now = in_flight.fetch_add(bytes) + bytes;
-            for (std::size_t p = peak.load(); now > p && !peak.compare_exchange_weak(p, now);) {
-            }
-            if (continued) {
-              buffer.load(existing);
-              existing = BrickMap();
-            }
-            if (job.index != SIZE_MAX)
-              for (const Chunk& c : chunks)
-                for (std::uint32_t k = c.first[job.index]; k < c.first[job.index + 1]; ++k) {
-                  const Piece& piece = c.pieces[k];
-                  const VoxelRay& ray = rays[piece.ray];
-                  OctomapRayWalk walk(grid, ray.origin, ray.end);
-                  walk.skip(piece.steps);
-                  buffer.apply(walk, octomap_ray_update(ray, settings), clamp_min, clamp_max,
-                               initial, evidence, ray.log_ratio >= 0.0f);
-                }
-            touched.fetch_add(buffer.emit(tile_bricks));
-            in_flight.fetch_sub(bytes);
-            map_bytes.fetch_add(TileStore::resident_bytes(tile_bricks));
-            const auto members = group_by_tile(tile_bricks);
-            if (const auto it = members.find(job.id.packed()); it != members.end()) {
-              const MapTileEntry written =
-                  write_voxel_map_tile(tile_bricks, job.id, it->second, dir, files.local());
+            if (const auto entry = build_tile(in, jobs[j], scratch.local(), counters)) {
               const std::lock_guard<std::mutex> hold(entries_lock);
-              entries.push_back(written);
+              entries.push_back(*entry);
             }
-            progress.advance(job.pieces);
+            progress.advance(jobs[j].pieces);
           }
         },
         tbb::simple_partitioner());
   });
   progress.finish();
   stats.update.kernel_seconds = seconds_since(t);
-  stats.update.voxels_touched = touched.load();
-  stats.map_bytes = map_bytes.load();
-  stats.peak_tile_bytes = peak.load();
+  stats.update.voxels_touched = counters.touched.load();
+  stats.map_bytes = counters.map_bytes.load();
+  stats.peak_tile_bytes = counters.peak.load();
   return stats;
 }
 
