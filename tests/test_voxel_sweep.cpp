@@ -10,6 +10,7 @@
 
 #include "core/error.hpp"
 #include "kernels/backend.hpp"
+#include "kernels/host_workers.hpp"
 #include "tests/test_support.hpp"
 #include "tests/voxel_street_rays.hpp"
 #include "voxel/accumulate.hpp"
@@ -86,6 +87,13 @@ TEST(VoxelSweep, TilesGiveTheBatchPathsBytesAndColumnCounts) {
     EXPECT_GE(a.tiles, 16u);
     EXPECT_EQ(b.tiles, a.tiles);
     EXPECT_EQ(st.tiles, a.tiles);
+    // One tile's buffer: 32 x 32 bricks x 11 layers (z 1.5 .. 41.5 m at 0.5 m: keys 3 .. 83,
+    // bricks of 8) x 512 voxels x 4 bytes. Under the 1-byte budget one tile at a time.
+    constexpr std::size_t kOneTile = 32 * 32 * 11 * 512 * 4;
+    if (soft)
+      EXPECT_EQ(st.peak_tile_bytes, kOneTile);
+    else
+      EXPECT_LE(st.peak_tile_bytes, kOneTile * kernels::host_worker_count());
     EXPECT_GT(st.pieces, rays.size() * 5 / 4);  // rays of up to 226 m across 128 m tiles
     EXPECT_EQ(b.known_voxels, a.known_voxels);
     EXPECT_EQ(st.update.voxels_touched, a.known_voxels);
