@@ -203,8 +203,9 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
         "of the origin); move the origin into the area with --origin auto, or write a .uvx map",
         job.map_output.string());
   kernels::VoxelRayKernel& kernel = backend.get<kernels::VoxelRayKernel>();
+  // The sweep runs on the host itself: with another backend asked for, the batches use it.
   const bool tiles_apply = job.update.rule == UpdateRule::octomap && group == nullptr &&
-                           kernel.indexes_whole_map() && !job.map_output.empty() &&
+                           backend.name() == "cpu" && !job.map_output.empty() &&
                            is_voxel_map_dir(job.map_output) &&
                            (job.update_map.empty() || is_voxel_map_dir(job.update_map));
   if (job.order == RayOrder::tiles && !tiles_apply)
