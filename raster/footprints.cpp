@@ -1,5 +1,6 @@
 #include "raster/footprints.hpp"
 
+#include <cpl_string.h>
 #include <gdal_alg.h>
 #include <gdal_priv.h>
 #include <ogrsf_frmts.h>
@@ -7,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <string>
 
 #include "core/error.hpp"
 #include "core/output_file.hpp"
@@ -180,6 +182,20 @@ void write_footprint_dsm(const std::filesystem::path& footprints, const Footprin
 }  // namespace umbra::raster
 
 namespace umbra::raster {
+namespace {
+
+// GeoJSON is UTF-8; a DBF with neither a .cpg nor a code page byte hands its names and strings
+// over as stored, which for Swedish and Dutch data is Latin-1 ("OPERAT\xd6R"). Text that is not
+// UTF-8 already is read as Latin-1 (what such DBFs hold in practice) and converted.
+std::string as_utf8(const char* text) {
+  if (CPLIsUTF8(text, -1)) return text;
+  char* recoded = CPLRecode(text, CPL_ENC_ISO8859_1, CPL_ENC_UTF8);
+  std::string out(recoded);
+  CPLFree(recoded);
+  return out;
+}
+
+}  // namespace
 
 void annotate_footprints(const std::filesystem::path& input, const std::filesystem::path& output,
                          const std::vector<std::string>& names,
@@ -196,9 +212,14 @@ void annotate_footprints(const std::filesystem::path& input, const std::filesyst
         out->CreateLayer(source.GetName(), source.GetSpatialRef(), source.GetGeomType(), nullptr);
     if (layer == nullptr) fail("{}: cannot create its layer", output.string());
     OGRFeatureDefn* defn = source.GetLayerDefn();
-    for (int f = 0; f < defn->GetFieldCount(); ++f)
-      if (layer->CreateField(defn->GetFieldDefn(f)) != OGRERR_NONE)
-        fail("{}: cannot copy the field {}", output.string(), defn->GetFieldDefn(f)->GetNameRef());
+    std::vector<int> same_index;  // the copies' fields are the source's, in order
+    for (int f = 0; f < defn->GetFieldCount(); ++f) {
+      OGRFieldDefn field(defn->GetFieldDefn(f));
+      field.SetName(as_utf8(field.GetNameRef()).c_str());
+      if (layer->CreateField(&field) != OGRERR_NONE)
+        fail("{}: cannot copy the field {}", output.string(), field.GetNameRef());
+      same_index.push_back(f);
+    }
     std::vector<int> index;
     for (const std::string& name : names) {
       if (defn->GetFieldIndex(name.c_str()) >= 0)
@@ -214,7 +235,10 @@ void annotate_footprints(const std::filesystem::path& input, const std::filesyst
     for (auto& feature : source) {
       if (i >= values.size()) fail("{}: has more features than were read", input.string());
       OGRFeature copy(layer->GetLayerDefn());
-      copy.SetFrom(feature.get());
+      copy.SetFrom(feature.get(), same_index.data());
+      for (const int f : same_index)
+        if (defn->GetFieldDefn(f)->GetType() == OFTString && feature->IsFieldSetAndNotNull(f))
+          copy.SetField(f, as_utf8(feature->GetFieldAsString(f)).c_str());
       for (std::size_t k = 0; k < names.size(); ++k) {
         const double v = values[i][k];
         if (std::isfinite(v))

@@ -402,6 +402,28 @@ TEST(CliVoxel, FootprintHeightsKeepEveryFieldAndAddTheEstimates) {
   EXPECT_TRUE(files_under(dir / "rays.uvx") == files_under(dir / "tiles.uvx"));
 }
 
+// The bundled Gothenburg footprints are a shapefile whose DBF names no code page and holds a
+// Latin-1 field name (OPERATÖR): the GeoJSON keeps every feature and field, in UTF-8.
+TEST(CliVoxel, FootprintHeightsOfALatin1ShapefileAreUtf8) {
+  test::TempDir dir;
+  std::ofstream(dir / "rays.csv") << "x0,y0,z0,x1,y1,z1,state\n"
+                                     "147800,6398600,3,147810,6398610,30,los\n"
+                                     "147850,6398650,3,147830,6398700,40,blocked\n";
+  const auto r = test::run_umbra(
+      "-q voxel --rays " + (dir / "rays.csv").string() +
+      " --bounds 147720,6398557,-1,147954,6398780,64 --crs EPSG:3007 --origin auto --footprints " +
+      (test::data_dir() / "gothenburg" / "buildings.shp").string() + " --footprint-heights " +
+      (dir / "lod1.geojson").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string out = file_bytes(dir / "lod1.geojson");
+  EXPECT_NE(out.find("\"OPERAT\xc3\x96R\": \"spwmgr\""), std::string::npos);
+  EXPECT_EQ(out.find("OPERAT\xd6R"), std::string::npos);
+  std::size_t features = 0;
+  for (std::size_t at = 0; (at = out.find("\"type\": \"Feature\"", at)) != std::string::npos; ++at)
+    ++features;
+  EXPECT_EQ(features, 137u);  // every footprint of the shapefile (ogrinfo: 137 features)
+}
+
 TEST(CliVoxel, BadInputIsOneLineAndLeavesNoOutput) {
   test::TempDir dir;
   std::ofstream(dir / "nan.csv") << "x0,y0,z0,x1,y1,z1\n1,2,3,4,5,6\n1,nan,3,4,5,6\n";
