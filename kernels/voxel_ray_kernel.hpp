@@ -29,25 +29,31 @@ class VoxelSlotOwner {
   std::size_t workers_, mask_;
 };
 
-// A batch's incidences grouped by the worker owning their voxel (VoxelSlotOwner on the map's
-// slots), each group in batch order (rays in order, a ray's voxels in crossing order): what a
-// worker applies, without scanning the others' incidences. A batch on the map's own slots gives
-// each incidence's slot and ray; a numbered batch (whose numbering gives each worker's voxels a
-// range of their own) gives each incidence's position in the batch's `slots`.
+// A numbered batch's incidences grouped by the worker owning their voxel (VoxelSlotOwner on the
+// map's slots, the numbering giving each worker's voxels a range of their own), each group in
+// batch order (rays in order, a ray's voxels in crossing order): each incidence's position in
+// the batch's `slots`. What a worker applies, without scanning the others' incidences.
 struct VoxelIncidenceBins {
-  std::span<const std::uint32_t> first;      // workers + 1 offsets into the arrays below
-  std::span<const std::uint32_t> slots;      // each incidence's slot (map's own slots)
-  std::span<const std::uint32_t> rays;       // each incidence's ray (map's own slots)
-  std::span<const std::uint32_t> positions;  // each incidence's index in `slots` (numbered)
+  std::span<const std::uint32_t> first;      // workers + 1 offsets into `positions`
+  std::span<const std::uint32_t> positions;  // each incidence's index in `slots`
   std::size_t workers() const { return first.empty() ? 0 : first.size() - 1; }
 };
 
-// `slots` may be left empty for a host kernel when `bins` carries every incidence's slot and ray
-// (a batch on the map's own slots, split over workers); `ray_first` is always complete.
+// One worker's share of a chunk of a batch on the map's own slots: the incidences of the voxels
+// it owns (VoxelSlotOwner), each with its ray. Every incidence of one voxel is in one run of
+// each chunk, in ray order.
+struct VoxelIncidenceRun {
+  std::span<const std::uint32_t> slots, rays;
+};
+
 struct VoxelRayBatch {
   std::span<const std::uint32_t> ray_first;  // rays + 1 offsets into `slots`
   std::span<const std::uint32_t> slots;      // the voxels each ray crosses, in crossing order
   VoxelIncidenceBins bins{};                 // optional: the same incidences by owning worker
+  // A batch on the map's own slots, for a host kernel (`slots` then empty): chunk c's run of
+  // worker t is runs[c * run_workers + t]; a worker applies its runs in chunk order.
+  std::span<const VoxelIncidenceRun> runs{};
+  std::size_t run_workers = 0;
   std::size_t rays() const { return ray_first.empty() ? 0 : ray_first.size() - 1; }
 };
 

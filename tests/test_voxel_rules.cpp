@@ -183,7 +183,7 @@ TEST(VoxelNoisyOr, SameMapAtAnyThreadCountAndRayOrderInsideABatch) {
 }
 
 // The octomap rule against a serial loop over rays and their voxels (OctoMap's updateNode order),
-// with 1, 2 and 3 workers: each worker applies the incidences of its own voxels, binned.
+// with 1, 2 and 3 workers: each worker applies the incidences of its own voxels (its runs).
 TEST(VoxelOctomapRule, AnyWorkerCountGivesTheSerialLoopsValues) {
   const auto cpu = kernels::make_cpu_backend();
   auto& kernel = cpu->get<kernels::VoxelRayKernel>();

@@ -36,12 +36,13 @@ std::size_t incidence_bound(std::span<const VoxelRay> rays, std::size_t first, s
   return static_cast<std::size_t>(bound) + 1;
 }
 
-// A batch of rays traversed and numbered, in parallel: each ray's voxels (OctoMap's DDA), their
-// map slots (bricks created in ray order, so the map's layout does not depend on threads), and
-// the batch's own numbering of its distinct voxels. The incidences are binned by the partition
-// of bricks owning their voxel (kernels::VoxelSlotOwner: a brick's voxels, bits and words
-// belong to one partition), in batch order; each partition claims and numbers its own: the
-// result is the same at any thread count.
+// A batch of rays traversed, in parallel: each ray's voxels (OctoMap's DDA) and their map slots
+// (bricks created in ray order, so the map's layout does not depend on threads), each voxel made
+// known and touched. Then either the batch's own numbering of its distinct voxels, from the
+// incidences binned by the partition of bricks owning their voxel (kernels::VoxelSlotOwner: a
+// brick's voxels, bits and words belong to one partition), in batch order; or, on the map's own
+// slots, each chunk's incidences split by partition as the rays are walked (runs). The result is
+// the same at any thread count.
 class BatchBuilder {
  public:
   BatchBuilder(VoxelMap& map, float initial) : map_(map), grid_(map.grid()), initial_(initial) {}
@@ -52,16 +53,17 @@ class BatchBuilder {
   // Only the voxels of these tiles are kept (a rank's share of a map split over ranks).
   void keep_only(const TileSharding* tiles) { tiles_ = tiles; }
 
-  // `numbered`: also number the batch's distinct voxels (batch()); else only make them known
-  // (map_batch() indexes the map's own slots).
+  // `numbered`: number the batch's distinct voxels (batch()); else split each chunk's incidences
+  // by partition as they are walked (map_batch(), on the map's own slots).
   void build(std::span<const VoxelRay> rays, bool numbered = true) {
     const std::size_t chunks = (rays.size() + kTraversalChunk - 1) / kTraversalChunk;
     if (chunks_.size() < chunks) chunks_.resize(chunks);
-    // One worker takes the incidences in batch order; several take theirs from bins.
+    // One worker takes the incidences in batch order; several take theirs from bins or runs.
     parts_ = kernels::host_worker_count();
     const kernels::VoxelSlotOwner part_of(parts_);
     const bool keep_keys = evidence_ != nullptr;
-    // Traversal and lookup of existing bricks; the found slots counted per partition.
+    // Traversal and lookup of existing bricks: the found slots counted per partition (numbered)
+    // or claimed and added to their partition's run.
     tbb::parallel_for(
         tbb::blocked_range<std::size_t>(0, chunks, 1),
         [&](const tbb::blocked_range<std::size_t>& range) {
@@ -75,13 +77,17 @@ class BatchBuilder {
             out.missed.clear();
             out.missing_bricks.clear();
             out.part_counts.assign(parts_, 0);
+            out.made_known = out.made_touched = 0;
             const std::size_t last = std::min(rays.size(), (c + 1) * kTraversalChunk);
             // Room for the chunk's incidences up front: grown by doubling, these vectors are
             // copied at each step and fault in fresh pages (mapped and unmapped afresh under
             // glibc's default mmap threshold), in every thread at once.
             const std::size_t bound =
                 incidence_bound(rays, c * kTraversalChunk, last, grid_.resolution());
-            out.slots.reserve(bound);
+            if (numbered)
+              out.slots.reserve(bound);
+            else
+              out.clear_runs(parts_, bound / parts_ + kTraversalChunk);
             if (keep_keys) out.keys.reserve(bound);
             out.lengths.reserve(last - c * kTraversalChunk);
             for (std::size_t r = c * kTraversalChunk; r < last; ++r) {
@@ -92,17 +98,21 @@ class BatchBuilder {
               for (const VoxelKey& k : keys) {
                 const std::uint32_t slot = map_.bricks.lookup(k, cache);
                 if (slot != BrickMap::kNoSlot) {
-                  ++out.part_counts[part_of(slot)];
+                  if (numbered)
+                    ++out.part_counts[part_of(slot)];
+                  else
+                    add_to_run(out, part_of(slot), slot, static_cast<std::uint32_t>(r));
                 } else {
                   // A chunk in new ground misses most of its incidences: room for the rest.
-                  if (out.missed.empty())
-                    out.missed.reserve(bound > out.slots.size() ? bound - out.slots.size() : 1);
-                  out.missed.push_back({static_cast<std::uint32_t>(out.slots.size()), k});
+                  if (out.missed.empty()) out.missed.reserve(bound);
+                  // Numbered: where its slot goes in the chunk's list; on the map: its ray.
+                  out.missed.push_back(
+                      {static_cast<std::uint32_t>(numbered ? out.slots.size() : r), k});
                   const BrickMap::BrickKey b = BrickMap::brick_key(k);
                   if (out.missing_bricks.empty() || out.missing_bricks.back() != b)
                     out.missing_bricks.push_back(b);
                 }
-                out.slots.push_back(slot);
+                if (numbered) out.slots.push_back(slot);
               }
             }
           }
@@ -120,25 +130,23 @@ class BatchBuilder {
       any_miss |= !chunks_[c].missed.empty();
       chunk_first_[c + 1] = chunk_first_[c] + chunks_[c].slots.size();
     }
+    // On the map, a chunk's run of a partition gets its missed incidences after the found
+    // ones: all of one voxel's incidences in a batch are found, or all missed (the map does not
+    // change while the batch is walked), so each voxel still meets its rays in order.
     if (any_miss)
       tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
         Chunk& chunk = chunks_[c];
         BrickMap::LookupCache cache;
-        for (const auto& [i, key] : chunk.missed) {
+        for (const auto& [at, key] : chunk.missed) {
           const std::uint32_t slot = map_.bricks.lookup(key, cache);
-          chunk.slots[i] = slot;
-          ++chunk.part_counts[part_of(slot)];
+          if (numbered) {
+            chunk.slots[at] = slot;
+            ++chunk.part_counts[part_of(slot)];
+          } else {
+            add_to_run(chunk, part_of(slot), slot, at);
+          }
         }
       });
-    const std::size_t slots = map_.bricks.slots();
-    if (numbered && local_of_.size() < slots) {
-      // Room for as many slots as the map has (its arrays reserve the box's bricks up front),
-      // so that this per-slot array neither moves nor is zero-filled as the map grows.
-      if (local_of_.capacity() < slots)
-        local_of_.reserve(std::max(slots, map_.bricks.slot_capacity()));
-      local_of_.resize(slots);
-      seen_.resize(slots / 64, 0);
-    }
     ray_first_.resize(rays.size() + 1);
     ray_first_[0] = 0;
     std::size_t r = 0;
@@ -147,6 +155,20 @@ class BatchBuilder {
         ray_first_[r + 1] = ray_first_[r] + length;
         ++r;
       }
+    if (evidence_ != nullptr) count_columns(rays);
+    if (!numbered) {
+      collect_runs(chunks);
+      return;
+    }
+    const std::size_t slots = map_.bricks.slots();
+    if (local_of_.size() < slots) {
+      // Room for as many slots as the map has (its arrays reserve the box's bricks up front),
+      // so that this per-slot array neither moves nor is zero-filled as the map grows.
+      if (local_of_.capacity() < slots)
+        local_of_.reserve(std::max(slots, map_.bricks.slot_capacity()));
+      local_of_.resize(slots);
+      seen_.resize(slots / 64, 0);
+    }
     if (parts_ == 1) {
       global_slots_.resize(chunk_first_[chunks]);
       for (std::size_t c = 0; c < chunks; ++c)
@@ -155,20 +177,13 @@ class BatchBuilder {
       bin_first_.clear();
     } else {
       global_slots_.clear();
-      bin_incidences(chunks, /*with_index=*/numbered, /*with_rays=*/!numbered);
+      bin_incidences(chunks);
     }
-    if (evidence_ != nullptr) count_columns(rays);
-    if (numbered)
-      number_distinct();
-    else
-      claim_new();
+    number_distinct();
   }
-  // The batch on the map's own slots: with one worker its incidences in batch order, with several
-  // the same incidences binned by worker (the per-ray list is then left empty).
-  kernels::VoxelRayBatch map_batch() const {
-    if (parts_ == 1) return {ray_first_, global_slots_};
-    return {ray_first_, {}, {bin_first_, bin_slots_, bin_rays_, {}}};
-  }
+  // The batch on the map's own slots: each chunk's incidences split by worker (runs; the per-ray
+  // list is left empty).
+  kernels::VoxelRayBatch map_batch() const { return {ray_first_, {}, {}, runs_, parts_}; }
   // Ray-voxel incidences in the batch.
   std::size_t incidences() const { return ray_first_.empty() ? 0 : ray_first_.back(); }
 
@@ -176,20 +191,72 @@ class BatchBuilder {
   // of their own, and the incidences binned by worker).
   kernels::VoxelRayBatch batch() const {
     if (parts_ == 1) return {ray_first_, local_slots_};
-    return {ray_first_, local_slots_, {bin_first_, {}, {}, bin_index_}};
+    return {ray_first_, local_slots_, {bin_first_, bin_index_}};
   }
   // The map slot of each batch slot.
   std::span<const std::uint32_t> globals() const { return globals_; }
   std::uint64_t newly_touched() const { return newly_touched_; }
 
  private:
+  struct Missed {
+    std::uint32_t at;  // numbered: the incidence's place in the chunk's `slots`; else its ray
+    VoxelKey key;
+  };
   struct Chunk {
     std::vector<VoxelKey> keys;  // only when counting evidence
-    std::vector<std::uint32_t> lengths, slots;
-    std::vector<std::pair<std::uint32_t, VoxelKey>> missed;  // incidences of bricks not yet made
-    std::vector<BrickMap::BrickKey> missing_bricks;          // in ray order, consecutive ones once
-    std::vector<std::uint32_t> part_counts;                  // incidences per partition
+    std::vector<std::uint32_t> lengths;
+    std::vector<std::uint32_t> slots, part_counts;  // numbered: per incidence; per partition
+    // On the map's own slots: per partition, its incidences' slots and rays (the runs).
+    std::vector<std::vector<std::uint32_t>> run_slots, run_rays;
+    std::vector<Missed> missed;                      // incidences of bricks not yet made
+    std::vector<BrickMap::BrickKey> missing_bricks;  // in ray order, consecutive ones once
+    std::uint32_t last_brick = BrickMap::kNoSlot;    // the brick claimed last (mark_used)
+    std::size_t made_known = 0, made_touched = 0;
+
+    void clear_runs(std::size_t parts, std::size_t room) {
+      run_slots.resize(parts);
+      run_rays.resize(parts);
+      for (std::size_t t = 0; t < parts; ++t) {
+        run_slots[t].clear();
+        run_rays[t].clear();
+        run_slots[t].reserve(room);
+        run_rays[t].reserve(room);
+      }
+      last_brick = BrickMap::kNoSlot;
+    }
   };
+
+  // An incidence on the map's own slots: its voxel made known and touched, and added to the run
+  // of the partition owning it. With several workers, chunks on other threads may claim voxels
+  // of the same brick (the shared claims; atomic, so dearer where a voxel is new).
+  void add_to_run(Chunk& chunk, std::size_t part, std::uint32_t slot, std::uint32_t ray) {
+    const bool shared = parts_ > 1;
+    if (slot / BrickMap::kBrickVoxels != chunk.last_brick) {
+      chunk.last_brick = slot / BrickMap::kBrickVoxels;
+      if (shared)
+        map_.bricks.mark_used_shared(slot, batch_);
+      else
+        map_.bricks.mark_used(slot, batch_);
+    }
+    const unsigned r = shared ? map_.bricks.claim_touched_shared(slot, initial_)
+                              : map_.bricks.claim_touched(slot, initial_);
+    chunk.made_known += r & 1u;
+    chunk.made_touched += r >> 1;
+    chunk.run_slots[part].push_back(slot);
+    chunk.run_rays[part].push_back(ray);
+  }
+
+  // The chunks' runs in one list (chunk-major), and what their claims made known and touched.
+  void collect_runs(std::size_t chunks) {
+    runs_.clear();
+    for (std::size_t c = 0; c < chunks; ++c) {
+      const Chunk& chunk = chunks_[c];
+      for (std::size_t t = 0; t < parts_; ++t)
+        runs_.push_back({chunk.run_slots[t], chunk.run_rays[t]});
+      map_.bricks.add_known(chunk.made_known);
+      newly_touched_ += chunk.made_touched;
+    }
+  }
 
   void drop_other_ranks(std::vector<VoxelKey>& keys) const {
     // Consecutive voxels mostly share a tile.
@@ -209,10 +276,10 @@ class BatchBuilder {
   // the per-brick and per-voxel arrays.
   static_assert(BrickMap::kBrickVoxels * 64 == 1 << 15, "kernels::VoxelSlotOwner's runs");
 
-  // The incidences grouped by partition (bin_first_), in batch order within each: their slots,
-  // and their position in the batch (`with_index`) or their ray (`with_rays`). From the chunks'
-  // counts per partition, scattered by chunks in parallel.
-  void bin_incidences(std::size_t chunks, bool with_index, bool with_rays) {
+  // The incidences grouped by partition (bin_first_), in batch order within each: their slots
+  // and their positions in the batch. From the chunks' counts per partition, scattered by chunks
+  // in parallel.
+  void bin_incidences(std::size_t chunks) {
     const std::size_t parts = parts_;
     const kernels::VoxelSlotOwner part_of(parts);
     bin_offset_.assign(chunks * parts, 0);
@@ -227,25 +294,17 @@ class BatchBuilder {
     }
     bin_first_[parts] = running;
     bin_slots_.resize(running);
-    bin_index_.resize(with_index ? running : 0);
-    bin_rays_.resize(with_rays ? running : 0);
+    bin_index_.resize(running);
     tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
       // A copy of the chunk's cursors: neighbouring chunks' cursors share cache lines.
       const auto mine = bin_offset_.begin() + static_cast<std::ptrdiff_t>(c * parts);
       std::vector<std::uint32_t> next(mine, mine + static_cast<std::ptrdiff_t>(parts));
       const Chunk& chunk = chunks_[c];
       auto incidence = static_cast<std::uint32_t>(chunk_first_[c]);
-      auto ray = static_cast<std::uint32_t>(c * kTraversalChunk);
-      std::size_t k = 0;
-      for (const std::uint32_t length : chunk.lengths) {
-        for (std::uint32_t i = 0; i < length; ++i, ++k, ++incidence) {
-          const std::uint32_t slot = chunk.slots[k];
-          const std::uint32_t at = next[part_of(slot)]++;
-          bin_slots_[at] = slot;
-          if (with_index) bin_index_[at] = incidence;
-          if (with_rays) bin_rays_[at] = ray;
-        }
-        ++ray;
+      for (const std::uint32_t slot : chunk.slots) {
+        const std::uint32_t at = next[part_of(slot)]++;
+        bin_slots_[at] = slot;
+        bin_index_[at] = incidence++;
       }
     });
   }
@@ -276,24 +335,6 @@ class BatchBuilder {
     const unsigned r = map_.bricks.claim_touched(s, initial_);
     touched += r >> 1;
     return r & 1u;
-  }
-
-  // The incidences' voxels made known, by partitions of bricks (no numbering).
-  void claim_new() {
-    const std::size_t parts = parts_;
-    std::vector<std::size_t> claimed(parts, 0), touched(parts, 0);
-    each_partition([&](std::size_t t, std::span<const std::uint32_t> slots, const std::uint32_t*) {
-      std::uint32_t last_brick = BrickMap::kNoSlot;
-      std::size_t made_known = 0, made_touched = 0;
-      for (const std::uint32_t s : slots) made_known += claim(s, made_touched, last_brick);
-      claimed[t] = made_known;
-      touched[t] = made_touched;
-    });
-    for (std::size_t t = 0; t < parts; ++t) {
-      map_.bricks.add_known(claimed[t]);
-      newly_touched_ += touched[t];
-    }
-    globals_.clear();
   }
 
   void number_distinct() {
@@ -388,8 +429,9 @@ class BatchBuilder {
   std::vector<std::vector<std::uint32_t>> part_lists_;
   // The incidences binned by partition (bin_incidences); bin_offset_ per chunk and partition.
   std::vector<std::uint32_t> bin_first_, bin_offset_;
-  IncidenceArray bin_slots_, bin_index_, bin_rays_;
-  std::size_t parts_ = 1;  // workers sharing this batch
+  IncidenceArray bin_slots_, bin_index_;
+  std::vector<kernels::VoxelIncidenceRun> runs_;  // on the map: chunk c's of partition t at c·P+t
+  std::size_t parts_ = 1;                         // workers sharing this batch
   // Per map slot: its index in its partition's list (written when the slot is first seen).
   std::vector<std::uint32_t, DefaultInitAllocator<std::uint32_t>> local_of_;
   std::vector<std::uint64_t> seen_;  // per map slot: in this batch

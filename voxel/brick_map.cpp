@@ -31,14 +31,8 @@ void advise_huge_pages(const std::vector<T, A>& v) {
 }
 }  // namespace
 
-BrickMap::BrickKey BrickMap::brick_key(const VoxelKey& key) {
-  const auto axis = [](AxisKey k) {
-    const std::int64_t biased = static_cast<std::int64_t>(k) + kAxisBias;
-    if (biased < 0 || biased >= 2 * kAxisBias)
-      fail("voxel key {} is outside the map's range (+-2^23 voxels per axis)", k);
-    return static_cast<std::uint64_t>(biased >> 3);
-  };
-  return axis(key.x) | (axis(key.y) << 21) | (axis(key.z) << 42);
+void BrickMap::outside_range(AxisKey k) {
+  fail("voxel key {} is outside the map's range (+-2^23 voxels per axis)", k);
 }
 
 VoxelKey BrickMap::brick_origin(BrickKey b) {
@@ -62,17 +56,6 @@ std::uint32_t BrickMap::touch_slot(const VoxelKey& key, float initial) {
   const std::uint32_t s = reserve(key);
   if (claim(s, initial)) ++known_count_;
   return s;
-}
-
-std::uint32_t BrickMap::lookup(const VoxelKey& key, LookupCache& cache) const {
-  const BrickKey b = brick_key(key);
-  if (b != cache.brick_key) {
-    const std::uint32_t brick = brick_index_.find(b);
-    if (brick == BrickIndex::kNone) return kNoSlot;
-    cache.brick_key = b;
-    cache.brick = brick;
-  }
-  return cache.brick * kBrickVoxels + voxel_index(key);
 }
 
 std::uint32_t BrickMap::new_brick(BrickKey key) {

@@ -10,6 +10,7 @@
 // (OctoMap's where OctoMap has them, voxel/octomap_ray.hpp); 21 bits of brick index per axis,
 // so +-2^23 voxels per axis.
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <span>
 #include <unordered_map>
@@ -36,7 +37,14 @@ class BrickMap {
     bool touched = false;  // every voxel touched by the current run (or none)
   };
 
-  static BrickKey brick_key(const VoxelKey& key);
+  static BrickKey brick_key(const VoxelKey& key) {
+    const auto axis = [](AxisKey k) {
+      const std::int64_t biased = static_cast<std::int64_t>(k) + kAxisBias;
+      if (biased < 0 || biased >= 2 * kAxisBias) outside_range(k);
+      return static_cast<std::uint64_t>(biased >> 3);
+    };
+    return axis(key.x) | (axis(key.y) << 21) | (axis(key.z) << 42);
+  }
   static VoxelKey brick_origin(BrickKey key);
   // The brick's index along x or y (0 .. 2^21 - 1).
   static std::uint32_t brick_x(BrickKey key) { return key & kAxisMask; }
@@ -61,7 +69,16 @@ class BrickMap {
     std::uint32_t brick = 0;
   };
   // The voxel's slot (known or not) when its brick is dense, else kNoSlot.
-  std::uint32_t lookup(const VoxelKey& key, LookupCache& cache) const;
+  std::uint32_t lookup(const VoxelKey& key, LookupCache& cache) const {
+    const BrickKey b = brick_key(key);
+    if (b != cache.brick_key) {
+      const std::uint32_t brick = brick_index_.find(b);
+      if (brick == BrickIndex::kNone) return kNoSlot;
+      cache.brick_key = b;
+      cache.brick = brick;
+    }
+    return cache.brick * kBrickVoxels + voxel_index(key);
+  }
   std::uint32_t reserve(const VoxelKey& key) {
     return reserve_brick(brick_key(key)) * kBrickVoxels + voxel_index(key);
   }
@@ -90,6 +107,26 @@ class BrickMap {
       result |= 1u;
     }
     return result;
+  }
+  // claim_touched() for threads claiming voxels that may share a brick: the bits are set
+  // atomically, and only the thread that sets a voxel's known bit writes its value.
+  unsigned claim_touched_shared(std::uint32_t slot, float initial) {
+    const std::size_t w = slot >> 6;
+    const std::uint64_t bit = std::uint64_t{1} << (slot & 63);
+    std::atomic_ref<std::uint64_t> known(known_[w]), touched(touched_[w]);
+    if (known.load(std::memory_order_relaxed) & touched.load(std::memory_order_relaxed) & bit)
+      return 0;
+    unsigned result = 0;
+    if (!(touched.fetch_or(bit, std::memory_order_relaxed) & bit)) result |= 2u;
+    if (!(known.fetch_or(bit, std::memory_order_relaxed) & bit)) {
+      values_[slot] = initial;
+      result |= 1u;
+    }
+    return result;
+  }
+  void mark_used_shared(std::uint32_t slot, std::uint32_t batch) {
+    std::atomic_ref<std::uint32_t> used(used_[slot / kBrickVoxels]);
+    if (used.load(std::memory_order_relaxed) != batch) used.store(batch, std::memory_order_relaxed);
   }
   void clear_touched();
   // The batch that last used the voxel's brick (least recently used tiles are paged out first).
@@ -187,6 +224,7 @@ class BrickMap {
  private:
   static constexpr std::uint64_t kAxisMask = (std::uint64_t{1} << 21) - 1;
   static constexpr BrickKey kFreeBrick = ~BrickKey{0};
+  [[noreturn]] static void outside_range(AxisKey k);
   static std::uint32_t voxel_index(const VoxelKey& key) {
     return static_cast<std::uint32_t>((key.x & 7) | ((key.y & 7) << 3) | ((key.z & 7) << 6));
   }

@@ -69,11 +69,13 @@ class CpuVoxelRayKernel final : public VoxelRayKernel {
     const auto apply = [&](std::uint32_t s, std::size_t r) {
       belief[s] = umbra_octomap_add(belief[s], update[r], clamp_min, clamp_max);
     };
-    const VoxelIncidenceBins& bins = batch.bins;
-    if (bins.workers() > 0 && !bins.rays.empty()) {
-      tbb::parallel_for(std::size_t{0}, bins.workers(), [&](std::size_t t) {
-        for (std::uint32_t k = bins.first[t]; k < bins.first[t + 1]; ++k)
-          apply(bins.slots[k], bins.rays[k]);
+    if (batch.run_workers > 0) {
+      const std::size_t workers = batch.run_workers;
+      tbb::parallel_for(std::size_t{0}, workers, [&](std::size_t t) {
+        for (std::size_t c = t; c < batch.runs.size(); c += workers) {
+          const VoxelIncidenceRun& run = batch.runs[c];
+          for (std::size_t k = 0; k < run.slots.size(); ++k) apply(run.slots[k], run.rays[k]);
+        }
       });
       return;
     }
