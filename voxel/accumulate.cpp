@@ -101,7 +101,7 @@ class BatchBuilder {
                   if (numbered)
                     ++out.part_counts[part_of(slot)];
                   else
-                    add_to_run(out, part_of(slot), slot, static_cast<std::uint32_t>(r));
+                    add_to_run(out, part_of(slot), slot, static_cast<std::uint32_t>(r), false);
                 } else {
                   // A chunk in new ground misses most of its incidences: room for the rest.
                   if (out.missed.empty()) out.missed.reserve(bound);
@@ -143,10 +143,11 @@ class BatchBuilder {
             chunk.slots[at] = slot;
             ++chunk.part_counts[part_of(slot)];
           } else {
-            add_to_run(chunk, part_of(slot), slot, at);
+            add_to_run(chunk, part_of(slot), slot, at, /*surely_new=*/true);
           }
         }
       });
+    if (!numbered && parts_ > 1) claim_pending(chunks);
     ray_first_.resize(rays.size() + 1);
     ray_first_[0] = 0;
     std::size_t r = 0;
@@ -208,6 +209,8 @@ class BatchBuilder {
     std::vector<std::uint32_t> slots, part_counts;  // numbered: per incidence; per partition
     // On the map's own slots: per partition, its incidences' slots and rays (the runs).
     std::vector<std::vector<std::uint32_t>> run_slots, run_rays;
+    // With several workers: per partition, the slots of its runs that claim() may change.
+    std::vector<std::vector<std::uint32_t>> run_claims;
     std::vector<Missed> missed;                      // incidences of bricks not yet made
     std::vector<BrickMap::BrickKey> missing_bricks;  // in ray order, consecutive ones once
     std::uint32_t last_brick = BrickMap::kNoSlot;    // the brick claimed last (mark_used)
@@ -216,9 +219,12 @@ class BatchBuilder {
     void clear_runs(std::size_t parts, std::size_t room) {
       run_slots.resize(parts);
       run_rays.resize(parts);
+      run_claims.resize(parts);
       for (std::size_t t = 0; t < parts; ++t) {
         run_slots[t].clear();
         run_rays[t].clear();
+        run_claims[t].clear();
+        run_claims[t].reserve(room);
         run_slots[t].reserve(room);
         run_rays[t].reserve(room);
       }
@@ -226,27 +232,46 @@ class BatchBuilder {
     }
   };
 
-  // An incidence on the map's own slots: its voxel made known and touched, and added to the run
-  // of the partition owning it. With several workers, chunks on other threads may claim voxels
-  // of the same brick (the shared claims; atomic, so dearer where a voxel is new).
-  void add_to_run(Chunk& chunk, std::size_t part, std::uint32_t slot, std::uint32_t ray) {
-    const bool shared = parts_ > 1;
-    if (slot / BrickMap::kBrickVoxels != chunk.last_brick) {
-      chunk.last_brick = slot / BrickMap::kBrickVoxels;
-      if (shared)
+  // An incidence on the map's own slots, added to the run of the partition owning it, its voxel
+  // made known and touched (claim). With several workers that is left to the partition
+  // (claim_pending): chunks on both threads cross the same bricks, and new bricks are mostly
+  // made by one chunk each, so it would take atomic claims that contend. The walk only reads the
+  // bits (nothing writes them while it runs) and stamps the brick as used in this batch.
+  void add_to_run(Chunk& chunk, std::size_t part, std::uint32_t slot, std::uint32_t ray,
+                  bool surely_new) {
+    if (parts_ == 1) {
+      chunk.made_known += claim(slot, chunk.made_touched, chunk.last_brick);
+    } else {
+      if (slot / BrickMap::kBrickVoxels != chunk.last_brick) {
+        chunk.last_brick = slot / BrickMap::kBrickVoxels;
         map_.bricks.mark_used_shared(slot, batch_);
-      else
-        map_.bricks.mark_used(slot, batch_);
+      }
+      if (surely_new || !map_.bricks.claimed(slot)) chunk.run_claims[part].push_back(slot);
     }
-    const unsigned r = shared ? map_.bricks.claim_touched_shared(slot, initial_)
-                              : map_.bricks.claim_touched(slot, initial_);
-    chunk.made_known += r & 1u;
-    chunk.made_touched += r >> 1;
     chunk.run_slots[part].push_back(slot);
     chunk.run_rays[part].push_back(ray);
   }
 
-  // The chunks' runs in one list (chunk-major), and what their claims made known and touched.
+  // Each partition's pending claims, by the partition.
+  void claim_pending(std::size_t chunks) {
+    std::vector<std::size_t> claimed(parts_, 0), touched(parts_, 0);
+    tbb::parallel_for(std::size_t{0}, parts_, [&](std::size_t t) {
+      std::uint32_t last_brick = BrickMap::kNoSlot;
+      std::size_t made_known = 0, made_touched = 0;
+      for (std::size_t c = 0; c < chunks; ++c)
+        for (const std::uint32_t s : chunks_[c].run_claims[t])
+          made_known += claim(s, made_touched, last_brick);
+      claimed[t] = made_known;
+      touched[t] = made_touched;
+    });
+    for (std::size_t t = 0; t < parts_; ++t) {
+      map_.bricks.add_known(claimed[t]);
+      newly_touched_ += touched[t];
+    }
+  }
+
+  // The chunks' runs in one list (chunk-major), and what the walk's claims made known and
+  // touched.
   void collect_runs(std::size_t chunks) {
     runs_.clear();
     for (std::size_t c = 0; c < chunks; ++c) {

@@ -60,23 +60,22 @@ class BrickMap {
   std::uint32_t touch_slot(const VoxelKey& key, float initial);
 
   // For parallel batch building: lookup() may run on many threads at once (each with its own
-  // cache) while nothing else changes the map; reserve() creates or expands the brick
-  // (serially); claim() makes a voxel known at `initial` and mark_touched() marks it, and may
-  // run concurrently for voxels of different bricks, with add_known() counting what the claims
-  // made known.
+  // cache, which lives no longer than the map stays unchanged) while nothing else changes the
+  // map; reserve() creates or expands the brick (serially); claim() makes a voxel known at
+  // `initial` and claim_touched() marks it, and may run concurrently for voxels of different
+  // bricks, with add_known() counting what the claims made known.
   struct LookupCache {
     BrickKey brick_key = ~BrickKey{0};
-    std::uint32_t brick = 0;
+    std::uint32_t brick = BrickIndex::kNone;  // the brick of brick_key, or kNone: not dense
   };
   // The voxel's slot (known or not) when its brick is dense, else kNoSlot.
   std::uint32_t lookup(const VoxelKey& key, LookupCache& cache) const {
     const BrickKey b = brick_key(key);
     if (b != cache.brick_key) {
-      const std::uint32_t brick = brick_index_.find(b);
-      if (brick == BrickIndex::kNone) return kNoSlot;
       cache.brick_key = b;
-      cache.brick = brick;
+      cache.brick = brick_index_.find(b);
     }
+    if (cache.brick == BrickIndex::kNone) return kNoSlot;
     return cache.brick * kBrickVoxels + voxel_index(key);
   }
   std::uint32_t reserve(const VoxelKey& key) {
@@ -108,22 +107,11 @@ class BrickMap {
     }
     return result;
   }
-  // claim_touched() for threads claiming voxels that may share a brick: the bits are set
-  // atomically, and only the thread that sets a voxel's known bit writes its value.
-  unsigned claim_touched_shared(std::uint32_t slot, float initial) {
-    const std::size_t w = slot >> 6;
-    const std::uint64_t bit = std::uint64_t{1} << (slot & 63);
-    std::atomic_ref<std::uint64_t> known(known_[w]), touched(touched_[w]);
-    if (known.load(std::memory_order_relaxed) & touched.load(std::memory_order_relaxed) & bit)
-      return 0;
-    unsigned result = 0;
-    if (!(touched.fetch_or(bit, std::memory_order_relaxed) & bit)) result |= 2u;
-    if (!(known.fetch_or(bit, std::memory_order_relaxed) & bit)) {
-      values_[slot] = initial;
-      result |= 1u;
-    }
-    return result;
+  // Known and touched in this run (claim_touched() would change nothing).
+  bool claimed(std::uint32_t slot) const {
+    return (known_[slot >> 6] & touched_[slot >> 6]) >> (slot & 63) & 1u;
   }
+  // mark_used() for threads marking bricks that other threads may mark in the same batch.
   void mark_used_shared(std::uint32_t slot, std::uint32_t batch) {
     std::atomic_ref<std::uint32_t> used(used_[slot / kBrickVoxels]);
     if (used.load(std::memory_order_relaxed) != batch) used.store(batch, std::memory_order_relaxed);
