@@ -164,6 +164,13 @@ TEST(CliVoxel, BtHoldsLiboctomapsOccupancyClasses) {
   }
   EXPECT_EQ(differ, 0u);
   EXPECT_GT(occupied, 1000u);
+  // The file OctoMap itself writes for its map (maximum likelihood, pruned), byte for byte, and
+  // smaller than the same map's classes written node for node (writeBinaryConst, unpruned).
+  ASSERT_TRUE(theirs.writeBinaryConst((dir / "unpruned.bt").string()));
+  ASSERT_TRUE(theirs.writeBinary((dir / "theirs.bt").string()));
+  const std::string ours_bytes = file_bytes(dir / "map.bt");
+  EXPECT_TRUE(ours_bytes == file_bytes(dir / "theirs.bt"));
+  EXPECT_LT(ours_bytes.size(), file_bytes(dir / "unpruned.bt").size());
 }
 
 TEST(CliVoxel, UpdatingAMapEqualsBuildingFromBothInputs) {

@@ -116,7 +116,9 @@ void write_octomap(const VoxelMap& map, const std::filesystem::path& path) {
   OutputFile out(path);
   {
     std::ofstream stream(out.temp_path(), std::ios::binary);
-    const bool ok = extension(path) == ".bt" ? tree.writeBinaryConst(stream) : tree.write(stream);
+    // A .bt holds occupied/free only: liboctomap's writeBinary reduces the tree to those classes
+    // and prunes it first (what OctoMap's own .bt files are), so umbra's is the same file.
+    const bool ok = extension(path) == ".bt" ? tree.writeBinary(stream) : tree.write(stream);
     stream.flush();
     if (!ok || !stream) fail("{}: could not write the OctoMap file", path.string());
   }
