@@ -194,9 +194,11 @@ TEST(VoxelOctomapRule, AnyWorkerCountGivesTheSerialLoopsValues) {
   const voxel::OctomapGrid grid(1.0);
   std::map<std::tuple<voxel::AxisKey, voxel::AxisKey, voxel::AxisKey>, float> serial;
   std::vector<voxel::VoxelKey> keys;
+  std::uint64_t serial_updates = 0;
   for (const VoxelRay& r : rays) {
     grid.ray_keys(r.origin, r.end, keys);
     const float u = r.log_ratio >= 0.0f ? s.octomap.miss : s.octomap.hit;
+    serial_updates += keys.size();
     for (const voxel::VoxelKey& k : keys) {
       float& v = serial[{k.x, k.y, k.z}];
       v = std::clamp(v + u, s.octomap.clamp_min, s.octomap.clamp_max);
@@ -210,11 +212,14 @@ TEST(VoxelOctomapRule, AnyWorkerCountGivesTheSerialLoopsValues) {
                               static_cast<std::size_t>(workers));
     tbb::task_arena arena(workers);
     voxel::VoxelMap map = empty_map();
+    voxel::UpdateStats stats;
     arena.execute([&] {
       ASSERT_EQ(kernels::host_worker_count(), static_cast<std::size_t>(workers));
-      voxel::accumulate_rays(map, rays, s, kernel, nullptr, nullptr);
+      stats = voxel::accumulate_rays(map, rays, s, kernel, nullptr, nullptr);
     });
     EXPECT_EQ(map.bricks.known_voxels(), serial.size()) << workers << " workers";
+    EXPECT_EQ(stats.voxels_touched, serial.size()) << workers << " workers";
+    EXPECT_EQ(stats.voxel_updates, serial_updates) << workers << " workers";
     std::size_t differing = 0;
     for (const auto& [k, v] : serial) {
       const float* got = map.bricks.find({std::get<0>(k), std::get<1>(k), std::get<2>(k)});

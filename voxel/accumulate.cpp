@@ -63,7 +63,7 @@ class BatchBuilder {
     const kernels::VoxelSlotOwner part_of(parts_);
     const bool keep_keys = evidence_ != nullptr;
     // Traversal and lookup of existing bricks: the found slots counted per partition (numbered)
-    // or claimed and added to their partition's run.
+    // or added to their partition's run.
     tbb::parallel_for(
         tbb::blocked_range<std::size_t>(0, chunks, 1),
         [&](const tbb::blocked_range<std::size_t>& range) {
@@ -77,7 +77,7 @@ class BatchBuilder {
             out.missed.clear();
             out.missing_bricks.clear();
             out.part_counts.assign(parts_, 0);
-            out.made_known = out.made_touched = 0;
+            out.made = {};
             const std::size_t last = std::min(rays.size(), (c + 1) * kTraversalChunk);
             // Room for the chunk's incidences up front: grown by doubling, these vectors are
             // copied at each step and fault in fresh pages (mapped and unmapped afresh under
@@ -90,6 +90,7 @@ class BatchBuilder {
               out.clear_runs(parts_, bound / parts_ + kTraversalChunk);
             if (keep_keys) out.keys.reserve(bound);
             out.lengths.reserve(last - c * kTraversalChunk);
+            std::size_t walked = 0;  // the chunk's incidences so far
             for (std::size_t r = c * kTraversalChunk; r < last; ++r) {
               grid_.ray_keys(rays[r].origin, rays[r].end, keys);
               if (tiles_ != nullptr) drop_other_ranks(keys);
@@ -104,7 +105,7 @@ class BatchBuilder {
                     add_to_run(out, part_of(slot), slot, static_cast<std::uint32_t>(r), false);
                 } else {
                   // A chunk in new ground misses most of its incidences: room for the rest.
-                  if (out.missed.empty()) out.missed.reserve(bound);
+                  if (out.missed.empty()) out.missed.reserve(bound > walked ? bound - walked : 1);
                   // Numbered: where its slot goes in the chunk's list; on the map: its ray.
                   out.missed.push_back(
                       {static_cast<std::uint32_t>(numbered ? out.slots.size() : r), k});
@@ -113,6 +114,7 @@ class BatchBuilder {
                     out.missing_bricks.push_back(b);
                 }
                 if (numbered) out.slots.push_back(slot);
+                ++walked;
               }
             }
           }
@@ -199,6 +201,14 @@ class BatchBuilder {
   std::uint64_t newly_touched() const { return newly_touched_; }
 
  private:
+  // Voxels a batch's claims made known, and made touched.
+  struct ClaimCount {
+    std::size_t known = 0, touched = 0;
+  };
+  void add_claims(const ClaimCount& n) {
+    map_.bricks.add_known(n.known);
+    newly_touched_ += n.touched;
+  }
   struct Missed {
     std::uint32_t at;  // numbered: the incidence's place in the chunk's `slots`; else its ray
     VoxelKey key;
@@ -214,7 +224,7 @@ class BatchBuilder {
     std::vector<Missed> missed;                      // incidences of bricks not yet made
     std::vector<BrickMap::BrickKey> missing_bricks;  // in ray order, consecutive ones once
     std::uint32_t last_brick = BrickMap::kNoSlot;    // the brick claimed last (mark_used)
-    std::size_t made_known = 0, made_touched = 0;
+    ClaimCount made;                                 // what the walk's claims changed
 
     void clear_runs(std::size_t parts, std::size_t room) {
       run_slots.resize(parts);
@@ -224,7 +234,7 @@ class BatchBuilder {
         run_slots[t].clear();
         run_rays[t].clear();
         run_claims[t].clear();
-        run_claims[t].reserve(room);
+        if (parts > 1) run_claims[t].reserve(room);  // one worker claims in the walk
         run_slots[t].reserve(room);
         run_rays[t].reserve(room);
       }
@@ -240,7 +250,7 @@ class BatchBuilder {
   void add_to_run(Chunk& chunk, std::size_t part, std::uint32_t slot, std::uint32_t ray,
                   bool surely_new) {
     if (parts_ == 1) {
-      chunk.made_known += claim(slot, chunk.made_touched, chunk.last_brick);
+      claim(slot, chunk.made, chunk.last_brick);
     } else {
       if (slot / BrickMap::kBrickVoxels != chunk.last_brick) {
         chunk.last_brick = slot / BrickMap::kBrickVoxels;
@@ -254,20 +264,13 @@ class BatchBuilder {
 
   // Each partition's pending claims, by the partition.
   void claim_pending(std::size_t chunks) {
-    std::vector<std::size_t> claimed(parts_, 0), touched(parts_, 0);
+    std::vector<ClaimCount> made(parts_);
     tbb::parallel_for(std::size_t{0}, parts_, [&](std::size_t t) {
       std::uint32_t last_brick = BrickMap::kNoSlot;
-      std::size_t made_known = 0, made_touched = 0;
       for (std::size_t c = 0; c < chunks; ++c)
-        for (const std::uint32_t s : chunks_[c].run_claims[t])
-          made_known += claim(s, made_touched, last_brick);
-      claimed[t] = made_known;
-      touched[t] = made_touched;
+        for (const std::uint32_t s : chunks_[c].run_claims[t]) claim(s, made[t], last_brick);
     });
-    for (std::size_t t = 0; t < parts_; ++t) {
-      map_.bricks.add_known(claimed[t]);
-      newly_touched_ += touched[t];
-    }
+    for (const ClaimCount& n : made) add_claims(n);
   }
 
   // The chunks' runs in one list (chunk-major), and what the walk's claims made known and
@@ -278,8 +281,7 @@ class BatchBuilder {
       const Chunk& chunk = chunks_[c];
       for (std::size_t t = 0; t < parts_; ++t)
         runs_.push_back({chunk.run_slots[t], chunk.run_rays[t]});
-      map_.bricks.add_known(chunk.made_known);
-      newly_touched_ += chunk.made_touched;
+      add_claims(chunk.made);
     }
   }
 
@@ -350,22 +352,23 @@ class BatchBuilder {
     });
   }
 
-  // Makes the incidence's voxel known (true when it was not) and marks it touched, and its
-  // brick used by this batch (`last_brick`: the brick marked last, consecutive voxels share it).
-  std::size_t claim(std::uint32_t s, std::size_t& touched, std::uint32_t& last_brick) {
+  // Makes the incidence's voxel known and marks it touched, counting what changed in `made`, and
+  // its brick used by this batch (`last_brick`: the brick marked last, consecutive voxels share
+  // it).
+  void claim(std::uint32_t s, ClaimCount& made, std::uint32_t& last_brick) {
     if (s / BrickMap::kBrickVoxels != last_brick) {
       last_brick = s / BrickMap::kBrickVoxels;
       map_.bricks.mark_used(s, batch_);
     }
     const unsigned r = map_.bricks.claim_touched(s, initial_);
-    touched += r >> 1;
-    return r & 1u;
+    made.known += r & 1u;
+    made.touched += r >> 1;
   }
 
   void number_distinct() {
     const std::size_t parts = parts_;
     if (part_lists_.size() < parts) part_lists_.resize(parts);
-    std::vector<std::size_t> claimed(parts, 0), touched(parts, 0);
+    std::vector<ClaimCount> made(parts);
     // Each partition numbers its voxels in the order the incidences meet them, writing each
     // incidence's (partition, number); the partitions' bases are added once all are counted.
     int shift = 0;
@@ -376,28 +379,24 @@ class BatchBuilder {
         [&](std::size_t t, std::span<const std::uint32_t> slots, const std::uint32_t* position) {
           std::vector<std::uint32_t>& list = part_lists_[t];
           std::uint32_t last_brick = BrickMap::kNoSlot;
-          std::size_t made_known = 0, made_touched = 0;
           list.clear();
           const std::uint32_t tag = shift ? static_cast<std::uint32_t>(t) << index_bits : 0;
           for (std::size_t k = 0; k < slots.size(); ++k) {
             const std::uint32_t s = slots[k];
             if (!BrickMap::test_and_set(seen_, s)) {
-              made_known += claim(s, made_touched, last_brick);
+              claim(s, made[t], last_brick);
               local_of_[s] = static_cast<std::uint32_t>(list.size());
               list.push_back(s);
             }
             local_slots_[position != nullptr ? position[k] : k] = tag | local_of_[s];
           }
-          claimed[t] = made_known;
-          touched[t] = made_touched;
         });
     std::vector<std::uint32_t> base(parts + 1, 0);
     for (std::size_t t = 0; t < parts; ++t) {
       if ((part_lists_[t].size() >> index_bits) != 0)
         fail("a batch of rays crosses more voxels than 32-bit batch numbering allows");
       base[t + 1] = base[t] + static_cast<std::uint32_t>(part_lists_[t].size());
-      map_.bricks.add_known(claimed[t]);
-      newly_touched_ += touched[t];
+      add_claims(made[t]);
     }
     globals_.resize(base[parts]);
     tbb::parallel_for(std::size_t{0}, parts, [&](std::size_t t) {
