@@ -76,7 +76,7 @@ class BatchBuilder {
             out.slots.clear();
             out.missed.clear();
             out.missing_bricks.clear();
-            out.part_counts.assign(parts_, 0);
+            out.part_counts.assign(parts_, {});
             out.made = {};
             const std::size_t last = std::min(rays.size(), (c + 1) * kTraversalChunk);
             // Room for the chunk's incidences up front: grown by doubling, these vectors are
@@ -100,7 +100,7 @@ class BatchBuilder {
                 const std::uint32_t slot = map_.bricks.lookup(k, cache);
                 if (slot != BrickMap::kNoSlot) {
                   if (numbered)
-                    ++out.part_counts[part_of(slot)];
+                    ++out.part_counts[part_of(slot)].n;
                   else
                     add_to_run(out, part_of(slot), slot, static_cast<std::uint32_t>(r), false);
                 } else {
@@ -143,7 +143,7 @@ class BatchBuilder {
           const std::uint32_t slot = map_.bricks.lookup(key, cache);
           if (numbered) {
             chunk.slots[at] = slot;
-            ++chunk.part_counts[part_of(slot)];
+            ++chunk.part_counts[part_of(slot)].n;
           } else {
             add_to_run(chunk, part_of(slot), slot, at, /*surely_new=*/true);
           }
@@ -213,30 +213,38 @@ class BatchBuilder {
     std::uint32_t at;  // numbered: the incidence's place in the chunk's `slots`; else its ray
     VoxelKey key;
   };
-  struct Chunk {
+  // What the walk writes per incidence (vector ends, counts) sits on cache lines of its own:
+  // chunks are walked on any worker, and each chunk's small per-partition arrays were allocated
+  // side by side in one batch, walked by different workers in the next.
+  static constexpr std::size_t kLine = 64;
+  struct alignas(kLine) PartitionCount {
+    std::uint32_t n = 0;
+  };
+  // On the map's own slots: a partition's incidences of the chunk (slots and rays: the run)
+  // and, with several workers, the slots of its run that claim() may change.
+  struct alignas(kLine) PartitionRun {
+    std::vector<std::uint32_t> slots, rays, claims;
+  };
+  struct alignas(kLine) Chunk {
     std::vector<VoxelKey> keys;  // only when counting evidence
     std::vector<std::uint32_t> lengths;
-    std::vector<std::uint32_t> slots, part_counts;  // numbered: per incidence; per partition
-    // On the map's own slots: per partition, its incidences' slots and rays (the runs).
-    std::vector<std::vector<std::uint32_t>> run_slots, run_rays;
-    // With several workers: per partition, the slots of its runs that claim() may change.
-    std::vector<std::vector<std::uint32_t>> run_claims;
+    std::vector<std::uint32_t> slots;                // numbered: per incidence
+    std::vector<PartitionCount> part_counts;         // numbered: incidences per partition
+    std::vector<PartitionRun> runs;                  // on the map's own slots
     std::vector<Missed> missed;                      // incidences of bricks not yet made
     std::vector<BrickMap::BrickKey> missing_bricks;  // in ray order, consecutive ones once
     std::uint32_t last_brick = BrickMap::kNoSlot;    // the brick claimed last (mark_used)
     ClaimCount made;                                 // what the walk's claims changed
 
     void clear_runs(std::size_t parts, std::size_t room) {
-      run_slots.resize(parts);
-      run_rays.resize(parts);
-      run_claims.resize(parts);
-      for (std::size_t t = 0; t < parts; ++t) {
-        run_slots[t].clear();
-        run_rays[t].clear();
-        run_claims[t].clear();
-        if (parts > 1) run_claims[t].reserve(room);  // one worker claims in the walk
-        run_slots[t].reserve(room);
-        run_rays[t].reserve(room);
+      runs.resize(parts);
+      for (PartitionRun& run : runs) {
+        run.slots.clear();
+        run.rays.clear();
+        run.claims.clear();
+        if (parts > 1) run.claims.reserve(room);  // one worker claims in the walk
+        run.slots.reserve(room);
+        run.rays.reserve(room);
       }
       last_brick = BrickMap::kNoSlot;
     }
@@ -256,10 +264,10 @@ class BatchBuilder {
         chunk.last_brick = slot / BrickMap::kBrickVoxels;
         map_.bricks.mark_used_shared(slot, batch_);
       }
-      if (surely_new || !map_.bricks.claimed(slot)) chunk.run_claims[part].push_back(slot);
+      if (surely_new || !map_.bricks.claimed(slot)) chunk.runs[part].claims.push_back(slot);
     }
-    chunk.run_slots[part].push_back(slot);
-    chunk.run_rays[part].push_back(ray);
+    chunk.runs[part].slots.push_back(slot);
+    chunk.runs[part].rays.push_back(ray);
   }
 
   // Each partition's pending claims, by the partition.
@@ -267,8 +275,10 @@ class BatchBuilder {
     std::vector<ClaimCount> made(parts_);
     tbb::parallel_for(std::size_t{0}, parts_, [&](std::size_t t) {
       std::uint32_t last_brick = BrickMap::kNoSlot;
+      ClaimCount mine;
       for (std::size_t c = 0; c < chunks; ++c)
-        for (const std::uint32_t s : chunks_[c].run_claims[t]) claim(s, made[t], last_brick);
+        for (const std::uint32_t s : chunks_[c].runs[t].claims) claim(s, mine, last_brick);
+      made[t] = mine;
     });
     for (const ClaimCount& n : made) add_claims(n);
   }
@@ -280,7 +290,7 @@ class BatchBuilder {
     for (std::size_t c = 0; c < chunks; ++c) {
       const Chunk& chunk = chunks_[c];
       for (std::size_t t = 0; t < parts_; ++t)
-        runs_.push_back({chunk.run_slots[t], chunk.run_rays[t]});
+        runs_.push_back({chunk.runs[t].slots, chunk.runs[t].rays});
       add_claims(chunk.made);
     }
   }
@@ -316,7 +326,7 @@ class BatchBuilder {
       bin_first_[t] = running;
       for (std::size_t c = 0; c < chunks; ++c) {
         bin_offset_[c * parts + t] = running;
-        running += chunks_[c].part_counts[t];
+        running += chunks_[c].part_counts[t].n;
       }
     }
     bin_first_[parts] = running;
@@ -377,19 +387,22 @@ class BatchBuilder {
     local_slots_.resize(incidences());
     each_partition(
         [&](std::size_t t, std::span<const std::uint32_t> slots, const std::uint32_t* position) {
-          std::vector<std::uint32_t>& list = part_lists_[t];
+          std::vector<std::uint32_t> list = std::move(part_lists_[t]);
+          ClaimCount mine;
           std::uint32_t last_brick = BrickMap::kNoSlot;
           list.clear();
           const std::uint32_t tag = shift ? static_cast<std::uint32_t>(t) << index_bits : 0;
           for (std::size_t k = 0; k < slots.size(); ++k) {
             const std::uint32_t s = slots[k];
             if (!BrickMap::test_and_set(seen_, s)) {
-              claim(s, made[t], last_brick);
+              claim(s, mine, last_brick);
               local_of_[s] = static_cast<std::uint32_t>(list.size());
               list.push_back(s);
             }
             local_slots_[position != nullptr ? position[k] : k] = tag | local_of_[s];
           }
+          part_lists_[t] = std::move(list);
+          made[t] = mine;
         });
     std::vector<std::uint32_t> base(parts + 1, 0);
     for (std::size_t t = 0; t < parts; ++t) {
