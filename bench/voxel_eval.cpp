@@ -2,7 +2,8 @@
 // per footprint, the estimated LOD1 height (umbra's per-footprint median) against the roof =
 // the 90th percentile of the DSM inside the footprint; per voxel column with evidence, the LOD1
 // solid (terrain .. estimated height) against the DSM's solid (terrain .. DSM): voxel precision
-// and recall. Prints one JSON object.
+// and recall; over the open ground (the DSM within 0.5 m of the terrain), the share of columns
+// estimated more than 2 m above the terrain and their median excess. Prints one JSON object.
 //   voxel_eval --heights H.tif --dsm DSM.tif --dtm DTM.tif --footprints F [--min-height 2.5]
 #include <fmt/format.h>
 
@@ -106,6 +107,11 @@ int main(int argc, char** argv) {
     }
     // Columns: LOD1 solid from the terrain up to the estimate against the DSM's.
     double both = 0, predicted = 0, truth = 0;
+    // Open ground (the DSM within 0.5 m of the terrain: streets, yards): how high the map
+    // stands there. A map can trade its roofs against its streets; precision weighs a raised
+    // street column by its few voxels, this counts it.
+    std::vector<double> open_excess;
+    std::size_t open_raised = 0;
     const raster::GeoTransform& t = height.georef.transform;
     for (std::int64_t row = 0; row < height.height(); ++row)
       for (std::int64_t col = 0; col < height.width(); ++col) {
@@ -114,6 +120,10 @@ int main(int argc, char** argv) {
         const double x = t.col_centre_x(col), y = t.row_centre_y(row);
         const double s = sample(dsm, x, y), g = sample(dtm, x, y);
         if (!std::isfinite(s) || !std::isfinite(g)) continue;
+        if (s - g < 0.5) {
+          open_excess.push_back(height.data[i] - g);
+          if (height.data[i] - g > 2.0) ++open_raised;
+        }
         const double h = std::max<double>(height.data[i], g);
         predicted += h - g;
         truth += std::max(s, g) - g;
@@ -128,6 +138,12 @@ int main(int argc, char** argv) {
     doc["roof_error_median_m"] = percentile(errors, 50);
     doc["voxel_precision"] = predicted > 0 ? both / predicted : NAN;
     doc["voxel_recall"] = truth > 0 ? both / truth : NAN;
+    doc["open_columns"] = open_excess.size();
+    doc["open_columns_raised_share"] =
+        open_excess.empty()
+            ? NAN
+            : static_cast<double>(open_raised) / static_cast<double>(open_excess.size());
+    doc["open_column_median_excess_m"] = percentile(open_excess, 50);
     if (!row_label.empty())
       std::cout << fmt::format("| {} | {:.2f} m | {:.1f} m | {:.2f} | {:.2f} |\n", row_label,
                                percentile(abs_errors, 50), percentile(abs_errors, 90),
