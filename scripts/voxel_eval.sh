@@ -46,14 +46,14 @@ walks() {  # site epochs sigma output: ten walkers, epochs/10 each, spread over 
   # One table: the header once, every walker's rows after it.
   { cat "$work/walk1.csv"; for i in 2 3 4 5 6 7 8 9 10; do tail -n +2 "$work/walk$i.csv"; done; } >"$4"
 }
-score() {  # site observations rule -> "median p90 bias precision recall seconds"
+score() {  # site observations rule -> "median p90 bias precision recall open footprints seconds"
   local start end
   start=$(date +%s.%N)
   "$umbra" -q voxel "$2" --like "${dsm[$1]}" --origin auto --resolution 1 --update "$3" \
     --height-raster "$work/h.tif"
   end=$(date +%s.%N)
   "$eval_bin" --heights "$work/h.tif" --dsm "${dsm[$1]}" --dtm "${dtm[$1]}" --footprints "${fp[$1]}" |
-    python3 -c "import json,sys; d=json.load(sys.stdin); print('%.2f %.2f %+.2f %.2f %.2f %d' % (d['roof_error_median_abs_m'], d['roof_error_p90_abs_m'], d['roof_error_median_m'], d['voxel_precision'], d['voxel_recall'], d['footprints_scored']))" |
+    python3 -c "import json,sys; d=json.load(sys.stdin); print('%.2f %.2f %+.2f %.2f %.2f %.2f %d' % (d['roof_error_median_abs_m'], d['roof_error_p90_abs_m'], d['roof_error_median_m'], d['voxel_precision'], d['voxel_recall'], d['open_columns_raised_share'], d['footprints_scored']))" |
     sed "s/\$/ $(python3 -c "print('%.1f' % ($end - $start))")/"
 }
 
@@ -63,9 +63,10 @@ score() {  # site observations rule -> "median p90 bias precision recall seconds
   echo "Random street receivers (20 000 epochs at random times and street cells), or ten walkers on their own out-and-back street loops (2 000 epochs each, spread over the day), over 24 h of GPS+Galileo+... (BRDC 2016-06-06), 1 m voxels,"
   echo "default sensor model and noisy-or settings. Roof error = per-footprint median of the voxel columns"
   echo "inside it minus the 90th percentile of the DSM inside it (footprints >= 2.5 m above the terrain)."
+  echo "Open ground raised = share of the columns where the DSM lies within 0.5 m of the terrain that the map puts more than 2 m above it."
   echo
-  echo "| site | receivers | position error | observations | rule | median abs error m | p90 abs error m | median error m | voxel precision | voxel recall | footprints | seconds |"
-  echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
+  echo "| site | receivers | position error | observations | rule | median abs error m | p90 abs error m | median error m | voxel precision | voxel recall | open ground raised | footprints | seconds |"
+  echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 } >"$out"
 for site in gothenburg delft; do
   for receivers in random walks; do
@@ -77,8 +78,8 @@ for site in gothenburg delft; do
       fi
       n=$(($(wc -l <"$work/obs.csv") - 1))
       for rule in noisy-or octomap; do
-        read -r med p90 bias prec rec count secs <<<"$(score "$site" "$work/obs.csv" "$rule")"
-        echo "| $site | $receivers | $sigma m | $n | $rule | $med | $p90 | $bias | $prec | $rec | $count | $secs |" >>"$out"
+        read -r med p90 bias prec rec open count secs <<<"$(score "$site" "$work/obs.csv" "$rule")"
+        echo "| $site | $receivers | $sigma m | $n | $rule | $med | $p90 | $bias | $prec | $rec | $open | $count | $secs |" >>"$out"
       done
     done
   done
@@ -87,13 +88,13 @@ done
   echo
   echo "Error against the number of observations (Delft, 2 m position error, noisy-or):"
   echo
-  echo "| epochs | observations | median abs error m | p90 abs error m | median error m | voxel precision | voxel recall | seconds |"
-  echo "|---|---|---|---|---|---|---|---|"
+  echo "| epochs | observations | median abs error m | p90 abs error m | median error m | voxel precision | voxel recall | open ground raised | seconds |"
+  echo "|---|---|---|---|---|---|---|---|---|"
 } >>"$out"
 for epochs in 50 500 5000 50000 500000; do
   simulate delft "$epochs" 2 "$work/obs.csv"
   n=$(($(wc -l <"$work/obs.csv") - 1))
-  read -r med p90 bias prec rec count secs <<<"$(score delft "$work/obs.csv" noisy-or)"
-  echo "| $epochs | $n | $med | $p90 | $bias | $prec | $rec | $secs |" >>"$out"
+  read -r med p90 bias prec rec open count secs <<<"$(score delft "$work/obs.csv" noisy-or)"
+  echo "| $epochs | $n | $med | $p90 | $bias | $prec | $rec | $open | $secs |" >>"$out"
 done
 cat "$out"
