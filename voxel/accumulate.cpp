@@ -275,7 +275,7 @@ class BatchBuilder {
     std::vector<ClaimCount> made(parts_);
     tbb::parallel_for(std::size_t{0}, parts_, [&](std::size_t t) {
       std::uint32_t last_brick = BrickMap::kNoSlot;
-      ClaimCount mine;
+      ClaimCount mine;  // on the worker's stack: the workers' counts share a cache line
       for (std::size_t c = 0; c < chunks; ++c)
         for (const std::uint32_t s : chunks_[c].runs[t].claims) claim(s, mine, last_brick);
       made[t] = mine;
@@ -387,6 +387,9 @@ class BatchBuilder {
     local_slots_.resize(incidences());
     each_partition(
         [&](std::size_t t, std::span<const std::uint32_t> slots, const std::uint32_t* position) {
+          // The list and the counts on this worker's stack while it works: the partitions'
+          // vectors and counters sit side by side, and writing them in place (a push_back and a
+          // count per new voxel, on every worker) made this 3x slower on 2 threads than on 1.
           std::vector<std::uint32_t> list = std::move(part_lists_[t]);
           ClaimCount mine;
           std::uint32_t last_brick = BrickMap::kNoSlot;
