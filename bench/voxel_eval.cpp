@@ -110,8 +110,9 @@ int main(int argc, char** argv) {
     // Open ground (the DSM within 0.5 m of the terrain: streets, yards): how high the map
     // stands there. A map can trade its roofs against its streets; precision weighs a raised
     // street column by its few voxels, this counts it.
+    constexpr double kOpenGround = 0.5;  // m of DSM over the terrain
+    constexpr double kRaised = 2.0;      // m of estimate over the terrain
     std::vector<double> open_excess;
-    std::size_t open_raised = 0;
     const raster::GeoTransform& t = height.georef.transform;
     for (std::int64_t row = 0; row < height.height(); ++row)
       for (std::int64_t col = 0; col < height.width(); ++col) {
@@ -120,10 +121,7 @@ int main(int argc, char** argv) {
         const double x = t.col_centre_x(col), y = t.row_centre_y(row);
         const double s = sample(dsm, x, y), g = sample(dtm, x, y);
         if (!std::isfinite(s) || !std::isfinite(g)) continue;
-        if (s - g < 0.5) {
-          open_excess.push_back(height.data[i] - g);
-          if (height.data[i] - g > 2.0) ++open_raised;
-        }
+        if (s - g < kOpenGround) open_excess.push_back(height.data[i] - g);
         const double h = std::max<double>(height.data[i], g);
         predicted += h - g;
         truth += std::max(s, g) - g;
@@ -139,10 +137,11 @@ int main(int argc, char** argv) {
     doc["voxel_precision"] = predicted > 0 ? both / predicted : NAN;
     doc["voxel_recall"] = truth > 0 ? both / truth : NAN;
     doc["open_columns"] = open_excess.size();
+    const auto raised = std::count_if(open_excess.begin(), open_excess.end(),
+                                      [&](double e) { return e > kRaised; });
     doc["open_columns_raised_share"] =
-        open_excess.empty()
-            ? NAN
-            : static_cast<double>(open_raised) / static_cast<double>(open_excess.size());
+        open_excess.empty() ? NAN
+                            : static_cast<double>(raised) / static_cast<double>(open_excess.size());
     doc["open_column_median_excess_m"] = percentile(open_excess, 50);
     if (!row_label.empty())
       std::cout << fmt::format("| {} | {:.2f} m | {:.1f} m | {:.2f} | {:.2f} |\n", row_label,
