@@ -77,3 +77,10 @@ if(TARGET umbra-mpi AND UMBRA_MPIRUN)
   target_compile_definitions(test_mpi_voxel PRIVATE UMBRA_MPI_BINARY="$<TARGET_FILE:umbra-mpi>")
   add_dependencies(test_mpi_voxel umbra-mpi)
 endif()
+# The scorer behind docs/voxel.md's evaluation tables (a bench program, so only where bench/ is
+# built).
+if(UMBRA_BUILD_BENCH)
+  umbra_test(test_voxel_eval cli)
+  target_compile_definitions(test_voxel_eval PRIVATE VOXEL_EVAL_BINARY="$<TARGET_FILE:voxel_eval>")
+  add_dependencies(test_voxel_eval voxel_eval)
+endif()
