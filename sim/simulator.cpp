@@ -199,6 +199,8 @@ SimulationStats simulate(const raster::RasterSource& dsm, const gnss::SkyTable& 
     for (std::size_t r = first; r < rows.size(); ++r) {
       rows[r].truth = truth;
       rows[r].obs.receiver = reported;
+      rows[r].sigma_h_m = static_cast<float>(sigma_h);
+      rows[r].sigma_v_m = static_cast<float>(model.position_sigma_vertical_m);
     }
   };
 
@@ -233,7 +235,7 @@ SimulationStats simulate(const raster::RasterSource& dsm, const gnss::SkyTable& 
 
 void write_simulated_csv_header(std::ostream& out) {
   out << "gps_week,tow_s,sat,az_deg,el_deg,cn0_dbhz,rx_x,rx_y,rx_z,state,true_x,true_y,true_z,"
-         "mask_deg,receiver\n";
+         "mask_deg,receiver,rx_sigma_h_m,rx_sigma_v_m\n";
 }
 
 void write_simulated_csv_rows(std::ostream& out, std::span<const SimulatedObservation> rows,
@@ -255,9 +257,10 @@ void write_simulated_csv_rows(std::ostream& out, std::span<const SimulatedObserv
                      o.receiver.y(), o.receiver.z(), to_string(r.state), r.truth.x(), r.truth.y(),
                      r.truth.z(), r.mask_deg);
       if (r.receiver < plan.names.size())
-        fmt::format_to(to, "{}\n", plan.names[r.receiver]);
+        fmt::format_to(to, "{},", plan.names[r.receiver]);
       else
-        fmt::format_to(to, "{}\n", r.receiver);  // random receivers: their number
+        fmt::format_to(to, "{},", r.receiver);  // random receivers: their number
+      fmt::format_to(to, "{:.3f},{:.3f}\n", r.sigma_h_m, r.sigma_v_m);
     }
   });
   for (const fmt::memory_buffer& b : chunks)

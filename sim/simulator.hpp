@@ -23,6 +23,9 @@ struct SimulatedObservation {
   gnss::Vec3 truth = gnss::Vec3::Zero();  // true antenna position (ECEF)
   float mask_deg = 0;                     // SEM at the satellite's azimuth
   std::uint32_t receiver = 0;
+  // The sigma the reported position was drawn with (per horizontal axis; vertical): what a
+  // receiver's own accuracy estimate would say, for `umbra voxel --position-samples`.
+  float sigma_h_m = 0, sigma_v_m = 0;
 };
 
 struct SimulationSettings {

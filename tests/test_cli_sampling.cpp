@@ -1,9 +1,12 @@
 // umbra simulate and umbra sampling from the command line: outputs, JSON keys, errors.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "gnss/dsm_frame.hpp"
 #include "raster/gdal_io.hpp"
@@ -36,6 +39,52 @@ std::vector<std::string> fields(const std::string& line) {
   return f;
 }
 
+// Each row's rx_sigma_h_m is the sigma its reported position was drawn with: open sigma plus
+// (canyon - open) times the share of its epoch's signals that are not LOS (docs/simulate.md),
+// computed here from the table's own state column; rx_sigma_v_m the vertical sigma.
+TEST(CliSimulate, TheTableCarriesEachReportedPositionsSigma) {
+  test::TempDir dir;
+  std::ofstream(dir / "pts.csv") << "id,x,y\nstreet,147830.5,6398690.5\nyard,147800.5,6398650.5\n";
+  std::ofstream(dir / "s.json") << R"({"position_sigma_open_m": 1, "position_sigma_canyon_m": 5,)"
+                                << R"( "position_sigma_vertical_m": 0.5})";
+  const auto r = test::run_umbra(
+      "-q simulate " + kDsm + " --nav " + kNav + " --static " + (dir / "pts.csv").string() +
+      " --config " + (dir / "s.json").string() +
+      " --time 2016-06-06T11:00:00 --until 2016-06-06T11:00:30 -o " + (dir / "sim.csv").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(dir / "sim.csv");
+  std::string line;
+  std::getline(in, line);
+  const std::vector<std::string> header = fields(line);
+  const auto at = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  // Per epoch (receiver and time): its rows' states and the sigma they carry.
+  struct Epoch {
+    int rows = 0, not_los = 0;
+    std::set<std::string> sigma_h, sigma_v;
+  };
+  std::map<std::pair<std::string, std::string>, Epoch> epochs;
+  while (std::getline(in, line)) {
+    const std::vector<std::string> f = fields(line);
+    Epoch& e = epochs[{f[at("receiver")], f[at("tow_s")]}];
+    ++e.rows;
+    e.not_los += f[at("state")] != "los";
+    e.sigma_h.insert(f[at("rx_sigma_h_m")]);
+    e.sigma_v.insert(f[at("rx_sigma_v_m")]);
+  }
+  ASSERT_GE(epochs.size(), 40u);
+  int mixed = 0;
+  for (const auto& [key, e] : epochs) {
+    ASSERT_EQ(e.sigma_h.size(), 1u) << key.first << " " << key.second;
+    EXPECT_NEAR(std::stod(*e.sigma_h.begin()), 1 + 4.0 * e.not_los / e.rows, 5e-4)
+        << key.first << " " << key.second;
+    EXPECT_EQ(e.sigma_v, std::set<std::string>{"0.500"});
+    mixed += e.not_los > 0 && e.not_los < e.rows;
+  }
+  EXPECT_GT(mixed, 0);  // some epochs between open and canyon
+}
+
 TEST(CliSimulate, StaticReceiversWriteTheTableWithTruth) {
   test::TempDir dir;
   // Cell centres: the table's millimetre ECEF would move a point on a cell boundary across it.
@@ -57,7 +106,7 @@ TEST(CliSimulate, StaticReceiversWriteTheTableWithTruth) {
   std::getline(in, header);
   EXPECT_EQ(header,
             "gps_week,tow_s,sat,az_deg,el_deg,cn0_dbhz,rx_x,rx_y,rx_z,state,true_x,true_y,true_z,"
-            "mask_deg,receiver");
+            "mask_deg,receiver,rx_sigma_h_m,rx_sigma_v_m");
   EXPECT_EQ(count_lines(dir / "sim.csv"), 1 + j["observations"].get<std::size_t>());
   // The table feeds `umbra visibility`, whose predictions (an independent path: ECEF back to
   // the DSM, its own SEMs) agree with the simulated states row by row.
