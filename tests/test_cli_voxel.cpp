@@ -431,6 +431,60 @@ TEST(CliVoxel, FootprintHeightsOfALatin1ShapefileAreUtf8) {
   EXPECT_EQ(features, 137u);  // every footprint of the shapefile (ogrinfo: 137 features)
 }
 
+// The simulator's table carries the sigma each reported position was drawn with; with
+// --position-samples the map reads it per row, and gives what the flag gives for the same sigma.
+TEST(CliVoxel, PositionSamplesReadTheTablesOwnSigma) {
+  test::TempDir dir;
+  const std::string dsm = (test::data_dir() / "gothenburg/DSM_KRbig.tif").string();
+  const std::string nav =
+      (test::data_dir() / "gnss/smartloc_berlin/BRDC00WRD_U_20161580000_01D_MN.rnx").string();
+  std::ofstream(dir / "pts.csv") << "id,x,y\nstreet,147830.5,6398690.5\nyard,147800.5,6398650.5\n";
+  std::ofstream(dir / "two.json")
+      << R"({"position_sigma_open_m": 2, "position_sigma_canyon_m": 2})";
+  auto r = test::run_umbra("-q simulate " + dsm + " --nav " + nav + " --static " +
+                           (dir / "pts.csv").string() + " --config " + (dir / "two.json").string() +
+                           " --time 2016-06-06T11:00:00 --until 2016-06-06T11:02:00 -o " +
+                           (dir / "sim.csv").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // The same table without its two sigma columns (the last two), and with one bad sigma.
+  std::ifstream in(dir / "sim.csv");
+  std::ofstream bare(dir / "bare.csv"), bad(dir / "bad.csv");
+  std::string line;
+  int rows = 0;
+  while (std::getline(in, line)) {
+    const std::size_t cut = line.rfind(',', line.rfind(',') - 1);
+    bare << line.substr(0, cut) << "\n";
+    bad << (rows == 1 ? line.substr(0, cut) + ",-1,0" : line) << "\n";
+    ++rows;
+  }
+  bare.close();
+  bad.close();
+  ASSERT_GT(rows, 20);
+  const std::string common = " --like " + dsm + " --origin auto --position-samples 3 -o ";
+  r = test::run_umbra("-q voxel " + (dir / "sim.csv").string() + common +
+                      (dir / "own.ot").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = test::run_umbra("-q voxel " + (dir / "bare.csv").string() + " --position-sigma 2" + common +
+                      (dir / "flag.ot").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string own = test::file_bytes(dir / "own.ot");
+  EXPECT_GT(own.size(), 1000u);
+  EXPECT_EQ(own, test::file_bytes(dir / "flag.ot"));
+  // Without either sigma, and with a negative one: one line naming the table, no map.
+  r = test::run_umbra("-q voxel " + (dir / "bare.csv").string() + common + (dir / "x.ot").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("bare.csv: --position-samples 3 needs the receivers' sigma: an "
+                       "rx_sigma_h_m column"),
+            std::string::npos)
+      << r.err;
+  r = test::run_umbra("-q voxel " + (dir / "bad.csv").string() + common + (dir / "y.ot").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("bad.csv: data row 1: rx_sigma_h_m '-1' is not a sigma"), std::string::npos)
+      << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.ot"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "y.ot"));
+}
+
 TEST(CliVoxel, BadInputIsOneLineAndLeavesNoOutput) {
   test::TempDir dir;
   std::ofstream(dir / "nan.csv") << "x0,y0,z0,x1,y1,z1\n1,2,3,4,5,6\n1,nan,3,4,5,6\n";

@@ -21,6 +21,7 @@
 #include "tests/test_support.hpp"
 #include "voxel/accumulate.hpp"
 #include "voxel/height_raster.hpp"
+#include "voxel/rays.hpp"
 #include "voxel/sensor_fit.hpp"
 #include "voxel/sensor_model.hpp"
 
@@ -321,6 +322,69 @@ TEST(VoxelRays, ClippingKeepsThePartInsideTheBox) {
   EXPECT_DOUBLE_EQ((*span)[1], 15.0);
   EXPECT_FALSE(voxel::clip_ray({-5, 5, 5}, {-1, 0, 0}, box));
   EXPECT_FALSE(voxel::clip_ray({-5, 20, 5}, {1, 0, 0}, box));
+}
+
+// Position samples: each observation's rays start at its receiver plus sigma times the same
+// standard normal draws (keyed by row and seed), so a row's own sigma scales exactly the offsets
+// the flag's sigma gives, a sigma of 0 keeps every sample on the receiver, and a row without a
+// value takes the flag's.
+TEST(VoxelRays, PositionSamplesTakeEachRowsOwnSigma) {
+  gnss::MapObservations obs;
+  for (int i = 0; i < 2; ++i) {
+    obs.receiver.push_back(static_cast<std::uint32_t>(i));
+    obs.grid_az_deg.push_back(45);
+    obs.el_deg.push_back(45);
+    obs.tan_el.push_back(1);
+    obs.cn0_dbhz.push_back(45);
+    obs.received.push_back(1);
+    obs.time.push_back(0);
+    obs.x.push_back(50.0 - 20 * i);
+    obs.y.push_back(50.0 - 20 * i);
+    obs.z.push_back(1.5);
+    obs.convergence_deg.push_back(0);
+  }
+  voxel::MapVolume volume;
+  volume.bounds = {{0, 0, -10}, {100, 100, 50}};  // room below the receivers for vertical draws
+  const voxel::SensorModel model;
+  voxel::PositionSampling sampling;
+  sampling.samples = 8;
+  sampling.sigma_h_m = 2;
+  sampling.seed = 3;
+  const voxel::RaySet flag = voxel::rays_from_observations(obs, volume, model, sampling);
+  voxel::RowSigmas rows;
+  rows.h_m = {4, 0};
+  rows.v_m = {1, NAN};
+  const voxel::RaySet own =
+      voxel::rays_from_observations(obs, volume, model, sampling, 0, SIZE_MAX, &rows);
+  rows.h_m = {NAN, NAN};
+  rows.v_m.clear();
+  const voxel::RaySet empty =
+      voxel::rays_from_observations(obs, volume, model, sampling, 0, SIZE_MAX, &rows);
+  ASSERT_EQ(flag.rays.size(), 16u);
+  ASSERT_EQ(own.rays.size(), 16u);
+  ASSERT_EQ(empty.rays.size(), 16u);
+  double spread = 0;
+  for (std::size_t r = 0; r < 16; ++r) {
+    const std::size_t row = r / 8;
+    const double rx = obs.x[row], ry = obs.y[row];
+    const auto& f = flag.rays[r].origin;
+    const auto& o = own.rays[r].origin;
+    EXPECT_EQ(flag.rays[r].weight, 0.125f);
+    EXPECT_EQ(f[2], 1.5f) << r;  // no vertical sigma from the flag
+    if (row == 0) {
+      // sigma 4 against the flag's 2: twice the offset, and 1 m of vertical sigma.
+      EXPECT_NEAR(o[0] - rx, 2 * (f[0] - rx), 1e-4) << r;
+      EXPECT_NEAR(o[1] - ry, 2 * (f[1] - ry), 1e-4) << r;
+      EXPECT_NE(o[2], 1.5f) << r;
+      spread += std::abs(f[0] - rx);
+    } else {
+      EXPECT_EQ(o[0], static_cast<float>(rx)) << r;  // sigma 0: on the receiver
+      EXPECT_EQ(o[1], static_cast<float>(ry)) << r;
+      EXPECT_EQ(o[2], 1.5f) << r;
+    }
+    EXPECT_EQ(empty.rays[r].origin, f) << r;  // no value: the flag's sigma
+  }
+  EXPECT_GT(spread, 1.0);  // the flag's samples do spread
 }
 
 TEST(VoxelSensorModel, LogisticAndMixtureGiveTheRightSignsAndValues) {

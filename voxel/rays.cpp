@@ -42,7 +42,7 @@ bool add_clipped(RaySet& set, const MapVolume& volume, const Box3& local, std::a
 
 RaySet rays_from_observations(const gnss::MapObservations& obs, const MapVolume& volume,
                               const SensorModel& model, const PositionSampling& sampling,
-                              std::size_t first_row, std::size_t last_row) {
+                              std::size_t first_row, std::size_t last_row, const RowSigmas* rows) {
   last_row = std::min(last_row, obs.size());
   first_row = std::min(first_row, last_row);
   RaySet set;
@@ -62,12 +62,19 @@ RaySet rays_from_observations(const gnss::MapObservations& obs, const MapVolume&
                              : received ? 0.0  // received with no C/N0 recorded: no evidence
                                         : model.missing_log_ratio();
     if (!received) ++set.missing;
+    const auto own = [&](const std::vector<double>& column, double flag) {
+      return i < column.size() && std::isfinite(column[i]) ? column[i] : flag;
+    };
+    const double sigma_h =
+        rows != nullptr ? own(rows->h_m, sampling.sigma_h_m) : sampling.sigma_h_m;
+    const double sigma_v =
+        rows != nullptr ? own(rows->v_m, sampling.sigma_v_m) : sampling.sigma_v_m;
     for (int s = 0; s < sampling.samples; ++s) {
       std::array<double, 3> p{obs.receiver_x(i), obs.receiver_y(i), obs.receiver_z(i)};
       if (sampling.samples > 1) {
-        p[0] += sampling.sigma_h_m * rng.normal(1, i, static_cast<std::uint64_t>(s), 0);
-        p[1] += sampling.sigma_h_m * rng.normal(1, i, static_cast<std::uint64_t>(s), 1);
-        p[2] += sampling.sigma_v_m * rng.normal(1, i, static_cast<std::uint64_t>(s), 2);
+        p[0] += sigma_h * rng.normal(1, i, static_cast<std::uint64_t>(s), 0);
+        p[1] += sigma_h * rng.normal(1, i, static_cast<std::uint64_t>(s), 1);
+        p[2] += sigma_v * rng.normal(1, i, static_cast<std::uint64_t>(s), 2);
       }
       add_clipped(set, volume, local, p, d, std::numeric_limits<double>::infinity(),
                   static_cast<float>(log_ratio), weight);

@@ -34,14 +34,23 @@ struct PositionSampling {
   std::uint64_t seed = 1;
 };
 
+// A table's own receiver sigmas, per observation (its rx_sigma_h_m and rx_sigma_v_m columns):
+// empty where the table has no such column, NaN where a row leaves it empty. Either takes the
+// place of PositionSampling's sigma for its rows.
+struct RowSigmas {
+  std::vector<double> h_m, v_m;
+};
+
 // One ray per observation (P with position sampling), from the receiver along the grid
 // azimuth and elevation to where it leaves the box; an observation whose receiver lies outside
 // the box enters it where the ray does.
 // Only rows [first_row, last_row) when given (a rank's share; the position samples are the
 // same as those of a run over every row).
+// With `rows`, each observation's own sigma where its row gives one.
 RaySet rays_from_observations(const gnss::MapObservations& obs, const MapVolume& volume,
                               const SensorModel& model, const PositionSampling& sampling,
-                              std::size_t first_row = 0, std::size_t last_row = SIZE_MAX);
+                              std::size_t first_row = 0, std::size_t last_row = SIZE_MAX,
+                              const RowSigmas* rows = nullptr);
 
 // RAYS.csv: x0,y0,z0,x1,y1,z1 in the CRS (the map's, before --origin), optionally `state`
 // (los / blocked) or `p_los` in (0, 1); with neither every ray is free. Each segment is clipped

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
+#include "core/csv.hpp"
 #include "core/elapsed.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
@@ -52,6 +53,50 @@ std::size_t unbudgeted_brick_reserve(const VoxelMap& map) {
 
 // One input's rays: a table of observations or a rays CSV; with `group`, this rank's share
 // (of the table's rows, or of a rays CSV's rays, whose counts then are rank 0's).
+// The observation table's own receiver sigmas, horizontal per axis and vertical.
+constexpr const char* kSigmaColumns[] = {"rx_sigma_h_m", "rx_sigma_v_m"};
+
+// A table's sigma columns as numbers (only with position samples: one ray per observation
+// needs none). A row may leave a cell empty for the flag's value; a row that ends up without
+// any sigma while the run spreads receivers is refused, naming the table and the row.
+RowSigmas row_sigmas(const VoxelJob& job, const std::filesystem::path& path,
+                     const std::vector<gnss::TextColumn>& columns) {
+  RowSigmas out;
+  if (job.sampling.samples <= 1) return out;
+  const bool flag = job.sampling.sigma_h_m > 0 || job.sampling.sigma_v_m > 0;
+  if (!columns[0].found && !columns[1].found && !flag)
+    fail(
+        "{}: --position-samples {} needs the receivers' sigma: an {} column (and optionally {}) "
+        "in the table, or --position-sigma",
+        path.string(), job.sampling.samples, kSigmaColumns[0], kSigmaColumns[1]);
+  std::vector<double>* into[] = {&out.h_m, &out.v_m};
+  for (std::size_t c = 0; c < 2; ++c) {
+    if (!columns[c].found) continue;
+    std::vector<double>& values = *into[c];
+    values.reserve(columns[c].values.size());
+    for (const std::string& text : columns[c].values) {
+      if (text.empty()) {
+        values.push_back(NAN);
+        continue;
+      }
+      const std::optional<double> v = csv::to_number(text);
+      if (!v || *v < 0 || *v > 100)
+        fail("{}: data row {}: {} '{}' is not a sigma in 0 .. 100 m", path.string(),
+             values.size() + 1, columns[c].name, text);
+      values.push_back(*v);
+    }
+  }
+  if (!flag)
+    for (std::size_t i = 0; i < out.h_m.size() || i < out.v_m.size(); ++i) {
+      const bool h = i < out.h_m.size() && std::isfinite(out.h_m[i]);
+      const bool v = i < out.v_m.size() && std::isfinite(out.v_m[i]);
+      if (!h && !v)
+        fail("{}: data row {}: no {} and no --position-sigma for --position-samples", path.string(),
+             i + 1, kSigmaColumns[0]);
+    }
+  return out;
+}
+
 RaySet read_rays(const VoxelJob& job, const std::filesystem::path& path, bool observations,
                  const RankGroup* group) {
   if (!observations) {
@@ -64,13 +109,17 @@ RaySet read_rays(const VoxelJob& job, const std::filesystem::path& path, bool ob
     }
     return set;
   }
-  const std::vector<gnss::Observation> obs = gnss::read_observations(path);
+  std::vector<gnss::TextColumn> columns(2);
+  columns[0].name = kSigmaColumns[0];
+  columns[1].name = kSigmaColumns[1];
+  const std::vector<gnss::Observation> obs = gnss::read_observations(path, nullptr, &columns);
+  const RowSigmas sigmas = row_sigmas(job, path, columns);
   const gnss::MapObservations placed =
       gnss::place_observations(obs, job.volume.crs_wkt, path.string(), job.convergence_deg);
   const auto [first, last] = group != nullptr
                                  ? share_of(placed.size(), *group)
                                  : std::pair<std::size_t, std::size_t>{0, placed.size()};
-  return rays_from_observations(placed, job.volume, job.sensor, job.sampling, first, last);
+  return rays_from_observations(placed, job.volume, job.sensor, job.sampling, first, last, &sigmas);
 }
 
 // This rank's share of an input, or, where any rank could not read it, that error on every
@@ -190,7 +239,8 @@ VoxelSummary run_voxel_job(const VoxelJob& job, kernels::Backend& backend, RankG
   job.update.validate();
   if (!job.observations.empty() && job.volume.crs_wkt.empty())
     fail("voxel: observation tables need the map's CRS: give --crs or --like DSM.tif");
-  if (job.sampling.samples > 1 && !(job.sampling.sigma_h_m > 0 || job.sampling.sigma_v_m > 0))
+  if (job.sampling.samples > 1 && !(job.sampling.sigma_h_m > 0 || job.sampling.sigma_v_m > 0) &&
+      job.observations.empty())
     fail("voxel: --position-samples {} needs --position-sigma (the receiver's sigma, m)",
          job.sampling.samples);
   if (!job.map_output.empty() && !is_voxel_map_dir(job.map_output) &&
