@@ -12,6 +12,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 #include <tuple>
@@ -461,12 +462,17 @@ TEST(CliVoxel, PositionSamplesReadTheTablesOwnSigma) {
   bad.close();
   ASSERT_GT(rows, 20);
   const std::string common = " --like " + dsm + " --origin auto --position-samples 3 -o ";
-  r = test::run_umbra("-q voxel " + (dir / "sim.csv").string() + common +
+  r = test::run_umbra("-q voxel " + (dir / "sim.csv").string() + " --json" + common +
                       (dir / "own.ot").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  r = test::run_umbra("-q voxel " + (dir / "bare.csv").string() + " --position-sigma 2" + common +
-                      (dir / "flag.ot").string());
+  const auto summary = nlohmann::json::parse(r.out);
+  EXPECT_EQ(summary["position_samples"], 3);
+  EXPECT_EQ(summary["inputs"], rows - 1);
+  EXPECT_EQ(summary["observations_with_own_sigma"], rows - 1);
+  r = test::run_umbra("-q voxel " + (dir / "bare.csv").string() + " --position-sigma 2 --json" +
+                      common + (dir / "flag.ot").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["observations_with_own_sigma"], 0);
   const std::string own = test::file_bytes(dir / "own.ot");
   EXPECT_GT(own.size(), 1000u);
   EXPECT_EQ(own, test::file_bytes(dir / "flag.ot"));

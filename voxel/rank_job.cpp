@@ -70,6 +70,7 @@ void merge_ranks(VoxelMap& map, ColumnEvidence* evidence, const TileSharding& ti
                                     s.rays,
                                     s.rays_outside,
                                     s.missing_signals,
+                                    s.own_sigma_inputs,
                                     s.update.voxel_updates,
                                     s.update.voxels_touched,
                                     s.ray_copies,
@@ -83,12 +84,13 @@ void merge_ranks(VoxelMap& map, ColumnEvidence* evidence, const TileSharding& ti
   s.rays = counts[1];
   s.rays_outside = counts[2];
   s.missing_signals = counts[3];
-  s.update.voxel_updates = counts[4];
-  s.update.voxels_touched = counts[5];
-  s.ray_copies = counts[6];
-  s.communication_bytes = counts[7];
-  s.map_bytes = counts[8];
-  s.peak_rss_bytes = *std::max_element(counts.begin() + 9, counts.end());
+  s.own_sigma_inputs = counts[4];
+  s.update.voxel_updates = counts[5];
+  s.update.voxels_touched = counts[6];
+  s.ray_copies = counts[7];
+  s.communication_bytes = counts[8];
+  s.map_bytes = counts[9];
+  s.peak_rss_bytes = *std::max_element(counts.begin() + 10, counts.end());
   if (group.rank() != 0) return;
   for (std::size_t k = 1; k < parts.size(); ++k) {
     const std::string& part = parts[k];

@@ -446,6 +446,7 @@ void VoxelSummary::count_input(const RaySet& set) {
   rays += set.rays.size();
   rays_outside += set.outside;
   missing_signals += set.missing;
+  own_sigma_inputs += set.own_sigma;
 }
 
 std::string VoxelSummary::json(const VoxelJob& job) const {
@@ -464,6 +465,8 @@ std::string VoxelSummary::json(const VoxelJob& job) const {
   doc["rays"] = rays;
   doc["rays_outside"] = rays_outside;
   doc["missing_signals"] = missing_signals;
+  doc["position_samples"] = job.sampling.samples;
+  doc["observations_with_own_sigma"] = own_sigma_inputs;
   doc["voxel_updates"] = update.voxel_updates;
   doc["voxels_touched"] = update.voxels_touched;
   doc["known_voxels"] = known_voxels;

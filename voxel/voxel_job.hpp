@@ -48,6 +48,7 @@ struct VoxelSummary {
   std::uint64_t rays = 0;    // rays cast (inside the box, with position samples)
   std::uint64_t rays_outside = 0;
   std::uint64_t missing_signals = 0;
+  std::uint64_t own_sigma_inputs = 0;  // observations spread over their table row's sigma
   UpdateStats update;
   std::uint64_t known_voxels = 0, occupied_voxels = 0, bricks = 0, uniform_bricks = 0;
   TileStore::Stats tiles;
