@@ -296,16 +296,16 @@ void add_voxel_command(CLI::App& app, const GlobalOptions& global, voxel::RankGr
   cmd->add_option("--config", o->config, "Sensor-model JSON (keys: --print-config, docs/voxel.md)");
   cmd->add_flag("--print-config", o->print_config, "Print the sensor model as JSON and exit");
   cmd->add_option("--position-samples", o->position_samples,
-                  "Rays per observation, spread over the receiver's position sigma: the table's "
-                  "rx_sigma_h_m / rx_sigma_v_m columns (umbra simulate writes them), else the "
-                  "flags below (weight 1/P)")
+                  "Rays per observation, spread over the receiver's position sigma (weight 1/P): "
+                  "--position-sigma / --position-sigma-v when given, else the table's "
+                  "rx_sigma_h_m / rx_sigma_v_m columns (umbra simulate writes them)")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   cmd->add_option("--position-sigma", o->position_sigma,
-                  "Horizontal receiver sigma per axis, m (rows without rx_sigma_h_m)")
+                  "Horizontal receiver sigma per axis, m (every row's, over the table's columns)")
       ->check(finite_in(0, 100, "m"));
   cmd->add_option("--position-sigma-v", o->position_sigma_v,
-                  "Vertical receiver sigma, m (rows without rx_sigma_v_m)")
+                  "Vertical receiver sigma, m (every row's, over the table's columns)")
       ->check(finite_in(0, 100, "m"));
   cmd->add_option("--seed", o->seed, "Seed of the position samples")->capture_default_str();
   cmd->add_option("--update-map", o->update_map,

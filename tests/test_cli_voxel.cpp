@@ -433,7 +433,8 @@ TEST(CliVoxel, FootprintHeightsOfALatin1ShapefileAreUtf8) {
 }
 
 // The simulator's table carries the sigma each reported position was drawn with; with
-// --position-samples the map reads it per row, and gives what the flag gives for the same sigma.
+// --position-samples and no --position-sigma the map reads it per row, and gives what the flag
+// gives for the same sigma; the flag, given, is every row's sigma over the table's.
 TEST(CliVoxel, PositionSamplesReadTheTablesOwnSigma) {
   test::TempDir dir;
   const std::string dsm = (test::data_dir() / "gothenburg/DSM_KRbig.tif").string();
@@ -449,17 +450,19 @@ TEST(CliVoxel, PositionSamplesReadTheTablesOwnSigma) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   // The same table without its two sigma columns (the last two), and with one bad sigma.
   std::ifstream in(dir / "sim.csv");
-  std::ofstream bare(dir / "bare.csv"), bad(dir / "bad.csv");
+  std::ofstream bare(dir / "bare.csv"), bad(dir / "bad.csv"), gap(dir / "gap.csv");
   std::string line;
   int rows = 0;
   while (std::getline(in, line)) {
     const std::size_t cut = line.rfind(',', line.rfind(',') - 1);
     bare << line.substr(0, cut) << "\n";
     bad << (rows == 1 ? line.substr(0, cut) + ",-1,0" : line) << "\n";
+    gap << (rows == 2 ? line.substr(0, cut) + ",," : line) << "\n";
     ++rows;
   }
   bare.close();
   bad.close();
+  gap.close();
   ASSERT_GT(rows, 20);
   const std::string common = " --like " + dsm + " --origin auto --position-samples 3 -o ";
   r = test::run_umbra("-q voxel " + (dir / "sim.csv").string() + " --json" + common +
@@ -476,6 +479,17 @@ TEST(CliVoxel, PositionSamplesReadTheTablesOwnSigma) {
   const std::string own = test::file_bytes(dir / "own.ot");
   EXPECT_GT(own.size(), 1000u);
   EXPECT_EQ(own, test::file_bytes(dir / "flag.ot"));
+  // The flag, given, is every row's sigma over the table's own: 3 m on both tables, one map.
+  r = test::run_umbra("-q voxel " + (dir / "sim.csv").string() + " --position-sigma 3 --json" +
+                      common + (dir / "three.ot").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["observations_with_own_sigma"], 0);
+  r = test::run_umbra("-q voxel " + (dir / "bare.csv").string() + " --position-sigma 3" + common +
+                      (dir / "bare3.ot").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string three = test::file_bytes(dir / "three.ot");
+  EXPECT_EQ(three, test::file_bytes(dir / "bare3.ot"));
+  EXPECT_NE(three, own);
   // Without either sigma, and with a negative one: one line naming the table, no map.
   r = test::run_umbra("-q voxel " + (dir / "bare.csv").string() + common + (dir / "x.ot").string());
   EXPECT_NE(r.exit_code, 0);
@@ -487,8 +501,14 @@ TEST(CliVoxel, PositionSamplesReadTheTablesOwnSigma) {
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("bad.csv: data row 1: rx_sigma_h_m '-1' is not a sigma"), std::string::npos)
       << r.err;
+  r = test::run_umbra("-q voxel " + (dir / "gap.csv").string() + common + (dir / "z.ot").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("gap.csv: data row 2: no rx_sigma_h_m (nor rx_sigma_v_m)"),
+            std::string::npos)
+      << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "x.ot"));
   EXPECT_FALSE(std::filesystem::exists(dir / "y.ot"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "z.ot"));
 }
 
 TEST(CliVoxel, BadInputIsOneLineAndLeavesNoOutput) {

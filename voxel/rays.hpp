@@ -36,8 +36,8 @@ struct PositionSampling {
 };
 
 // A table's own receiver sigmas, per observation (its rx_sigma_h_m and rx_sigma_v_m columns):
-// empty where the table has no such column, NaN where a row leaves it empty. Either takes the
-// place of PositionSampling's sigma for its rows.
+// empty where the table has no such column, NaN where a row leaves it empty (PositionSampling's
+// sigma then). Where given, they take the place of PositionSampling's sigma for their rows.
 struct RowSigmas {
   std::vector<double> h_m, v_m;
 };

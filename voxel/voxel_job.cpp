@@ -56,15 +56,15 @@ std::size_t unbudgeted_brick_reserve(const VoxelMap& map) {
 // The observation table's own receiver sigmas, horizontal per axis and vertical.
 constexpr const char* kSigmaColumns[] = {"rx_sigma_h_m", "rx_sigma_v_m"};
 
-// A table's sigma columns as numbers (only with position samples: one ray per observation
-// needs none). A row may leave a cell empty for the flag's value; a row that ends up without
-// any sigma while the run spreads receivers is refused, naming the table and the row.
+// A table's sigma columns as numbers, for position samples without --position-sigma (the
+// flag, when given, is every row's sigma: a command keeps its meaning on a table that carries
+// the columns). A row with neither cell filled is refused, naming the table and the row.
 RowSigmas row_sigmas(const VoxelJob& job, const std::filesystem::path& path,
                      const std::vector<gnss::TextColumn>& columns) {
   RowSigmas out;
-  if (job.sampling.samples <= 1) return out;
-  const bool flag = job.sampling.sigma_h_m > 0 || job.sampling.sigma_v_m > 0;
-  if (!columns[0].found && !columns[1].found && !flag)
+  if (job.sampling.samples <= 1 || job.sampling.sigma_h_m > 0 || job.sampling.sigma_v_m > 0)
+    return out;
+  if (!columns[0].found && !columns[1].found)
     fail(
         "{}: --position-samples {} needs the receivers' sigma: an {} column (and optionally {}) "
         "in the table, or --position-sigma",
@@ -86,14 +86,13 @@ RowSigmas row_sigmas(const VoxelJob& job, const std::filesystem::path& path,
       values.push_back(*v);
     }
   }
-  if (!flag)
-    for (std::size_t i = 0; i < out.h_m.size() || i < out.v_m.size(); ++i) {
-      const bool h = i < out.h_m.size() && std::isfinite(out.h_m[i]);
-      const bool v = i < out.v_m.size() && std::isfinite(out.v_m[i]);
-      if (!h && !v)
-        fail("{}: data row {}: no {} and no --position-sigma for --position-samples", path.string(),
-             i + 1, kSigmaColumns[0]);
-    }
+  for (std::size_t i = 0; i < out.h_m.size() || i < out.v_m.size(); ++i) {
+    const bool h = i < out.h_m.size() && std::isfinite(out.h_m[i]);
+    const bool v = i < out.v_m.size() && std::isfinite(out.v_m[i]);
+    if (!h && !v)
+      fail("{}: data row {}: no {} (nor {}) for --position-samples, and no --position-sigma",
+           path.string(), i + 1, kSigmaColumns[0], kSigmaColumns[1]);
+  }
   return out;
 }
 
