@@ -91,12 +91,16 @@ TEST(MpiVoxelTable, ThreeRanksReadTheirSharesWithPositionSamples) {
   test::TempDir dir;
   const std::string dsm = (test::data_dir() / "gothenburg/DSM_KRbig.tif").string();
   const std::string sim = (dir / "day.csv").string();
+  // Each epoch's sigma between 1 m (open sky) and 4 m (all blocked): the rows' own differ.
+  std::ofstream(dir / "sigma.json")
+      << R"({"position_sigma_open_m": 1, "position_sigma_canyon_m": 4})";
   auto r = test::run_umbra(
       "-q simulate " + dsm + " --nav " +
       (test::data_dir() / "gnss/smartloc_berlin/BRDC00WRD_U_20161580000_01D_MN.rnx").string() +
       " --random 250 --box 147720,6398557,147954,6398780 --street " +
       (test::data_dir() / "gothenburg/DEM_KRbig.tif").string() +
-      " --time 2016-06-06T00:00:00 --until 2016-06-07T00:00:00 -o " + sim);
+      " --time 2016-06-06T00:00:00 --until 2016-06-07T00:00:00 --config " +
+      (dir / "sigma.json").string() + " -o " + sim);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string common = "voxel " + sim + " --like " + dsm +
                              " --origin auto --resolution 1 --position-samples 3 "
@@ -107,6 +111,16 @@ TEST(MpiVoxelTable, ThreeRanksReadTheirSharesWithPositionSamples) {
   const std::string one = file_bytes(dir / "one.ot");
   ASSERT_GT(one.size(), 10000u);
   EXPECT_TRUE(one == file_bytes(dir / "three.ot"));
+  // Without the flag every row takes its own rx_sigma_h_m, by its row in the whole table
+  // whichever rank reads it.
+  const std::string own = "voxel " + sim + " --like " + dsm +
+                          " --origin auto --resolution 1 --position-samples 3 --passes 2 -o ";
+  r = test::run_umbra("-q " + own + (dir / "own_one.ot").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_EQ(run(mpirun(3) + own + (dir / "own_three.ot").string()), 0);
+  const std::string own_one = file_bytes(dir / "own_one.ot");
+  EXPECT_NE(own_one, one);
+  EXPECT_TRUE(own_one == file_bytes(dir / "own_three.ot"));
 }
 
 TEST(MpiVoxelUpdate, ContinuingAMapOverRanksEqualsContinuingItInOneProcess) {
