@@ -69,9 +69,6 @@ RaySet rays_from_observations(const gnss::MapObservations& obs, const MapVolume&
         rows != nullptr ? own(rows->h_m, sampling.sigma_h_m) : sampling.sigma_h_m;
     const double sigma_v =
         rows != nullptr ? own(rows->v_m, sampling.sigma_v_m) : sampling.sigma_v_m;
-    if (rows != nullptr && sampling.samples > 1 &&
-        (std::isfinite(own(rows->h_m, NAN)) || std::isfinite(own(rows->v_m, NAN))))
-      ++set.own_sigma;
     for (int s = 0; s < sampling.samples; ++s) {
       std::array<double, 3> p{obs.receiver_x(i), obs.receiver_y(i), obs.receiver_z(i)};
       if (sampling.samples > 1) {

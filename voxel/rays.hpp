@@ -22,10 +22,11 @@ struct VoxelRay {
 
 struct RaySet {
   std::vector<VoxelRay> rays;
-  std::uint64_t inputs = 0;     // observations or CSV rows read
-  std::uint64_t outside = 0;    // rays that miss the box (dropped)
-  std::uint64_t missing = 0;    // signals predicted but not received (rays with the missing model)
-  std::uint64_t own_sigma = 0;  // observations spread over their table row's own sigma
+  std::uint64_t inputs = 0;   // observations or CSV rows read
+  std::uint64_t outside = 0;  // rays that miss the box (dropped)
+  std::uint64_t missing = 0;  // signals predicted but not received (rays with the missing model)
+  // Observations spread over their table row's own sigma (set by the caller that passed them).
+  std::uint64_t own_sigma = 0;
 };
 
 struct PositionSampling {

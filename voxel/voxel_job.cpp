@@ -51,19 +51,21 @@ std::size_t unbudgeted_brick_reserve(const VoxelMap& map) {
   return static_cast<std::size_t>(std::max(0.0, std::min(bricks, cap)));
 }
 
-// One input's rays: a table of observations or a rays CSV; with `group`, this rank's share
-// (of the table's rows, or of a rays CSV's rays, whose counts then are rank 0's).
 // The observation table's own receiver sigmas, horizontal per axis and vertical.
 constexpr const char* kSigmaColumns[] = {"rx_sigma_h_m", "rx_sigma_v_m"};
 
-// A table's sigma columns as numbers, for position samples without --position-sigma (the
-// flag, when given, is every row's sigma: a command keeps its meaning on a table that carries
-// the columns). A row with neither cell filled is refused, naming the table and the row.
+// Whether the rows' own sigmas are read: position samples without --position-sigma (the flag,
+// when given, is every row's sigma: a command keeps its meaning on a table that carries the
+// columns).
+bool wants_row_sigmas(const PositionSampling& sampling) {
+  return sampling.samples > 1 && !(sampling.sigma_h_m > 0 || sampling.sigma_v_m > 0);
+}
+
+// A table's sigma columns as numbers. A row with neither cell filled is refused, naming the
+// table and the row.
 RowSigmas row_sigmas(const VoxelJob& job, const std::filesystem::path& path,
                      const std::vector<gnss::TextColumn>& columns) {
   RowSigmas out;
-  if (job.sampling.samples <= 1 || job.sampling.sigma_h_m > 0 || job.sampling.sigma_v_m > 0)
-    return out;
   if (!columns[0].found && !columns[1].found)
     fail(
         "{}: --position-samples {} needs the receivers' sigma: an {} column (and optionally {}) "
@@ -96,6 +98,8 @@ RowSigmas row_sigmas(const VoxelJob& job, const std::filesystem::path& path,
   return out;
 }
 
+// One input's rays: a table of observations or a rays CSV; with `group`, this rank's share
+// (of the table's rows, or of a rays CSV's rays, whose counts then are rank 0's).
 RaySet read_rays(const VoxelJob& job, const std::filesystem::path& path, bool observations,
                  const RankGroup* group) {
   if (!observations) {
@@ -108,17 +112,23 @@ RaySet read_rays(const VoxelJob& job, const std::filesystem::path& path, bool ob
     }
     return set;
   }
-  std::vector<gnss::TextColumn> columns(2);
-  columns[0].name = kSigmaColumns[0];
-  columns[1].name = kSigmaColumns[1];
-  const std::vector<gnss::Observation> obs = gnss::read_observations(path, nullptr, &columns);
-  const RowSigmas sigmas = row_sigmas(job, path, columns);
+  // The sigma columns are kept (as text, per row) only where they will be read.
+  const bool own_sigma = wants_row_sigmas(job.sampling);
+  std::vector<gnss::TextColumn> columns;
+  if (own_sigma)
+    for (const char* name : kSigmaColumns) columns.emplace_back().name = name;
+  const std::vector<gnss::Observation> obs =
+      gnss::read_observations(path, nullptr, own_sigma ? &columns : nullptr);
+  const RowSigmas sigmas = own_sigma ? row_sigmas(job, path, columns) : RowSigmas{};
   const gnss::MapObservations placed =
       gnss::place_observations(obs, job.volume.crs_wkt, path.string(), job.convergence_deg);
   const auto [first, last] = group != nullptr
                                  ? share_of(placed.size(), *group)
                                  : std::pair<std::size_t, std::size_t>{0, placed.size()};
-  return rays_from_observations(placed, job.volume, job.sensor, job.sampling, first, last, &sigmas);
+  RaySet set = rays_from_observations(placed, job.volume, job.sensor, job.sampling, first, last,
+                                      own_sigma ? &sigmas : nullptr);
+  if (own_sigma) set.own_sigma = set.inputs;  // row_sigmas refused any row without one
+  return set;
 }
 
 // This rank's share of an input, or, where any rank could not read it, that error on every
