@@ -80,6 +80,28 @@ void write_test_geotiff(const std::filesystem::path& path, const raster::Raster<
   write_test_geotiff(path, r, gt, r.georef.crs_wkt, r.nodata);
 }
 
+void write_test_geotiff(const std::filesystem::path& path,
+                        const std::vector<raster::Raster<float>>& bands) {
+  raster::ensure_gdal_registered();
+  const raster::Raster<float>& first = bands.at(0);
+  const int w = static_cast<int>(first.width()), h = static_cast<int>(first.height());
+  GDALDataset* ds = GetGDALDriverManager()->GetDriverByName("GTiff")->Create(
+      path.c_str(), w, h, static_cast<int>(bands.size()), GDT_Float32, nullptr);
+  double gt[6];
+  first.georef.transform.to_gdal(gt);
+  ds->SetGeoTransform(gt);
+  ds->SetProjection(first.georef.crs_wkt.c_str());
+  for (std::size_t b = 0; b < bands.size(); ++b) {
+    std::vector<float> pixels = bands[b].data;
+    if (bands[b].width() != w || bands[b].height() != h ||
+        ds->GetRasterBand(static_cast<int>(b + 1))
+                ->RasterIO(GF_Write, 0, 0, w, h, pixels.data(), w, h, GDT_Float32, 0, 0, nullptr) !=
+            CE_None)
+      throw std::runtime_error("test raster write failed");
+  }
+  GDALClose(ds);
+}
+
 std::string file_bytes(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), {}};
@@ -93,11 +115,13 @@ std::map<std::string, std::string> files_under(const std::filesystem::path& dir)
   return out;
 }
 
-RunResult run_umbra(const std::string& arguments) {
+RunResult run_umbra(const std::string& arguments) { return run_binary(umbra_binary(), arguments); }
+
+RunResult run_binary(const std::filesystem::path& binary, const std::string& arguments) {
   TempDir dir;
   const auto out = dir / "stdout", err = dir / "stderr";
-  const std::string command = umbra_binary().string() + " " + arguments + " >" + out.string() +
-                              " 2>" + err.string() + " </dev/null";
+  const std::string command = binary.string() + " " + arguments + " >" + out.string() + " 2>" +
+                              err.string() + " </dev/null";
   const int status = std::system(command.c_str());
   RunResult result;
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

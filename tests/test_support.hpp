@@ -40,6 +40,9 @@ void write_test_geotiff(const std::filesystem::path& path, const raster::Raster<
                         const double gdal_transform[6], const std::string& crs_wkt,
                         std::optional<double> nodata = std::nullopt);
 void write_test_geotiff(const std::filesystem::path& path, const raster::Raster<float>& r);
+// Several rasters of one grid as the bands of one GeoTIFF (the first one's georef and CRS).
+void write_test_geotiff(const std::filesystem::path& path,
+                        const std::vector<raster::Raster<float>>& bands);
 
 // The first `lines` lines of a text file, each ending in '\n' (for cutting samples short).
 std::string head_of(const std::filesystem::path& path, int lines);
@@ -51,6 +54,8 @@ struct RunResult {
   std::string err;
 };
 RunResult run_umbra(const std::string& arguments);
+// The same for another program of the build (a bench tool).
+RunResult run_binary(const std::filesystem::path& binary, const std::string& arguments);
 
 // A file's bytes (empty when it cannot be read), and every file under a folder by relative path.
 std::string file_bytes(const std::filesystem::path& path);

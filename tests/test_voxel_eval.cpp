@@ -4,7 +4,6 @@
 // worked out in the comments.
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -30,29 +29,12 @@ bool inside(const Block& b, int col, int row) {
   return col >= b.col0 && col < b.col0 + b.cols && row >= b.row0 && row < b.row0 + b.rows;
 }
 
+// The scene's grid: 1 m cells from the north-west corner (kX0, kYTop), EPSG:3007.
 raster::Raster<float> grid(float fill) {
   raster::Raster<float> r = test::flat_dsm(kSide, kSide, fill);
-  r.georef.crs_wkt = test::metric_crs_wkt();
+  r.georef.transform.origin_x = kX0;
+  r.georef.transform.origin_y = kYTop;
   return r;
-}
-
-void write_gtiff(const std::filesystem::path& path,
-                 const std::vector<raster::Raster<float>>& bands) {
-  raster::ensure_gdal_registered();
-  GDALDriver* driver = GetGDALDriverManager()->GetDriverByName("GTiff");
-  GDALDataset* ds = driver->Create(path.c_str(), kSide, kSide, static_cast<int>(bands.size()),
-                                   GDT_Float32, nullptr);
-  double gt[6] = {kX0, 1, 0, kYTop, 0, -1};
-  ds->SetGeoTransform(gt);
-  ds->SetProjection(test::metric_crs_wkt().c_str());
-  for (std::size_t b = 0; b < bands.size(); ++b) {
-    std::vector<float> pixels = bands[b].data;
-    ASSERT_EQ(ds->GetRasterBand(static_cast<int>(b + 1))
-                  ->RasterIO(GF_Write, 0, 0, kSide, kSide, pixels.data(), kSide, kSide, GDT_Float32,
-                             0, 0, nullptr),
-              CE_None);
-  }
-  GDALClose(ds);
 }
 
 std::string polygon(const Block& b) {
@@ -64,14 +46,9 @@ std::string polygon(const Block& b) {
   return s.str();
 }
 
-int run(const std::string& arguments, std::string& out) {
-  test::TempDir dir;
-  const auto path = dir / "stdout";
-  const std::string command =
-      std::string(VOXEL_EVAL_BINARY) + " " + arguments + " >" + path.string() + " 2>&1 </dev/null";
-  const int status = std::system(command.c_str());
-  out = test::file_bytes(path);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+// voxel_eval prints its JSON on stdout and its errors on stderr.
+test::RunResult run(const std::string& arguments) {
+  return test::run_binary(VOXEL_EVAL_BINARY, arguments);
 }
 
 TEST(VoxelEval, ScoresAHandWorkedScene) {
@@ -103,24 +80,22 @@ TEST(VoxelEval, ScoresAHandWorkedScene) {
     }
   ASSERT_EQ(open_cells, 300);
   const raster::Raster<float> dtm = grid(kGround), zero = grid(0);
-  write_gtiff(dir / "dsm.tif", {dsm});
-  write_gtiff(dir / "dtm.tif", {dtm});
+  test::write_test_geotiff(dir / "dsm.tif", std::vector{dsm});
+  test::write_test_geotiff(dir / "dtm.tif", std::vector{dtm});
   // The height raster's bands: height_m, height_low_m, height_high_m, rays, los, blocked.
-  write_gtiff(dir / "h.tif", {height, zero, zero, rays, zero, zero});
+  test::write_test_geotiff(dir / "h.tif", {height, zero, zero, rays, zero, zero});
   {
     std::ofstream f(dir / "fp.geojson");
     f << R"({"type":"FeatureCollection","crs":{"type":"name","properties":{"name":)"
       << R"("urn:ogc:def:crs:EPSG::3007"}},"features":[)" << polygon(kA) << "," << polygon(kB)
       << "," << polygon(kC) << "," << polygon(kLow) << "," << polygon(kNoRays) << "]}\n";
   }
-  std::string out;
-  ASSERT_EQ(run("--heights " + (dir / "h.tif").string() + " --dsm " + (dir / "dsm.tif").string() +
-                    " --dtm " + (dir / "dtm.tif").string() + " --footprints " +
-                    (dir / "fp.geojson").string() + " --per-footprint " + (dir / "pf.csv").string(),
-                out),
-            0)
-      << out;
-  const auto doc = nlohmann::json::parse(out);
+  const test::RunResult r =
+      run("--heights " + (dir / "h.tif").string() + " --dsm " + (dir / "dsm.tif").string() +
+          " --dtm " + (dir / "dtm.tif").string() + " --footprints " +
+          (dir / "fp.geojson").string() + " --per-footprint " + (dir / "pf.csv").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto doc = nlohmann::json::parse(r.out);
   EXPECT_EQ(doc["footprints_scored"], 3);
   EXPECT_EQ(doc["footprints_without_evidence"], 1);
   EXPECT_EQ(doc["footprints_below_min_height"], 1);
@@ -147,11 +122,11 @@ TEST(VoxelEval, ScoresAHandWorkedScene) {
 
 TEST(VoxelEval, RefusesAMissingRasterInOneLine) {
   test::TempDir dir;
-  std::string out;
-  EXPECT_NE(
-      run("--heights " + (dir / "none.tif").string() + " --dsm x --dtm y --footprints z", out), 0);
-  EXPECT_NE(out.find("voxel_eval: "), std::string::npos) << out;
-  EXPECT_NE(out.find("none.tif"), std::string::npos) << out;
+  const test::RunResult r =
+      run("--heights " + (dir / "none.tif").string() + " --dsm x --dtm y --footprints z");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("voxel_eval: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("none.tif"), std::string::npos) << r.err;
 }
 
 }  // namespace
