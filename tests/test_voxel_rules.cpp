@@ -351,6 +351,9 @@ TEST(VoxelRays, PositionSamplesTakeEachRowsOwnSigma) {
   sampling.sigma_h_m = 2;
   sampling.seed = 3;
   const voxel::RaySet flag = voxel::rays_from_observations(obs, volume, model, sampling);
+  voxel::PositionSampling vertical = sampling;
+  vertical.sigma_v_m = 1;  // the draws a row's own 1 m of vertical sigma must give
+  const voxel::RaySet flag_v = voxel::rays_from_observations(obs, volume, model, vertical);
   voxel::RowSigmas rows;
   rows.h_m = {4, 0};
   rows.v_m = {1, NAN};
@@ -375,6 +378,7 @@ TEST(VoxelRays, PositionSamplesTakeEachRowsOwnSigma) {
       // sigma 4 against the flag's 2: twice the offset, and 1 m of vertical sigma.
       EXPECT_NEAR(o[0] - rx, 2 * (f[0] - rx), 1e-4) << r;
       EXPECT_NEAR(o[1] - ry, 2 * (f[1] - ry), 1e-4) << r;
+      EXPECT_EQ(o[2], flag_v.rays[r].origin[2]) << r;
       EXPECT_NE(o[2], 1.5f) << r;
       spread += std::abs(f[0] - rx);
     } else {
