@@ -24,9 +24,6 @@ target_link_libraries(voxel_vs_octomap PRIVATE umbra_voxel ${OCTOMAP_LIBRARIES} 
 target_include_directories(voxel_vs_octomap SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 add_executable(voxel_eval voxel_eval.cpp)
 target_link_libraries(voxel_eval PRIVATE umbra_raster CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt umbra_options)
-# smartLoc's NLOS labels as a table for `umbra voxel fit-sensor` (docs/voxel.md).
-add_executable(smartloc_labels smartloc_labels.cpp)
-target_link_libraries(smartloc_labels PRIVATE umbra_gnss umbra_options)
 add_executable(voxel_city_rays voxel_city_rays.cpp)
 target_link_libraries(voxel_city_rays PRIVATE umbra_raster CLI11::CLI11 fmt::fmt umbra_options)
 add_executable(street_loop street_loop.cpp)

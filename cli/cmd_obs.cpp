@@ -18,6 +18,7 @@
 #include "gnss/observation_binary.hpp"
 #include "gnss/observations.hpp"
 #include "gnss/rinex_nav.hpp"
+#include "gnss/smartloc.hpp"
 #include "gnss/sp3.hpp"
 #include "gnss/trajectory.hpp"
 
@@ -174,6 +175,8 @@ void run_obs(const ObsOptions& o) {
                            ? gnss::observations_from_gnsslogger(input, *orbits, options, write_row)
                        : gnss::is_gsdc_device_gnss(input)
                            ? gnss::observations_from_gsdc(input, *orbits, options, write_row)
+                       : gnss::is_smartloc_raw(input)
+                           ? gnss::observations_from_smartloc(input, *orbits, options, write_row)
                            : gnss::observations_from_rinex(input, *orbits, options, write_row);
     if (o.summary) print_summary(input, stats);
     if (stats.rows_skipped > 0)
@@ -216,7 +219,8 @@ void add_obs_command(CLI::App& app, const GlobalOptions& global) {
       "  umbra obs rover.obs --nav brdc1580.16n --summary");
   cmd->add_option("inputs", o->inputs,
                   "RINEX observation files (2.10, 2.11, 3.0x), Android GnssLogger logs (v1.4, "
-                  "v2.0.x, v3.0.x) or GSDC 2022/2023 device_gnss.csv tables")
+                  "v2.0.x, v3.0.x), GSDC 2022/2023 device_gnss.csv tables or smartLoc raw u-blox "
+                  "exports (receiver at their ground truth)")
       ->required();
   cmd->add_option("--nav", o->nav, "RINEX navigation files (2.x GPS/GLONASS, 3.0x mixed)");
   cmd->add_option("--sp3", o->sp3,
@@ -225,7 +229,8 @@ void add_obs_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--receiver", o->receiver,
                   "Receiver position X,Y,Z in ECEF metres, or wls for a GSDC device_gnss.csv's "
                   "own fixes (default: the RINEX header's APPROX POSITION, a GnssLogger log's "
-                  "nearest Fix, a device_gnss.csv's WLS position)");
+                  "nearest Fix, a device_gnss.csv's WLS position, a smartLoc export's ground "
+                  "truth)");
   cmd->add_option("--truth", o->truth,
                   "Receiver trajectory CSV (tow_s [gps_week] with x,y,z ECEF m or lat_deg,"
                   "lon_deg,height_m), interpolated per epoch; epochs outside it are skipped");

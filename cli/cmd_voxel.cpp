@@ -8,11 +8,13 @@
 
 #include "cli/commands.hpp"
 #include "cli/number_checks.hpp"
+#include "cli/orbit_loading.hpp"
 #include "core/csv.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/output_file.hpp"
 #include "gnss/dsm_frame.hpp"
+#include "gnss/smartloc.hpp"
 #include "raster/gdal_io.hpp"
 #include "voxel/octomap_io.hpp"
 #include "voxel/sensor_fit.hpp"
@@ -175,17 +177,40 @@ void run_voxel(const VoxelOptions& o, const GlobalOptions& global, voxel::RankGr
 }
 
 struct FitOptions {
-  std::string table, config, output;
+  std::string table, config, output, sp3;
+  std::vector<std::string> nav;
   bool json = false;
 };
 
+// A labelled observation table, or a smartLoc raw export read with the orbits.
+std::vector<voxel::LabelledSignal> labelled_signals(const FitOptions& o) {
+  if (!gnss::is_smartloc_raw(o.table)) {
+    if (!o.nav.empty() || !o.sp3.empty())
+      fail("{}: --nav / --sp3 are for a smartLoc raw export; this table carries its elevations",
+           o.table);
+    return voxel::read_labelled_signals(o.table);
+  }
+  if (o.nav.empty() && o.sp3.empty())
+    fail(
+        "{}: a smartLoc raw export: give its orbits with --nav NAV (its elevations come from "
+        "them at the ground truth)",
+        o.table);
+  const auto orbits = load_orbits(o.nav, o.sp3, "voxel fit-sensor");
+  std::uint64_t left_out = 0;
+  auto rows = voxel::read_smartloc_signals(o.table, *orbits, &left_out);
+  log::info("{}: smartLoc raw export, {} signals with an NLOS flag, {} left out ('#' or no orbit)",
+            o.table, rows.size(), left_out);
+  return rows;
+}
+
 void run_fit_sensor(const FitOptions& o) {
-  const NamedPath inputs[] = {{"TABLE", o.table}, {"--config", o.config}};
+  std::vector<NamedPath> inputs{{"TABLE", o.table}, {"--config", o.config}, {"--sp3", o.sp3}};
+  for (const auto& nav : o.nav) inputs.push_back({"--nav", nav});
   const NamedPath outputs[] = {{"-o", o.output}};
   check_outputs_distinct(inputs, outputs);
   const voxel::SensorModel start =
       o.config.empty() ? voxel::SensorModel{} : voxel::read_sensor_model(o.config);
-  const std::vector<voxel::LabelledSignal> rows = voxel::read_labelled_signals(o.table);
+  const std::vector<voxel::LabelledSignal> rows = labelled_signals(o);
   const voxel::SensorFit fit = voxel::fit_sensor(rows, start);
   const voxel::ModelScore before = voxel::score(start, rows);
   const voxel::SensorModel& best =
@@ -350,11 +375,19 @@ void add_voxel_command(CLI::App& app, const GlobalOptions& global, voxel::RankGr
   CLI::App* fit = cmd->add_subcommand(
       "fit-sensor",
       "Fit the sensor model to labelled signals: an observation table with the simulator's state\n"
-      "column (los | diffracted | nlos | blocked) or a los column (1/0). Prints both fitted\n"
-      "models, their classification accuracy on the table and the empirical P(LOS) curve.\n"
+      "column (los | diffracted | nlos | blocked) or a los column (1/0), or a smartLoc raw export\n"
+      "(its NLOS flags; elevations from --nav at its ground truth). Prints both fitted models,\n"
+      "their classification accuracy on the table and the empirical P(LOS) curve.\n"
       "  umbra voxel fit-sensor sim.csv -o sensor.json && umbra voxel obs.csv --config sensor.json "
-      "...");
-  fit->add_option("table", f->table, "Labelled observation CSV")->required();
+      "...\n"
+      "  umbra voxel fit-sensor tu_chemnitz_berlin_1_raw.csv --nav brdc1580.16n --nav "
+      "brdc1580.16g");
+  fit->add_option("table", f->table, "Labelled observation CSV, or a smartLoc raw export")
+      ->required();
+  fit->add_option("--nav", f->nav,
+                  "RINEX navigation file(s), for a smartLoc raw export (its satellites' "
+                  "elevations)");
+  fit->add_option("--sp3", f->sp3, "Precise orbits (SP3), for a smartLoc raw export");
   fit->add_option("--config", f->config, "Starting model (its LOS curve is kept)");
   fit->add_option("-o,--output", f->output, "The more accurate fitted model as a --config JSON");
   fit->add_flag("--json", f->json, "Print the fit as JSON");

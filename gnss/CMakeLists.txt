@@ -11,6 +11,7 @@ add_library(umbra_gnss_io
   observations.cpp
   epoch_emitter.cpp
   gsdc.cpp
+  smartloc.cpp
   observation_csv.cpp
   gnsslogger.cpp
   trajectory.cpp

@@ -16,7 +16,7 @@ seconds=${FUZZ_SECONDS:-20}
 cmake -S . -B build-fuzz -G Ninja -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo -DUMBRA_FUZZ=ON -DUMBRA_VULKAN=OFF -DUMBRA_BUILD_TESTS=OFF \
   -DUMBRA_BUILD_BENCH=OFF -DUMBRA_UNITY_BUILD=OFF >/dev/null
-targets=(fuzz_rinex_nav fuzz_rinex_obs fuzz_sp3 fuzz_gnsslogger fuzz_observation_csv)
+targets=(fuzz_rinex_nav fuzz_rinex_obs fuzz_sp3 fuzz_gnsslogger fuzz_observation_csv fuzz_smartloc)
 cmake --build build-fuzz -j 2 --target "${targets[@]}"
 
 seed() {  # seed TARGET FILE...
@@ -36,6 +36,7 @@ seed fuzz_sp3 $d/multignss_orbits/*.SP3 $d/rtklib_testdata/igs15904.sp3
 seed fuzz_gnsslogger $d/android/gsdc2021_pixel4/Pixel4_GnssLog.txt \
   $d/android/gsdc2023_pixel7pro/gnss_log.txt $d/android/ucl_london/*.txt
 seed fuzz_observation_csv fuzz/seeds/observations.csv fuzz/seeds/observations.bin
+seed fuzz_smartloc fuzz/seeds/smartloc_raw.csv  # the first 40 rows of the bundled export
 for t in "${targets[@]}"; do
   echo "fuzz: $t for ${seconds} s"
   "build-fuzz/fuzz/$t" -max_total_time="$seconds" -max_len=65536 -timeout=10 \

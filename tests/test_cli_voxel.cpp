@@ -544,5 +544,39 @@ TEST(CliVoxel, BadInputIsOneLineAndLeavesNoOutput) {
   EXPECT_NE(r.err.find("state.csv:2: state 'maybe'"), std::string::npos) << r.err;
 }
 
+TEST(CliVoxel, FitSensorReadsSmartlocsNlosFlagsWithTheOrbits) {
+  const auto raw = test::data_dir() / "gnss/smartloc_berlin/tu_chemnitz_berlin_1_raw.csv";
+  const std::string nav =
+      " --nav " + (test::data_dir() / "gnss/smartloc_berlin/brdc1580.16n").string() + " --nav " +
+      (test::data_dir() / "gnss/smartloc_berlin/brdc1580.16g").string();
+  auto r = test::run_umbra("-q voxel fit-sensor " + raw.string() + nav + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto doc = nlohmann::json::parse(r.out);
+  // The file's GPS and GLONASS rows flagged 0 or 1 (awk over its gnssId and NLOS fields): GPS
+  // 143 LOS + 162 NLOS, GLONASS 136 + 70; its SBAS rows and three '#' rows are left out.
+  EXPECT_EQ(doc["rows"], 511);
+  EXPECT_EQ(doc["los"], 279);
+  EXPECT_EQ(doc["received"], 511);
+  // The fit minimises the squared error of P(LOS) on these labels; it classifies them better than
+  // the phone model it starts from (a u-blox is ~10 dB stronger).
+  EXPECT_GT(doc["logistic_score"]["accuracy"].get<double>(),
+            doc["starting_model"]["accuracy"].get<double>());
+  const auto& s = doc["logistic_score"];
+  EXPECT_EQ(s["los_as_los"].get<int>() + s["los_as_blocked"].get<int>(), 279);
+  r = test::run_umbra("voxel fit-sensor " + raw.string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("tu_chemnitz_berlin_1_raw.csv: a smartLoc raw export: give its orbits with "
+                       "--nav"),
+            std::string::npos)
+      << r.err;
+  test::TempDir dir;
+  std::ofstream(dir / "labels.csv") << "el_deg,cn0_dbhz,los\n30,40,1\n";
+  r = test::run_umbra("voxel fit-sensor " + (dir / "labels.csv").string() + nav);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("labels.csv: --nav / --sp3 are for a smartLoc raw export"),
+            std::string::npos)
+      << r.err;
+}
+
 }  // namespace
 }  // namespace umbra

@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -10,6 +11,7 @@
 #include "gnss/observations.hpp"
 #include "gnss/rinex_nav.hpp"
 #include "gnss/rinex_obs.hpp"
+#include "gnss/smartloc.hpp"
 #include "tests/test_support.hpp"
 
 namespace umbra {
@@ -261,6 +263,76 @@ TEST(ObservationTable, TruthTrajectoryGivesEveryEpochItsPosition) {
   double farthest = 0;
   for (const auto& [t, p] : receiver_by_epoch) farthest = std::max(farthest, (p - a).norm());
   EXPECT_GT(farthest, 100.0);
+}
+
+// Lines of the bundled smartLoc export (line 1 is its header).
+std::string smartloc_lines(std::initializer_list<int> wanted) {
+  std::ifstream in(gnss_data("smartloc_berlin/tu_chemnitz_berlin_1_raw.csv"));
+  std::string line, out;
+  for (int n = 1; std::getline(in, line); ++n)
+    if (std::find(wanted.begin(), wanted.end(), n) != wanted.end()) out += line + "\n";
+  return out;
+}
+
+TEST(SmartlocRaw, SignalsAtTheGroundTruthWithTheirNlosFlags) {
+  test::TempDir dir;
+  // G12 cno 50 NLOS 0, R02 cno 28 NLOS 1, G25 cno 29 NLOS '#', SBAS 120: all of the first epoch.
+  std::ofstream(dir / "raw.csv") << smartloc_lines({1, 2, 4, 18, 20});
+  ASSERT_TRUE(is_smartloc_raw(dir / "raw.csv"));
+  EXPECT_FALSE(is_smartloc_raw(gnss_data("smartloc_berlin/Berlin_Potsdamer_Platz.obs")));
+  BroadcastOrbits orbits;
+  orbits.add(read_rinex_nav(gnss_data("smartloc_berlin/brdc1580.16n")));
+  orbits.add(read_rinex_nav(gnss_data("smartloc_berlin/brdc1580.16g")));
+  orbits.finish();
+  ObservationOptions options;
+  options.cutoff_deg = 90.0;  // received rows only
+  std::vector<Observation> rows;
+  NlosFlags flags;
+  const ObservationStats stats = observations_from_smartloc(
+      dir / "raw.csv", orbits, options, [&](const Observation& o) { rows.push_back(o); }, &flags);
+  EXPECT_EQ(stats.epochs, 1u);
+  ASSERT_EQ(rows.size(), 3u);  // SBAS left out
+  std::map<std::string, Observation> by_sat;
+  for (const Observation& o : rows) by_sat[o.sat.str()] = o;
+  ASSERT_EQ(by_sat.count("G12") + by_sat.count("R02") + by_sat.count("G25"), 3u);
+  EXPECT_DOUBLE_EQ(by_sat["G12"].cn0_dbhz, 50.0);
+  EXPECT_DOUBLE_EQ(by_sat["R02"].cn0_dbhz, 28.0);
+  const GpsSeconds t = gps_from_week_tow(1900, 126641.499999971);
+  EXPECT_DOUBLE_EQ(by_sat["G12"].time, t);
+  // GT lat 52.504560220676, lon 13.3736577411555, 76.0045786043629 m: gdaltransform EPSG:4979 ->
+  // EPSG:4978 gives 3785109.03167287, 899901.361803773, 5037233.78520801.
+  const Vec3 truth(3785109.03167287, 899901.361803773, 5037233.78520801);
+  for (const Observation& o : rows) EXPECT_LT((o.receiver - truth).norm(), 1e-3);
+  ASSERT_EQ(flags.size(), 2u);  // G25's '#' carries no flag
+  EXPECT_FALSE(flags.at({t, SatId{System::gps, 12}}));
+  EXPECT_TRUE(flags.at({t, SatId{System::glonass, 2}}));
+}
+
+TEST(SmartlocRaw, DamagedRowsNameTheFileAndLine) {
+  test::TempDir dir;
+  BroadcastOrbits orbits;
+  orbits.add(read_rinex_nav(gnss_data("smartloc_berlin/brdc1580.16n")));
+  orbits.finish();
+  const auto expect_error = [&](const std::string& name, const std::string& text,
+                                const std::string& expected) {
+    std::ofstream(dir / name) << text;
+    try {
+      observations_from_smartloc(dir / name, orbits, {}, [](const Observation&) {});
+      ADD_FAILURE() << name << " was read";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+    }
+  };
+  const std::string header = smartloc_lines({1}), row = smartloc_lines({2});
+  expect_error("cut.csv", header + row + row.substr(0, row.size() / 2), "cut.csv:3: ");
+  std::string flag = row;
+  flag.replace(flag.rfind(";0"), 2, ";maybe");
+  expect_error("flag.csv", header + flag, "flag.csv:2: NLOS 'maybe'");
+  std::string lat = row;
+  lat.replace(lat.find("52.504560220676"), 15, "52.5O4560220676");
+  expect_error("lat.csv", header + lat, "lat.csv:2: Latitude");
+  expect_error("header.csv", "GPSWeek [weeks];GNSS identifier (gnssId) [];NLOS (0)\n" + row,
+               "header.csv:1: no 'GPSSecondsOfWeek' column");
 }
 
 }  // namespace

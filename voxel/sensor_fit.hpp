@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "gnss/orbits.hpp"
 #include "voxel/sensor_model.hpp"
 
 namespace umbra::voxel {
@@ -23,6 +24,12 @@ struct LabelledSignal {
 
 // Rows with a label; throws naming the file for a table without a state or los column.
 std::vector<LabelledSignal> read_labelled_signals(const std::filesystem::path& path);
+// The received signals of a smartLoc raw export (gnss/smartloc.hpp) that carry an NLOS flag:
+// elevations from the orbits at the ground truth, LOS = not NLOS; `left_out` counts the GNSS
+// signals left out (flagged '#', or no orbit). SBAS rows are not read.
+std::vector<LabelledSignal> read_smartloc_signals(const std::filesystem::path& path,
+                                                  const gnss::OrbitSource& orbits,
+                                                  std::uint64_t* left_out = nullptr);
 
 struct ModelScore {
   std::uint64_t los_as_los = 0, los_as_blocked = 0, blocked_as_los = 0, blocked_as_blocked = 0;
