@@ -14,11 +14,13 @@
 
 #include "cli/commands.hpp"
 #include "cli/number_checks.hpp"
+#include "core/csv.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/output_file.hpp"
 #include "gnss/dsm_frame.hpp"
 #include "gnss/map_observations.hpp"
+#include "gnss/receiver_sigmas.hpp"
 #include "kernels/footprint_rays_common.h"
 #include "mapping/building_heights.hpp"
 #include "mapping/height_outputs.hpp"
@@ -38,6 +40,7 @@ struct HeightsOptions {
   std::string observations, footprints, output, geojson, cityjson, plots, peaks, dtm;
   std::string method = "edge", occluders = "first", derivative = "sg", impute = "10";
   std::string clutter = "map";
+  std::string position_sigma = "0";  // a sigma in metres, or "table": each row's rx_sigma_h_m
   raster::BuildingOptions buildings;
   mapping::SignalSettings signals;
   mapping::HeightSettings heights;
@@ -47,6 +50,21 @@ struct HeightsOptions {
   std::optional<double> voxel_top;  // default: --max-rise
   int max_plots = 50;
 };
+
+// `--position-sigma table`: every row's rx_sigma_h_m, refused naming the table and the row
+// where it has none.
+std::vector<double> table_sigmas(const std::string& path,
+                                 const std::vector<gnss::TextColumn>& columns) {
+  const gnss::ReceiverSigmas sigmas = gnss::parse_receiver_sigmas(path, columns);
+  if (!columns[0].found)
+    fail("{}: --position-sigma table needs an {} column (umbra simulate writes it)", path,
+         gnss::kReceiverSigmaColumns[0]);
+  for (std::size_t i = 0; i < sigmas.h_m.size(); ++i)
+    if (!std::isfinite(sigmas.h_m[i]))
+      fail("{}: data row {}: no {} for --position-sigma table", path, i + 1,
+           gnss::kReceiverSigmaColumns[0]);
+  return sigmas.h_m;
+}
 
 void run_heights(HeightsOptions o, const GlobalOptions& global) {
   const NamedPath inputs[] = {{"OBSERVATIONS", o.observations},
@@ -93,6 +111,13 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
     fail("--clutter '{}' is unknown (map, elevation)", o.clutter);
   o.joint.step_m = o.heights.step_m;
   o.joint.seed = o.heights.seed;
+  const bool own_sigma = o.position_sigma == "table";
+  if (!own_sigma) {
+    const std::optional<double> sigma = csv::to_number(o.position_sigma);
+    if (!sigma || !(*sigma >= 0 && *sigma <= 100))
+      fail("--position-sigma '{}' is not a sigma in 0 .. 100 m or 'table'", o.position_sigma);
+    o.joint.position_sigma_m = *sigma;
+  }
   if (joint) o.joint.validate();
 
   const auto start = std::chrono::steady_clock::now();
@@ -106,8 +131,12 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
     raster::require_frame_crs(o.dtm, dtm->georef.crs_wkt, buildings.crs_wkt,
                               "the footprints are placed");
   }
-  const std::vector<gnss::Observation> table = gnss::read_observations(o.observations);
+  std::vector<gnss::TextColumn> sigma_columns;
+  if (own_sigma && joint) sigma_columns = gnss::receiver_sigma_columns();
+  const std::vector<gnss::Observation> table = gnss::read_observations(
+      o.observations, nullptr, sigma_columns.empty() ? nullptr : &sigma_columns);
   if (table.empty()) fail("{}: no observations", o.observations);
+  if (own_sigma && joint) o.joint.row_sigma_h_m = table_sigmas(o.observations, sigma_columns);
   const gnss::MapObservations obs =
       gnss::place_observations(table, buildings.crs_wkt, o.observations);
   auto backend = make_backend(global);
@@ -148,8 +177,8 @@ void run_heights(HeightsOptions o, const GlobalOptions& global) {
         "heights: joint: {} epochs, {} candidate positions each ({} inside a footprint, {} epochs "
         "with all inside), {} sweeps; {} cells, {} sweeps; {:.1f} s (stages: {:.1f} s); share "
         "blocked by no footprint per 5 degrees of elevation: {:.2f}",
-        fit.epochs, o.joint.position_sigma_m > 0 ? o.joint.position_samples : 1,
-        fit.positions_inside, fit.epochs_inside, fit.sweeps, fit.cells, fit.cell_sweeps,
+        fit.epochs, fit.candidates, fit.positions_inside, fit.epochs_inside, fit.sweeps, fit.cells,
+        fit.cell_sweeps,
         std::chrono::duration<double>(std::chrono::steady_clock::now() - joint_start).count(),
         fmt::join(fit.seconds, " "), fmt::join(fit.clutter, " "));
     if (o.joint.clutter_map)
@@ -276,10 +305,10 @@ void add_heights_command(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--sensor-config,--voxel-config", o->sensor_config,
                   "voxel, joint: sensor-model JSON (umbra voxel --print-config; default: its "
                   "defaults)");
-  cmd->add_option("--position-sigma", o->joint.position_sigma_m,
+  cmd->add_option("--position-sigma", o->position_sigma,
                   "joint: the receivers' position error, sigma per horizontal axis, m (0: the "
-                  "reported positions are taken as true)")
-      ->check(finite_in(0, 100, "m"))
+                  "reported positions are taken as true), or table: each epoch's own, from the "
+                  "table's rx_sigma_h_m column (umbra simulate writes it)")
       ->capture_default_str();
   cmd->add_option("--roof-depths", o->joint.roof_depths_m,
                   "joint: the roof models tried per footprint, ascending: a path of elevation el "
@@ -313,7 +342,7 @@ void add_heights_command(CLI::App& app, const GlobalOptions& global) {
       ->check(finite_in(0, 100))
       ->capture_default_str();
   cmd->add_option("--position-samples", o->joint.position_samples,
-                  "joint: candidate true positions per epoch when --position-sigma > 0")
+                  "joint: candidate true positions per epoch where its sigma is > 0")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
   cmd->add_option("-o,--output", o->output,

@@ -13,6 +13,7 @@ add_library(umbra_gnss_io
   gsdc.cpp
   smartloc.cpp
   observation_csv.cpp
+  receiver_sigmas.cpp
   gnsslogger.cpp
   trajectory.cpp
   observation_binary.cpp

@@ -109,7 +109,16 @@ JointEvidence gather_joint_evidence(const gnss::MapObservations& obs,
   JointEvidence ev;
   std::vector<std::uint32_t> receiver_of_epoch;
   const std::vector<std::uint32_t> epoch = number_epochs(obs, ev.epochs, receiver_of_epoch);
-  ev.candidates = st.position_sigma_m > 0 ? st.position_samples : 1;
+  // Each epoch's sigma: its first row's own where the rows carry one, else the settings' one.
+  std::vector<double> epoch_sigma(ev.epochs, st.position_sigma_m);
+  if (!st.row_sigma_h_m.empty()) {
+    if (st.row_sigma_h_m.size() != obs.size())
+      fail("joint: {} receiver sigmas for {} observations", st.row_sigma_h_m.size(), obs.size());
+    for (std::size_t i = obs.size(); i-- > 0;) epoch_sigma[epoch[i]] = st.row_sigma_h_m[i];
+  }
+  const bool sampled =
+      std::any_of(epoch_sigma.begin(), epoch_sigma.end(), [](double s) { return s > 0; });
+  ev.candidates = sampled ? st.position_samples : 1;
   const auto P = static_cast<std::size_t>(ev.candidates);
   // The table with one receiver position per epoch, moved to each candidate in turn.
   gnss::MapObservations moved = obs;
@@ -133,8 +142,10 @@ JointEvidence gather_joint_evidence(const gnss::MapObservations& obs,
   std::vector<FootprintSignals> passes;
   for (std::size_t c = 0; c < P; ++c) {
     const double u = (static_cast<double>(c) + 0.5) / static_cast<double>(P);
-    const double radius = P == 1 ? 0.0 : st.position_sigma_m * std::sqrt(-2.0 * std::log1p(-u));
+    // The ring's radius in sigmas: the candidates sample the horizontal error's distribution.
+    const double ring = P == 1 ? 0.0 : std::sqrt(-2.0 * std::log1p(-u));
     for (std::size_t e = 0; e < ev.epochs; ++e) {
+      const double radius = ring * epoch_sigma[e];
       const double turn = 2.0 * std::numbers::pi * rng.uniform(41, e);
       const double angle = turn + golden * static_cast<double>(c);
       moved.x[e] = candidate_x[e * P + c] = obs.x[receiver_of_epoch[e]] + radius * std::sin(angle);

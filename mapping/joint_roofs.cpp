@@ -20,6 +20,10 @@ namespace umbra::mapping {
 void JointSettings::validate() const {
   if (!(position_sigma_m >= 0 && position_sigma_m <= 100))
     fail("--position-sigma {} must be in [0, 100] m", position_sigma_m);
+  for (std::size_t i = 0; i < row_sigma_h_m.size(); ++i)
+    if (!(row_sigma_h_m[i] >= 0 && row_sigma_h_m[i] <= 100))
+      fail("joint: observation {}: receiver sigma {} is not in [0, 100] m", i + 1,
+           row_sigma_h_m[i]);
   if (position_samples < 1 || position_samples > 256)
     fail("--position-samples {} must be in 1..256", position_samples);
   if (!(step_m >= 0.01 && step_m <= 5)) fail("--step {} must be in [0.01, 5] m", step_m);
@@ -381,6 +385,7 @@ JointFit fit_joint_roofs(const gnss::MapObservations& obs, const raster::Buildin
   JointEvidence ev = gather_joint_evidence(obs, buildings, signals, st, backend, under_clutter);
   fit.seconds.push_back(lap());
   fit.epochs = ev.epochs;
+  fit.candidates = ev.candidates;
   const auto P = static_cast<std::size_t>(ev.candidates);
   for (std::size_t e = 0; e < ev.epochs; ++e) {
     std::size_t in = 0;

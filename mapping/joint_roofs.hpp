@@ -41,8 +41,11 @@ namespace umbra::mapping {
 
 struct JointSettings {
   double position_sigma_m = 0;  // per horizontal axis; 0: the reported positions are the truth
-  int position_samples = 16;    // candidate positions per epoch when position_sigma_m > 0
-  double step_m = 0.25;         // the roof grid
+  // Per observation, its receiver's own sigma (a table's rx_sigma_h_m: `--position-sigma table`),
+  // in place of position_sigma_m; an epoch takes its first row's. Empty: position_sigma_m.
+  std::vector<double> row_sigma_h_m;
+  int position_samples = 16;  // candidate positions per epoch when an epoch's sigma is > 0
+  double step_m = 0.25;       // the roof grid
   // A roof stops a path of elevation el entering at z iff z < top - depth tan(el); depth is the
   // best of these (0: a flat roof; a pitched roof whose ridge is `depth` metres in from the wall
   // stops low paths that enter above the eaves, not steep ones). Ascending.
@@ -80,6 +83,7 @@ struct JointFit {
   // Wall time of the stages: the crossings of every candidate path, the footprints' roofs, and
   // with cells the cells' crossings and roofs.
   std::vector<double> seconds;
+  int candidates = 1;                  // candidate positions per epoch
   std::uint64_t positions_inside = 0;  // candidate positions inside a footprint (weight 0)
   std::uint64_t epochs_inside = 0;     // epochs with every candidate inside: not used
   // The share of signals blocked by something that is not a footprint, per 5 degrees of

@@ -223,6 +223,32 @@ TEST_F(CliHeights, TheJointFitFindsTheBlockAndVulkanGivesTheSameBytes) {
   r = test::run_umbra("-q " + args + (d / "js.csv").string() + " --position-sigma 1");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NEAR(std::stod(rows(d / "js.csv", header).at("joint")[2]), 18.0, 1.0);
+  // --position-sigma table: each epoch's sigma from its rx_sigma_h_m. The same table with 1 m
+  // in that column gives the bytes of --position-sigma 1; without the column it is refused.
+  {
+    std::ifstream in(d / "sim.csv");
+    std::ofstream one(d / "sim1.csv"), none(d / "sim_nosigma.csv");
+    std::string line;
+    for (bool header_line = true; std::getline(in, line); header_line = false) {
+      const std::size_t last = line.rfind(","), cut = line.rfind(",", last - 1);
+      none << line.substr(0, cut) << "\n";
+      one << (header_line ? line : line.substr(0, cut) + ",1.000" + line.substr(last)) << "\n";
+    }
+  }
+  const std::string joint_args =
+      " " + (d / "b.geojson").string() +
+      " --method joint,spline --id-field name --position-sigma table -o ";
+  r = test::run_umbra("-q heights " + (d / "sim1.csv").string() + joint_args +
+                      (d / "jt.csv").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(slurp(d / "jt.csv"), slurp(d / "js.csv"));
+  r = test::run_umbra("-q heights " + (d / "sim_nosigma.csv").string() + joint_args +
+                      (d / "jn.csv").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("sim_nosigma.csv: --position-sigma table needs an rx_sigma_h_m column"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(std::filesystem::exists(d / "jn.csv"));
   // Clutter by elevation only (no voxel map): nothing but the block here, the same roof.
   r = test::run_umbra("-q " + args + (d / "je.csv").string() + " --clutter elevation");
   ASSERT_EQ(r.exit_code, 0) << r.err;

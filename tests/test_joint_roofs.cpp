@@ -260,6 +260,50 @@ TEST(JointRoofs, CandidatePositionsInsideAFootprintWeighNothing) {
     EXPECT_NEAR(fit.roofs[b].roof_m, kBoxes[b].roof, 2.5) << b;
 }
 
+TEST(JointRoofs, EachEpochTakesItsRowsOwnSigma) {
+  std::vector<std::array<double, 2>> receivers = kReceivers;
+  receivers.push_back({3, 15});  // reported inside A, 3 m from its wall: the last epoch
+  const gnss::MapObservations obs = observations(receivers);
+  const auto backend = kernels::make_cpu_backend();
+  JointSettings flag;
+  flag.position_sigma_m = 3;
+  flag.position_samples = 8;
+  const JointFit by_flag = fit_joint_roofs(obs, buildings(), SignalSettings{}, flag, *backend);
+  // Every row's own sigma equal to the flag's: the same candidates, the same fit.
+  JointSettings own = flag;
+  own.position_sigma_m = 0;
+  own.row_sigma_h_m.assign(obs.size(), 3.0);
+  const JointFit by_rows = fit_joint_roofs(obs, buildings(), SignalSettings{}, own, *backend);
+  EXPECT_EQ(by_rows.candidates, 8);
+  EXPECT_EQ(by_rows.positions_inside, by_flag.positions_inside);
+  for (std::size_t b = 0; b < kBoxes.size(); ++b) {
+    EXPECT_EQ(by_rows.roofs[b].roof_m, by_flag.roofs[b].roof_m) << b;
+    EXPECT_EQ(by_rows.roofs[b].low_m, by_flag.roofs[b].low_m) << b;
+  }
+  EXPECT_EQ(by_flag.epochs_inside, 0u);  // some of its candidates stand outside A
+  const std::size_t last_epoch_rows = obs.size() / receivers.size();
+  const auto last_epoch_sigma = [&](double last, double others) {
+    JointSettings st = own;
+    std::fill(st.row_sigma_h_m.begin(), st.row_sigma_h_m.end(), others);
+    std::fill(st.row_sigma_h_m.end() - static_cast<std::ptrdiff_t>(last_epoch_rows),
+              st.row_sigma_h_m.end(), last);
+    return fit_joint_roofs(obs, buildings(), SignalSettings{}, st, *backend);
+  };
+  // Only the epoch inside A sampled (3 m), the others at their reported positions (outside
+  // every footprint): some of its candidates inside A, not all.
+  const JointFit alone = last_epoch_sigma(3, 0);
+  EXPECT_EQ(alone.epochs_inside, 0u);
+  EXPECT_GT(alone.positions_inside, 0u);
+  EXPECT_LT(alone.positions_inside, 8u);
+  // That epoch at 0 m, the others at 3 m: its 8 candidates all stand where it was reported,
+  // inside A, and it is not used; the others' candidates inside are those of the flag's run.
+  const JointFit others = last_epoch_sigma(0, 3);
+  EXPECT_EQ(others.epochs_inside, 1u);
+  EXPECT_EQ(others.positions_inside, 8u + by_flag.positions_inside - alone.positions_inside);
+  own.row_sigma_h_m.pop_back();
+  EXPECT_THROW(fit_joint_roofs(obs, buildings(), SignalSettings{}, own, *backend), umbra::Error);
+}
+
 TEST(JointRoofs, TheSameAtAnyThreadCount) {
   const gnss::MapObservations obs = observations(kReceivers);
   const auto backend = kernels::make_cpu_backend();

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "gnss/map_observations.hpp"
+#include "gnss/receiver_sigmas.hpp"
 #include "voxel/map_volume.hpp"
 #include "voxel/sensor_model.hpp"
 
@@ -36,12 +37,9 @@ struct PositionSampling {
   std::uint64_t seed = 1;
 };
 
-// A table's own receiver sigmas, per observation (its rx_sigma_h_m and rx_sigma_v_m columns):
-// empty where the table has no such column, NaN where a row leaves it empty (PositionSampling's
-// sigma then). Where given, they take the place of PositionSampling's sigma for their rows.
-struct RowSigmas {
-  std::vector<double> h_m, v_m;
-};
+// A table's own receiver sigmas, per observation (gnss/receiver_sigmas.hpp): where a row gives
+// one, it takes the place of PositionSampling's sigma for that row.
+using RowSigmas = gnss::ReceiverSigmas;
 
 // One ray per observation (P with position sampling), from the receiver along the grid
 // azimuth and elevation to where it leaves the box; an observation whose receiver lies outside

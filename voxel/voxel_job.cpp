@@ -52,8 +52,6 @@ std::size_t unbudgeted_brick_reserve(const VoxelMap& map) {
 }
 
 // The observation table's own receiver sigmas, horizontal per axis and vertical.
-constexpr const char* kSigmaColumns[] = {"rx_sigma_h_m", "rx_sigma_v_m"};
-
 // Whether the rows' own sigmas are read: position samples without --position-sigma (the flag,
 // when given, is every row's sigma: a command keeps its meaning on a table that carries the
 // columns).
@@ -65,35 +63,19 @@ bool wants_row_sigmas(const PositionSampling& sampling) {
 // table and the row.
 RowSigmas row_sigmas(const VoxelJob& job, const std::filesystem::path& path,
                      const std::vector<gnss::TextColumn>& columns) {
-  RowSigmas out;
+  const auto& names = gnss::kReceiverSigmaColumns;
   if (!columns[0].found && !columns[1].found)
     fail(
         "{}: --position-samples {} needs the receivers' sigma: an {} column (and optionally {}) "
         "in the table, or --position-sigma",
-        path.string(), job.sampling.samples, kSigmaColumns[0], kSigmaColumns[1]);
-  std::vector<double>* into[] = {&out.h_m, &out.v_m};
-  for (std::size_t c = 0; c < 2; ++c) {
-    if (!columns[c].found) continue;
-    std::vector<double>& values = *into[c];
-    values.reserve(columns[c].values.size());
-    for (const std::string& text : columns[c].values) {
-      if (text.empty()) {
-        values.push_back(NAN);
-        continue;
-      }
-      const std::optional<double> v = csv::to_number(text);
-      if (!v || *v < 0 || *v > 100)
-        fail("{}: data row {}: {} '{}' is not a sigma in 0 .. 100 m", path.string(),
-             values.size() + 1, columns[c].name, text);
-      values.push_back(*v);
-    }
-  }
+        path.string(), job.sampling.samples, names[0], names[1]);
+  const RowSigmas out = gnss::parse_receiver_sigmas(path, columns);
   for (std::size_t i = 0; i < out.h_m.size() || i < out.v_m.size(); ++i) {
     const bool h = i < out.h_m.size() && std::isfinite(out.h_m[i]);
     const bool v = i < out.v_m.size() && std::isfinite(out.v_m[i]);
     if (!h && !v)
       fail("{}: data row {}: no {} (nor {}) for --position-samples, and no --position-sigma",
-           path.string(), i + 1, kSigmaColumns[0], kSigmaColumns[1]);
+           path.string(), i + 1, names[0], names[1]);
   }
   return out;
 }
@@ -115,8 +97,7 @@ RaySet read_rays(const VoxelJob& job, const std::filesystem::path& path, bool ob
   // The sigma columns are kept (as text, per row) only where they will be read.
   const bool own_sigma = wants_row_sigmas(job.sampling);
   std::vector<gnss::TextColumn> columns;
-  if (own_sigma)
-    for (const char* name : kSigmaColumns) columns.emplace_back().name = name;
+  if (own_sigma) columns = gnss::receiver_sigma_columns();
   const std::vector<gnss::Observation> obs =
       gnss::read_observations(path, nullptr, own_sigma ? &columns : nullptr);
   const RowSigmas sigmas = own_sigma ? row_sigmas(job, path, columns) : RowSigmas{};
