@@ -66,31 +66,28 @@ void merge_ranks(VoxelMap& map, ColumnEvidence* evidence, const TileSharding& ti
       group.sum(wide);
       std::copy(wide.begin(), wide.end(), counts->begin());
     }
-  std::vector<std::uint64_t> counts{s.inputs,
-                                    s.rays,
-                                    s.rays_outside,
-                                    s.missing_signals,
-                                    s.own_sigma_inputs,
-                                    s.update.voxel_updates,
-                                    s.update.voxels_touched,
-                                    s.ray_copies,
-                                    group.bytes_sent(),
-                                    map.bricks.memory_bytes()};
-  std::vector<std::uint64_t> rss(static_cast<std::size_t>(group.size()), 0);
-  rss[static_cast<std::size_t>(group.rank())] = own_peak_rss;
-  counts.insert(counts.end(), rss.begin(), rss.end());
+  // The counters summed over the ranks, packed and unpacked through one list; then each
+  // rank's peak RSS, of which the largest is kept.
+  std::uint64_t sent = group.bytes_sent(), map_bytes = map.bricks.memory_bytes();
+  std::uint64_t* const summed[] = {&s.inputs,
+                                   &s.rays,
+                                   &s.rays_outside,
+                                   &s.missing_signals,
+                                   &s.own_sigma_inputs,
+                                   &s.update.voxel_updates,
+                                   &s.update.voxels_touched,
+                                   &s.ray_copies,
+                                   &sent,
+                                   &map_bytes};
+  constexpr std::size_t kSummed = std::size(summed);
+  std::vector<std::uint64_t> counts(kSummed + static_cast<std::size_t>(group.size()), 0);
+  for (std::size_t k = 0; k < kSummed; ++k) counts[k] = *summed[k];
+  counts[kSummed + static_cast<std::size_t>(group.rank())] = own_peak_rss;
   group.sum(counts);
-  s.inputs = counts[0];
-  s.rays = counts[1];
-  s.rays_outside = counts[2];
-  s.missing_signals = counts[3];
-  s.own_sigma_inputs = counts[4];
-  s.update.voxel_updates = counts[5];
-  s.update.voxels_touched = counts[6];
-  s.ray_copies = counts[7];
-  s.communication_bytes = counts[8];
-  s.map_bytes = counts[9];
-  s.peak_rss_bytes = *std::max_element(counts.begin() + 10, counts.end());
+  for (std::size_t k = 0; k < kSummed; ++k) *summed[k] = counts[k];
+  s.communication_bytes = sent;
+  s.map_bytes = map_bytes;
+  s.peak_rss_bytes = *std::max_element(counts.begin() + kSummed, counts.end());
   if (group.rank() != 0) return;
   for (std::size_t k = 1; k < parts.size(); ++k) {
     const std::string& part = parts[k];
