@@ -3,6 +3,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -53,20 +54,29 @@ std::int64_t brick_layer(AxisKey z) {
 struct TileGrid {
   std::uint32_t x0 = 0, y0 = 0, nx = 0, ny = 0;
   TileGrid(const OctomapGrid& grid, std::span<const VoxelRay> rays) {
-    std::uint32_t x_lo = UINT32_MAX, y_lo = UINT32_MAX, x_hi = 0, y_hi = 0;
-    for (const VoxelRay& r : rays)
-      for (const auto& p : {r.origin, r.end}) {
-        const VoxelKey k = grid.key(p);
-        x_lo = std::min(x_lo, tile_axis(k.x));
-        x_hi = std::max(x_hi, tile_axis(k.x));
-        y_lo = std::min(y_lo, tile_axis(k.y));
-        y_hi = std::max(y_hi, tile_axis(k.y));
+    struct Bounds {
+      std::uint32_t x_lo = UINT32_MAX, y_lo = UINT32_MAX, x_hi = 0, y_hi = 0;
+      Bounds joined(const Bounds& o) const {
+        return {std::min(x_lo, o.x_lo), std::min(y_lo, o.y_lo), std::max(x_hi, o.x_hi),
+                std::max(y_hi, o.y_hi)};
       }
-    if (x_lo > x_hi) return;  // no rays
-    x0 = x_lo;
-    y0 = y_lo;
-    nx = x_hi - x_lo + 1;
-    ny = y_hi - y_lo + 1;
+    };
+    const Bounds b = tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, rays.size(), 1 << 14), Bounds{},
+        [&](const tbb::blocked_range<std::size_t>& range, Bounds part) {
+          for (std::size_t i = range.begin(); i != range.end(); ++i)
+            for (const auto& p : {rays[i].origin, rays[i].end}) {
+              const VoxelKey k = grid.key(p);
+              part = part.joined({tile_axis(k.x), tile_axis(k.y), tile_axis(k.x), tile_axis(k.y)});
+            }
+          return part;
+        },
+        [](const Bounds& a, const Bounds& c) { return a.joined(c); });
+    if (b.x_lo > b.x_hi) return;  // no rays
+    x0 = b.x_lo;
+    y0 = b.y_lo;
+    nx = b.x_hi - b.x_lo + 1;
+    ny = b.y_hi - b.y_lo + 1;
   }
   std::size_t size() const { return std::size_t{nx} * ny; }
   std::uint32_t index(const VoxelKey& k) const {
