@@ -353,6 +353,35 @@ TEST(Cli, ObsWritesTheObservationTableWithMissingRows) {
   EXPECT_NE(summary.out.find("GPS"), std::string::npos) << summary.out;
 }
 
+TEST(Cli, ObsReadsSmartlocsRawExportWithTheReceiverAtItsGroundTruth) {
+  const std::string raw =
+      (test::data_dir() / "gnss/smartloc_berlin/tu_chemnitz_berlin_1_raw.csv").string();
+  const std::string nav = " --nav " + kBerlinNav + " --nav " +
+                          (test::data_dir() / "gnss/smartloc_berlin/brdc1580.16g").string();
+  auto r = test::run_umbra("-q obs " + raw + nav + " --summary");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // 31 distinct GPSSecondsOfWeek; 308 GPS and 206 GLONASS rows (awk over the gnssId field; the
+  // 31 SBAS rows have no orbits).
+  EXPECT_NE(r.out.find("epochs: 31 "), std::string::npos) << r.out;
+  const std::size_t gps = r.out.find("GPS "), glonass = r.out.find("GLONASS ");
+  ASSERT_NE(gps, std::string::npos) << r.out;
+  ASSERT_NE(glonass, std::string::npos) << r.out;
+  EXPECT_NE(r.out.substr(gps, r.out.find('\n', gps) - gps).find(" 308 "), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.substr(glonass, r.out.find('\n', glonass) - glonass).find(" 206 "),
+            std::string::npos)
+      << r.out;
+  r = test::run_umbra("-q obs " + raw + nav);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // The first epoch's ground truth (52.504560220676 N, 13.3736577411555 E, 76.0046 m) in ECEF,
+  // as gdaltransform EPSG:4979 -> EPSG:4978 gives it: 3785109.032, 899901.362, 5037233.785.
+  const std::string first_row = r.out.substr(r.out.find('\n') + 1);
+  EXPECT_EQ(first_row.rfind("1900,126641.500,G12,", 0), 0u) << first_row.substr(0, 80);
+  EXPECT_NE(first_row.substr(0, first_row.find('\n')).find(",3785109.032,899901.362,5037233.785,1"),
+            std::string::npos)
+      << first_row.substr(0, 120);
+}
+
 TEST(Cli, ObsWritesReceiversInTheCrsAsked) {
   const auto r = test::run_umbra("-q obs " + kBerlinObs + " --nav " + kBerlinNav + " --receiver " +
                                  kBerlinTruth + " --crs EPSG:25833");
