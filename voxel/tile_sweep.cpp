@@ -33,6 +33,12 @@ constexpr int kSide = static_cast<int>(kTileBricks) * BrickMap::kBrickSide;  // 
 constexpr int kTileShift = 8;                                                // log2(kSide)
 static_assert(1 << kTileShift == kSide);
 constexpr int kLayerBricks = static_cast<int>(kTileBricks * kTileBricks);
+// Pieces are cut at cells of 64 x 64 voxel columns, 16 a tile, which one tile's build walks in
+// parallel (they share no voxel): a map of one tile keeps every worker busy too.
+constexpr int kCellShift = 6;
+constexpr int kCellSide = 1 << kCellShift;
+constexpr std::uint32_t kCellsPerSide = kSide / kCellSide;
+constexpr std::uint32_t kCells = kCellsPerSide * kCellsPerSide;
 
 // A tile's index along one axis (as tile_of(brick_key) gives it).
 std::uint32_t tile_axis(AxisKey k) {
@@ -86,6 +92,15 @@ struct TileGrid {
            k.y, k.z);
     return ty * nx + tx;
   }
+  // The voxel's cell within its tile (0 .. kCells - 1).
+  static std::uint32_t cell(const VoxelKey& k) {
+    const auto local = [](AxisKey a) {
+      return static_cast<std::uint32_t>(
+          ((static_cast<std::int64_t>(a) + BrickMap::kAxisBias) >> kCellShift) &
+          (kCellsPerSide - 1));
+    };
+    return local(k.y) * kCellsPerSide + local(k.x);
+  }
   TileId id(std::size_t index) const {
     return {x0 + static_cast<std::uint32_t>(index % nx),
             y0 + static_cast<std::uint32_t>(index / nx)};
@@ -98,10 +113,11 @@ struct Piece {
   OctomapRayWalk::Steps steps{};
 };
 
-// A chunk of rays cut into pieces, grouped by tile (in ray order within each).
+// A chunk of rays cut into pieces, grouped by tile and cell (in ray order within each).
 struct Chunk {
   std::vector<Piece> pieces;
-  std::vector<std::uint32_t> first;                         // per tile, into pieces; size tiles + 1
+  // Per tile and cell (tile * kCells + cell), into pieces; size tiles * kCells + 1.
+  std::vector<std::uint32_t> first;
   std::int64_t layer_lo = INT64_MAX, layer_hi = INT64_MIN;  // brick layers the rays reach
   std::uint64_t incidences = 0;
 };
@@ -109,7 +125,7 @@ struct Chunk {
 void cut_chunk(const OctomapGrid& grid, const TileGrid& tiles, std::span<const VoxelRay> rays,
                std::size_t begin, Chunk& out) {
   struct Cut {
-    std::uint32_t tile;
+    std::uint32_t cell;  // tile * kCells + cell
     Piece piece;
   };
   std::vector<Cut> cuts;
@@ -122,16 +138,19 @@ void cut_chunk(const OctomapGrid& grid, const TileGrid& tiles, std::span<const V
     VoxelKey key = walk.key();
     z_lo = std::min(z_lo, key.z);
     z_hi = std::max(z_hi, key.z);
-    std::uint32_t tile = tiles.index(key);
-    cuts.push_back({tile, {ray, {}}});
+    const auto cell_of = [&](const VoxelKey& k) {
+      return tiles.index(k) * kCells + TileGrid::cell(k);
+    };
+    std::uint32_t cell = cell_of(key);
+    cuts.push_back({cell, {ray, {}}});
     std::uint64_t voxels = 1;
     while (walk.next()) {
       ++voxels;
       if (walk.last_axis() == 2) continue;
-      const std::uint32_t t = tiles.index(walk.key());
-      if (t != tile) {
-        tile = t;
-        cuts.push_back({t, {ray, walk.steps()}});
+      const std::uint32_t c = cell_of(walk.key());
+      if (c != cell) {
+        cell = c;
+        cuts.push_back({c, {ray, walk.steps()}});
       }
     }
     // Keys change monotonically along a ray: its z extent is its first and last voxel's.
@@ -140,13 +159,14 @@ void cut_chunk(const OctomapGrid& grid, const TileGrid& tiles, std::span<const V
     z_hi = std::max(z_hi, key.z);
     out.incidences += voxels;
   }
-  // Grouped by tile, stably (a counting sort).
-  out.first.assign(tiles.size() + 1, 0);
-  for (const Cut& c : cuts) ++out.first[c.tile + 1];
-  for (std::size_t t = 0; t < tiles.size(); ++t) out.first[t + 1] += out.first[t];
+  // Grouped by tile and cell, stably (a counting sort).
+  const std::size_t cells = tiles.size() * kCells;
+  out.first.assign(cells + 1, 0);
+  for (const Cut& c : cuts) ++out.first[c.cell + 1];
+  for (std::size_t t = 0; t < cells; ++t) out.first[t + 1] += out.first[t];
   std::vector<std::uint32_t> next(out.first.begin(), out.first.end() - 1);
   out.pieces.resize(cuts.size());
-  for (const Cut& c : cuts) out.pieces[next[c.tile]++] = c.piece;
+  for (const Cut& c : cuts) out.pieces[next[c.cell]++] = c.piece;
   if (z_lo <= z_hi) {
     out.layer_lo = brick_layer(z_lo);
     out.layer_hi = brick_layer(z_hi);
@@ -195,21 +215,29 @@ class TileBuffer {
   // The walk runs first, prefetching each voxel's value, and the updates follow: a tile is tens
   // of megabytes, so nearly every voxel is a cache miss, and this way many are in flight at
   // once instead of one per step of the walk.
-  void apply(OctomapRayWalk& walk, float update, float clamp_min, float clamp_max, float initial,
-             ColumnEvidence* evidence, bool los) {
-    slots_.clear();
+  // The walk stops where it leaves `cell` (its x / y voxel offsets in the tile); `slots` is the
+  // calling thread's room. Cells share no voxel, so threads may apply pieces of different cells
+  // at once.
+  void apply(OctomapRayWalk& walk, std::uint32_t cell, float update, float clamp_min,
+             float clamp_max, float initial, ColumnEvidence* evidence, bool los,
+             std::vector<std::uint32_t>& slots) {
+    slots.clear();
+    const std::uint32_t cx = (cell % kCellsPerSide) * kCellSide,
+                        cy = (cell / kCellsPerSide) * kCellSide;
     std::uint32_t previous_column = ~0u;
     for (;;) {
       const VoxelKey k = walk.key();
       const auto lx = static_cast<std::uint32_t>(k.x - x0_);
       const auto ly = static_cast<std::uint32_t>(k.y - y0_);
-      if (lx >= static_cast<std::uint32_t>(kSide) || ly >= static_cast<std::uint32_t>(kSide)) break;
+      if (lx - cx >= static_cast<std::uint32_t>(kCellSide) ||
+          ly - cy >= static_cast<std::uint32_t>(kCellSide))
+        break;
       const auto lz = static_cast<std::uint32_t>(k.z - z0_);
       const std::uint32_t slot =
           ((((lz >> 3) * kTileBricks + (ly >> 3)) * kTileBricks + (lx >> 3)) << 9) | (lx & 7u) |
           ((ly & 7u) << 3) | ((lz & 7u) << 6);
       __builtin_prefetch(values_.data() + slot, 1);
-      slots_.push_back(slot);
+      slots.push_back(slot);
       if (evidence != nullptr) {
         const std::uint32_t column = ly * kSide + lx;
         if (column != previous_column) {
@@ -220,13 +248,12 @@ class TileBuffer {
       if (!walk.next()) break;
     }
     float* values = values_.data();
-    for (const std::uint32_t slot : slots_) {
+    for (const std::uint32_t slot : slots) {
       const float v = values[slot];
       values[slot] = umbra_octomap_add(std::isnan(v) ? initial : v, update, clamp_min, clamp_max);
     }
     if (continued_)
-      for (const std::uint32_t slot : slots_)
-        touched_[slot >> 6] |= std::uint64_t{1} << (slot & 63);
+      for (const std::uint32_t slot : slots) touched_[slot >> 6] |= std::uint64_t{1} << (slot & 63);
   }
 
   // The tile's known bricks into `into` (which then collapses its uniform ones); returns the
@@ -295,7 +322,6 @@ class TileBuffer {
   bool continued_ = false;
   std::vector<float> values_;
   std::vector<std::uint64_t> touched_;
-  std::vector<std::uint32_t> slots_;  // of the piece being applied
 };
 
 // A tile to build: its id, its index in the rays' grid (SIZE_MAX: outside it, a tile only the
@@ -394,16 +420,28 @@ std::optional<MapTileEntry> build_tile(const SweepInputs& in, const TileJob& job
   }
   const float initial = in.settings.initial_log_odds();
   const float clamp_min = in.settings.octomap.clamp_min, clamp_max = in.settings.octomap.clamp_max;
-  if (job.index != SIZE_MAX)
-    for (const Chunk& c : in.chunks)
-      for (std::uint32_t k = c.first[job.index]; k < c.first[job.index + 1]; ++k) {
-        const Piece& piece = c.pieces[k];
-        const VoxelRay& ray = in.rays[piece.ray];
-        OctomapRayWalk walk(in.grid, ray.origin, ray.end);
-        walk.skip(piece.steps);
-        buffer.apply(walk, octomap_ray_update(ray, in.settings), clamp_min, clamp_max, initial,
-                     in.evidence, ray.log_ratio >= 0.0f);
-      }
+  if (job.index != SIZE_MAX) {
+    // The tile's cells in parallel, each cell's pieces in ray order: every voxel meets its rays
+    // in the order a serial loop gives them.
+    // Isolated: a thread waiting for this tile's cells must not start another tile's build on
+    // its own scratch (the caller's) meanwhile.
+    tbb::enumerable_thread_specific<std::vector<std::uint32_t>> slots;
+    tbb::this_task_arena::isolate([&] {
+      tbb::parallel_for(std::uint32_t{0}, kCells, [&](std::uint32_t cell) {
+        const std::size_t at = job.index * kCells + cell;
+        std::vector<std::uint32_t>& room = slots.local();
+        for (const Chunk& c : in.chunks)
+          for (std::uint32_t k = c.first[at]; k < c.first[at + 1]; ++k) {
+            const Piece& piece = c.pieces[k];
+            const VoxelRay& ray = in.rays[piece.ray];
+            OctomapRayWalk walk(in.grid, ray.origin, ray.end);
+            walk.skip(piece.steps);
+            buffer.apply(walk, cell, octomap_ray_update(ray, in.settings), clamp_min, clamp_max,
+                         initial, in.evidence, ray.log_ratio >= 0.0f, room);
+          }
+      });
+    });
+  }
   BrickMap& bricks = scratch.bricks;
   bricks.clear();
   counters.touched.fetch_add(buffer.emit(bricks));
@@ -452,7 +490,8 @@ TileSweepStats sweep_tiles(const VoxelMap& map, std::span<const VoxelRay> rays,
     stats.update.voxel_updates += c.incidences;
     stats.pieces += c.pieces.size();
     stats.piece_bytes += c.pieces.capacity() * sizeof(Piece) + c.first.capacity() * 4;
-    for (std::size_t i = 0; i < tiles.size(); ++i) tile_pieces[i] += c.first[i + 1] - c.first[i];
+    for (std::size_t i = 0; i < tiles.size(); ++i)
+      tile_pieces[i] += c.first[(i + 1) * kCells] - c.first[i * kCells];
   }
   stats.update.traverse_seconds = seconds_since(t);
 
@@ -465,10 +504,11 @@ TileSweepStats sweep_tiles(const VoxelMap& map, std::span<const VoxelRay> rays,
   SweepCounters counters;
   std::mutex entries_lock;
   Progress progress("voxel: building tiles", stats.pieces);
-  tbb::task_arena arena(static_cast<int>(tiles_at_once(layer_hi - layer_lo + 1, memory_budget)));
-  arena.execute([&] {
+  // At most `at_once` tiles in the making (the budget), every worker on their cells.
+  const std::size_t at_once = tiles_at_once(layer_hi - layer_lo + 1, memory_budget);
+  for (std::size_t group = 0; group < jobs.size(); group += at_once)
     tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, jobs.size(), 1),
+        tbb::blocked_range<std::size_t>(group, std::min(jobs.size(), group + at_once), 1),
         [&](const tbb::blocked_range<std::size_t>& range) {
           for (std::size_t j = range.begin(); j != range.end(); ++j) {
             if (const auto entry = build_tile(in, jobs[j], scratch.local(), counters)) {
@@ -479,7 +519,6 @@ TileSweepStats sweep_tiles(const VoxelMap& map, std::span<const VoxelRay> rays,
           }
         },
         tbb::simple_partitioner());
-  });
   progress.finish();
   stats.update.kernel_seconds = seconds_since(t);
   stats.update.voxels_touched = counters.touched.load();
