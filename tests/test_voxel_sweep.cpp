@@ -2,11 +2,13 @@
 // the same .uvx bytes and the same rays per column over a map of many tiles (free, blocked,
 // soft and weighted rays), the same when continuing an existing map, and refused for noisy-or.
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <cmath>
 #include <filesystem>
 #include <map>
 #include <random>
+#include <string>
 
 #include "core/error.hpp"
 #include "kernels/backend.hpp"
@@ -108,6 +110,53 @@ TEST(VoxelSweep, TilesGiveTheBatchPathsBytesAndColumnCounts) {
     EXPECT_EQ(by_tiles.blocked, by_batches.blocked);
     std::filesystem::remove_all(tmp.path() / "batches.uvx");
     std::filesystem::remove_all(tmp.path() / "tiles.uvx");
+  }
+}
+
+// A map of one tile (200 m at 1 m, the benchmark box's size): its 16 cells are built in
+// parallel, and the map is the batch path's at any thread count.
+TEST(VoxelSweep, OneTilesCellsInParallelGiveTheBatchPathsBytes) {
+  test::TempDir tmp;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<VoxelRay> rays;
+  for (int i = 0; i < 4000; ++i) {  // at most 40 m up and 40 m out: inside the one tile
+    const double x = 50 + 150 * u(rng), y = 50 + 150 * u(rng);
+    const double az = 2 * M_PI * u(rng), el = (45 + 40 * u(rng)) * M_PI / 180;
+    const double len = 40 * u(rng) / std::sin(el) + 1;
+    VoxelRay r;
+    r.origin = {static_cast<float>(x), static_cast<float>(y), 1.5f};
+    r.end = {static_cast<float>(x + len * std::sin(az) * std::cos(el)),
+             static_cast<float>(y + len * std::cos(az) * std::cos(el)),
+             static_cast<float>(1.5 + len * std::sin(el))};
+    r.log_ratio = u(rng) < 0.3 ? -2.0f : 2.0f;
+    rays.push_back(r);
+  }
+  const auto one_tile_map = [] {
+    voxel::VoxelMap map;
+    map.volume.bounds = {{0, 0, 0}, {255, 255, 50}};
+    map.volume.resolution = 1;
+    return map;
+  };
+  voxel::UpdateSettings s;
+  s.rule = voxel::UpdateRule::octomap;
+  const auto cpu = kernels::make_cpu_backend();
+  voxel::VoxelMap batch = one_tile_map();
+  voxel::accumulate_rays(batch, rays, s, cpu->get<kernels::VoxelRayKernel>(), nullptr, nullptr);
+  const auto a = voxel::write_voxel_map_dir(batch, tmp.path() / "batches.uvx");
+  EXPECT_EQ(a.tiles, 1u);
+  for (const int threads : {1, 2}) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                              static_cast<std::size_t>(threads));
+    voxel::VoxelMap map = one_tile_map();
+    voxel::TileSweepStats st;
+    const auto dir = tmp.path() / ("tiles" + std::to_string(threads) + ".uvx");
+    const auto b = swept_map(map, rays, s, nullptr, dir, &st);
+    EXPECT_EQ(st.tiles, 1u);
+    EXPECT_GT(st.pieces, rays.size() + rays.size() / 10);  // a piece per cell a ray crosses
+    EXPECT_EQ(b.known_voxels, a.known_voxels);
+    EXPECT_GT(a.occupied_voxels, 0u);
+    EXPECT_EQ(test::files_under(dir), test::files_under(tmp.path() / "batches.uvx")) << threads;
   }
 }
 
