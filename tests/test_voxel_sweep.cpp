@@ -124,13 +124,7 @@ TEST(VoxelSweep, OneTilesCellsInParallelGiveTheBatchPathsBytes) {
     const double x = 50 + 150 * u(rng), y = 50 + 150 * u(rng);
     const double az = 2 * M_PI * u(rng), el = (45 + 40 * u(rng)) * M_PI / 180;
     const double len = 40 * u(rng) / std::sin(el) + 1;
-    VoxelRay r;
-    r.origin = {static_cast<float>(x), static_cast<float>(y), 1.5f};
-    r.end = {static_cast<float>(x + len * std::sin(az) * std::cos(el)),
-             static_cast<float>(y + len * std::cos(az) * std::cos(el)),
-             static_cast<float>(1.5 + len * std::sin(el))};
-    r.log_ratio = u(rng) < 0.3 ? -2.0f : 2.0f;
-    rays.push_back(r);
+    rays.push_back(test::street_ray(x, y, az, el, len, u(rng) < 0.3 ? -2.0f : 2.0f));
   }
   const auto one_tile_map = [] {
     voxel::VoxelMap map;
