@@ -41,14 +41,14 @@ const std::vector<std::string_view>& FieldSplitter::split(std::string_view line)
   }
 }
 
-std::vector<std::string> split_line(std::string_view line) {
+std::vector<std::string> split_line(std::string_view line, char separator) {
   std::vector<std::string> fields;
   std::string field;
   bool quoted = false;
   for (char ch : line) {
     if (ch == '"') {
       quoted = !quoted;
-    } else if (ch == ',' && !quoted) {
+    } else if (ch == separator && !quoted) {
       fields.push_back(trim(field));
       field.clear();
     } else if (ch != '\r') {

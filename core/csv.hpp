@@ -1,7 +1,8 @@
 #pragma once
 // The one CSV line splitter every table reader uses (points, observation tables, trajectories,
-// GnssLogger logs): comma-separated, double quotes protect commas, carriage returns dropped,
-// fields trimmed of spaces and tabs; and strict number parsing of a field.
+// GnssLogger logs, smartLoc's `;`-separated exports): comma-separated unless told otherwise,
+// double quotes protect separators, carriage returns dropped, fields trimmed of spaces and tabs;
+// and strict number parsing of a field.
 #include <optional>
 #include <string>
 #include <string_view>
@@ -9,7 +10,7 @@
 
 namespace umbra::csv {
 
-std::vector<std::string> split_line(std::string_view line);
+std::vector<std::string> split_line(std::string_view line, char separator = ',');
 
 // split_line for readers of many rows: the same fields, as views into the line (or, for a line
 // with quotes or an interior carriage return, into the splitter's own copy), valid until the

@@ -17,25 +17,12 @@
 namespace umbra::gnss {
 namespace {
 
-std::vector<std::string> split_smartloc_fields(const std::string& line) {
-  std::vector<std::string> out(1);
-  for (const char c : line)
-    if (c == ';')
-      out.emplace_back();
-    else if (c != '\r')
-      out.back().push_back(c);
-  return out;
-}
-
 // Column names without their units and aliases: "Latitude (GT Lat) [deg]" -> "Latitude".
 std::map<std::string, std::size_t> smartloc_columns(const std::string& line) {
   std::map<std::string, std::size_t> column;
-  const auto names = split_smartloc_fields(line);
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    std::string name = names[i].substr(0, names[i].find_first_of("(["));
-    while (!name.empty() && name.back() == ' ') name.pop_back();
-    column.emplace(name, i);
-  }
+  const auto names = csv::split_line(line, ';');
+  for (std::size_t i = 0; i < names.size(); ++i)
+    column.emplace(csv::trim(names[i].substr(0, names[i].find_first_of("(["))), i);
   return column;
 }
 
@@ -86,29 +73,27 @@ ObservationStats observations_from_smartloc(const std::filesystem::path& path,
   for (const char* name : kSmartlocColumns)
     if (!column.count(name))
       fail("{}:1: no '{}' column (a smartLoc raw export is expected)", path.string(), name);
-  const std::size_t fields = split_smartloc_fields(line).size();
+  const std::size_t fields = csv::split_line(line, ';').size();
 
   struct Signal {
     GpsSeconds t;
     SatId sat;
     double cn0;
     Vec3 truth;
-    std::int64_t line;
   };
   std::vector<Signal> signals;
   std::set<System> tracked;
   while (lines.next(line)) {
     const std::int64_t n = lines.line_number();
-    if (line.empty() || line == "\r") continue;
-    const auto f = split_smartloc_fields(line);
+    if (csv::trim(line).empty()) continue;
+    const auto f = csv::split_line(line, ';');
     if (f.size() < fields)
       fail("{}:{}: {} fields, the header has {} (a truncated row?)", path.string(), n, f.size(),
            fields);
     const auto number = [&](const char* name) {
       const std::string& text = f[column.at(name)];
-      const auto v = csv::to_number(text);
-      if (!v || !std::isfinite(*v))
-        fail("{}:{}: {} '{}' is not a number", path.string(), n, name, text);
+      const auto v = csv::to_number(text);  // finite, or nothing
+      if (!v) fail("{}:{}: {} '{}' is not a number", path.string(), n, name, text);
       return *v;
     };
     const auto system = smartloc_system(f[column.at(kGnss)]);
@@ -127,7 +112,7 @@ ObservationStats observations_from_smartloc(const std::filesystem::path& path,
       fail("{}:{}: ground-truth height {} m is not near the ground", path.string(), n, height);
     const GpsSeconds t = gps_from_week_tow(static_cast<int>(week), tow);
     const Vec3 truth = ecef_from_geodetic({lat, lon, height});
-    signals.push_back({t, sat, number(kCn0), truth, n});
+    signals.push_back({t, sat, number(kCn0), truth});
     tracked.insert(*system);
     const std::string& flag = f[column.at(kNlos)];
     if (flag != "0" && flag != "1" && flag != "#")
@@ -142,9 +127,9 @@ ObservationStats observations_from_smartloc(const std::filesystem::path& path,
   std::vector<std::pair<SatId, double>> epoch;
   for (std::size_t i = 0; i < signals.size();) {
     const GpsSeconds t = signals[i].t;
-    std::optional<Vec3> at = options.receiver;
-    if (options.trajectory) at = options.trajectory->at(t);
-    if (!options.receiver && !options.trajectory) at = signals[i].truth;
+    const std::optional<Vec3> at = options.trajectory ? options.trajectory->at(t)
+                                   : options.receiver ? options.receiver
+                                                      : signals[i].truth;
     epoch.clear();
     for (; i < signals.size() && signals[i].t == t; ++i)
       epoch.emplace_back(signals[i].sat, signals[i].cn0);
