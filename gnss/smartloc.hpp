@@ -22,7 +22,8 @@ using NlosFlags = std::map<std::pair<GpsSeconds, SatId>, bool>;
 
 // The observation table of such a file: epochs by GPSWeek / GPSSecondsOfWeek, the receiver at the
 // ground truth unless options give one; SBAS signals are left out (no orbits). `flags`, when
-// given, receives the NLOS flags of the received signals.
+// given, receives the NLOS flags of the received signals, all of them before `sink` sees the
+// first row.
 ObservationStats observations_from_smartloc(const std::filesystem::path& path,
                                             const OrbitSource& orbits,
                                             const ObservationOptions& options,

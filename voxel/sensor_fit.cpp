@@ -23,26 +23,23 @@ double excess(const SensorModel& m, const LabelledSignal& s) {
 std::vector<LabelledSignal> read_smartloc_signals(const std::filesystem::path& path,
                                                   const gnss::OrbitSource& orbits,
                                                   std::uint64_t* left_out) {
+  // The reader has every flag before it emits the first row.
   gnss::NlosFlags flags;
-  std::vector<gnss::Observation> received;
   gnss::ObservationOptions options;
   options.cutoff_deg = 90.0;  // the file lists what was received; missing rows carry no flag
+  std::vector<LabelledSignal> out;
+  std::uint64_t unflagged = 0;
   const auto stats = gnss::observations_from_smartloc(
       path, orbits, options,
       [&](const gnss::Observation& o) {
-        if (o.has_cn0()) received.push_back(o);
+        if (!o.has_cn0()) return;
+        const auto flag = flags.find({o.time, o.sat});
+        if (flag == flags.end())
+          ++unflagged;
+        else
+          out.push_back({o.el_deg, o.cn0_dbhz, true, !flag->second});
       },
       &flags);
-  std::vector<LabelledSignal> out;
-  std::uint64_t unflagged = 0;
-  for (const gnss::Observation& o : received) {
-    const auto flag = flags.find({o.time, o.sat});
-    if (flag == flags.end()) {
-      ++unflagged;
-      continue;
-    }
-    out.push_back({o.el_deg, o.cn0_dbhz, true, !flag->second});
-  }
   if (left_out != nullptr) *left_out = unflagged + stats.no_orbit;
   if (out.empty()) fail("{}: no signal with an NLOS flag (0 or 1) and an orbit", path.string());
   return out;
