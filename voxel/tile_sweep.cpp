@@ -39,6 +39,9 @@ constexpr int kCellShift = 6;
 constexpr int kCellSide = 1 << kCellShift;
 constexpr std::uint32_t kCellsPerSide = kSide / kCellSide;
 constexpr std::uint32_t kCells = kCellsPerSide * kCellsPerSide;
+// Whole bricks a cell: two cells never share a brick, so neither a voxel nor a word of the
+// touched mask (a brick's own eight words).
+static_assert(kCellSide % BrickMap::kBrickSide == 0);
 
 // A tile's index along one axis (as tile_of(brick_key) gives it).
 std::uint32_t tile_axis(AxisKey k) {

@@ -10,7 +10,6 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
-#include "core/csv.hpp"
 #include "core/elapsed.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
@@ -51,7 +50,6 @@ std::size_t unbudgeted_brick_reserve(const VoxelMap& map) {
   return static_cast<std::size_t>(std::max(0.0, std::min(bricks, cap)));
 }
 
-// The observation table's own receiver sigmas, horizontal per axis and vertical.
 // Whether the rows' own sigmas are read: position samples without --position-sigma (the flag,
 // when given, is every row's sigma: a command keeps its meaning on a table that carries the
 // columns).
