@@ -7,9 +7,11 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "core/csv.hpp"
 #include "core/error.hpp"
 #include "gnss/observation_binary.hpp"
 #include "raster/gdal_io.hpp"
@@ -380,6 +382,33 @@ TEST(Cli, ObsReadsSmartlocsRawExportWithTheReceiverAtItsGroundTruth) {
   EXPECT_NE(first_row.substr(0, first_row.find('\n')).find(",3785109.032,899901.362,5037233.785,1"),
             std::string::npos)
       << first_row.substr(0, 120);
+  // The last epoch's GPS directions against RTKLIB's $SAT records of the same drive 4.9 s later
+  // (data/gnss/rtklib_oracles: TOW 126653, its SPP position some 70 m on; printed to 0.1 deg):
+  // a satellite moves under 0.01 deg/s, so they agree to 0.15 deg (azimuths below 80 deg up).
+  std::map<std::string, std::pair<double, double>> rtklib;
+  {
+    std::ifstream in(test::data_dir() / "gnss/rtklib_oracles/smartloc_bpp_gps_spp.azel.csv");
+    std::string line;
+    while (std::getline(in, line)) {
+      const auto f = csv::split_line(line);
+      if (f.size() > 4 && f[1] == "126653.000") rtklib[f[2]] = {std::stod(f[3]), std::stod(f[4])};
+    }
+  }
+  ASSERT_EQ(rtklib.size(), 9u);
+  std::istringstream table(r.out);
+  std::string row;
+  int compared = 0;
+  while (std::getline(table, row)) {
+    const auto f = csv::split_line(row);
+    if (f.size() < 5 || f[1] != "126648.100" || !rtklib.count(f[2])) continue;
+    const auto [az, el] = rtklib.at(f[2]);
+    EXPECT_NEAR(std::stod(f[4]), el, 0.15) << row;
+    if (el < 80) {
+      EXPECT_NEAR(std::stod(f[3]), az, 0.15) << row;
+    }
+    ++compared;
+  }
+  EXPECT_EQ(compared, 9);  // every satellite RTKLIB used, each received in that epoch
 }
 
 TEST(Cli, ObsWritesReceiversInTheCrsAsked) {
