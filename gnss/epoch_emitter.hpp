@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "gnss/observations.hpp"
+#include "gnss/trajectory.hpp"
 
 namespace umbra::gnss {
 
@@ -23,8 +24,25 @@ class EpochEmitter {
       if (systems.count(sat.system)) candidates_.push_back(sat);
   }
 
-  void epoch(GpsSeconds t, const Vec3& receiver,
+  // The receiver of the epoch at t, in the order every reader takes: the --truth trajectory's
+  // position (none where it does not cover t), else --receiver, else `own()`, the file's own
+  // position for this epoch (asked only then; none where the file gives none).
+  template <class Own>
+  std::optional<Vec3> receiver_at(GpsSeconds t, Own&& own) const {
+    if (options_.trajectory != nullptr) return options_.trajectory->at(t);
+    if (options_.receiver) return options_.receiver;
+    return own();
+  }
+
+  // The epoch's rows at `receiver`; without one it is counted (epochs_without_position) and
+  // skipped.
+  void epoch(GpsSeconds t, const std::optional<Vec3>& at,
              const std::vector<std::pair<SatId, double>>& signals) {
+    if (!at) {
+      ++stats_.epochs_without_position;
+      return;
+    }
+    const Vec3& receiver = *at;
     if (stats_.epochs == 0) stats_.first = t;
     stats_.last = t;
     ++stats_.epochs;

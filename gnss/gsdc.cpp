@@ -9,7 +9,6 @@
 #include "core/line_reader.hpp"
 #include "gnss/epoch_emitter.hpp"
 #include "gnss/gnsslogger.hpp"
-#include "gnss/trajectory.hpp"
 
 namespace umbra::gnss {
 namespace {
@@ -122,24 +121,18 @@ ObservationStats observations_from_gsdc(const std::filesystem::path& path,
     const double unix_s = static_cast<double>(ms) * 1e-3;
     const GpsSeconds t =
         unix_s - 315964800.0 + leap_seconds_at_utc(calendar_from_gps(unix_s - 315964800.0));
-    std::optional<Vec3> at = options.receiver;
-    if (options.trajectory) at = options.trajectory->at(t);
     epoch.clear();
     const std::int64_t first_line = signals[i].line;
+    std::optional<Vec3> own;  // the WLS position of the epoch's first row with one
     for (; i < signals.size() && signals[i].utc_ms == ms; ++i) {
       epoch.emplace_back(signals[i].sat, signals[i].cn0);
-      if (!options.receiver && !options.trajectory && !at && signals[i].wls.allFinite())
-        at = signals[i].wls;
+      if (!own && signals[i].wls.allFinite()) own = signals[i].wls;
     }
-    if (!at) {
-      if (options.trajectory) {
-        ++stats.epochs_without_position;
-        continue;
-      }
+    const std::optional<Vec3> at = emitter.receiver_at(t, [&] { return own; });
+    if (!at && options.trajectory == nullptr)
       fail("{}:{}: the epoch has no WLS position; give --receiver X,Y,Z", path.string(),
            first_line);
-    }
-    emitter.epoch(t, *at, epoch);
+    emitter.epoch(t, at, epoch);
   }
   require_orbit_coverage(path, stats);
   return stats;

@@ -11,7 +11,6 @@
 #include "gnss/epoch_emitter.hpp"
 #include "gnss/gnsslogger.hpp"
 #include "gnss/rinex_obs.hpp"
-#include "gnss/trajectory.hpp"
 
 namespace umbra::gnss {
 
@@ -21,8 +20,7 @@ ObservationStats observations_from_rinex(const std::filesystem::path& rinex,
                                          const std::function<void(const Observation&)>& sink) {
   RinexObsReader reader(rinex);
   const ObsHeader& header = reader.header();
-  const std::optional<Vec3> receiver = options.receiver ? options.receiver : header.approx_position;
-  if (!receiver && !options.trajectory)
+  if (!options.receiver && !header.approx_position && options.trajectory == nullptr)
     fail(
         "{}: the header has no APPROX POSITION XYZ; give the receiver with --receiver X,Y,Z "
         "(ECEF metres) or a trajectory with --truth",
@@ -41,15 +39,8 @@ ObservationStats observations_from_rinex(const std::filesystem::path& rinex,
   std::vector<std::pair<SatId, double>> signals;
   while (reader.next(epoch)) {
     signals = RinexObsReader::signals_of(epoch, cn0_index);
-    std::optional<Vec3> at = receiver;
-    if (options.trajectory) {
-      at = options.trajectory->at(epoch.time);
-      if (!at) {
-        ++stats.epochs_without_position;
-        continue;
-      }
-    }
-    emitter.epoch(epoch.time, *at, signals);
+    emitter.epoch(epoch.time,
+                  emitter.receiver_at(epoch.time, [&] { return header.approx_position; }), signals);
   }
   if (stats.epochs == 0)
     fail("{}: no observation epochs{}", rinex.string(),
@@ -77,9 +68,7 @@ ObservationStats observations_from_gnsslogger(const std::filesystem::path& path,
     }
   std::sort(fixes.begin(), fixes.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
-  const auto receiver_at = [&](GpsSeconds t, int line) -> std::optional<Vec3> {
-    if (options.trajectory) return options.trajectory->at(t);
-    if (options.receiver) return *options.receiver;
+  const auto nearest_fix = [&](GpsSeconds t, int line) -> std::optional<Vec3> {
     const auto it = std::lower_bound(fixes.begin(), fixes.end(), t,
                                      [](const auto& f, GpsSeconds v) { return f.first < v; });
     const std::pair<GpsSeconds, Vec3>* best = nullptr;
@@ -105,12 +94,7 @@ ObservationStats observations_from_gnsslogger(const std::filesystem::path& path,
   EpochEmitter emitter(orbits, options, sink, stats);
   emitter.track(tracked);
   for_each_gnsslogger_epoch(log, [&](GpsSeconds t, int line, const auto& signals) {
-    const std::optional<Vec3> at = receiver_at(t, line);
-    if (!at) {
-      ++stats.epochs_without_position;
-      return;
-    }
-    emitter.epoch(t, *at, signals);
+    emitter.epoch(t, emitter.receiver_at(t, [&] { return nearest_fix(t, line); }), signals);
   });
   require_orbit_coverage(path, stats);
   return stats;

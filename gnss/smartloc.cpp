@@ -12,7 +12,6 @@
 #include "gnss/epoch_emitter.hpp"
 #include "gnss/geodesy.hpp"
 #include "gnss/time.hpp"
-#include "gnss/trajectory.hpp"
 
 namespace umbra::gnss {
 namespace {
@@ -127,17 +126,11 @@ ObservationStats observations_from_smartloc(const std::filesystem::path& path,
   std::vector<std::pair<SatId, double>> epoch;
   for (std::size_t i = 0; i < signals.size();) {
     const GpsSeconds t = signals[i].t;
-    const std::optional<Vec3> at = options.trajectory ? options.trajectory->at(t)
-                                   : options.receiver ? options.receiver
-                                                      : signals[i].truth;
+    const std::optional<Vec3> truth = signals[i].truth;
     epoch.clear();
     for (; i < signals.size() && signals[i].t == t; ++i)
       epoch.emplace_back(signals[i].sat, signals[i].cn0);
-    if (!at) {
-      ++stats.epochs_without_position;
-      continue;
-    }
-    emitter.epoch(t, *at, epoch);
+    emitter.epoch(t, emitter.receiver_at(t, [&] { return truth; }), epoch);
   }
   require_orbit_coverage(path, stats);
   return stats;

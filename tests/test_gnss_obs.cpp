@@ -8,6 +8,7 @@
 #include <set>
 
 #include "core/error.hpp"
+#include "gnss/epoch_emitter.hpp"
 #include "gnss/observations.hpp"
 #include "gnss/rinex_nav.hpp"
 #include "gnss/rinex_obs.hpp"
@@ -263,6 +264,45 @@ TEST(ObservationTable, TruthTrajectoryGivesEveryEpochItsPosition) {
   double farthest = 0;
   for (const auto& [t, p] : receiver_by_epoch) farthest = std::max(farthest, (p - a).norm());
   EXPECT_GT(farthest, 100.0);
+}
+
+// Every reader asks the emitter for an epoch's receiver: the trajectory's, else --receiver, else
+// the file's own, which is asked for only when neither option gives one.
+TEST(EpochEmitter, TakesTheTrajectoryThenTheReceiverThenTheFilesOwnPosition) {
+  struct NoOrbits : OrbitSource {
+    std::optional<Vec3> position(const SatId&, GpsSeconds) const override { return {}; }
+    std::vector<SatId> satellites() const override { return {}; }
+  } orbits;
+  test::TempDir dir;
+  const Trajectory truth = Trajectory::read_csv(berlin_truth_csv(dir));
+  const GpsSeconds t0 = gps_from_week_tow(1900, 126641.7);
+  const Vec3 first_truth(3785108.1107158, 899901.49390314, 5037234.4571748);
+  const Vec3 given(1.0, 2.0, 3.0), own(4.0, 5.0, 6.0);
+  int asked = 0;
+  const auto file_position = [&] {
+    ++asked;
+    return std::optional<Vec3>(own);
+  };
+  ObservationOptions options;
+  ObservationStats stats;
+  const std::function<void(const Observation&)> sink = [](const Observation&) {};
+  EpochEmitter emitter(orbits, options, sink, stats);
+  EXPECT_EQ(*emitter.receiver_at(t0, file_position), own);
+  EXPECT_EQ(asked, 1);
+  options.receiver = given;
+  EXPECT_EQ(*emitter.receiver_at(t0, file_position), given);
+  options.trajectory = &truth;
+  EXPECT_LT((*emitter.receiver_at(t0, file_position) - first_truth).norm(), 0.01);
+  // Before the trajectory starts: no receiver, whatever the options and the file say.
+  EXPECT_FALSE(emitter.receiver_at(t0 - 1.0, file_position).has_value());
+  EXPECT_EQ(asked, 1);
+  // An epoch without a receiver is counted and emits nothing; one with a receiver counts.
+  emitter.epoch(t0 - 1.0, std::nullopt, {});
+  EXPECT_EQ(stats.epochs_without_position, 1u);
+  EXPECT_EQ(stats.epochs, 0u);
+  emitter.epoch(t0, given, {});
+  EXPECT_EQ(stats.epochs, 1u);
+  EXPECT_EQ(stats.epochs_without_position, 1u);
 }
 
 // Lines of the bundled smartLoc export (line 1 is its header).
