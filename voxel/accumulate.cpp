@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 
 #include "core/default_init_allocator.hpp"
 #include "core/elapsed.hpp"
@@ -164,14 +165,7 @@ class BatchBuilder {
       return;
     }
     const std::size_t slots = map_.bricks.slots();
-    if (local_of_.size() < slots) {
-      // Room for as many slots as the map has (its arrays reserve the box's bricks up front),
-      // so that this per-slot array neither moves nor is zero-filled as the map grows.
-      if (local_of_.capacity() < slots)
-        local_of_.reserve(std::max(slots, map_.bricks.slot_capacity()));
-      local_of_.resize(slots);
-      seen_.resize(slots / 64, 0);
-    }
+    if (seen_.size() < slots / 64) seen_.resize(slots / 64, 0);
     if (parts_ == 1) {
       global_slots_.resize(chunk_first_[chunks]);
       for (std::size_t c = 0; c < chunks; ++c)
@@ -198,6 +192,9 @@ class BatchBuilder {
   }
   // The map slot of each batch slot.
   std::span<const std::uint32_t> globals() const { return globals_; }
+  // The value of each batch slot's voxel before the batch. Until the batch's values are written
+  // back (every global slot's), the map holds batch numbers in their place (number_distinct).
+  std::vector<float>& beliefs() { return beliefs_; }
   std::uint64_t newly_touched() const { return newly_touched_; }
 
  private:
@@ -378,6 +375,12 @@ class BatchBuilder {
   void number_distinct() {
     const std::size_t parts = parts_;
     if (part_lists_.size() < parts) part_lists_.resize(parts);
+    if (part_beliefs_.size() < parts) part_beliefs_.resize(parts);
+    // A voxel's batch number is kept in its own value while the batch is numbered (its value
+    // moves to the partition's beliefs first): a per-slot array of numbers as large as the map
+    // was the largest allocation of a city-scale noisy-OR run (4 bytes per slot, every page
+    // touched).
+    const std::span<float> values = map_.bricks.values();
     std::vector<ClaimCount> made(parts);
     // Each partition numbers its voxels in the order the incidences meet them, writing each
     // incidence's (partition, number); the partitions' bases are added once all are counted.
@@ -391,20 +394,27 @@ class BatchBuilder {
           // vectors and counters sit side by side, and writing them in place (a push_back and a
           // count per new voxel, on every worker) made this 3x slower on 2 threads than on 1.
           std::vector<std::uint32_t> list = std::move(part_lists_[t]);
+          std::vector<float> before = std::move(part_beliefs_[t]);
           ClaimCount mine;
           std::uint32_t last_brick = BrickMap::kNoSlot;
           list.clear();
+          before.clear();
           const std::uint32_t tag = shift ? static_cast<std::uint32_t>(t) << index_bits : 0;
           for (std::size_t k = 0; k < slots.size(); ++k) {
             const std::uint32_t s = slots[k];
             if (!BrickMap::test_and_set(seen_, s)) {
               claim(s, mine, last_brick);
-              local_of_[s] = static_cast<std::uint32_t>(list.size());
+              before.push_back(values[s]);
+              const auto number = static_cast<std::uint32_t>(list.size());
+              std::memcpy(&values[s], &number, sizeof number);
               list.push_back(s);
             }
-            local_slots_[position != nullptr ? position[k] : k] = tag | local_of_[s];
+            std::uint32_t number;
+            std::memcpy(&number, &values[s], sizeof number);
+            local_slots_[position != nullptr ? position[k] : k] = tag | number;
           }
           part_lists_[t] = std::move(list);
+          part_beliefs_[t] = std::move(before);
           made[t] = mine;
         });
     std::vector<std::uint32_t> base(parts + 1, 0);
@@ -415,8 +425,10 @@ class BatchBuilder {
       add_claims(made[t]);
     }
     globals_.resize(base[parts]);
+    beliefs_.resize(base[parts]);
     tbb::parallel_for(std::size_t{0}, parts, [&](std::size_t t) {
       std::copy(part_lists_[t].begin(), part_lists_[t].end(), globals_.begin() + base[t]);
+      std::copy(part_beliefs_[t].begin(), part_beliefs_[t].end(), beliefs_.begin() + base[t]);
       for (const std::uint32_t s : part_lists_[t]) seen_[s >> 6] &= ~(std::uint64_t{1} << (s & 63));
     });
     if (shift == 0) return;
@@ -467,16 +479,39 @@ class BatchBuilder {
   std::vector<std::uint32_t> ray_first_, globals_;
   IncidenceArray global_slots_, local_slots_;
   std::vector<std::vector<std::uint32_t>> part_lists_;
+  std::vector<std::vector<float>> part_beliefs_;
+  std::vector<float> beliefs_;
   // The incidences binned by partition (bin_incidences); bin_offset_ per chunk and partition.
   std::vector<std::uint32_t> bin_first_, bin_offset_;
   IncidenceArray bin_slots_, bin_index_;
   std::vector<kernels::VoxelIncidenceRun> runs_;  // on the map: chunk c's of partition t at c·P+t
   std::size_t parts_ = 1;                         // workers sharing this batch
-  // Per map slot: its index in its partition's list (written when the slot is first seen).
-  std::vector<std::uint32_t, DefaultInitAllocator<std::uint32_t>> local_of_;
-  std::vector<std::uint64_t> seen_;  // per map slot: in this batch
+  std::vector<std::uint64_t> seen_;               // per map slot: in this batch
   std::uint32_t batch_ = 0;
   std::uint64_t newly_touched_ = 0;
+};
+
+// Writes a batch's beliefs back over the numbers the map holds in their voxels' values, unless
+// dismissed (the batch applied): a kernel that throws leaves every voxel a log-odds (as before
+// the batch, or as far as an in-place kernel got), never a batch number.
+class RestoreOnThrow {
+ public:
+  RestoreOnThrow(std::span<float> values, std::span<const std::uint32_t> globals,
+                 std::span<const float> beliefs)
+      : values_(values), globals_(globals), before_(beliefs) {}
+  RestoreOnThrow(const RestoreOnThrow&) = delete;
+  RestoreOnThrow& operator=(const RestoreOnThrow&) = delete;
+  ~RestoreOnThrow() {
+    if (!dismissed_)
+      for (std::size_t u = 0; u < globals_.size(); ++u) values_[globals_[u]] = before_[u];
+  }
+  void dismiss() { dismissed_ = true; }
+
+ private:
+  std::span<float> values_;
+  std::span<const std::uint32_t> globals_;
+  std::span<const float> before_;
+  bool dismissed_ = false;
 };
 
 }  // namespace
@@ -553,7 +588,7 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
   // Each of P passes carries 1/P of every ray's evidence: the evidence counts once in all.
   const float pass_weight = 1.0f / static_cast<float>(passes);
   // Per batch.
-  std::vector<float> belief, update, ratio_minus_one, weight;
+  std::vector<float> update, ratio_minus_one, weight;
   std::vector<std::int64_t> local_delta;
   std::vector<std::uint64_t> batch_sums;
 
@@ -614,9 +649,9 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
       const kernels::VoxelRayBatch batch = builder.batch();
       stats.voxel_updates += batch.slots.size();
       std::span<float> values = map.bricks.values();
-      belief.resize(globals.size());
-      tbb::parallel_for(std::size_t{0}, globals.size(),
-                        [&](std::size_t u) { belief[u] = values[globals[u]]; });
+      std::vector<float>& belief = builder.beliefs();
+      // The map holds the batch's numbers in its voxels' values until they are written back.
+      RestoreOnThrow restore(values, globals, belief);
 
       t = Clock::now();
       if (noisy) {
@@ -656,6 +691,7 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
         tbb::parallel_for(std::size_t{0}, globals.size(),
                           [&](std::size_t u) { values[globals[u]] = belief[u]; });
       }
+      restore.dismiss();
       stats.apply_seconds += seconds_since(t);
       advance();
     }
