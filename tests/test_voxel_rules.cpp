@@ -183,6 +183,63 @@ TEST(VoxelNoisyOr, SameMapAtAnyThreadCountAndRayOrderInsideABatch) {
   EXPECT_EQ(da, db);
 }
 
+// While a batch is numbered the map holds the batch's numbers in its voxels' values: a kernel
+// that throws must leave every voxel the log-odds it had before that batch.
+TEST(VoxelNoisyOr, AKernelThatThrowsLeavesTheMapsValuesAsBeforeTheBatch) {
+  const auto cpu = kernels::make_cpu_backend();
+  auto& kernel = cpu->get<kernels::VoxelRayKernel>();
+  // The CPU kernel for the first `good` calls, then a failure (a device lost, a rank gone).
+  struct FailingKernel : kernels::VoxelRayKernel {
+    kernels::VoxelRayKernel& inner;
+    int good;
+    FailingKernel(kernels::VoxelRayKernel& k, int n) : inner(k), good(n) {}
+    void noisy_or(const kernels::VoxelRayBatch& batch, const kernels::NoisyOrRays& rays,
+                  std::span<const float> belief, std::span<std::int64_t> delta,
+                  const kernels::RaySumExchange* exchange) override {
+      if (good-- <= 0) fail("the device was lost");
+      inner.noisy_or(batch, rays, belief, delta, exchange);
+    }
+    void octomap(const kernels::VoxelRayBatch& batch, std::span<const float> update, float lo,
+                 float hi, std::span<float> belief) override {
+      inner.octomap(batch, update, lo, hi, belief);
+    }
+  };
+  const std::vector<VoxelRay> rays = street_rays(2000, 9);
+  voxel::UpdateSettings s;
+  s.passes = 1;
+  s.batch_rays = 1000;
+  // The first batch alone, and the same map when the second batch's kernel call throws.
+  voxel::VoxelMap first = empty_map();
+  voxel::accumulate_rays(first, std::span<const VoxelRay>(rays).first(1000), s, kernel, nullptr,
+                         nullptr);
+  voxel::VoxelMap failed = empty_map();
+  FailingKernel failing(kernel, 1);
+  EXPECT_THROW(voxel::accumulate_rays(failed, rays, s, failing, nullptr, nullptr), Error);
+  // The second batch made new voxels known (at the prior); every voxel of the first batch's
+  // map holds its value, and none holds a batch number.
+  using Values = std::map<std::tuple<int, int, int>, float>;
+  const auto values = [](const voxel::VoxelMap& map) {
+    Values out;
+    map.bricks.for_each([&](const voxel::VoxelKey& k, float v) { out[{k.x, k.y, k.z}] = v; });
+    return out;
+  };
+  const Values before = values(first), after = values(failed);
+  ASSERT_GT(before.size(), 1000u);
+  ASSERT_GT(after.size(), before.size());
+  const float prior = s.initial_log_odds();
+  std::size_t kept = 0;
+  for (const auto& [key, value] : after) {
+    const auto it = before.find(key);
+    if (it == before.end()) {
+      EXPECT_EQ(value, prior);
+    } else {
+      EXPECT_EQ(value, it->second);
+      ++kept;
+    }
+  }
+  EXPECT_EQ(kept, before.size());
+}
+
 // The octomap rule against a serial loop over rays and their voxels (OctoMap's updateNode order),
 // with 1, 2 and 3 workers: each worker applies the incidences of its own voxels (its runs).
 TEST(VoxelOctomapRule, AnyWorkerCountGivesTheSerialLoopsValues) {

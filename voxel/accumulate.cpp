@@ -419,8 +419,15 @@ class BatchBuilder {
         });
     std::vector<std::uint32_t> base(parts + 1, 0);
     for (std::size_t t = 0; t < parts; ++t) {
-      if ((part_lists_[t].size() >> index_bits) != 0)
+      if ((part_lists_[t].size() >> index_bits) != 0) {
+        // The voxels get their values back before the batch is refused.
+        for (std::size_t u = 0; u < parts; ++u)
+          for (std::size_t i = 0; i < part_lists_[u].size(); ++i) {
+            values[part_lists_[u][i]] = part_beliefs_[u][i];
+            seen_[part_lists_[u][i] >> 6] = 0;
+          }
         fail("a batch of rays crosses more voxels than 32-bit batch numbering allows");
+      }
       base[t + 1] = base[t] + static_cast<std::uint32_t>(part_lists_[t].size());
       add_claims(made[t]);
     }
