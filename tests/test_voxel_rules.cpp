@@ -11,10 +11,12 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <random>
 #include <tuple>
 
 #include "core/error.hpp"
+#include "gnss/rinex_nav.hpp"
 #include "kernels/backend.hpp"
 #include "kernels/host_workers.hpp"
 #include "kernels/voxel_common.h"
@@ -524,6 +526,47 @@ TEST(VoxelSensorFit, RecoversAKnownFourParameterLogistic) {
   bayes = (bayes * 40000 + 0.8 * 2000) / 42000;
   EXPECT_NEAR(fit.logistic_score.accuracy(), bayes, 0.01);
   EXPECT_EQ(fit.rows, 42000u);
+}
+
+// The real labels of smartLoc's export: every signal classified by the fitted 4PL written out
+// here (LOS iff P(LOS | x) >= 0.5, x the C/N0 over the LOS curve at its elevation) gives the
+// confusion counts the fit reports, for the fitted curve and for the starting model alike.
+TEST(VoxelSensorFit, SmartlocAccuraciesAreThoseOfTheCurvesWrittenOut) {
+  gnss::BroadcastOrbits orbits;
+  orbits.add(gnss::read_rinex_nav(test::data_dir() / "gnss/smartloc_berlin/brdc1580.16n"));
+  orbits.add(gnss::read_rinex_nav(test::data_dir() / "gnss/smartloc_berlin/brdc1580.16g"));
+  orbits.finish();
+  const std::vector<voxel::LabelledSignal> rows = voxel::read_smartloc_signals(
+      test::data_dir() / "gnss/smartloc_berlin/tu_chemnitz_berlin_1_raw.csv", orbits);
+  ASSERT_EQ(rows.size(), 511u);
+  const voxel::SensorModel start;
+  const voxel::SensorFit fit = voxel::fit_sensor(rows, start);
+  const auto counts = [&](const voxel::SensorModel& m) {
+    voxel::ModelScore c;
+    for (const voxel::LabelledSignal& r : rows) {
+      const double x =
+          r.cn0_dbhz - (m.los_cn0_horizon_dbhz + (m.los_cn0_zenith_dbhz - m.los_cn0_horizon_dbhz) *
+                                                     std::sin(r.el_deg * std::numbers::pi / 180.0));
+      const double p =
+          m.logistic_lower +
+          (m.logistic_upper - m.logistic_lower) /
+              (1.0 + std::exp(-m.logistic_slope_per_db * (x - m.logistic_midpoint_db)));
+      const bool says_los = p >= 0.5;
+      ++(r.los ? (says_los ? c.los_as_los : c.los_as_blocked)
+               : (says_los ? c.blocked_as_los : c.blocked_as_blocked));
+    }
+    return c;
+  };
+  for (const auto& [model, reported] :
+       {std::pair{fit.logistic, fit.logistic_score}, std::pair{start, voxel::score(start, rows)}}) {
+    const voxel::ModelScore mine = counts(model);
+    EXPECT_EQ(reported.los_as_los, mine.los_as_los);
+    EXPECT_EQ(reported.los_as_blocked, mine.los_as_blocked);
+    EXPECT_EQ(reported.blocked_as_los, mine.blocked_as_los);
+    EXPECT_EQ(reported.blocked_as_blocked, mine.blocked_as_blocked);
+  }
+  // The fit classifies these labels better than the phone model it starts from.
+  EXPECT_GT(fit.logistic_score.accuracy(), voxel::score(start, rows).accuracy());
 }
 
 }  // namespace
