@@ -32,10 +32,15 @@ class CpuVoxelRayKernel final : public VoxelRayKernel {
                           for (std::size_t r = range.begin(); r != range.end(); ++r) f(r);
                         });
     };
+    // Each incidence's softplus kept in its delta's place (at most 2^28: it fits), so that the
+    // delta pass reads it in order instead of gathering it from the voxels again.
     each_ray([&](std::size_t r) {
       std::uint32_t sum = 0;
-      for (std::uint32_t i = batch.ray_first[r]; i < batch.ray_first[r + 1]; ++i)
-        sum = umbra_ray_sum_add(sum, softplus_[batch.slots[i]]);
+      for (std::uint32_t i = batch.ray_first[r]; i < batch.ray_first[r + 1]; ++i) {
+        const std::uint32_t own = softplus_[batch.slots[i]];
+        incidence_delta_[i] = static_cast<std::int32_t>(own);
+        sum = umbra_ray_sum_add(sum, own);
+      }
       ray_sum_[r] = sum;
     });
     if (exchange != nullptr) (*exchange)(ray_sum_);
@@ -108,8 +113,8 @@ class CpuVoxelRayKernel final : public VoxelRayKernel {
     const std::uint32_t sum = ray_sum_[r];
     const float ratio_minus_one = rays.ratio_minus_one[r], weight = rays.weight[r];
     for (std::uint32_t i = batch.ray_first[r]; i < batch.ray_first[r + 1]; ++i)
-      incidence_delta_[i] =
-          umbra_noisy_or_delta_fixed(sum, softplus_[batch.slots[i]], ratio_minus_one, weight);
+      incidence_delta_[i] = umbra_noisy_or_delta_fixed(
+          sum, static_cast<std::uint32_t>(incidence_delta_[i]), ratio_minus_one, weight);
   }
 
   // Reused across batches: per incidence, per voxel and per ray.
