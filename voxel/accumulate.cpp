@@ -195,6 +195,13 @@ class BatchBuilder {
   // The value of each batch slot's voxel before the batch. Until the batch's values are written
   // back (every global slot's), the map holds batch numbers in their place (number_distinct).
   std::vector<float>& beliefs() { return beliefs_; }
+  // Writes beliefs() over the batch numbers in the map: the batch's result once a kernel has
+  // updated them, or, on a failure, the values they had (as far as a kernel got in place).
+  void put_back_values() {
+    const std::span<float> values = map_.bricks.values();
+    tbb::parallel_for(std::size_t{0}, globals_.size(),
+                      [&](std::size_t u) { values[globals_[u]] = beliefs_[u]; });
+  }
   std::uint64_t newly_touched() const { return newly_touched_; }
 
  private:
@@ -417,18 +424,11 @@ class BatchBuilder {
           part_beliefs_[t] = std::move(before);
           made[t] = mine;
         });
-    std::vector<std::uint32_t> base(parts + 1, 0);
+    std::vector<std::size_t> base(parts + 1, 0);
+    bool too_many = false;
     for (std::size_t t = 0; t < parts; ++t) {
-      if ((part_lists_[t].size() >> index_bits) != 0) {
-        // The voxels get their values back before the batch is refused.
-        for (std::size_t u = 0; u < parts; ++u)
-          for (std::size_t i = 0; i < part_lists_[u].size(); ++i) {
-            values[part_lists_[u][i]] = part_beliefs_[u][i];
-            seen_[part_lists_[u][i] >> 6] = 0;
-          }
-        fail("a batch of rays crosses more voxels than 32-bit batch numbering allows");
-      }
-      base[t + 1] = base[t] + static_cast<std::uint32_t>(part_lists_[t].size());
+      too_many |= (part_lists_[t].size() >> index_bits) != 0;
+      base[t + 1] = base[t] + part_lists_[t].size();
       add_claims(made[t]);
     }
     globals_.resize(base[parts]);
@@ -438,13 +438,18 @@ class BatchBuilder {
       std::copy(part_beliefs_[t].begin(), part_beliefs_[t].end(), beliefs_.begin() + base[t]);
       for (const std::uint32_t s : part_lists_[t]) seen_[s >> 6] &= ~(std::uint64_t{1} << (s & 63));
     });
+    if (too_many) {
+      put_back_values();  // the voxels get their values back before the batch is refused
+      fail("a batch of rays crosses more voxels than 32-bit batch numbering allows");
+    }
     if (shift == 0) return;
     const std::uint32_t mask = (std::uint32_t{1} << index_bits) - 1;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, local_slots_.size(), 1 << 14),
                       [&](const tbb::blocked_range<std::size_t>& range) {
                         for (std::size_t i = range.begin(); i != range.end(); ++i) {
                           const std::uint32_t v = local_slots_[i];
-                          local_slots_[i] = base[v >> index_bits] + (v & mask);
+                          local_slots_[i] =
+                              static_cast<std::uint32_t>(base[v >> index_bits]) + (v & mask);
                         }
                       });
   }
@@ -498,26 +503,21 @@ class BatchBuilder {
   std::uint64_t newly_touched_ = 0;
 };
 
-// Writes a batch's beliefs back over the numbers the map holds in their voxels' values, unless
-// dismissed (the batch applied): a kernel that throws leaves every voxel a log-odds (as before
-// the batch, or as far as an in-place kernel got), never a batch number.
+// Puts a batch's values back into the map (BatchBuilder::put_back_values) unless dismissed: a
+// kernel that throws leaves every voxel a log-odds (as before the batch, or as far as an
+// in-place kernel got), never a batch number.
 class RestoreOnThrow {
  public:
-  RestoreOnThrow(std::span<float> values, std::span<const std::uint32_t> globals,
-                 std::span<const float> beliefs)
-      : values_(values), globals_(globals), before_(beliefs) {}
+  explicit RestoreOnThrow(BatchBuilder& builder) : builder_(builder) {}
   RestoreOnThrow(const RestoreOnThrow&) = delete;
   RestoreOnThrow& operator=(const RestoreOnThrow&) = delete;
   ~RestoreOnThrow() {
-    if (!dismissed_)
-      for (std::size_t u = 0; u < globals_.size(); ++u) values_[globals_[u]] = before_[u];
+    if (!dismissed_) builder_.put_back_values();
   }
   void dismiss() { dismissed_ = true; }
 
  private:
-  std::span<float> values_;
-  std::span<const std::uint32_t> globals_;
-  std::span<const float> before_;
+  BatchBuilder& builder_;
   bool dismissed_ = false;
 };
 
@@ -658,7 +658,7 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
       std::span<float> values = map.bricks.values();
       std::vector<float>& belief = builder.beliefs();
       // The map holds the batch's numbers in its voxels' values until they are written back.
-      RestoreOnThrow restore(values, globals, belief);
+      RestoreOnThrow restore(builder);
 
       t = Clock::now();
       if (noisy) {
@@ -695,8 +695,7 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
         kernel.octomap(batch, update, map.clamp_min, map.clamp_max, belief);
         stats.kernel_seconds += seconds_since(t);
         t = Clock::now();
-        tbb::parallel_for(std::size_t{0}, globals.size(),
-                          [&](std::size_t u) { values[globals[u]] = belief[u]; });
+        builder.put_back_values();  // the kernel updated the beliefs in place
       }
       restore.dismiss();
       stats.apply_seconds += seconds_since(t);
