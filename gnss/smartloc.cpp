@@ -126,11 +126,11 @@ ObservationStats observations_from_smartloc(const std::filesystem::path& path,
   std::vector<std::pair<SatId, double>> epoch;
   for (std::size_t i = 0; i < signals.size();) {
     const GpsSeconds t = signals[i].t;
-    const std::optional<Vec3> truth = signals[i].truth;
+    const Vec3 truth = signals[i].truth;  // every row has one
     epoch.clear();
     for (; i < signals.size() && signals[i].t == t; ++i)
       epoch.emplace_back(signals[i].sat, signals[i].cn0);
-    emitter.epoch(t, emitter.receiver_at(t, [&] { return truth; }), epoch);
+    emitter.epoch(t, emitter.receiver_at(t, [&] { return std::optional<Vec3>(truth); }), epoch);
   }
   require_orbit_coverage(path, stats);
   return stats;
