@@ -36,11 +36,7 @@ void TileSharding::ranks_of(const VoxelRay& ray, std::vector<int>& out) const {
   out.clear();
   // Tile coordinates (a tile is one unit) of the path's ends; the margin of one voxel covers
   // OctoMap's float keys at the tiles' edges.
-  const double offset =
-      static_cast<double>(kOctomapKeyOffset) + static_cast<double>(BrickMap::kAxisBias);
-  const auto u = [&](float x) {
-    return (static_cast<double>(x) / resolution_ + offset) / kTileVoxels;
-  };
+  const auto u = [&](float x) { return tile_coordinate(x, resolution_); };
   const double ax = u(ray.origin[0]), ay = u(ray.origin[1]);
   const double bx = u(ray.end[0]), by = u(ray.end[1]);
   const double m = 1.0 / kTileVoxels;

@@ -61,6 +61,13 @@ class TileSharding {
     return {static_cast<std::uint32_t>((std::int64_t{k.x} + kBias) >> kShift),
             static_cast<std::uint32_t>((std::int64_t{k.y} + kBias) >> kShift)};
   }
+  // A map-frame coordinate in tiles (tile t spans [t, t + 1) along its axis), where a key is
+  // floor(x / resolution) + 32768, biased as the bricks' keys are.
+  static double tile_coordinate(float x, double resolution) {
+    const double offset =
+        static_cast<double>(kOctomapKeyOffset) + static_cast<double>(BrickMap::kAxisBias);
+    return (static_cast<double>(x) / resolution + offset) / kTileVoxels;
+  }
   int owner(TileId t) const;
   bool owns(TileId t) const { return owner(t) == rank_; }
   bool owns(const VoxelKey& k) const { return owns(tile_of_key(k)); }

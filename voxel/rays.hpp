@@ -21,6 +21,15 @@ struct VoxelRay {
   float weight = 1;                      // 1/P for one of P position samples
 };
 
+// At most the voxels OctoMap's DDA crosses on the ray: its Manhattan length in voxels plus one
+// voxel per axis.
+inline double ray_voxel_bound(const VoxelRay& ray, double resolution) {
+  const auto d = [&](int a) {
+    return ray.end[a] > ray.origin[a] ? ray.end[a] - ray.origin[a] : ray.origin[a] - ray.end[a];
+  };
+  return (static_cast<double>(d(0)) + d(1) + d(2)) / resolution + 3;
+}
+
 struct RaySet {
   std::vector<VoxelRay> rays;
   std::uint64_t inputs = 0;   // observations or CSV rows read

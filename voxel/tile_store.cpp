@@ -30,9 +30,17 @@ void TileStore::add_backing(TileId tile, std::filesystem::path file, std::uint32
   on_disk_[tile.packed()] = {std::move(file), crc32, known_voxels, dense, uniform, false};
 }
 
+std::size_t TileStore::brick_bytes(std::size_t dense, std::size_t uniform) {
+  return dense * BrickMap::kDenseBrickBytes + uniform * kUniformBytes;
+}
+
 std::size_t TileStore::resident_bytes(const BrickMap& bricks) {
-  return bricks.dense_bricks() * BrickMap::kDenseBrickBytes +
-         bricks.uniform_bricks() * kUniformBytes;
+  return brick_bytes(bricks.dense_bricks(), bricks.uniform_bricks());
+}
+
+void TileStore::collapse(BrickMap& bricks) {
+  stats_.bricks_collapsed += bricks.collapse_uniform();
+  dense_after_collapse_ = bricks.dense_bricks();
 }
 
 const std::filesystem::path& TileStore::swap_dir() {
@@ -58,23 +66,63 @@ const std::filesystem::path& TileStore::swap_dir() {
 void TileStore::between_batches(BrickMap& bricks) {
   stats_.peak_resident_bytes = std::max(stats_.peak_resident_bytes, resident_bytes(bricks));
   if (bricks.dense_bricks() >= std::max(kCollapseMinimum, 2 * dense_after_collapse_)) {
-    stats_.bricks_collapsed += bricks.collapse_uniform();
-    dense_after_collapse_ = bricks.dense_bricks();
+    collapse(bricks);
   }
   if (budget_ == 0 || resident_bytes(bricks) <= budget_) return;
-  stats_.bricks_collapsed += bricks.collapse_uniform();
-  dense_after_collapse_ = bricks.dense_bricks();
+  collapse(bricks);
   if (resident_bytes(bricks) > budget_) page_out(bricks);
 }
 
 void TileStore::after_batches(BrickMap& bricks) {
   stats_.peak_resident_bytes = std::max(stats_.peak_resident_bytes, resident_bytes(bricks));
-  stats_.bricks_collapsed += bricks.collapse_uniform();
-  dense_after_collapse_ = bricks.dense_bricks();
+  collapse(bricks);
   if (budget_ > 0 && resident_bytes(bricks) > budget_) page_out(bricks);
 }
 
 void TileStore::page_out(BrickMap& bricks) {
+  evict(bricks, budget_ / 4 * 3, {}, /*spare_last_batch=*/true);
+  if (resident_bytes(bricks) > budget_ && !warned_)
+    warned_ = true,
+    log::warn(
+        "voxel: one batch of rays needs {:.0f} MiB of bricks, over --memory {:.0f} MiB "
+        "(the batch's tiles stay in memory)",
+        resident_bytes(bricks) / 1048576.0, budget_ / 1048576.0);
+}
+
+void TileStore::make_room(BrickMap& bricks, std::size_t target,
+                          const std::function<bool(TileId)>& keep) {
+  stats_.peak_resident_bytes = std::max(stats_.peak_resident_bytes, resident_bytes(bricks));
+  if (budget_ == 0 || resident_bytes(bricks) <= target) return;
+  collapse(bricks);
+  evict(bricks, target, keep, /*spare_last_batch=*/false);
+}
+
+void TileStore::after_group(const BrickMap& bricks) {
+  const std::size_t resident = resident_bytes(bricks);
+  stats_.peak_resident_bytes = std::max(stats_.peak_resident_bytes, resident);
+  if (budget_ > 0 && resident > budget_ && !warned_)
+    warned_ = true,
+    log::warn(
+        "voxel: one tile group of a batch needs {:.0f} MiB of bricks, over --memory {:.0f} MiB "
+        "(a tile of 256 x 256 voxel columns is the least that pages out)",
+        resident / 1048576.0, budget_ / 1048576.0);
+}
+
+std::unordered_map<std::uint64_t, std::size_t> TileStore::tile_bytes(const BrickMap& bricks) const {
+  // Counted per brick (no member lists: this runs before every batch under a budget).
+  std::unordered_map<std::uint64_t, std::size_t> bytes;
+  bricks.for_each_dense([&](BrickMap::BrickKey key, std::uint32_t) {
+    bytes[tile_of(key).packed()] += brick_bytes(1, 0);
+  });
+  bricks.for_each_uniform([&](BrickMap::BrickKey key, const BrickMap::Uniform&) {
+    bytes[tile_of(key).packed()] += brick_bytes(0, 1);
+  });
+  for (const auto& [tile, entry] : on_disk_) bytes[tile] += brick_bytes(entry.dense, entry.uniform);
+  return bytes;
+}
+
+void TileStore::evict(BrickMap& bricks, std::size_t target, const std::function<bool(TileId)>& keep,
+                      bool spare_last_batch) {
   auto tiles = group_by_tile(bricks);
   struct Candidate {
     std::uint32_t used;
@@ -90,12 +138,13 @@ void TileStore::page_out(BrickMap& bricks) {
   std::sort(order.begin(), order.end(), [](const Candidate& a, const Candidate& b) {
     return a.used != b.used ? a.used < b.used : a.tile < b.tile;
   });
-  const std::size_t target = budget_ / 4 * 3;
   std::size_t evicted = 0;
   for (const Candidate& c : order) {
     if (resident_bytes(bricks) <= target) break;
-    if (c.used == batch_ && evicted > 0) break;  // the last batch's tiles go only if they must
+    // The last batch's tiles go only if they must.
+    if (spare_last_batch && c.used == batch_ && evicted > 0) break;
     const TileId id = TileId::unpack(c.tile);
+    if (keep && keep(id)) continue;
     const TileBricks& members = tiles.at(c.tile);
     TileSummary summary;
     const std::string bytes = encode_tile(bricks, id, members, /*with_touched=*/true, &summary);
@@ -116,12 +165,6 @@ void TileStore::page_out(BrickMap& bricks) {
     stats_.bytes_written += bytes.size();
     ++evicted;
   }
-  if (resident_bytes(bricks) > budget_ && !warned_)
-    warned_ = true,
-    log::warn(
-        "voxel: one batch of rays needs {:.0f} MiB of bricks, over --memory {:.0f} MiB "
-        "(the batch's tiles stay in memory)",
-        resident_bytes(bricks) / 1048576.0, budget_ / 1048576.0);
 }
 
 std::size_t TileStore::read_tile(const OnDisk& entry, TileId id, BrickMap& into) {

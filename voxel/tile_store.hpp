@@ -38,6 +38,16 @@ class TileStore {
   void between_batches(BrickMap& bricks);
   // After the last batch of a table: collapses every uniform brick, then fits the budget.
   void after_batches(BrickMap& bricks);
+  // Pages out the least recently used tiles for which keep() is false until the bricks in
+  // memory take at most `target` bytes (or no such tile is left): room for the next part of a
+  // batch that is built tile group by tile group.
+  void make_room(BrickMap& bricks, std::size_t target, const std::function<bool(TileId)>& keep);
+  // After a tile group's part of a batch: its bricks counted into the peak, and a warning (once)
+  // when a group alone exceeds the budget (a tile is the least that pages out).
+  void after_group(const BrickMap& bricks);
+  // The bytes of each tile's bricks as the budget counts them, in memory or on disk (by
+  // TileId::packed(); tiles without bricks are absent).
+  std::unordered_map<std::uint64_t, std::size_t> tile_bytes(const BrickMap& bricks) const;
   // Reads the tiles on disk that hold any of these bricks.
   void load_tiles_of(std::span<const BrickMap::BrickKey> keys, BrickMap& bricks);
   void load_all(BrickMap& bricks);
@@ -51,8 +61,9 @@ class TileStore {
   std::uint64_t known_voxels(const BrickMap& bricks) const;
   std::uint64_t dense_bricks(const BrickMap& bricks) const;
   std::uint64_t uniform_bricks(const BrickMap& bricks) const;
-  // The bytes of the bricks in memory, as the budget counts them.
+  // The bytes of the bricks in memory, as the budget counts them; of so many bricks.
   static std::size_t resident_bytes(const BrickMap& bricks);
+  static std::size_t brick_bytes(std::size_t dense, std::size_t uniform);
 
   // f(tile, map, bricks) for every tile of the map in (y, x) order: a tile in memory from
   // `bricks` itself, a tile on disk read into a scratch map (one at a time).
@@ -85,6 +96,12 @@ class TileStore {
                    const std::function<void(TileId, const BrickMap&, const TileBricks&)>& f) const;
   void load(std::uint64_t tile, BrickMap& bricks);
   void page_out(BrickMap& bricks);
+  void collapse(BrickMap& bricks);  // collapses the uniform bricks, counted
+  // Pages out tiles, least recently used first, until the bricks in memory take at most
+  // `target` bytes; never those keep() wants, nor, with `spare_last_batch`, those of the last
+  // batch after the first.
+  void evict(BrickMap& bricks, std::size_t target, const std::function<bool(TileId)>& keep,
+             bool spare_last_batch);
   const std::filesystem::path& swap_dir();
 
   std::size_t budget_;
