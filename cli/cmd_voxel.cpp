@@ -340,7 +340,8 @@ void add_voxel_command(CLI::App& app, const GlobalOptions& global, voxel::RankGr
                   "directory (no OctoMap key limit; docs/formats.md)");
   cmd->add_option("--memory", o->memory,
                   "Bricks held in memory, e.g. 4G (default: no limit): in batches the others page "
-                  "out by 256 x 256-voxel tiles to --swap-dir, tile by tile it bounds the tiles "
+                  "out by 256 x 256-voxel tiles to --swap-dir (a noisy-or batch over more tiles "
+                  "than fit goes tile group by tile group), tile by tile it bounds the tiles "
                   "built at once. Gives the same map; .ot/.bt, raster and slice outputs read it "
                   "all back, a .uvx output does not");
   cmd->add_option("--order", o->order,

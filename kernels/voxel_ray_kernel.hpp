@@ -63,9 +63,11 @@ struct NoisyOrRays {
 };
 
 // Between the two halves of a noisy-OR batch: every ray's fixed-point softplus sum over the
-// voxels this process holds (umbra_ray_sum_add), to be replaced in place by the sum over the
-// whole ray, where other processes hold other parts of the map (voxel/ranks.hpp).
-using RaySumExchange = std::function<void(std::span<std::uint32_t> sums)>;
+// voxels the batch holds (umbra_ray_sum_add), to be replaced in place by the sum over the
+// whole ray, where other processes (voxel/ranks.hpp) or other tile groups of the same batch
+// (voxel/tile_groups.hpp) hold other parts of it. False: only the sums were wanted (the deltas
+// are not computed).
+using RaySumExchange = std::function<bool(std::span<std::uint32_t> sums)>;
 
 class VoxelRayKernel {
  public:
@@ -76,7 +78,8 @@ class VoxelRayKernel {
   // (per slot), in fixed point (kVoxelFixedOne per unit, kernels/voxel_common.h), added to
   // `delta` (per slot). Integer sums: the result does not depend on ray order or threads.
   // `exchange`, when given, completes the rays' sums before any delta is computed (it is called
-  // once per call, even for a batch without rays).
+  // once per call, even for a batch without rays); when it returns false, `delta` is not
+  // touched (it may be empty).
   virtual void noisy_or(const VoxelRayBatch& batch, const NoisyOrRays& rays,
                         std::span<const float> belief, std::span<std::int64_t> delta,
                         const RaySumExchange* exchange) = 0;

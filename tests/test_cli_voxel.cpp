@@ -214,9 +214,9 @@ TEST(CliVoxel, UpdatingAMapEqualsBuildingFromBothInputs) {
   }
 }
 
-// umbra's own .uvx map: under --memory 16M (tiles paged to disk and back) the same files as in
-// memory; continued with --update-map the same as built from both; its .ot the same bytes as
-// the .ot written directly; a damaged tile refused in one line naming it.
+// umbra's own .uvx map: under --memory 16M (tiles paged to disk and back; noisy-or tile group by
+// tile group) the same files as in memory; continued with --update-map the same as built from both;
+// its .ot the same bytes as the .ot written directly; a damaged tile refused in one line naming it.
 TEST(CliVoxel, UvxMapUnderAMemoryBudgetIsTheSameMap) {
   test::TempDir dir;
   write_rays(dir / "a.csv", csv_rays(800, 0.3, 17));
@@ -235,6 +235,10 @@ TEST(CliVoxel, UvxMapUnderAMemoryBudgetIsTheSameMap) {
                         dir.path().string() + " --json -o " + (dir / "paged.uvx").string());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_EQ(r.out.find("\"tiles_paged_out\": 0,"), std::string::npos) << r.out;
+    // Noisy-or's batches reach more tiles than fit: built tile group by tile group.
+    if (rule == "noisy-or") {
+      EXPECT_NE(r.out.find("\"most_tile_groups\""), std::string::npos);
+    }
     const auto mem = files_under(dir / "mem.uvx");
     EXPECT_GT(mem.size(), 3u);  // the manifest and tiles
     EXPECT_TRUE(mem == files_under(dir / "paged.uvx")) << rule;

@@ -1,8 +1,9 @@
 // Voxel maps over MPI ranks (umbra-mpi under mpirun): 2 and 4 ranks give the one-process map,
 // height raster and .uvx directory byte for byte under both update rules (rays crossing the
-// 256-voxel tiles in every direction), and so do 3 ranks on a simulated table read in shares
-// with position samples and 3 ranks continuing a map; an unreadable table is one line from rank
-// 0; a rank killed mid-run makes mpirun fail naming it, with no output.
+// 256-voxel tiles in every direction; noisy-or also tile group by tile group under a budget), and
+// so do 3 ranks on a simulated table read in shares with position samples and 3 ranks continuing a
+// map; an unreadable table is one line from rank 0; a rank killed mid-run makes mpirun fail naming
+// it, with no output.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -83,6 +84,16 @@ TEST_P(MpiVoxel, TwoAndFourRanksGiveTheOneProcessMapByteForByte) {
   }
   ASSERT_EQ(run(mpirun(4) + common + " -o " + (dir / "ranks4.uvx").string()), 0);
   EXPECT_TRUE(files_under(dir / "one.uvx") == files_under(dir / "ranks4.uvx"));
+  if (GetParam() != "noisy-or") return;
+  // Under a budget below a rank's share, each rank's batches go tile group by tile group, the
+  // ranks completing the rays' sums once per batch: the same map.
+  ASSERT_EQ(run(mpirun(2) + common + " --memory 16M --swap-dir " + dir.path().string() + " -o " +
+                (dir / "paged2.uvx").string() + " --json > " + (dir / "paged2.json").string()),
+            0);
+  EXPECT_TRUE(files_under(dir / "one.uvx") == files_under(dir / "paged2.uvx"));
+  const auto json = nlohmann::json::parse(file_bytes(dir / "paged2.json"));
+  ASSERT_TRUE(json.contains("most_tile_groups")) << json.dump();
+  EXPECT_GE(json.at("most_tile_groups").get<std::size_t>(), 2u);
 }
 
 INSTANTIATE_TEST_SUITE_P(Rules, MpiVoxel, ::testing::Values("noisy-or", "octomap"));

@@ -13,6 +13,7 @@
 #include "tests/test_backends.hpp"
 #include "tests/test_support.hpp"
 #include "voxel/accumulate.hpp"
+#include "voxel/tile_store.hpp"
 
 namespace umbra {
 namespace {
@@ -83,6 +84,32 @@ INSTANTIATE_TEST_SUITE_P(Rules, VoxelParity,
                          [](const auto& rule) {
                            return rule.param == voxel::UpdateRule::octomap ? "octomap" : "noisy_or";
                          });
+
+// Noisy-OR under a budget of a byte, each tile its own group (voxel/tile_groups.hpp): the
+// Vulkan kernel gathers each group's part of the rays' sums, then the deltas from the whole.
+TEST(VoxelParityTiles, VulkanGivesTheCpusNoisyOrMapTileGroupByTileGroup) {
+  std::unique_ptr<kernels::Backend> vulkan;
+  UMBRA_OPEN_BACKEND_OR_SKIP(vulkan, "vulkan");
+  const auto cpu = kernels::make_cpu_backend();
+  test::TempDir tmp;
+  const std::vector<VoxelRay> r = rays(6000, 23);
+  voxel::UpdateSettings s;
+  s.passes = 2;
+  s.batch_rays = 1500;
+  voxel::VoxelMap in_memory;
+  in_memory.volume.bounds = {{-60, -60, 0}, {120, 120, 60}};
+  voxel::accumulate_rays(in_memory, r, s, cpu->get<kernels::VoxelRayKernel>(), nullptr, nullptr);
+  voxel::VoxelMap grouped;
+  grouped.volume.bounds = in_memory.volume.bounds;
+  grouped.store = std::make_unique<voxel::TileStore>(1, tmp.path());
+  const voxel::UpdateStats st = voxel::accumulate_rays(
+      grouped, r, s, vulkan->get<kernels::VoxelRayKernel>(), nullptr, nullptr);
+  EXPECT_EQ(st.most_tile_groups, 4u);  // the box reaches 2 x 2 tiles of 256 m
+  grouped.store->load_all(grouped.bricks);
+  const auto a = dump(in_memory), b = dump(grouped);
+  ASSERT_GT(a.size(), 20000u);
+  EXPECT_TRUE(a == b);
+}
 
 std::string file_bytes(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);

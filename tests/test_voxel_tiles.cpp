@@ -206,6 +206,50 @@ TEST_P(VoxelPaging, AMapBuiltUnderABudgetHasTheBytesOfOneBuiltInMemory) {
   EXPECT_EQ(dump(paged.bricks), dump(memory.bricks));
 }
 
+// Street rays in no order: every batch reaches every tile, so the batch path would hold the
+// whole map at once. Under a third of it, noisy-OR's batches go tile group by tile group
+// (voxel/tile_groups.hpp): the bricks in memory stay within the budget, and the map, its
+// counts and its column evidence are those built in memory.
+TEST(VoxelPaging, ANoisyOrBatchOverAMapLargerThanTheBudgetGoesTileGroupByTileGroup) {
+  test::TempDir tmp;
+  const auto cpu = kernels::make_cpu_backend();
+  auto& kernel = cpu->get<kernels::VoxelRayKernel>();
+  const std::vector<VoxelRay> rays = test::street_rays(4000, 600, 21);
+  voxel::UpdateSettings s;
+  s.rule = voxel::UpdateRule::noisy_or;
+  s.passes = 2;
+  s.batch_rays = 2000;
+  voxel::VoxelMap memory = map_over(600, 0, {});
+  voxel::ColumnEvidence memory_columns;
+  memory_columns.reset(memory);
+  const voxel::UpdateStats in_memory =
+      voxel::accumulate_rays(memory, rays, s, kernel, &memory_columns, nullptr);
+  EXPECT_EQ(in_memory.most_tile_groups, 0u);
+  const std::size_t whole = voxel::TileStore::resident_bytes(memory.bricks);
+  const std::size_t budget = whole / 3;
+
+  voxel::VoxelMap paged = map_over(600, budget, tmp.path() / "swap");
+  voxel::ColumnEvidence paged_columns;
+  paged_columns.reset(paged);
+  const voxel::UpdateStats grouped =
+      voxel::accumulate_rays(paged, rays, s, kernel, &paged_columns, nullptr);
+  EXPECT_GE(grouped.most_tile_groups, 3u);
+  EXPECT_GE(grouped.tile_group_builds, 2u * 2 * 2 * 3);  // 2 halves, 2 batches, 2 passes
+  EXPECT_LE(paged.store->stats().peak_resident_bytes, budget);
+  EXPECT_GT(paged.store->stats().tiles_read, 0u);
+  EXPECT_EQ(grouped.voxel_updates, in_memory.voxel_updates);
+  EXPECT_EQ(grouped.voxels_touched, in_memory.voxels_touched);
+  EXPECT_EQ(paged_columns.rays, memory_columns.rays);
+  EXPECT_EQ(paged_columns.los, memory_columns.los);
+  EXPECT_EQ(paged_columns.blocked, memory_columns.blocked);
+
+  voxel::write_voxel_map_dir(memory, tmp.path() / "a.uvx");
+  voxel::write_voxel_map_dir(paged, tmp.path() / "b.uvx");
+  EXPECT_EQ(test::files_under(tmp.path() / "a.uvx"), test::files_under(tmp.path() / "b.uvx"));
+  paged.store->load_all(paged.bricks);
+  EXPECT_EQ(dump(paged.bricks), dump(memory.bricks));
+}
+
 INSTANTIATE_TEST_SUITE_P(Rules, VoxelPaging,
                          ::testing::Values(voxel::UpdateRule::octomap,
                                            voxel::UpdateRule::noisy_or));

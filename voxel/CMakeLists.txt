@@ -16,6 +16,7 @@ add_library(umbra_voxel
   rays.cpp
   accumulate.cpp
   tile_sweep.cpp
+  tile_groups.cpp
   octomap_io.cpp
   height_raster.cpp
   entropy_raster.cpp

@@ -2,11 +2,15 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <functional>
 
 #include "core/default_init_allocator.hpp"
 #include "core/elapsed.hpp"
@@ -14,6 +18,7 @@
 #include "core/progress.hpp"
 #include "kernels/host_workers.hpp"
 #include "kernels/voxel_common.h"
+#include "voxel/tile_groups.hpp"
 
 namespace umbra::voxel {
 namespace {
@@ -22,18 +27,20 @@ using Clock = SteadyClock;
 
 constexpr std::size_t kTraversalChunk = 256;  // rays per parallel traversal task
 
+// Returns the allocator's free pages to the system: between the tile groups of a batch, what
+// one group's lists freed would otherwise stay resident beside the next group's bricks.
+void give_back_free_memory() {
+#ifdef __GLIBC__
+  malloc_trim(0);
+#endif
+}
+
 // At most the incidences of rays [first, last): the DDA crosses at most a ray's Manhattan length
 // in voxels plus one voxel per axis.
 std::size_t incidence_bound(std::span<const VoxelRay> rays, std::size_t first, std::size_t last,
                             double resolution) {
   double bound = 0;
-  for (std::size_t r = first; r < last; ++r) {
-    const VoxelRay& ray = rays[r];
-    bound += (std::fabs(ray.end[0] - ray.origin[0]) + std::fabs(ray.end[1] - ray.origin[1]) +
-              std::fabs(ray.end[2] - ray.origin[2])) /
-                 resolution +
-             3;
-  }
+  for (std::size_t r = first; r < last; ++r) bound += ray_voxel_bound(rays[r], resolution);
   return static_cast<std::size_t>(bound) + 1;
 }
 
@@ -51,8 +58,9 @@ class BatchBuilder {
   void count_evidence(ColumnEvidence* evidence) { evidence_ = evidence; }
   // The batch's bricks are stamped with `batch` (least recently used tiles page out first).
   void stamp(std::uint32_t batch) { batch_ = batch; }
-  // Only the voxels of these tiles are kept (a rank's share of a map split over ranks).
-  void keep_only(const TileSharding* tiles) { tiles_ = tiles; }
+  // Only the voxels of the tiles keep() wants are kept (a rank's share of a map split over
+  // ranks, or a tile group's part of a batch); empty: every voxel.
+  void keep_only(std::function<bool(TileId)> keep) { keep_ = std::move(keep); }
 
   // `numbered`: number the batch's distinct voxels (batch()); else split each chunk's incidences
   // by partition as they are walked (map_batch(), on the map's own slots).
@@ -82,9 +90,10 @@ class BatchBuilder {
             const std::size_t last = std::min(rays.size(), (c + 1) * kTraversalChunk);
             // Room for the chunk's incidences up front: grown by doubling, these vectors are
             // copied at each step and fault in fresh pages (mapped and unmapped afresh under
-            // glibc's default mmap threshold), in every thread at once.
+            // glibc's default mmap threshold), in every thread at once. Not when only some
+            // tiles' voxels are kept: the whole rays' bound would then be mostly unused.
             const std::size_t bound =
-                incidence_bound(rays, c * kTraversalChunk, last, grid_.resolution());
+                keep_ ? 0 : incidence_bound(rays, c * kTraversalChunk, last, grid_.resolution());
             if (numbered)
               out.slots.reserve(bound);
             else
@@ -94,7 +103,7 @@ class BatchBuilder {
             std::size_t walked = 0;  // the chunk's incidences so far
             for (std::size_t r = c * kTraversalChunk; r < last; ++r) {
               grid_.ray_keys(rays[r].origin, rays[r].end, keys);
-              if (tiles_ != nullptr) drop_other_ranks(keys);
+              if (keep_) drop_unwanted_tiles(keys);
               if (keep_keys) out.keys.insert(out.keys.end(), keys.begin(), keys.end());
               out.lengths.push_back(static_cast<std::uint32_t>(keys.size()));
               for (const VoxelKey& k : keys) {
@@ -106,7 +115,7 @@ class BatchBuilder {
                     add_to_run(out, part_of(slot), slot, static_cast<std::uint32_t>(r), false);
                 } else {
                   // A chunk in new ground misses most of its incidences: room for the rest.
-                  if (out.missed.empty()) out.missed.reserve(bound > walked ? bound - walked : 1);
+                  if (out.missed.empty() && bound > walked) out.missed.reserve(bound - walked);
                   // Numbered: where its slot goes in the chunk's list; on the map: its ray.
                   out.missed.push_back(
                       {static_cast<std::uint32_t>(numbered ? out.slots.size() : r), k});
@@ -203,6 +212,20 @@ class BatchBuilder {
                       [&](std::size_t u) { values[globals_[u]] = beliefs_[u]; });
   }
   std::uint64_t newly_touched() const { return newly_touched_; }
+  // Gives back the memory of the batch's lists, once its values are written back: built tile
+  // group by tile group, the lists of different groups' chunks would otherwise each keep the
+  // largest size they ever had, more than any one group needs.
+  void release_lists() {
+    chunks_ = {};
+    global_slots_ = {};
+    local_slots_ = {};
+    part_lists_ = {};
+    part_beliefs_ = {};
+    globals_ = {};
+    beliefs_ = {};
+    bin_slots_ = {};
+    bin_index_ = {};
+  }
 
  private:
   // Voxels a batch's claims made known, and made touched.
@@ -299,7 +322,7 @@ class BatchBuilder {
     }
   }
 
-  void drop_other_ranks(std::vector<VoxelKey>& keys) const {
+  void drop_unwanted_tiles(std::vector<VoxelKey>& keys) const {
     // Consecutive voxels mostly share a tile.
     TileId last{~0u, ~0u};
     bool owned = false;
@@ -307,7 +330,7 @@ class BatchBuilder {
       const TileId t = TileSharding::tile_of_key(k);
       if (!(t == last)) {
         last = t;
-        owned = tiles_->owns(t);
+        owned = keep_(t);
       }
       return !owned;
     });
@@ -482,7 +505,7 @@ class BatchBuilder {
   OctomapGrid grid_;
   float initial_;
   ColumnEvidence* evidence_ = nullptr;
-  const TileSharding* tiles_ = nullptr;
+  std::function<bool(TileId)> keep_;
   std::vector<Chunk> chunks_;
   std::vector<std::size_t> chunk_first_;
   // Per incidence, each element written once per batch by the parallel steps: grown unwritten
@@ -573,6 +596,8 @@ void UpdateStats::add(const UpdateStats& o) {
   traverse_seconds += o.traverse_seconds;
   kernel_seconds += o.kernel_seconds;
   apply_seconds += o.apply_seconds;
+  tile_group_builds += o.tile_group_builds;
+  most_tile_groups = std::max(most_tile_groups, o.most_tile_groups);
 }
 
 UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
@@ -600,7 +625,114 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
   std::vector<std::uint64_t> batch_sums;
 
   BatchBuilder builder(map, settings.initial_log_odds());
-  if (share != nullptr) builder.keep_only(share->tiles);
+  // Split over ranks, this rank's tiles only.
+  std::function<bool(TileId)> rank_tiles;
+  if (share != nullptr) rank_tiles = [tiles = share->tiles](TileId t) { return tiles->owns(t); };
+  builder.keep_only(rank_tiles);
+  // Noisy-OR: each ray's inputs, and the deltas of the batch's voxels (zeroed, then summed by
+  // the kernel, then added to the beliefs the next batch sees).
+  const auto noisy_inputs = [&](std::span<const VoxelRay> batch_rays) {
+    ratio_minus_one.resize(batch_rays.size());
+    weight.resize(batch_rays.size());
+    for (std::size_t r = 0; r < batch_rays.size(); ++r) {
+      ratio_minus_one[r] =
+          static_cast<float>(std::exp(static_cast<double>(batch_rays[r].log_ratio)) - 1.0);
+      weight[r] = batch_rays[r].weight * pass_weight;
+    }
+    return kernels::NoisyOrRays{ratio_minus_one, weight};
+  };
+  const auto zero_deltas = [&] {
+    local_delta.resize(builder.globals().size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, local_delta.size(), 1 << 16),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        std::fill(local_delta.begin() + static_cast<std::ptrdiff_t>(range.begin()),
+                                  local_delta.begin() + static_cast<std::ptrdiff_t>(range.end()),
+                                  std::int64_t{0});
+                      });
+  };
+  const auto apply_deltas = [&] {
+    const auto globals = builder.globals();
+    const std::vector<float>& belief = builder.beliefs();
+    const std::span<float> values = map.bricks.values();
+    const double lo = map.clamp_min, hi = map.clamp_max;
+    tbb::parallel_for(std::size_t{0}, globals.size(), [&](std::size_t u) {
+      const double v = static_cast<double>(belief[u]) +
+                       static_cast<double>(local_delta[u]) / static_cast<double>(kVoxelFixedOne);
+      values[globals[u]] = static_cast<float>(std::clamp(v, lo, hi));
+    });
+  };
+  // Noisy-OR over a map larger than the budget: the batch tile group by tile group
+  // (voxel/tile_groups.hpp), every ray's sum gathered over the groups (and, split over ranks,
+  // completed with the other ranks' parts by `complete_sums`), then each group's deltas.
+  std::vector<std::uint64_t> whole_sums;
+  std::vector<std::vector<std::uint32_t>> group_picks;  // each group's rays, for both halves
+  std::vector<VoxelRay> group_rays;
+  const auto by_tile_groups =
+      [&](const TileGroups& groups, std::span<const VoxelRay> batch_rays, bool count_evidence,
+          const std::function<void(std::span<std::uint64_t>)>& complete_sums) {
+        const std::size_t budget = map.store->budget_bytes();
+        whole_sums.assign(batch_rays.size(), 0);
+        group_picks.resize(groups.size());
+        for (std::size_t g = 0; g < groups.size(); ++g)
+          groups.rays_of(g, batch_rays, group_picks[g]);
+        for (int half = 0; half < 2; ++half) {
+          if (half == 1 && complete_sums) complete_sums(whole_sums);
+          for (std::size_t k = 0; k < groups.size(); ++k) {
+            // The second half walks the groups back: the last group's tiles are still in memory.
+            const std::size_t g = half == 0 ? k : groups.size() - 1 - k;
+            const std::vector<std::uint32_t>& picked = group_picks[g];
+            if (picked.empty()) continue;
+            group_rays.resize(picked.size());
+            for (std::size_t j = 0; j < picked.size(); ++j) group_rays[j] = batch_rays[picked[j]];
+            const auto in_group = [&groups, g, &rank_tiles](TileId t) {
+              return groups.contains(g, t) && (!rank_tiles || rank_tiles(t));
+            };
+            map.store->make_room(map.bricks, budget - std::min(budget, groups.estimated_bytes(g)),
+                                 in_group);
+            builder.stamp(map.store->next_batch());
+            builder.keep_only(in_group);
+            builder.count_evidence(half == 0 && count_evidence ? evidence : nullptr);
+            auto t = Clock::now();
+            builder.build(group_rays);
+            stats.traverse_seconds += seconds_since(t);
+            map.store->after_group(map.bricks);
+            ++stats.tile_group_builds;
+            RestoreOnThrow restore(builder);
+            t = Clock::now();
+            if (half == 1) zero_deltas();
+            // First half: this group's part of each ray's sum; second: the whole ray's sum back.
+            const kernels::RaySumExchange exchange = [&](std::span<std::uint32_t> sums) {
+              for (std::size_t j = 0; j < sums.size(); ++j) {
+                std::uint64_t& whole = whole_sums[picked[j]];
+                if (half == 0)
+                  whole += sums[j];
+                else
+                  sums[j] =
+                      static_cast<std::uint32_t>(std::min<std::uint64_t>(whole, kVoxelRaySumCap));
+              }
+              return half == 1;
+            };
+            kernel.noisy_or(
+                builder.batch(), noisy_inputs(group_rays), builder.beliefs(),
+                half == 1 ? std::span<std::int64_t>(local_delta) : std::span<std::int64_t>(),
+                &exchange);
+            stats.kernel_seconds += seconds_since(t);
+            t = Clock::now();
+            if (half == 0) {
+              builder.put_back_values();  // nothing changed: the first half gathers sums
+            } else {
+              stats.voxel_updates += builder.batch().slots.size();
+              apply_deltas();
+            }
+            restore.dismiss();
+            builder.release_lists();
+            give_back_free_memory();
+            stats.apply_seconds += seconds_since(t);
+          }
+        }
+        builder.keep_only(rank_tiles);
+        stats.most_tile_groups = std::max(stats.most_tile_groups, groups.size());
+      };
   // The run's batches (all ranks' rays), each this rank's rays [held_first, held_end) of it.
   const std::uint64_t total = share != nullptr ? share->total_rays : rays.size();
   for (int pass = 0; pass < passes; ++pass) {
@@ -614,16 +746,23 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
       else
         while (held_end < rays.size() && share->index[held_end] < last) ++held_end;
       const auto batch_rays = rays.subspan(held_first, held_end - held_first);
-      // Completes this rank's ray sums with the other ranks' parts of the same rays.
-      const kernels::RaySumExchange exchange = [&](std::span<std::uint32_t> sums) {
+      // Completes this rank's sums of its held rays (32-bit from a kernel, 64-bit gathered over
+      // tile groups) with the other ranks' parts of the same rays: the one collective of a
+      // batch, which every rank calls once whether or not it goes by tile groups.
+      const auto over_ranks = [&](auto sums) {
+        using Sum = typename decltype(sums)::value_type;
         batch_sums.assign(static_cast<std::size_t>(last - first), 0);
         for (std::size_t j = 0; j < sums.size(); ++j)
           batch_sums[static_cast<std::size_t>(share->index[held_first + j] - first)] = sums[j];
         share->group->sum(batch_sums);
         for (std::size_t j = 0; j < sums.size(); ++j)
-          sums[j] = static_cast<std::uint32_t>(std::min<std::uint64_t>(
+          sums[j] = static_cast<Sum>(std::min<std::uint64_t>(
               batch_sums[static_cast<std::size_t>(share->index[held_first + j] - first)],
               kVoxelRaySumCap));
+      };
+      const kernels::RaySumExchange exchange = [&](std::span<std::uint32_t> sums) {
+        over_ranks(sums);
+        return true;
       };
       const auto advance = [&] {
         if (progress != nullptr) progress->advance(last - first);
@@ -632,6 +771,19 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
         if (noisy && share != nullptr) exchange({});
         advance();
         continue;
+      }
+      if (noisy && map.store->budget_bytes() > 0) {
+        const TileGroups groups(map, map.store->tile_bytes(map.bricks), batch_rays, pass == 0,
+                                map.store->budget_bytes() / 2, rank_tiles);
+        if (groups.size() > 1) {
+          std::function<void(std::span<std::uint64_t>)> other_ranks;
+          if (share != nullptr)
+            other_ranks = [&](std::span<std::uint64_t> sums) { over_ranks(sums); };
+          by_tile_groups(groups, batch_rays, pass == 0, other_ranks);
+          builder.count_evidence(pass == 0 ? evidence : nullptr);
+          advance();
+          continue;
+        }
       }
       map.store->between_batches(map.bricks);
       builder.stamp(map.store->next_batch());
@@ -652,42 +804,20 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
         advance();
         continue;
       }
-      const auto globals = builder.globals();
       const kernels::VoxelRayBatch batch = builder.batch();
       stats.voxel_updates += batch.slots.size();
-      std::span<float> values = map.bricks.values();
       std::vector<float>& belief = builder.beliefs();
       // The map holds the batch's numbers in its voxels' values until they are written back.
       RestoreOnThrow restore(builder);
 
       t = Clock::now();
       if (noisy) {
-        ratio_minus_one.resize(batch_rays.size());
-        weight.resize(batch_rays.size());
-        for (std::size_t r = 0; r < batch_rays.size(); ++r) {
-          ratio_minus_one[r] =
-              static_cast<float>(std::exp(static_cast<double>(batch_rays[r].log_ratio)) - 1.0);
-          weight[r] = batch_rays[r].weight * pass_weight;
-        }
-        local_delta.resize(globals.size());
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, globals.size(), 1 << 16),
-                          [&](const tbb::blocked_range<std::size_t>& range) {
-                            std::fill(
-                                local_delta.begin() + static_cast<std::ptrdiff_t>(range.begin()),
-                                local_delta.begin() + static_cast<std::ptrdiff_t>(range.end()),
-                                std::int64_t{0});
-                          });
-        kernel.noisy_or(batch, {ratio_minus_one, weight}, belief, local_delta,
+        zero_deltas();
+        kernel.noisy_or(batch, noisy_inputs(batch_rays), belief, local_delta,
                         share != nullptr ? &exchange : nullptr);
         stats.kernel_seconds += seconds_since(t);
         t = Clock::now();
-        // The batch's deltas, summed exactly, move the beliefs the next batch sees.
-        const double lo = map.clamp_min, hi = map.clamp_max;
-        tbb::parallel_for(std::size_t{0}, globals.size(), [&](std::size_t u) {
-          const double v = static_cast<double>(belief[u]) + static_cast<double>(local_delta[u]) /
-                                                                static_cast<double>(kVoxelFixedOne);
-          values[globals[u]] = static_cast<float>(std::clamp(v, lo, hi));
-        });
+        apply_deltas();
       } else {
         update.resize(batch_rays.size());
         for (std::size_t r = 0; r < batch_rays.size(); ++r)

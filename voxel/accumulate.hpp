@@ -65,6 +65,11 @@ struct UpdateStats {
   std::uint64_t voxels_touched = 0;
   int passes = 0;
   double traverse_seconds = 0, kernel_seconds = 0, apply_seconds = 0;
+  // Noisy-OR batches over a map larger than the budget, built tile group by tile group
+  // (voxel/tile_groups.hpp): group builds (two a group with rays and batch), the most groups a
+  // batch had.
+  std::uint64_t tile_group_builds = 0;
+  std::size_t most_tile_groups = 0;
   void add(const UpdateStats& other);
 };
 
@@ -78,8 +83,11 @@ struct RankShare {
   RankGroup* group = nullptr;
 };
 
-// Applies `rays` to `map` (its rule and clamping set from `settings`). `evidence`, when given,
-// is added to; `progress` advances by a ray per ray and pass (of the whole run's, with a share).
+// Applies `rays` to `map` (its rule and clamping set from `settings`). Under a budget
+// (map.store's), a noisy-OR batch whose tiles would not fit it is applied tile group by tile
+// group (voxel/tile_groups.hpp): the same values, the bricks in memory near the budget. `evidence`,
+// when given, is added to; `progress` advances by a ray per ray and pass (of the whole run's, with
+// a share).
 UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
                             const UpdateSettings& settings, kernels::VoxelRayKernel& kernel,
                             ColumnEvidence* evidence, Progress* progress,

@@ -465,6 +465,10 @@ std::string VoxelSummary::json(const VoxelJob& job) const {
   doc["tiles_paged_out"] = tiles.tiles_paged_out;
   doc["tiles_read"] = tiles.tiles_read;
   doc["peak_resident_bytes"] = tiles.peak_resident_bytes;
+  if (update.tile_group_builds > 0) {
+    doc["tile_group_builds"] = update.tile_group_builds;
+    doc["most_tile_groups"] = update.most_tile_groups;
+  }
   if (order == RayOrder::tiles) {
     doc["tiles_built"] = tiles_built;
     doc["ray_pieces"] = ray_pieces;

@@ -43,7 +43,7 @@ class CpuVoxelRayKernel final : public VoxelRayKernel {
       }
       ray_sum_[r] = sum;
     });
-    if (exchange != nullptr) (*exchange)(ray_sum_);
+    if (exchange != nullptr && !(*exchange)(ray_sum_)) return;
     // Rays in parallel, each voxel's delta into its own incidence: no write conflicts.
     each_ray([&](std::size_t r) { ray_deltas(batch, rays, r); });
     // The sum per voxel, in integers (any order gives the same): each worker its own voxels' bin,

@@ -123,7 +123,7 @@ class VulkanVoxelRayKernel final : public VoxelRayKernel {
                           std::memcpy(reinterpret_cast<std::byte*>(sums_.data()) + first, staging,
                                       bytes);
                         });
-      (*exchange)(sums_);
+      if (!(*exchange)(sums_)) return;
       upload(*device_, ray_sum_, std::span<const std::uint32_t>(sums_));
       push.mode = 2;
       device_->dispatch(*noisy_pipeline_, noisy_bindings_, &push, sizeof push, groups(r), 1);
