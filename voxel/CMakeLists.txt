@@ -14,6 +14,8 @@ add_library(umbra_voxel
   voxel_map.cpp
   sensor_model.cpp
   rays.cpp
+  batch_builder.cpp
+  noisy_or_batches.cpp
   accumulate.cpp
   tile_sweep.cpp
   tile_groups.cpp
