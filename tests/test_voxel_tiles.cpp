@@ -250,6 +250,72 @@ TEST(VoxelPaging, ANoisyOrBatchOverAMapLargerThanTheBudgetGoesTileGroupByTileGro
   EXPECT_EQ(dump(paged.bricks), dump(memory.bricks));
 }
 
+// Rays 5 999 voxels long through voxels held at -3.0935 log-odds (softplus 0.04434): each ray's
+// softplus sum, 266 log-odds, is over kVoxelRaySumCap (2^31 fixed-point units, 128 log-odds) and
+// just over 32 bits (256), while each tile group's part (a tile is 256 voxels: ~11 log-odds) is
+// far under the cap. Gathered over 12 or more groups the sums must saturate as the whole
+// batch's do (summed in 32 bits they would wrap to ~10 log-odds, and every ray would clear or
+// blame its voxels): the map is the one built in memory, and every voxel keeps its value, since
+// a ray whose other voxels surely hold a blocker says nothing of any one of them.
+TEST(VoxelPaging, RaySumsThatSaturateOnlyOverSeveralTileGroupsGiveTheMapBuiltInMemory) {
+  test::TempDir tmp;
+  const auto cpu = kernels::make_cpu_backend();
+  auto& kernel = cpu->get<kernels::VoxelRayKernel>();
+  const auto long_box = [&] {
+    voxel::VoxelMap map;
+    map.volume.bounds = {{0, 0, 0}, {6000, 16, 16}};
+    map.volume.resolution = 1.0;
+    map.store = std::make_unique<voxel::TileStore>(0, tmp.path() / "swap");
+    return map;
+  };
+  // Along x at every (y, z) of the box, half saying free, half blocked; in 50 m pieces first,
+  // which make every voxel known (and no brick uniform), then whole.
+  std::vector<VoxelRay> pieces, rays;
+  for (int y = 0; y < 16; ++y)
+    for (int z = 0; z < 16; ++z) {
+      VoxelRay r;
+      r.log_ratio = (y + z) % 2 == 0 ? 1.5f : -2.0f;
+      for (int x = 0; x < 6000; x += 50) {
+        r.origin = {x + 0.5f, y + 0.5f, z + 0.5f};
+        r.end = {x + 50.5f, y + 0.5f, z + 0.5f};
+        pieces.push_back(r);
+      }
+      r.origin = {0.5f, y + 0.5f, z + 0.5f};
+      r.end = {5999.5f, y + 0.5f, z + 0.5f};
+      rays.push_back(r);
+    }
+  voxel::UpdateSettings s;
+  s.rule = voxel::UpdateRule::noisy_or;
+  s.passes = 1;
+  constexpr float kBelief = -3.0935f;
+  const auto saturated = [&] {
+    voxel::VoxelMap map = long_box();
+    voxel::accumulate_rays(map, pieces, s, kernel, nullptr, nullptr);
+    EXPECT_EQ(map.bricks.uniform_bricks(), 0u);
+    EXPECT_EQ(map.bricks.known_voxels(), 6000u * 16 * 16);
+    for (float& v : map.bricks.values()) v = kBelief;
+    return map;
+  };
+  voxel::VoxelMap memory = saturated();
+  voxel::VoxelMap paged = saturated();
+  const std::size_t budget = voxel::TileStore::resident_bytes(memory.bricks) / 12;
+  paged.store = std::make_unique<voxel::TileStore>(budget, tmp.path() / "swap");
+
+  voxel::accumulate_rays(memory, rays, s, kernel, nullptr, nullptr);
+  const voxel::UpdateStats grouped =
+      voxel::accumulate_rays(paged, rays, s, kernel, nullptr, nullptr);
+  EXPECT_GE(grouped.most_tile_groups, 12u);
+  EXPECT_GT(paged.store->stats().tiles_paged_out, 0u);
+  paged.store->load_all(paged.bricks);
+  const auto values = dump(memory.bricks);
+  EXPECT_TRUE(dump(paged.bricks) == values);  // (1.5 M voxels: not printed)
+  std::uint32_t bits;
+  std::memcpy(&bits, &kBelief, sizeof bits);
+  std::size_t kept = 0;
+  for (const auto& [key, value] : values) kept += value == bits;
+  EXPECT_EQ(kept, values.size());
+}
+
 INSTANTIATE_TEST_SUITE_P(Rules, VoxelPaging,
                          ::testing::Values(voxel::UpdateRule::octomap,
                                            voxel::UpdateRule::noisy_or));
