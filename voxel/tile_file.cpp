@@ -94,10 +94,22 @@ std::uint32_t crc32_of(std::string_view bytes) {
 }
 
 std::string read_whole_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) fail("{}: cannot open", path.string());
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) fail("{}: read error", path.string());
+  const std::streamoff size = in.tellg();
+  if (size < 0) {  // not a regular file: read to its end
+    in.clear();
+    in.seekg(0);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (in.bad()) fail("{}: read error", path.string());
+    return bytes;
+  }
+  // In one read (a tile is megabytes: not a character at a time).
+  std::string bytes(static_cast<std::size_t>(size), '\0');
+  in.seekg(0);
+  in.read(bytes.data(), size);
+  if (in.bad() || in.gcount() != size)
+    fail("{}: read error at byte {} of {}", path.string(), in.gcount(), size);
   return bytes;
 }
 
@@ -174,16 +186,16 @@ void encode_tile_into(std::string& payload, const BrickMap& map, TileId tile,
     }
     if (with_touched)
       for (const std::uint64_t w : map.touched_mask(b)) put(payload, w);
-    // Only the known voxels' values, in voxel order.
+    // Only the known voxels' values, in voxel order (by the mask's set bits: a city map's
+    // bricks know a tenth of their voxels).
     const std::span<const float> v = map.brick_values(b);
     std::size_t n = 0;
-    for (int i = 0; i < BrickMap::kBrickVoxels; ++i) {
-      const float value = v[static_cast<std::size_t>(i)];
-      const std::size_t bit = (known[static_cast<std::size_t>(i >> 6)] >> (i & 63)) & 1u;
-      known_values[n] = value;
-      n += bit;
-      occupied += bit & static_cast<std::size_t>(value >= 0.0f);
-    }
+    for (std::size_t w = 0; w < known.size(); ++w)
+      for (std::uint64_t bits = known[w]; bits != 0; bits &= bits - 1) {
+        const float value = v[w * 64 + static_cast<std::size_t>(std::countr_zero(bits))];
+        known_values[n++] = value;
+        occupied += static_cast<std::size_t>(value >= 0.0f);
+      }
     payload.append(reinterpret_cast<const char*>(known_values.data()), n * sizeof(float));
   }
   const std::string_view body = std::string_view(payload).substr(kHeaderBytes);
@@ -286,8 +298,11 @@ TileSummary decode_tile(std::string_view bytes, const std::string& source, Brick
       for (std::uint64_t& w : touched) w = r.get<std::uint64_t>();
     float packed[BrickMap::kBrickVoxels];
     r.copy(packed, static_cast<std::size_t>(count) * sizeof(float));
-    for (int v = 0, k = 0; v < BrickMap::kBrickVoxels; ++v)
-      values[v] = (known[v >> 6] >> (v & 63)) & 1u ? packed[k++] : 0.0f;
+    std::fill(std::begin(values), std::end(values), 0.0f);
+    int k = 0;
+    for (std::size_t w = 0; w < known.size(); ++w)
+      for (std::uint64_t bits = known[w]; bits != 0; bits &= bits - 1)
+        values[w * 64 + static_cast<std::size_t>(std::countr_zero(bits))] = packed[k++];
     into.insert_dense(key, values, known, touched);
   }
   if (r.pos() != bytes.size())
@@ -295,7 +310,11 @@ TileSummary decode_tile(std::string_view bytes, const std::string& source, Brick
          r.pos());
   if (known_voxels != h.known_voxels)
     fail("{}: holds {} known voxels, its header says {}", source, known_voxels, h.known_voxels);
-  return {tile, known_voxels, h.dense, h.uniform, crc32_of(bytes)};
+  // The file's CRC from its two parts' (zlib's crc32_combine): the payload's is known.
+  const auto file_crc = static_cast<std::uint32_t>(
+      crc32_combine(crc32_of(bytes.substr(0, kHeaderBytes)), h.payload_crc,
+                    static_cast<z_off_t>(h.payload_bytes)));
+  return {tile, known_voxels, h.dense, h.uniform, file_crc};
 }
 
 }  // namespace umbra::voxel
