@@ -25,7 +25,7 @@ std::size_t incidence_bound(std::span<const VoxelRay> rays, std::size_t first, s
 
 }  // namespace
 
-void BatchBuilder::build(std::span<const VoxelRay> rays, bool numbered) {
+void BatchBuilder::build(std::span<const VoxelRay> rays, bool numbered, const RayKeys* keys_of) {
   const std::size_t chunks = (rays.size() + kTraversalChunk - 1) / kTraversalChunk;
   if (chunks_.size() < chunks) chunks_.resize(chunks);
   // One worker takes the incidences in batch order; several take theirs from bins or runs.
@@ -62,8 +62,12 @@ void BatchBuilder::build(std::span<const VoxelRay> rays, bool numbered) {
       out.lengths.reserve(last - c * kTraversalChunk);
       std::size_t walked = 0;  // the chunk's incidences so far
       for (std::size_t r = c * kTraversalChunk; r < last; ++r) {
-        grid_.ray_keys(rays[r].origin, rays[r].end, keys);
-        if (keep_) drop_unwanted_tiles(keys);
+        if (keys_of != nullptr) {
+          (*keys_of)(r, keys);
+        } else {
+          grid_.ray_keys(rays[r].origin, rays[r].end, keys);
+          if (keep_) drop_unwanted_tiles(keys);
+        }
         if (keep_keys) out.keys.insert(out.keys.end(), keys.begin(), keys.end());
         out.lengths.push_back(static_cast<std::uint32_t>(keys.size()));
         for (const VoxelKey& k : keys) {

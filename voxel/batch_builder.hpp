@@ -35,9 +35,15 @@ class BatchBuilder {
   // ranks, or a tile group's part of a batch); empty: every voxel.
   void keep_only(std::function<bool(TileId)> keep) { keep_ = std::move(keep); }
 
+  // The voxels of ray r of a build, in order, as ray_keys and keep_only() give them, from a
+  // source that has walked the rays before (voxel/noisy_or_batches.hpp's pieces).
+  using RayKeys = std::function<void(std::size_t r, std::vector<VoxelKey>& keys)>;
+
   // `numbered`: number the batch's distinct voxels (batch()); else split each chunk's incidences
-  // by partition as they are walked (map_batch(), on the map's own slots).
-  void build(std::span<const VoxelRay> rays, bool numbered = true);
+  // by partition as they are walked (map_batch(), on the map's own slots). `keys_of` (null: each
+  // ray walked here, then keep_only()'s filter) gives each ray's voxels.
+  void build(std::span<const VoxelRay> rays, bool numbered = true,
+             const RayKeys* keys_of = nullptr);
   // The batch on the map's own slots: each chunk's incidences split by worker (runs; the per-ray
   // list is left empty).
   kernels::VoxelRayBatch map_batch() const { return {ray_first_, {}, {}, runs_, parts_}; }

@@ -8,9 +8,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "core/elapsed.hpp"
 #include "kernels/voxel_common.h"
+#include "voxel/octomap_ray.hpp"
+#include "voxel/ranks.hpp"
 
 namespace umbra::voxel {
 namespace {
@@ -29,6 +32,37 @@ NoisyOrBatches::NoisyOrBatches(VoxelMap& map, BatchBuilder& builder,
                                kernels::VoxelRayKernel& kernel, float pass_weight,
                                UpdateStats& stats)
     : map_(map), builder_(builder), kernel_(kernel), pass_weight_(pass_weight), stats_(stats) {}
+
+void NoisyOrBatches::cut_into_pieces(std::span<const VoxelRay> rays) {
+  const OctomapGrid grid = map_.grid();
+  constexpr std::size_t kChunk = 256;
+  const std::size_t chunks = (rays.size() + kChunk - 1) / kChunk;
+  std::vector<std::vector<RayPiece>> parts(chunks);
+  piece_first_.assign(rays.size() + 1, 0);
+  tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
+    std::vector<RayPiece>& out = parts[c];
+    const std::size_t last = std::min(rays.size(), (c + 1) * kChunk);
+    for (std::size_t r = c * kChunk; r < last; ++r) {
+      OctomapRayWalk walk(grid, rays[r].origin, rays[r].end);
+      if (walk.empty()) continue;  // OctoMap's ray crosses no voxel
+      const std::size_t first = out.size();
+      out.push_back({TileSharding::tile_of_key(walk.key()), {}, 1});
+      while (walk.next()) {
+        if (walk.last_axis() != 2) {  // a step in z stays in its tile
+          const TileId t = TileSharding::tile_of_key(walk.key());
+          if (!(t == out.back().tile)) out.push_back({t, walk.steps(), 0});
+        }
+        ++out.back().voxels;
+      }
+      piece_first_[r + 1] = static_cast<std::uint32_t>(out.size() - first);
+    }
+  });
+  for (std::size_t r = 0; r < rays.size(); ++r) piece_first_[r + 1] += piece_first_[r];
+  pieces_.clear();
+  pieces_.reserve(piece_first_.back());
+  for (const std::vector<RayPiece>& part : parts)
+    pieces_.insert(pieces_.end(), part.begin(), part.end());
+}
 
 kernels::NoisyOrRays NoisyOrBatches::inputs(std::span<const VoxelRay> rays) {
   ratio_minus_one_.resize(rays.size());
@@ -83,6 +117,9 @@ void NoisyOrBatches::update_by_tile_groups(const TileGroups& groups, std::span<c
                                            const CompleteSums& complete_sums,
                                            const std::function<bool(TileId)>& rank_tiles) {
   const std::size_t budget = map_.store->budget_bytes();
+  const auto cut = SteadyClock::now();
+  cut_into_pieces(rays);
+  stats_.traverse_seconds += seconds_since(cut);
   whole_sums_.assign(rays.size(), 0);
   group_picks_.resize(groups.size());
   for (std::size_t g = 0; g < groups.size(); ++g) groups.rays_of(g, rays, group_picks_[g]);
@@ -113,8 +150,36 @@ void NoisyOrBatches::update_group(const std::function<bool(TileId)>& in_group, s
   builder_.stamp(map_.store->next_batch());
   builder_.keep_only(in_group);
   builder_.count_evidence(evidence);
+  // The group's pieces of each ray, walked on from one piece to the next one in the group.
+  const OctomapGrid grid = map_.grid();
+  const BatchBuilder::RayKeys keys_of = [&](std::size_t j, std::vector<VoxelKey>& keys) {
+    keys.clear();
+    const VoxelRay& ray = group_rays_[j];
+    const std::uint32_t r = picked[j];
+    std::optional<OctomapRayWalk> walk;
+    bool walking = false;  // the walk stands on the last voxel of the piece before
+    for (std::uint32_t k = piece_first_[r]; k < piece_first_[r + 1]; ++k) {
+      const RayPiece& piece = pieces_[k];
+      if (!in_group(piece.tile)) {
+        walking = false;
+        continue;
+      }
+      if (walking) {
+        walk->next();
+      } else {
+        walk.emplace(grid, ray.origin, ray.end);
+        walk->skip(piece.steps);
+      }
+      keys.push_back(walk->key());
+      for (std::uint32_t i = 1; i < piece.voxels; ++i) {
+        walk->next();
+        keys.push_back(walk->key());
+      }
+      walking = true;
+    }
+  };
   auto t = SteadyClock::now();
-  builder_.build(group_rays_);
+  builder_.build(group_rays_, /*numbered=*/true, &keys_of);
   stats_.traverse_seconds += seconds_since(t);
   map_.store->after_group(map_.bricks);
   ++stats_.tile_group_builds;

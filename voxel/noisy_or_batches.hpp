@@ -12,6 +12,8 @@
 #include "kernels/voxel_ray_kernel.hpp"
 #include "voxel/accumulate.hpp"
 #include "voxel/batch_builder.hpp"
+#include "voxel/octomap_ray.hpp"
+#include "voxel/ranks.hpp"
 #include "voxel/tile_groups.hpp"
 
 namespace umbra::voxel {
@@ -37,6 +39,15 @@ class NoisyOrBatches {
                              const std::function<bool(TileId)>& rank_tiles);
 
  private:
+  // Where each of the batch's rays enters an x/y tile (the steps its walk had taken there) and
+  // how many voxels it crosses there: a group's build walks only the pieces in its tiles
+  // (OctomapRayWalk::skip: the very voxels of the whole walk), not every ray whole.
+  struct RayPiece {
+    TileId tile;
+    OctomapRayWalk::Steps steps{};
+    std::uint32_t voxels = 0;
+  };
+  void cut_into_pieces(std::span<const VoxelRay> rays);
   kernels::NoisyOrRays inputs(std::span<const VoxelRay> rays);
   void zero_deltas();
   void apply_deltas();
@@ -57,6 +68,8 @@ class NoisyOrBatches {
   std::vector<std::uint64_t> whole_sums_;        // per ray of the batch, over the tile groups
   std::vector<std::vector<std::uint32_t>> group_picks_;  // each group's rays, for both halves
   std::vector<VoxelRay> group_rays_;
+  std::vector<RayPiece> pieces_;            // the batch's, ray by ray, in walk order
+  std::vector<std::uint32_t> piece_first_;  // per ray of the batch, + 1
 };
 
 }  // namespace umbra::voxel
