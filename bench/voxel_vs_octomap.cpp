@@ -17,6 +17,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <functional>
 #include <map>
@@ -205,9 +206,34 @@ void dda(const std::vector<voxel::VoxelRay>& rays) {
 int main(int argc, char** argv) {
   std::vector<std::size_t> sizes;
   int repeats = 3;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (std::string(argv[i]) == "--rays") sizes.push_back(std::stoul(argv[i + 1]));
-    if (std::string(argv[i]) == "--repeat") repeats = std::max(1, std::stoi(argv[i + 1]));
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--help" || arg == "-h") {
+      std::printf(
+          "voxel_vs_octomap [--rays N]... [--repeat R]\n"
+          "  umbra's voxel ray accumulation against liboctomap on the same rays, alternated A/B\n"
+          "  (docs/benchmarks.md). --rays: a ray set's size, repeatable (default 100000 and\n"
+          "  1000000); --repeat: alternated runs per set, the medians reported (default 3).\n");
+      return 0;
+    }
+    std::size_t value = 0;
+    const bool takes_value = arg == "--rays" || arg == "--repeat";
+    if (takes_value && i + 1 < argc) {
+      const char* text = argv[++i];
+      char* end = nullptr;
+      value = std::strtoul(text, &end, 10);
+      if (end == text || *end != '\0' || value == 0) {
+        std::fprintf(stderr, "voxel_vs_octomap: %s wants a positive whole number, not '%s'\n",
+                     arg.c_str(), text);
+        return 2;
+      }
+    } else {
+      std::fprintf(stderr, "voxel_vs_octomap: %s '%s' (--help lists the options)\n",
+                   takes_value ? "no value after" : "unknown argument", arg.c_str());
+      return 2;
+    }
+    if (arg == "--rays") sizes.push_back(value);
+    if (arg == "--repeat") repeats = static_cast<int>(std::min<std::size_t>(value, 1000));
   }
   if (sizes.empty()) sizes = {100000, 1000000};
   tune_allocator_for_tiles();  // the allocator settings of the umbra process
