@@ -150,7 +150,6 @@ UpdateStats accumulate_rays(VoxelMap& map, std::span<const VoxelRay> rays,
             other_ranks = [&](std::span<std::uint64_t> sums) { over_ranks(sums); };
           noisy_or.update_by_tile_groups(groups, batch_rays, pass_evidence, other_ranks,
                                          rank_tiles);
-          builder.count_evidence(pass_evidence);
           advance();
           continue;
         }

@@ -51,9 +51,12 @@ void BatchBuilder::build(std::span<const VoxelRay> rays, bool numbered, const Ra
       // Room for the chunk's incidences up front: grown by doubling, these vectors are
       // copied at each step and fault in fresh pages (mapped and unmapped afresh under
       // glibc's default mmap threshold), in every thread at once. Not when only some
-      // tiles' voxels are kept: the whole rays' bound would then be mostly unused.
+      // tiles' voxels are kept, or given (a tile group's pieces): the whole rays' bound would
+      // then be mostly unused.
       const std::size_t bound =
-          keep_ ? 0 : incidence_bound(rays, c * kTraversalChunk, last, grid_.resolution());
+          keep_ || keys_of != nullptr
+              ? 0
+              : incidence_bound(rays, c * kTraversalChunk, last, grid_.resolution());
       if (numbered)
         out.slots.reserve(bound);
       else

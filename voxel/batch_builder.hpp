@@ -32,11 +32,11 @@ class BatchBuilder {
   // The batch's bricks are stamped with `batch` (least recently used tiles page out first).
   void stamp(std::uint32_t batch) { batch_ = batch; }
   // Only the voxels of the tiles keep() wants are kept (a rank's share of a map split over
-  // ranks, or a tile group's part of a batch); empty: every voxel.
+  // ranks); empty: every voxel. Not applied to voxels a build's `keys_of` gives.
   void keep_only(std::function<bool(TileId)> keep) { keep_ = std::move(keep); }
 
-  // The voxels of ray r of a build, in order, as ray_keys and keep_only() give them, from a
-  // source that has walked the rays before (voxel/noisy_or_batches.hpp's pieces).
+  // The voxels of ray r of a build that the build keeps, in ray order, from a source that has
+  // walked the rays before (voxel/noisy_or_batches.hpp: a tile group's pieces).
   using RayKeys = std::function<void(std::size_t r, std::vector<VoxelKey>& keys)>;
 
   // `numbered`: number the batch's distinct voxels (batch()); else split each chunk's incidences

@@ -121,8 +121,16 @@ void NoisyOrBatches::update_by_tile_groups(const TileGroups& groups, std::span<c
   cut_into_pieces(rays);
   stats_.traverse_seconds += seconds_since(cut);
   whole_sums_.assign(rays.size(), 0);
+  // Each group's rays: those with a piece in its tiles (and this rank's), in batch order.
   group_picks_.resize(groups.size());
-  for (std::size_t g = 0; g < groups.size(); ++g) groups.rays_of(g, rays, group_picks_[g]);
+  for (std::vector<std::uint32_t>& picked : group_picks_) picked.clear();
+  for (std::uint32_t r = 0; r < rays.size(); ++r)
+    for (std::uint32_t k = piece_first_[r]; k < piece_first_[r + 1]; ++k) {
+      const TileId tile = pieces_[k].tile;
+      const std::size_t g = groups.group_of(tile);
+      if (g == groups.size() || (rank_tiles && !rank_tiles(tile))) continue;
+      if (group_picks_[g].empty() || group_picks_[g].back() != r) group_picks_[g].push_back(r);
+    }
   for (int half = 0; half < 2; ++half) {
     if (half == 1 && complete_sums) complete_sums(whole_sums_);
     for (std::size_t k = 0; k < groups.size(); ++k) {
@@ -136,7 +144,7 @@ void NoisyOrBatches::update_by_tile_groups(const TileGroups& groups, std::span<c
                    rays, half == 0, half == 0 ? evidence : nullptr);
     }
   }
-  builder_.keep_only(rank_tiles);
+  builder_.count_evidence(evidence);
   stats_.most_tile_groups = std::max(stats_.most_tile_groups, groups.size());
 }
 
@@ -148,7 +156,6 @@ void NoisyOrBatches::update_group(const std::function<bool(TileId)>& in_group, s
   for (std::size_t j = 0; j < picked.size(); ++j) group_rays_[j] = rays[picked[j]];
   map_.store->make_room(map_.bricks, room, in_group);
   builder_.stamp(map_.store->next_batch());
-  builder_.keep_only(in_group);
   builder_.count_evidence(evidence);
   // The group's pieces of each ray, walked on from one piece to the next one in the group.
   const OctomapGrid grid = map_.grid();

@@ -90,27 +90,4 @@ TileGroups::TileGroups(const VoxelMap& map,
   bytes_.push_back(static_cast<std::size_t>(sum));
 }
 
-void TileGroups::rays_of(std::size_t group, std::span<const VoxelRay> rays,
-                         std::vector<std::uint32_t>& out) const {
-  out.clear();
-  const std::int64_t a = first_[group], b = first_[group + 1] - 1;
-  const std::int64_t y_lo = a / tiles_x_, y_hi = b / tiles_x_;
-  const std::int64_t x_lo = y_lo == y_hi ? a % tiles_x_ : 0;
-  const std::int64_t x_hi = y_lo == y_hi ? b % tiles_x_ : tiles_x_ - 1;
-  // The rectangle in tile coordinates, widened by a voxel (OctoMap's float keys at the edges).
-  const double m = 1.0 / kVoxelsPerTileSide;
-  const double rx0 = double(first_x_ + x_lo) - m, rx1 = double(first_x_ + x_hi + 1) + m;
-  const double ry0 = double(first_y_ + y_lo) - m, ry1 = double(first_y_ + y_hi + 1) + m;
-  for (std::size_t r = 0; r < rays.size(); ++r) {
-    const VoxelRay& ray = rays[r];
-    const double ax = TileSharding::tile_coordinate(ray.origin[0], resolution_);
-    const double bx = TileSharding::tile_coordinate(ray.end[0], resolution_);
-    const double ay = TileSharding::tile_coordinate(ray.origin[1], resolution_);
-    const double by = TileSharding::tile_coordinate(ray.end[1], resolution_);
-    if (std::max(ax, bx) < rx0 || std::min(ax, bx) > rx1) continue;
-    if (std::max(ay, by) < ry0 || std::min(ay, by) > ry1) continue;
-    out.push_back(static_cast<std::uint32_t>(r));
-  }
-}
-
 }  // namespace umbra::voxel

@@ -1,11 +1,12 @@
 #pragma once
 // A noisy-OR batch over a map larger than its memory budget is applied tile group by tile group
-// (voxel/accumulate.cpp): every ray's softplus sum gathered over the groups one after the other,
-// then each group's deltas from the whole sums — the same integers as the whole batch at once,
-// as a map split over ranks gives them (voxel/ranks.hpp). The groups are contiguous runs, in
+// (voxel/noisy_or_batches.cpp): every ray's softplus sum gathered over the groups one after the
+// other, then each group's deltas from the whole sums — the same integers as the whole batch at
+// once, as a map split over ranks gives them (voxel/ranks.hpp). The groups are contiguous runs, in
 // row order, of the x/y tiles of the box and of the rays whose bricks, those they hold (in
 // memory or on disk) and those the batch may add, and the batch's working set for their voxels
 // fit a share of the budget.
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <span>
@@ -38,10 +39,14 @@ class TileGroups {
     return i >= first_[group] && i < first_[group + 1];
   }
   std::size_t estimated_bytes(std::size_t group) const { return bytes_[group]; }
-  // The rays whose x/y path may meet the group's voxels (those within a voxel of its tiles'
-  // bounding rectangle), by index into `rays`.
-  void rays_of(std::size_t group, std::span<const VoxelRay> rays,
-               std::vector<std::uint32_t>& out) const;
+  // The group holding tile t; size() for a tile outside every group (beyond what the rays reach).
+  std::size_t group_of(TileId t) const {
+    const std::int64_t i = index(t);
+    if (i < 0) return size();
+    return static_cast<std::size_t>(std::upper_bound(first_.begin(), first_.end(), i) -
+                                    first_.begin()) -
+           1;
+  }
 
  private:
   std::int64_t index(TileId t) const {
