@@ -235,9 +235,15 @@ TEST(CliVoxel, UvxMapUnderAMemoryBudgetIsTheSameMap) {
                         dir.path().string() + " --json -o " + (dir / "paged.uvx").string());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_EQ(r.out.find("\"tiles_paged_out\": 0,"), std::string::npos) << r.out;
-    // Noisy-or's batches reach more tiles than fit: built tile group by tile group.
+    // Noisy-or's batches reach more tiles than fit: built tile group by tile group, each
+    // group twice a batch (its sums, then its deltas); the box holds 2 x 2 tiles.
     if (rule == "noisy-or") {
-      EXPECT_NE(r.out.find("\"most_tile_groups\""), std::string::npos);
+      const auto summary = nlohmann::json::parse(r.out);
+      ASSERT_TRUE(summary.contains("most_tile_groups")) << r.out;
+      const auto groups = summary.at("most_tile_groups").get<std::uint64_t>();
+      EXPECT_GE(groups, 2u);
+      EXPECT_LE(groups, 4u);
+      EXPECT_GE(summary.at("tile_group_builds").get<std::uint64_t>(), 2 * groups);
     }
     const auto mem = files_under(dir / "mem.uvx");
     EXPECT_GT(mem.size(), 3u);  // the manifest and tiles
