@@ -5,10 +5,18 @@
 # from each with both update rules, scored by bench/voxel_eval against the DSM (per-footprint
 # roof = 90th percentile of the DSM inside it; voxel precision / recall of the LOD1 columns);
 # then the error against the number of observations. Writes bench/results/voxel_eval.md.
-#   bash scripts/voxel_eval.sh [build]
+# With --sigma-sweep instead: Delft with 200 000 epochs at 0 / 0.5 / 1 / 2 m of position error,
+# the default sensor model and one whose LOS evidence is capped (logistic_upper 0.85), and how
+# many of the small footprints (25 columns or fewer) are off by more than 3 m; writes
+# bench/results/voxel_sigma_sweep.md.
+#   bash scripts/voxel_eval.sh [build] [--sigma-sweep]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-build=${1:-build}
+build=build
+sweep=0
+for arg in "$@"; do
+  if [ "$arg" = --sigma-sweep ]; then sweep=1; else build=$arg; fi
+done
 umbra=$build/umbra
 eval_bin=$build/bench/voxel_eval
 nav=data/gnss/smartloc_berlin/BRDC00WRD_U_20161580000_01D_MN.rnx
@@ -46,17 +54,45 @@ walks() {  # site epochs sigma output: ten walkers, epochs/10 each, spread over 
   # One table: the header once, every walker's rows after it.
   { cat "$work/walk1.csv"; for i in 2 3 4 5 6 7 8 9 10; do tail -n +2 "$work/walk$i.csv"; done; } >"$4"
 }
-score() {  # site observations rule -> "median p90 bias precision recall open footprints seconds"
-  local start end
+score() {  # site observations rule [sensor config] -> "median p90 bias precision recall open footprints small_off seconds"
+  local start end config=()
+  [ $# -ge 4 ] && config=(--config "$4")
   start=$(date +%s.%N)
   "$umbra" -q voxel "$2" --like "${dsm[$1]}" --origin auto --resolution 1 --update "$3" \
-    --height-raster "$work/h.tif"
+    --height-raster "$work/h.tif" "${config[@]}"
   end=$(date +%s.%N)
-  "$eval_bin" --heights "$work/h.tif" --dsm "${dsm[$1]}" --dtm "${dtm[$1]}" --footprints "${fp[$1]}" |
-    python3 -c "import json,sys; d=json.load(sys.stdin); print('%.2f %.2f %+.2f %.2f %.2f %.2f %d' % (d['roof_error_median_abs_m'], d['roof_error_p90_abs_m'], d['roof_error_median_m'], d['voxel_precision'], d['voxel_recall'], d['open_columns_raised_share'], d['footprints_scored']))" |
+  "$eval_bin" --heights "$work/h.tif" --dsm "${dsm[$1]}" --dtm "${dtm[$1]}" --footprints "${fp[$1]}" \
+    --per-footprint "$work/per_footprint.csv" |
+    python3 -c "import csv,json,sys; d=json.load(sys.stdin); small=sum(int(r['columns']) <= 25 and abs(float(r['error_m'])) > 3 for r in csv.DictReader(open('$work/per_footprint.csv'))); print('%.2f %.2f %+.2f %.2f %.2f %.2f %d %d' % (d['roof_error_median_abs_m'], d['roof_error_p90_abs_m'], d['roof_error_median_m'], d['voxel_precision'], d['voxel_recall'], d['open_columns_raised_share'], d['footprints_scored'], small))" |
     sed "s/\$/ $(python3 -c "print('%.1f' % ($end - $start))")/"
 }
 
+if [ "$sweep" = 1 ]; then
+  out=bench/results/voxel_sigma_sweep.md
+  echo '{"logistic_upper": 0.85}' >"$work/capped.json"
+  {
+    echo "# Voxel map against position error (scripts/voxel_eval.sh --sigma-sweep, $(date -u +%Y-%m-%d), $(nproc) cores)"
+    echo
+    echo "Delft, 200 000 random street epochs over 24 h (BRDC 2016-06-06), 1 m voxels, noisy-or with the"
+    echo "default sensor model, and with its LOS evidence capped (logistic_upper 0.85 in --config: a free"
+    echo "signal's log ratio at most 1.73). Small footprints = the scored ones of 25 columns (m2) or fewer."
+    echo
+    echo "| position error | observations | sensor model | median abs error m | p90 abs error m | median error m | voxel precision | voxel recall | open ground raised | footprints | small footprints off > 3 m | seconds |"
+    echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
+  } >"$out"
+  for sigma in 0 0.5 1 2; do
+    simulate delft 200000 "$sigma" "$work/obs.csv"
+    n=$(($(wc -l <"$work/obs.csv") - 1))
+    for model in default capped; do
+      config=()
+      [ "$model" = capped ] && config=("$work/capped.json")
+      read -r med p90 bias prec rec open count small secs <<<"$(score delft "$work/obs.csv" noisy-or "${config[@]}")"
+      echo "| $sigma m | $n | $model | $med | $p90 | $bias | $prec | $rec | $open | $count | $small | $secs |" >>"$out"
+    done
+  done
+  cat "$out"
+  exit 0
+fi
 {
   echo "# Voxel evaluation (scripts/voxel_eval.sh, $(date -u +%Y-%m-%d), $(nproc) cores)"
   echo
@@ -78,7 +114,7 @@ for site in gothenburg delft; do
       fi
       n=$(($(wc -l <"$work/obs.csv") - 1))
       for rule in noisy-or octomap; do
-        read -r med p90 bias prec rec open count secs <<<"$(score "$site" "$work/obs.csv" "$rule")"
+        read -r med p90 bias prec rec open count _ secs <<<"$(score "$site" "$work/obs.csv" "$rule")"
         echo "| $site | $receivers | $sigma m | $n | $rule | $med | $p90 | $bias | $prec | $rec | $open | $count | $secs |" >>"$out"
       done
     done
@@ -94,7 +130,7 @@ done
 for epochs in 50 500 5000 50000 500000; do
   simulate delft "$epochs" 2 "$work/obs.csv"
   n=$(($(wc -l <"$work/obs.csv") - 1))
-  read -r med p90 bias prec rec open count secs <<<"$(score delft "$work/obs.csv" noisy-or)"
+  read -r med p90 bias prec rec open count _ secs <<<"$(score delft "$work/obs.csv" noisy-or)"
   echo "| $epochs | $n | $med | $p90 | $bias | $prec | $rec | $open | $secs |" >>"$out"
 done
 cat "$out"
