@@ -18,8 +18,11 @@
 namespace umbra::voxel {
 namespace {
 
-// Returns the allocator's free pages to the system: between the tile groups of a batch, what
-// one group's lists freed would otherwise stay resident beside the next group's bricks.
+// Returns the allocator's free pages to the system, once a batch's tile groups are done: the
+// groups' lists stay resident beside the next batch's bricks otherwise. Not between the groups
+// of a batch: each group's lists take the pages the one before freed, and a page given back
+// faults in again there (a tenth of a grouped run's time when every group gave its pages back,
+// for 3-8 % less peak RSS).
 void give_back_free_memory() {
 #ifdef __GLIBC__
   malloc_trim(0);
@@ -145,6 +148,7 @@ void NoisyOrBatches::update_by_tile_groups(const TileGroups& groups, std::span<c
     }
   }
   builder_.count_evidence(evidence);
+  give_back_free_memory();
   stats_.most_tile_groups = std::max(stats_.most_tile_groups, groups.size());
 }
 
@@ -218,7 +222,6 @@ void NoisyOrBatches::update_group(const std::function<bool(TileId)>& in_group, s
   }
   restore.dismiss();
   builder_.release_lists();
-  give_back_free_memory();
   stats_.apply_seconds += seconds_since(t);
 }
 
