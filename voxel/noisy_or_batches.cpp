@@ -21,8 +21,8 @@ namespace {
 // Returns the allocator's free pages to the system, once a batch's tile groups are done: the
 // groups' lists stay resident beside the next batch's bricks otherwise. Not between the groups
 // of a batch: each group's lists take the pages the one before freed, and a page given back
-// faults in again there (a tenth of a grouped run's time when every group gave its pages back,
-// for 3-8 % less peak RSS).
+// faults in again there (3-4.5 times the page faults and 3-11 % of the time of the city runs,
+// for the same peak RSS: docs/benchmarks.md).
 void give_back_free_memory() {
 #ifdef __GLIBC__
   malloc_trim(0);
