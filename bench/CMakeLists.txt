@@ -20,7 +20,8 @@ target_link_libraries(simulate_bench PRIVATE umbra_sim TBB::tbb fmt::fmt umbra_o
 # umbra's voxel ray accumulation against liboctomap (docs/benchmarks.md).
 find_package(octomap REQUIRED)
 add_executable(voxel_vs_octomap voxel_vs_octomap.cpp)
-target_link_libraries(voxel_vs_octomap PRIVATE umbra_voxel ${OCTOMAP_LIBRARIES} TBB::tbb umbra_options)
+target_link_libraries(voxel_vs_octomap PRIVATE umbra_voxel ${OCTOMAP_LIBRARIES} TBB::tbb CLI11::CLI11
+                      umbra_options)
 target_include_directories(voxel_vs_octomap SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 add_executable(voxel_eval voxel_eval.cpp)
 target_link_libraries(voxel_eval PRIVATE umbra_raster CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt umbra_options)

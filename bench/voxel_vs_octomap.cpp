@@ -13,11 +13,11 @@
 #include <tbb/global_control.h>
 #include <tbb/parallel_reduce.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <functional>
 #include <map>
@@ -206,35 +206,15 @@ void dda(const std::vector<voxel::VoxelRay>& rays) {
 int main(int argc, char** argv) {
   std::vector<std::size_t> sizes;
   int repeats = 3;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--help" || arg == "-h") {
-      std::printf(
-          "voxel_vs_octomap [--rays N]... [--repeat R]\n"
-          "  umbra's voxel ray accumulation against liboctomap on the same rays, alternated A/B\n"
-          "  (docs/benchmarks.md). --rays: a ray set's size, repeatable (default 100000 and\n"
-          "  1000000); --repeat: alternated runs per set, the medians reported (default 3).\n");
-      return 0;
-    }
-    std::size_t value = 0;
-    const bool takes_value = arg == "--rays" || arg == "--repeat";
-    if (takes_value && i + 1 < argc) {
-      const char* text = argv[++i];
-      char* end = nullptr;
-      value = std::strtoul(text, &end, 10);
-      if (end == text || *end != '\0' || value == 0) {
-        std::fprintf(stderr, "voxel_vs_octomap: %s wants a positive whole number, not '%s'\n",
-                     arg.c_str(), text);
-        return 2;
-      }
-    } else {
-      std::fprintf(stderr, "voxel_vs_octomap: %s '%s' (--help lists the options)\n",
-                   takes_value ? "no value after" : "unknown argument", arg.c_str());
-      return 2;
-    }
-    if (arg == "--rays") sizes.push_back(value);
-    if (arg == "--repeat") repeats = static_cast<int>(std::min<std::size_t>(value, 1000));
-  }
+  CLI::App app(
+      "umbra's voxel ray accumulation against liboctomap on the same rays, alternated A/B "
+      "(docs/benchmarks.md)");
+  app.add_option("--rays", sizes, "A ray set's size, repeatable (default 100000 and 1000000)")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{100000000}));
+  app.add_option("--repeat", repeats, "Alternated runs per set, the medians reported")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
   if (sizes.empty()) sizes = {100000, 1000000};
   tune_allocator_for_tiles();  // the allocator settings of the umbra process
   const auto cpu = kernels::make_cpu_backend();
