@@ -3,7 +3,9 @@
 // the 90th percentile of the DSM inside the footprint; per voxel column with evidence, the LOD1
 // solid (terrain .. estimated height) against the DSM's solid (terrain .. DSM): voxel precision
 // and recall; over the open ground (the DSM within 0.5 m of the terrain), the share of columns
-// estimated more than 2 m above the terrain and their median excess. Prints one JSON object.
+// estimated more than 2 m above the terrain and their median excess; how many of the small
+// footprints (--small-columns: columns with evidence) are off by more than --far-m (the p90
+// bound of the voxel issue's target). Prints one JSON object.
 //   voxel_eval --heights H.tif --dsm DSM.tif --dtm DTM.tif --footprints F [--min-height 2.5]
 #include <fmt/format.h>
 
@@ -47,6 +49,13 @@ int main(int argc, char** argv) {
   app.add_option("--markdown-row", row_label,
                  "Print one Markdown table row (label, median and p90 abs error, precision, "
                  "recall) instead of JSON");
+  std::size_t small_columns = 25;
+  double far_m = 3.0;
+  app.add_option("--small-columns", small_columns,
+                 "Footprints of at most this many columns with evidence count as small")
+      ->capture_default_str();
+  app.add_option("--far-m", far_m, "A footprint is far off when its |error| exceeds this")
+      ->capture_default_str();
   app.add_option("--per-footprint", per_footprint_path,
                  "Also write one CSV row per scored footprint (index, roof, ground, estimate, "
                  "error, columns with evidence, rays)");
@@ -65,7 +74,7 @@ int main(int argc, char** argv) {
     // Per footprint: roof from the DSM cells inside it, estimate from the height raster's
     // columns inside it that some ray crossed.
     std::vector<double> errors, abs_errors;
-    std::size_t scored = 0, without_evidence = 0, low = 0;
+    std::size_t scored = 0, without_evidence = 0, low = 0, small = 0, small_far = 0;
     std::ofstream per_footprint;
     if (!per_footprint_path.empty()) {
       per_footprint.open(per_footprint_path);
@@ -99,6 +108,10 @@ int main(int argc, char** argv) {
       errors.push_back(e);
       abs_errors.push_back(std::fabs(e));
       ++scored;
+      if (est.size() <= small_columns) {
+        ++small;
+        small_far += std::fabs(e) > far_m;
+      }
       if (per_footprint.is_open()) {
         per_footprint << fmt::format("{},{:.2f},{:.2f},{:.2f},{:.2f},{},{:.0f}\n", this_index,
                                      roof_m, ground_m, percentile(est, 50), e, est.size(),
@@ -143,6 +156,8 @@ int main(int argc, char** argv) {
         open_excess.empty() ? NAN
                             : static_cast<double>(raised) / static_cast<double>(open_excess.size());
     doc["open_column_median_excess_m"] = percentile(open_excess, 50);
+    doc["small_footprints_scored"] = small;
+    doc["small_footprints_far_off"] = small_far;
     if (!row_label.empty())
       std::cout << fmt::format("| {} | {:.2f} m | {:.1f} m | {:.2f} | {:.2f} |\n", row_label,
                                percentile(abs_errors, 50), percentile(abs_errors, 90),

@@ -61,9 +61,8 @@ score() {  # site observations rule [sensor config] -> "median p90 bias precisio
   "$umbra" -q voxel "$2" --like "${dsm[$1]}" --origin auto --resolution 1 --update "$3" \
     --height-raster "$work/h.tif" "${config[@]}"
   end=$(date +%s.%N)
-  "$eval_bin" --heights "$work/h.tif" --dsm "${dsm[$1]}" --dtm "${dtm[$1]}" --footprints "${fp[$1]}" \
-    --per-footprint "$work/per_footprint.csv" |
-    python3 -c "import csv,json,sys; d=json.load(sys.stdin); small=sum(int(r['columns']) <= 25 and abs(float(r['error_m'])) > 3 for r in csv.DictReader(open('$work/per_footprint.csv'))); print('%.2f %.2f %+.2f %.2f %.2f %.2f %d %d' % (d['roof_error_median_abs_m'], d['roof_error_p90_abs_m'], d['roof_error_median_m'], d['voxel_precision'], d['voxel_recall'], d['open_columns_raised_share'], d['footprints_scored'], small))" |
+  "$eval_bin" --heights "$work/h.tif" --dsm "${dsm[$1]}" --dtm "${dtm[$1]}" --footprints "${fp[$1]}" |
+    python3 -c "import json,sys; d=json.load(sys.stdin); print('%.2f %.2f %+.2f %.2f %.2f %.2f %d %d' % (d['roof_error_median_abs_m'], d['roof_error_p90_abs_m'], d['roof_error_median_m'], d['voxel_precision'], d['voxel_recall'], d['open_columns_raised_share'], d['footprints_scored'], d['small_footprints_far_off']))" |
     sed "s/\$/ $(python3 -c "print('%.1f' % ($end - $start))")/"
 }
 

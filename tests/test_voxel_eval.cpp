@@ -7,6 +7,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <tuple>
 
 #include "tests/test_support.hpp"
 
@@ -112,12 +113,26 @@ TEST(VoxelEval, ScoresAHandWorkedScene) {
   EXPECT_EQ(doc["open_columns"], 300);
   EXPECT_NEAR(doc["open_columns_raised_share"].get<double>(), 0.1, 1e-12);
   EXPECT_NEAR(doc["open_column_median_excess_m"].get<double>(), 0.0, 1e-9);
+  // The scored three have 25 columns each: all small by default, none off by more than 3 m.
+  EXPECT_EQ(doc["small_footprints_scored"], 3);
+  EXPECT_EQ(doc["small_footprints_far_off"], 0);
   // One row per scored footprint, in input order (index 0 is A: 25 columns of 5 rays).
   const std::string csv = test::file_bytes(dir / "pf.csv");
   EXPECT_NE(csv.find("\n0,10.25,0.25,11.25,1.00,25,125\n"), std::string::npos) << csv;
   EXPECT_NE(csv.find("\n1,4.85,0.25,2.25,-2.60,25,125\n"), std::string::npos) << csv;
   EXPECT_NE(csv.find("\n2,6.25,0.25,6.75,0.50,25,125\n"), std::string::npos) << csv;
   EXPECT_EQ(csv.find("\n3,"), std::string::npos) << csv;
+  // Off by more than 2 m: only B (-2.6 m); with 24 columns at most, none of them is small.
+  const std::string args = "--heights " + (dir / "h.tif").string() + " --dsm " +
+                           (dir / "dsm.tif").string() + " --dtm " + (dir / "dtm.tif").string() +
+                           " --footprints " + (dir / "fp.geojson").string();
+  for (const auto& [columns, small, far] : {std::tuple{25, 3, 1}, std::tuple{24, 0, 0}}) {
+    const test::RunResult t = run(args + " --far-m 2 --small-columns " + std::to_string(columns));
+    ASSERT_EQ(t.exit_code, 0) << t.err;
+    const auto d = nlohmann::json::parse(t.out);
+    EXPECT_EQ(d["small_footprints_scored"], small) << columns;
+    EXPECT_EQ(d["small_footprints_far_off"], far) << columns;
+  }
 }
 
 TEST(VoxelEval, RefusesAMissingRasterInOneLine) {
